@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled because VTK 9.1's CMake config needs MPI::MPI_C (see README, "Known traps").
+project(ctrsense VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(CTRSENSE_BUILD_TESTS "Build the tests (Qt Test, run by ctest)" ON)
+option(CTRSENSE_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+option(CTRSENSE_STRICT "Treat compiler warnings as errors" OFF)
+set(CTRSENSE_SANITIZER "" CACHE STRING "Sanitizers for every target, e.g. address,undefined or thread")
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(CtrsenseTargets)
+
+if(CTRSENSE_BUILD_TESTS)
+  enable_testing()
+endif()
+
+add_subdirectory(core)
+add_subdirectory(app)
+if(CTRSENSE_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(CTRSENSE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

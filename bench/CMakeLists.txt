@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+add_executable(bench_estimate bench_estimate.cpp)
+target_link_libraries(bench_estimate PRIVATE ctr::core benchmark::benchmark)
+target_compile_definitions(bench_estimate PRIVATE CTRSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ctrsense_target_defaults(bench_estimate)

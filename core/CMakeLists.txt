@@ -1,0 +1,37 @@
+# ctr_core: the robot model, segments, estimator and filters. Plain C++ and Eigen; no Qt, VTK or
+# OpenCV. It can be configured on its own (cmake -S core) as well as from the top level.
+cmake_minimum_required(VERSION 3.25)
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  project(ctr_core VERSION 0.1.0 LANGUAGES CXX)
+  set(CMAKE_CXX_STANDARD 20)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/../cmake")
+  include(CtrsenseTargets)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# Header-only JSON reader for robot files, used privately (nothing of it is in a public header).
+find_package(nlohmann_json 3.10 REQUIRED)
+
+option(CTR_CORE_EIGEN_NO_MALLOC
+       "Build with EIGEN_RUNTIME_NO_MALLOC so tests can forbid heap allocation in hot loops" ON)
+
+add_library(ctr_core STATIC
+  src/robot.cpp
+  src/robot_json.cpp
+  src/configuration.cpp
+  src/segments.cpp
+  src/estimator.cpp
+  src/butterworth.cpp
+  src/csv.cpp
+)
+add_library(ctr::core ALIAS ctr_core)
+target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ctr_core PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+target_compile_features(ctr_core PUBLIC cxx_std_17)
+if(CTR_CORE_EIGEN_NO_MALLOC)
+  # PUBLIC: every translation unit that sees Eigen must agree on this macro.
+  target_compile_definitions(ctr_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+endif()
+set_target_properties(ctr_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+ctrsense_target_defaults(ctr_core)

@@ -1,0 +1,88 @@
+#pragma once
+/// Shape estimation from the base wrench: the paper's Algorithm 1, corrected as written in
+/// CONVENTIONS.md ("Estimator"). Model / workspace / algorithm: the Robot is immutable, an
+/// EstimatorWorkspace is sized once per robot and options (one per thread), and estimate()
+/// writes into it without allocating or throwing.
+
+#include <stdexcept>
+#include <vector>
+
+#include "ctr/segments.h"
+
+namespace ctr {
+
+enum class Scheme {
+    Paper,     ///< turn, then step along the new z axis (first order in the link length)
+    Midpoint,  ///< step along the half-turned z axis (second order in the pre-curvature)
+};
+
+struct EstimatorOptions {
+    int linksPerSegment = 50;         ///< n_j, the same for every segment; 1..kMaxLinksPerSegment
+    Scheme scheme = Scheme::Midpoint;
+    bool gravity = true;              ///< include the tubes' own weight (needs the robot's g_W)
+};
+
+inline constexpr int kMaxLinksPerSegment = 100000;
+
+enum class EstimateStatus {
+    Ok,
+    NonFiniteWrench,       ///< the base wrench has NaN or infinity: nothing estimated
+    InvalidConfiguration,  ///< see EstimateResult::config
+    NonFiniteResult,       ///< the recursion produced NaN/inf (absurd loads); output invalid
+};
+
+const char* toString(EstimateStatus status);
+
+struct EstimateResult {
+    EstimateStatus status = EstimateStatus::Ok;
+    ConfigCheck config;  ///< the failed check when status is InvalidConfiguration
+    int joints = 0;      ///< number of valid joints written (0 unless Ok)
+    bool ok() const { return status == EstimateStatus::Ok; }
+};
+
+/// Estimated backbone at every joint, base frame B. Joint 0 is the base (s = 0), the last
+/// joint the tip. Arrays are sized once to the capacity; only the first `count` are valid.
+struct Backbone {
+    std::vector<double> s;    ///< m, arc length of each joint
+    std::vector<Vec3> p_B;    ///< m, joint positions in B
+    std::vector<Mat3> R_B;    ///< joint frames in B (z along the backbone)
+    std::vector<int> segment; ///< index of the segment the link ending at this joint lies in
+    int count = 0;
+
+    Pose pose_B(int i) const { return {p_B[i], R_B[i]}; }
+    Pose tip_B() const { return pose_B(count - 1); }
+};
+
+class EstimatorWorkspace {
+public:
+    /// Sizes every buffer for this robot and options. Throws std::invalid_argument if
+    /// options.linksPerSegment is outside 1..kMaxLinksPerSegment.
+    EstimatorWorkspace(const Robot& robot, const EstimatorOptions& options);
+
+    const EstimatorOptions& options() const { return m_options; }
+    int jointCapacity() const { return m_capacity; }
+
+    SegmentList segments;  ///< segments of the last estimate
+    Backbone backbone;     ///< result of the last estimate, base frame
+
+private:
+    EstimatorOptions m_options;
+    int m_capacity = 0;
+};
+
+/// Estimates the backbone for configuration q and base wrench w_B (the resultant of all
+/// external loads on the robot, own weight included, in B, moment about B's origin).
+/// Uses ws.options(). Never allocates, never throws; the result says what went wrong.
+EstimateResult estimate(const Robot& robot, const Configuration& q, const Wrench& w_B,
+                        EstimatorWorkspace& ws) noexcept;
+
+/// Same, from a raw sensor reading: applies robot.sensor (rotation, translation, tare) first.
+EstimateResult estimateFromSensor(const Robot& robot, const Configuration& q,
+                                  const Wrench& raw_S, EstimatorWorkspace& ws) noexcept;
+
+/// Joint i of the backbone in the world frame: X_WB * pose_B(i).
+inline Pose worldPose(const Robot& robot, const Backbone& b, int i) {
+    return robot.X_WB.compose(b.pose_B(i));
+}
+
+}  // namespace ctr

@@ -1,0 +1,406 @@
+// Robot description <-> JSON (shared/spec/robot.schema.md). This file checks structure: required
+// fields, types, array shapes and unknown fields. The numeric rules live in validateRobot so
+// that a Robot built in code is held to exactly the same rules as one read from a file.
+
+#include <cerrno>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ctr/robot.h"
+
+namespace ctr {
+
+namespace {
+
+using Json = nlohmann::json;
+// Written files keep the schema's key order (name, tubes, ...), which a reader expects.
+using OrderedJson = nlohmann::ordered_json;
+
+constexpr const char* kTopFields[] = {"name", "tubes", "sensor", "base_pose", "gravity"};
+constexpr const char* kTubeFields[] = {
+    "name",      "outer_diameter", "inner_diameter", "straight_length", "curved_length",
+    "curvature", "youngs_modulus", "poisson_ratio",  "density"};
+constexpr const char* kSensorFields[] = {"rotation_base_from_sensor",
+                                         "translation_base_from_sensor", "tare"};
+constexpr const char* kBasePoseFields[] = {"position", "rotation"};
+
+std::string joinPath(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+}
+
+std::string indexPath(const std::string& path, std::size_t index) {
+    return path + "[" + std::to_string(index) + "]";
+}
+
+std::string errnoMessage(int error) {
+    return std::generic_category().message(error);
+}
+
+/// nlohmann keeps the last of two equal keys and drops the other without a word; like an unknown
+/// field, that hides a typo (two "curvature" lines, one meant to be "curved_length"). This parser
+/// callback tracks where the parser is so that a repeated key can be reported with its path.
+class DuplicateKeyGuard {
+public:
+    explicit DuplicateKeyGuard(const std::string& source) : m_source(source) {}
+
+    bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
+        switch (event) {
+            case Json::parse_event_t::object_start:
+            case Json::parse_event_t::array_start:
+                elementStarted();
+                m_levels.push_back({event == Json::parse_event_t::object_start, {}, 0});
+                break;
+            case Json::parse_event_t::object_end:
+            case Json::parse_event_t::array_end:
+                if (!m_levels.empty()) m_levels.pop_back();
+                break;
+            case Json::parse_event_t::key: {
+                Level& level = m_levels.back();
+                const std::string key = parsed.get<std::string>();
+                bool seen = false;
+                for (const std::string& k : level.keys) seen = seen || k == key;
+                level.keys.push_back(key);
+                if (seen) throw RobotError(m_source, path(), "duplicate field");
+                break;
+            }
+            case Json::parse_event_t::value:
+                elementStarted();
+                break;
+        }
+        return true;
+    }
+
+private:
+    struct Level {
+        bool isObject;
+        std::vector<std::string> keys;  // in order; the last one is where the parser is
+        std::size_t count;              // arrays: elements started so far
+    };
+
+    void elementStarted() {
+        if (!m_levels.empty() && !m_levels.back().isObject) ++m_levels.back().count;
+    }
+
+    std::string path() const {
+        std::string text;
+        for (const Level& level : m_levels) {
+            if (level.isObject && !level.keys.empty()) {
+                text = joinPath(text, level.keys.back());
+            } else if (!level.isObject && level.count > 0) {
+                text = indexPath(text, level.count - 1);
+            }
+        }
+        return text;
+    }
+
+    const std::string& m_source;
+    std::vector<Level> m_levels;
+};
+
+/// Reads typed values out of the parsed document; every failure names the field's path.
+class Reader {
+public:
+    explicit Reader(const std::string& source) : m_source(source) {}
+
+    [[noreturn]] void fail(const std::string& field, const std::string& reason) const {
+        throw RobotError(m_source, field, reason);
+    }
+
+    template <std::size_t N>
+    void checkObject(const Json& value, const std::string& path,
+                     const char* const (&allowed)[N]) const {
+        if (!value.is_object())
+            fail(path, std::string("object expected, got ") + value.type_name());
+        for (const auto& item : value.items()) {
+            bool known = false;
+            for (const char* name : allowed) known = known || item.key() == name;
+            if (!known) {
+                std::string list;
+                for (const char* name : allowed)
+                    list += (list.empty() ? "" : ", ") + std::string(name);
+                fail(joinPath(path, item.key()), "unknown field (allowed: " + list + ")");
+            }
+        }
+    }
+
+    const Json& require(const Json& object, const std::string& path, const char* key) const {
+        const auto it = object.find(key);
+        if (it == object.end()) fail(joinPath(path, key), "missing required field");
+        return *it;
+    }
+
+    double number(const Json& value, const std::string& field) const {
+        // is_number() is false for booleans: "true" is not silently 1.
+        if (!value.is_number())
+            fail(field, std::string("number expected, got ") + value.type_name());
+        return value.get<double>();
+    }
+
+    std::string string(const Json& value, const std::string& field) const {
+        if (!value.is_string())
+            fail(field, std::string("string expected, got ") + value.type_name());
+        return value.get<std::string>();
+    }
+
+    template <int N>
+    Eigen::Matrix<double, N, 1> vector(const Json& value, const std::string& field) const {
+        const std::string expected = "array of " + std::to_string(N) + " numbers expected, got ";
+        if (!value.is_array()) fail(field, expected + value.type_name());
+        if (value.size() != static_cast<std::size_t>(N)) {
+            fail(field, expected + "array of " + std::to_string(value.size()));
+        }
+        Eigen::Matrix<double, N, 1> v;
+        for (int i = 0; i < N; ++i) {
+            const auto index = static_cast<std::size_t>(i);
+            v(i) = number(value[index], indexPath(field, index));
+        }
+        return v;
+    }
+
+    Mat3 matrix(const Json& value, const std::string& field) const {
+        const std::string expected = "3x3 array of arrays (row-major) expected, got ";
+        if (!value.is_array()) fail(field, expected + value.type_name());
+        if (value.size() != 3) fail(field, expected + "array of " + std::to_string(value.size()));
+        Mat3 m;
+        for (std::size_t row = 0; row < 3; ++row) {
+            const Vec3 r = vector<3>(value[row], indexPath(field, row));
+            m.row(static_cast<Eigen::Index>(row)) = r.transpose();
+        }
+        return m;
+    }
+
+private:
+    const std::string& m_source;
+};
+
+Json parseDocument(const std::string& text, const std::string& source) {
+    DuplicateKeyGuard guard(source);
+    try {
+        return Json::parse(text, [&guard](int depth, Json::parse_event_t event, Json& parsed) {
+            return guard(depth, event, parsed);
+        });
+    } catch (const Json::parse_error& e) {
+        // e.what() starts with "[json.exception.parse_error.101] "; the id means nothing to a user.
+        std::string message = e.what();
+        const auto end = message.find("] ");
+        if (end != std::string::npos) message.erase(0, end + 2);
+        throw RobotError(source, "",
+                         "invalid JSON at byte " + std::to_string(e.byte) + ": " + message);
+    } catch (const Json::exception& e) {
+        // Not a syntax error but still unreadable, e.g. out_of_range 406 for 1e400.
+        std::string message = e.what();
+        const auto end = message.find("] ");
+        if (end != std::string::npos) message.erase(0, end + 2);
+        throw RobotError(source, "", "invalid JSON: " + message);
+    }
+}
+
+Tube readTube(const Reader& in, const Json& value, const std::string& path) {
+    in.checkObject(value, path, kTubeFields);
+    const auto num = [&](const char* key) {
+        return in.number(in.require(value, path, key), joinPath(path, key));
+    };
+    Tube tube;
+    tube.name = in.string(in.require(value, path, "name"), joinPath(path, "name"));
+    tube.outerDiameter = num("outer_diameter");
+    tube.innerDiameter = num("inner_diameter");
+    tube.straightLength = num("straight_length");
+    tube.curvedLength = num("curved_length");
+    tube.curvature = num("curvature");
+    tube.youngsModulus = num("youngs_modulus");
+    tube.poissonRatio = num("poisson_ratio");
+    tube.density = num("density");
+    return tube;
+}
+
+template <typename Derived>
+OrderedJson toArray(const Eigen::MatrixBase<Derived>& v) {
+    OrderedJson array = OrderedJson::array();
+    for (Eigen::Index i = 0; i < v.size(); ++i) array.push_back(v(i));
+    return array;
+}
+
+OrderedJson toArray(const Mat3& m) {
+    OrderedJson rows = OrderedJson::array();
+    for (Eigen::Index row = 0; row < 3; ++row) rows.push_back(toArray(m.row(row)));
+    return rows;
+}
+
+/// nlohmann's pretty printer puts every array element on its own line: a rotation takes 15
+/// lines. Arrays of plain numbers are folded onto one line, so a rotation reads as its three
+/// rows. Strings are copied untouched (a name may contain brackets).
+std::string foldNumberArrays(const std::string& text) {
+    // Everything nlohmann can print inside an array of numbers ("null" stands for a NaN).
+    const auto isNumberText = [](char c) {
+        return (c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.' || c == 'e' || c == 'E' ||
+               c == ',' || c == ' ' || c == '\n' || c == 'n' || c == 'u' || c == 'l';
+    };
+    std::string out;
+    out.reserve(text.size());
+    bool inString = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (inString) {
+            out += c;
+            if (c == '\\' && i + 1 < text.size()) {
+                out += text[++i];
+            } else if (c == '"') {
+                inString = false;
+            }
+            continue;
+        }
+        if (c == '"') inString = true;
+        std::size_t end = i + 1;
+        if (c == '[') {
+            while (end < text.size() && isNumberText(text[end])) ++end;
+        }
+        if (c != '[' || end == text.size() || text[end] != ']') {
+            out += c;  // not an array, or one that holds arrays or objects
+            continue;
+        }
+        out += '[';
+        for (std::size_t k = i + 1; k < end; ++k) {
+            if (text[k] == ',') {
+                out += ", ";
+            } else if (text[k] != ' ' && text[k] != '\n') {
+                out += text[k];
+            }
+        }
+        out += ']';
+        i = end;
+    }
+    return out;
+}
+
+using FilePtr = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
+
+}  // namespace
+
+Robot parseRobotJson(const std::string& text, const std::string& source) {
+    const Json root = parseDocument(text, source);
+    const Reader in(source);
+    if (!root.is_object()) {
+        in.fail("", std::string("top level must be an object, got ") + root.type_name());
+    }
+    in.checkObject(root, "", kTopFields);
+
+    Robot robot;
+    robot.name = in.string(in.require(root, "", "name"), "name");
+
+    const Json& tubes = in.require(root, "", "tubes");
+    if (!tubes.is_array()) {
+        in.fail("tubes", std::string("array of tubes expected, got ") + tubes.type_name());
+    }
+    for (std::size_t i = 0; i < tubes.size(); ++i) {
+        robot.tubes.push_back(readTube(in, tubes[i], indexPath("tubes", i)));
+    }
+
+    // Every sub-field of the optional blocks is optional too (a user may give only a tare);
+    // what is left out keeps the identity / zero default of SensorCalibration and Pose.
+    if (const auto it = root.find("sensor"); it != root.end()) {
+        in.checkObject(*it, "sensor", kSensorFields);
+        if (const auto f = it->find("rotation_base_from_sensor"); f != it->end()) {
+            robot.sensor.R_BS = in.matrix(*f, "sensor.rotation_base_from_sensor");
+        }
+        if (const auto f = it->find("translation_base_from_sensor"); f != it->end()) {
+            robot.sensor.p_BS = in.vector<3>(*f, "sensor.translation_base_from_sensor");
+        }
+        if (const auto f = it->find("tare"); f != it->end()) {
+            robot.sensor.tare_S = Wrench::fromVec6(in.vector<6>(*f, "sensor.tare"));
+        }
+    }
+    if (const auto it = root.find("base_pose"); it != root.end()) {
+        in.checkObject(*it, "base_pose", kBasePoseFields);
+        if (const auto f = it->find("position"); f != it->end()) {
+            robot.X_WB.p = in.vector<3>(*f, "base_pose.position");
+        }
+        if (const auto f = it->find("rotation"); f != it->end()) {
+            robot.X_WB.R = in.matrix(*f, "base_pose.rotation");
+        }
+    }
+    if (const auto it = root.find("gravity"); it != root.end()) {
+        robot.gravity_W = in.vector<3>(*it, "gravity");
+    }
+
+    validateRobot(robot, source);
+    return robot;
+}
+
+Robot loadRobotFile(const std::string& path) {
+    FilePtr file(std::fopen(path.c_str(), "rb"), &std::fclose);
+    if (!file) throw RobotError(path, "", "cannot open file: " + errnoMessage(errno));
+    std::string text;
+    char buffer[8192];
+    std::size_t n = 0;
+    while ((n = std::fread(buffer, 1, sizeof(buffer), file.get())) > 0) text.append(buffer, n);
+    // fopen succeeds on a directory on Linux; the read is what fails (EISDIR).
+    if (std::ferror(file.get()))
+        throw RobotError(path, "", "cannot read file: " + errnoMessage(errno));
+    return parseRobotJson(text, path);
+}
+
+std::string robotToJson(const Robot& robot) {
+    OrderedJson root;
+    root["name"] = robot.name;
+    OrderedJson tubes = OrderedJson::array();
+    for (const Tube& tube : robot.tubes) {
+        OrderedJson t;
+        t["name"] = tube.name;
+        t["outer_diameter"] = tube.outerDiameter;
+        t["inner_diameter"] = tube.innerDiameter;
+        t["straight_length"] = tube.straightLength;
+        t["curved_length"] = tube.curvedLength;
+        t["curvature"] = tube.curvature;
+        t["youngs_modulus"] = tube.youngsModulus;
+        t["poisson_ratio"] = tube.poissonRatio;
+        t["density"] = tube.density;
+        tubes.push_back(std::move(t));
+    }
+    root["tubes"] = std::move(tubes);
+    root["sensor"]["rotation_base_from_sensor"] = toArray(robot.sensor.R_BS);
+    root["sensor"]["translation_base_from_sensor"] = toArray(robot.sensor.p_BS);
+    root["sensor"]["tare"] = toArray(robot.sensor.tare_S.toVec6());
+    root["base_pose"]["position"] = toArray(robot.X_WB.p);
+    root["base_pose"]["rotation"] = toArray(robot.X_WB.R);
+    root["gravity"] = toArray(robot.gravity_W);
+    // nlohmann writes the shortest text that reads back to the same double, so the round trip
+    // is exact. A name that is not valid UTF-8 gets U+FFFD instead of an exception.
+    return foldNumberArrays(root.dump(2, ' ', false, OrderedJson::error_handler_t::replace)) + "\n";
+}
+
+void saveRobotFile(const Robot& robot, const std::string& path) {
+    // A file we write must load again: check before touching the disk.
+    validateRobot(robot, path);
+    const std::string text = robotToJson(robot);
+    const std::string tmpPath = path + ".tmp";
+
+    // Write beside the target and rename over it, so a crash or a full disk never leaves a
+    // half-written robot file where a good one was.
+    FilePtr file(std::fopen(tmpPath.c_str(), "wb"), &std::fclose);
+    if (!file) throw RobotError(path, "", "cannot write file: " + errnoMessage(errno));
+    const bool written = std::fwrite(text.data(), 1, text.size(), file.get()) == text.size() &&
+                         std::fflush(file.get()) == 0;
+    const int writeError = errno;
+    const bool closed = std::fclose(file.release()) == 0;
+    if (!written || !closed) {
+        const int error = written ? errno : writeError;
+        std::remove(tmpPath.c_str());
+        throw RobotError(path, "", "cannot write file: " + errnoMessage(error));
+    }
+#ifdef _WIN32
+    // std::rename does not replace an existing file on Windows; the replace there is not atomic.
+    std::remove(path.c_str());
+#endif
+    if (std::rename(tmpPath.c_str(), path.c_str()) != 0) {
+        const int error = errno;
+        std::remove(tmpPath.c_str());
+        throw RobotError(path, "", "cannot replace file: " + errnoMessage(error));
+    }
+}
+
+}  // namespace ctr
