@@ -1,2 +1,92 @@
+// Speed of the corrected Algorithm 1 (issue 2 targets: median <= 10 us per estimate of the
+// two-tube example robot at 50 links per segment on one core; linear in the number of links).
+// Run: build/release/bench/bench_estimate --benchmark_repetitions=5 --benchmark_report_aggregates_only
 #include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "ctr/butterworth.h"
+#include "ctr/estimator.h"
+
+namespace {
+
+using namespace ctr;
+
+const Robot& exampleRobot(int which) {
+    static const Robot two =
+        loadRobotFile(CTRSENSE_SOURCE_DIR "/resources/robots/robot-paper-two-tube.json");
+    static const Robot three =
+        loadRobotFile(CTRSENSE_SOURCE_DIR "/resources/robots/robot-nitinol-three-tube.json");
+    return which == 2 ? two : three;
+}
+
+Configuration typicalConfiguration(const Robot& r) {
+    Configuration q = Configuration::home(r.tubeCount());
+    for (int i = 0; i < r.tubeCount(); ++i) q.alpha[i] = 0.3 * i;
+    if (r.tubeCount() == 3) q.beta = {-0.04, -0.03, -0.01};
+    return q;
+}
+
+// args: robot (2 or 3 tubes), links per segment, scheme (0 paper, 1 midpoint)
+void BM_Estimate(benchmark::State& state) {
+    const Robot& r = exampleRobot(static_cast<int>(state.range(0)));
+    EstimatorOptions o;
+    o.linksPerSegment = static_cast<int>(state.range(1));
+    o.scheme = state.range(2) ? Scheme::Midpoint : Scheme::Paper;
+    EstimatorWorkspace ws(r, o);
+    const Configuration q = typicalConfiguration(r);
+    Wrench w;
+    w.force = Vec3(0.05, -0.02, 0.01);
+    w.moment = Vec3(0.004, 0.006, -0.0005);
+    int links = 0;
+    for (auto _ : state) {
+        w.force.x() += 1e-12;  // a new sample every time
+        const EstimateResult res = estimate(r, q, w, ws);
+        benchmark::DoNotOptimize(ws.backbone.p_B[res.joints - 1]);
+        links = res.joints - 1;
+    }
+    state.counters["links"] = links;
+    // kIsRate | kInvert gives seconds per counted unit; counting links in units of 1e-9 makes
+    // the counter read nanoseconds per link.
+    state.counters["ns_per_link"] = benchmark::Counter(
+        static_cast<double>(links) * static_cast<double>(state.iterations()) * 1e-9,
+        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_Estimate)
+    ->ArgNames({"tubes", "links", "midpoint"})
+    ->ArgsProduct({{2}, {25, 50, 100, 200}, {0, 1}})
+    ->ArgsProduct({{3}, {50}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+// One stream sample: 5th-order Butterworth on six channels, then the estimate (the work the
+// estimator thread and `ctrsense-cli estimate --wrench-csv --filter` do per sample).
+void BM_FilterAndEstimate(benchmark::State& state) {
+    const Robot& r = exampleRobot(2);
+    EstimatorWorkspace ws(r, EstimatorOptions{});
+    const Configuration q = typicalConfiguration(r);
+    WrenchFilter filter(ButterworthDesign(5, 30.0, 1000.0));
+    Vec6 raw;
+    raw << 0.05, -0.02, 0.01, 0.004, 0.006, -0.0005;
+    long i = 0;
+    for (auto _ : state) {
+        raw[0] = 0.05 + 0.01 * std::sin(0.001 * static_cast<double>(++i));
+        const EstimateResult res = estimate(r, q, Wrench::fromVec6(filter.process(raw)), ws);
+        benchmark::DoNotOptimize(ws.backbone.p_B[res.joints - 1]);
+    }
+    state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_FilterAndEstimate)->Unit(benchmark::kMicrosecond);
+
+void BM_WrenchFilter(benchmark::State& state) {
+    WrenchFilter filter(ButterworthDesign(static_cast<int>(state.range(0)), 30.0, 1000.0));
+    Vec6 x = Vec6::Ones();
+    for (auto _ : state) {
+        x[0] += 1e-9;
+        benchmark::DoNotOptimize(filter.process(x));
+    }
+}
+BENCHMARK(BM_WrenchFilter)->Arg(5)->Arg(8);
+
+}  // namespace
+
 BENCHMARK_MAIN();

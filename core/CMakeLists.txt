@@ -35,3 +35,15 @@ if(CTR_CORE_EIGEN_NO_MALLOC)
 endif()
 set_target_properties(ctr_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 ctrsense_target_defaults(ctr_core)
+
+# The estimator's per-link recursion is latency bound; -O3 (full unrolling of the 3x3 loops) and
+# the machine's own instruction set (FMA shortens each multiply-add on the serial chain) take the
+# two-tube estimate from 11 us to about 7.5 us on the CI machine (bench/bench_estimate). Only
+# this file gets them, so no Eigen type changes alignment between translation units; turn
+# CTR_CORE_NATIVE off to build binaries for other machines.
+option(CTR_CORE_NATIVE "Compile the estimator for the build machine's CPU (-march=native)" ON)
+set(_ctr_estimator_flags -O3)
+if(CTR_CORE_NATIVE)
+  list(APPEND _ctr_estimator_flags -march=native)
+endif()
+set_source_files_properties(src/estimator.cpp PROPERTIES COMPILE_OPTIONS "${_ctr_estimator_flags}")

@@ -38,13 +38,94 @@ namespace {
 
 using detail::sinCos;
 
-/// Q = Rot_z(a) Rot_y(b) Rot_x(c) from the angles' sines and cosines.
-inline Mat3 rotZYX(double sz, double cz, double sy, double cy, double sx, double cx) {
-    Mat3 Q;
-    Q << cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,  //
-        sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,   //
-        -sy, cy * sx, cy * cx;
-    return Q;
+/// The per-link recursion for one segment, written on scalars so that the serial chain (moment
+/// -> angles -> next moment) stays in registers; the compiler keeps Eigen's 3x3 temporaries on
+/// the stack, which costs store-to-load latency on that chain (measured: about 10 %).
+///
+/// Step 1's internal moment m_k = m0 - p_k x f0 - G_k + p_k x W_k (G_k = sum c_q x w_q,
+/// W_k = sum w_q over the links passed) obeys, link by link (c_k = p_k + l t / 2,
+/// p_{k+1} = p_k + l t, t the step direction):
+///     m_{k+1} = m_k - t x B_k,   B_k = l (d_k - w / 2),   d_k = f0 - W_k.
+/// Carried in the joint's own frame, mJ = R_k^T m_k, this is
+///     mJ_{k+1} = Q^T (mJ_k - v x R_k^T B_k),   R_{k+1} = R_k Q,   v = R_k^T t,
+/// with Q = Rot_z Rot_y Rot_x of the link: the same O(total links) arithmetic as running sums,
+/// but R, p and d are updated off the serial chain. The recursion is latency bound.
+struct ChainState {
+    double p[3];     // joint position, B
+    double r[3][3];  // joint frame R (row, column), B
+    double d[3];     // f0 - W_k, B
+    double mJ[3];    // internal moment in the joint frame
+};
+
+template <bool kMidpoint>
+inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c, Backbone& b,
+                        int& j, int segIndex) noexcept {
+    const double l = sg.length() / n;
+    // Virtual joint springs xi = EI / l, GJ / l (the paper's eq. 3 writes EI: a typo).
+    const double invXiB = l / sg.EI, invXiT = l / sg.GJ;
+    const double ulx = sg.u.x() * l, uly = sg.u.y() * l, ulz = sg.u.z() * l;  // eq. 4
+    const double ml = sg.massPerLength * l;                                   // eq. 8
+    const double w[3] = {ml * g_B.x(), ml * g_B.y(), ml * g_B.z()};
+    double(&r)[3][3] = c.r;
+    double* const mJ = c.mJ;
+    for (int k = 0; k < n; ++k) {
+        // R_k^T B_k, off the chain.
+        double B[3], bJ[3];
+        for (int i = 0; i < 3; ++i) B[i] = l * (c.d[i] - 0.5 * w[i]);
+        for (int i = 0; i < 3; ++i) bJ[i] = r[0][i] * B[0] + r[1][i] * B[1] + r[2][i] * B[2];
+        // Steps 2-4 in the joint frame: after turning by theta_z the frame's y axis sees
+        // cos(tz) mJy - sin(tz) mJx; after theta_y its x axis sees cos(ty) mx1 - sin(ty) mJz.
+        const double tz = mJ[2] * invXiT + ulz;
+        double sz, cz, sy, cy, sx, cx;
+        sinCos(tz, sz, cz);
+        const double ty = (cz * mJ[1] - sz * mJ[0]) * invXiB + uly;
+        sinCos(ty, sy, cy);
+        const double mx1 = cz * mJ[0] + sz * mJ[1];  // x after the z turn
+        const double tx = (cy * mx1 - sy * mJ[2]) * invXiB + ulx;
+        sinCos(tx, sx, cx);
+        // Q = Rot_z(tz) Rot_y(ty) Rot_x(tx).
+        const double czsy = cz * sy, szsy = sz * sy;
+        const double q[3][3] = {{cz * cy, czsy * sx - sz * cx, czsy * cx + sz * sx},
+                                {sz * cy, szsy * sx + cz * cx, szsy * cx - cz * sx},
+                                {-sy, cy * sx, cy * cx}};
+        double v[3];  // step direction in the joint frame
+        if constexpr (!kMidpoint) {
+            // Step 5, the paper's order: along the new z axis, Q e_z.
+            v[0] = q[0][2], v[1] = q[1][2], v[2] = q[2][2];
+        } else {
+            // Midpoint: along Rot_z(tz/2) Rot_y(ty/2) Rot_x(tx/2) e_z. The half angles'
+            // sines/cosines are evaluated beside the full ones (not derived from them), which
+            // keeps them off the serial chain.
+            double hsz, hcz, hsy, hcy, hsx, hcx;
+            sinCos(0.5 * tz, hsz, hcz);
+            sinCos(0.5 * ty, hsy, hcy);
+            sinCos(0.5 * tx, hsx, hcx);
+            v[0] = hcz * hsy * hcx + hsz * hsx;
+            v[1] = hsz * hsy * hcx - hcz * hsx;
+            v[2] = hcy * hcx;
+        }
+        // mJ <- Q^T (mJ - v x bJ)
+        const double u0 = mJ[0] - (v[1] * bJ[2] - v[2] * bJ[1]);
+        const double u1 = mJ[1] - (v[2] * bJ[0] - v[0] * bJ[2]);
+        const double u2 = mJ[2] - (v[0] * bJ[1] - v[1] * bJ[0]);
+        for (int i = 0; i < 3; ++i) mJ[i] = q[0][i] * u0 + q[1][i] * u1 + q[2][i] * u2;
+        // p <- p + l R v;  R <- R Q;  d <- d - w.
+        for (int i = 0; i < 3; ++i) {
+            c.p[i] += l * (r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2]);
+            const double r0 = r[i][0], r1 = r[i][1], r2 = r[i][2];
+            for (int col = 0; col < 3; ++col)
+                r[i][col] = r0 * q[0][col] + r1 * q[1][col] + r2 * q[2][col];
+            c.d[i] -= w[i];
+        }
+        ++j;
+        b.s[j] = sg.sBegin + (k + 1) * l;
+        b.p_B[j] = Vec3(c.p[0], c.p[1], c.p[2]);
+        Mat3& R = b.R_B[j];
+        for (int i = 0; i < 3; ++i)
+            for (int col = 0; col < 3; ++col) R(i, col) = r[i][col];
+        b.segment[j] = segIndex;
+    }
+    b.s[j] = sg.sEnd;  // exact segment end, free of rounding in (k + 1) l
 }
 
 }  // namespace
@@ -71,83 +152,21 @@ EstimateResult estimate(const Robot& robot, const Configuration& q, const Wrench
     const Vec3& f0 = w_B.force;
     const Vec3& m0 = w_B.moment;
 
-    Vec3 p = Vec3::Zero();
-    Mat3 R = Mat3::Identity();
-    // Step 1's m_k = m0 - p_k x f0 - G_k + p_k x W_k, with G_k = sum c_q x w_q and W_k = sum w_q
-    // over the links passed, regrouped as (m0 - G_k) - p_k x (f0 - W_k): the two running sums
-    // are kept as a = m0 - G_k and d = f0 - W_k, so the estimate stays O(total links).
-    Vec3 a = m0;
-    Vec3 d = f0;
+    ChainState c{{0, 0, 0}, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {f0.x(), f0.y(), f0.z()},
+                 {m0.x(), m0.y(), m0.z()}};  // R_0 = I, so mJ_0 = m0
     int j = 0;
     b.s[0] = 0.0;
-    b.p_B[0] = p;
-    b.R_B[0] = R;
+    b.p_B[0].setZero();
+    b.R_B[0].setIdentity();
     b.segment[0] = 0;
-
     for (int seg = 0; seg < ws.segments.count; ++seg) {
-        const Segment& sg = ws.segments.items[seg];
-        const double l = sg.length() / n;
-        // Virtual joint springs xi = EI / l, GJ / l (the paper's eq. 3 writes EI: a typo).
-        const double invXiB = l / sg.EI;
-        const double invXiT = l / sg.GJ;
-        const Vec3 ul = sg.u * l;                   // pre-curvature angles per link (eq. 4)
-        const Vec3 w = sg.massPerLength * l * g_B;  // weight of one link (eq. 8)
-        for (int k = 0; k < n; ++k) {
-            // Step 1: internal moment at the joint, from the base wrench minus the loads passed.
-            const Vec3 m = a - p.cross(d);
-            // Steps 2-4 with the moment in the joint's own frame, m_J = R^T m: after turning by
-            // theta_z the frame's y axis sees -sin(tz) m_Jx + cos(tz) m_Jy, and so on. This keeps
-            // the sequential dependency (z, then y, then x) a chain of scalars; R is updated once.
-            const Vec3 mJ = R.transpose() * m;
-            const double tz = mJ.z() * invXiT + ul.z();
-            double sz, cz, sy, cy, sx, cx;
-            Vec3 tangent;
-            if (!midpoint) {
-                sinCos(tz, sz, cz);
-                const double ty = (cz * mJ.y() - sz * mJ.x()) * invXiB + ul.y();
-                sinCos(ty, sy, cy);
-                const double mx1 = cz * mJ.x() + sz * mJ.y();  // x after the z turn
-                const double tx = (cy * mx1 - sy * mJ.z()) * invXiB + ul.x();
-                sinCos(tx, sx, cx);
-                R = (R * rotZYX(sz, cz, sy, cy, sx, cx)).eval();
-                tangent = R.col(2);  // step 5: along the new z axis
-            } else {
-                // Same angles; step along R Rot_z(tz/2) Rot_y(ty/2) Rot_x(tx/2) e_z. Half-angle
-                // sines/cosines are computed and doubled (sin 2a = 2 s c, cos 2a = 1 - 2 s^2),
-                // so the scheme costs the same three sinCos per link as the paper's.
-                double hsz, hcz, hsy, hcy, hsx, hcx;
-                sinCos(0.5 * tz, hsz, hcz);
-                sz = 2.0 * hsz * hcz;
-                cz = 1.0 - 2.0 * hsz * hsz;
-                const double ty = (cz * mJ.y() - sz * mJ.x()) * invXiB + ul.y();
-                sinCos(0.5 * ty, hsy, hcy);
-                sy = 2.0 * hsy * hcy;
-                cy = 1.0 - 2.0 * hsy * hsy;
-                const double mx1 = cz * mJ.x() + sz * mJ.y();
-                const double tx = (cy * mx1 - sy * mJ.z()) * invXiB + ul.x();
-                sinCos(0.5 * tx, hsx, hcx);
-                sx = 2.0 * hsx * hcx;
-                cx = 1.0 - 2.0 * hsx * hsx;
-                // Rot_z(a) Rot_y(b) Rot_x(c) e_z = (cz sy cx + sz sx, sz sy cx - cz sx, cy cx).
-                const Vec3 halfZ(hcz * hsy * hcx + hsz * hsx, hsz * hsy * hcx - hcz * hsx,
-                                 hcy * hcx);
-                tangent = R * halfZ;
-                R = (R * rotZYX(sz, cz, sy, cy, sx, cx)).eval();
-            }
-            const Vec3 pNext = p + l * tangent;
-            a -= (0.5 * (p + pNext)).cross(w);
-            d -= w;
-            p = pNext;
-            ++j;
-            b.s[j] = sg.sBegin + (k + 1) * l;
-            b.p_B[j] = p;
-            b.R_B[j] = R;
-            b.segment[j] = seg;
-        }
-        b.s[j] = sg.sEnd;  // exact segment end, free of rounding in (k + 1) l
+        if (midpoint)
+            walkSegment<true>(ws.segments.items[seg], n, g_B, c, b, j, seg);
+        else
+            walkSegment<false>(ws.segments.items[seg], n, g_B, c, b, j, seg);
     }
     b.count = j + 1;
-    if (!p.allFinite() || !R.allFinite()) {
+    if (!b.p_B[j].allFinite() || !b.R_B[j].allFinite()) {
         b.count = 0;
         result.status = EstimateStatus::NonFiniteResult;
         return result;

@@ -1,5 +1,118 @@
-// placeholder, replaced by the real test
+// The real-time path allocates nothing (STYLE.md; issue 2): estimate(), estimateFromSensor() and
+// the wrench filter run with every heap allocation counted (a replaced global operator new) and
+// Eigen's own allocations forbidden (EIGEN_RUNTIME_NO_MALLOC, set by ctr_core for every user).
 #include <QtTest>
-class Placeholder : public QObject { Q_OBJECT };
-QTEST_APPLESS_MAIN(Placeholder)
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "ctr/butterworth.h"
+#include "ctr/estimator.h"
+#include "test_robots.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+// Replaceable global allocation functions ([new.delete]): every operator new in the process
+// passes here, including std::vector's and std::string's.
+void* operator new(std::size_t size) {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(size ? size : 1)) return p;
+    throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace ctr;
+
+class TestEstimatorAlloc : public QObject {
+    Q_OBJECT
+private slots:
+    void counterWorks();
+    void estimateAllocatesNothing_data();
+    void estimateAllocatesNothing();
+    void filterAllocatesNothing();
+};
+
+void TestEstimatorAlloc::counterWorks() {
+    // The test must be able to fail: a vector's growth is seen by the counter.
+    const long before = g_allocations.load();
+    std::vector<double> v(100);
+    QVERIFY(g_allocations.load() > before);
+    QCOMPARE(v.size(), size_t(100));
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+    Eigen::internal::set_is_malloc_allowed(false);
+    QVERIFY(!Eigen::internal::is_malloc_allowed());
+    Eigen::internal::set_is_malloc_allowed(true);
+#else
+    QFAIL("ctr_core must export EIGEN_RUNTIME_NO_MALLOC to its users (CTR_CORE_EIGEN_NO_MALLOC)");
+#endif
+}
+
+void TestEstimatorAlloc::estimateAllocatesNothing_data() {
+    QTest::addColumn<int>("robot");
+    QTest::addColumn<bool>("midpoint");
+    QTest::newRow("two-tube, paper") << 2 << false;
+    QTest::newRow("two-tube, midpoint") << 2 << true;
+    QTest::newRow("three-tube, midpoint") << 3 << true;
+}
+
+void TestEstimatorAlloc::estimateAllocatesNothing() {
+    QFETCH(int, robot);
+    QFETCH(bool, midpoint);
+    Robot r = robot == 2 ? test::paperTwoTubeRobot(true) : test::nitinolThreeTubeRobot();
+    r.sensor.p_BS = Vec3(0, 0, -0.02);
+    EstimatorOptions o;
+    o.scheme = midpoint ? Scheme::Midpoint : Scheme::Paper;
+    EstimatorWorkspace ws(r, o);  // sizing allocates: once, before the loop
+    Configuration q = Configuration::home(r.tubeCount());
+    Wrench w;
+    w.force = Vec3(0.02, -0.01, 0.005);
+    Configuration bad = q;
+    bad.beta[0] = 0.01;
+
+    Eigen::internal::set_is_malloc_allowed(false);
+    const long before = g_allocations.load();
+    int ok = 0;
+    for (int i = 0; i < 1000; ++i) {
+        q.alpha[r.tubeCount() - 1] = 0.001 * i;  // configuration changes every sample
+        q.beta[0] = -0.00001 * i;
+        w.moment = Vec3(0.001 * std::sin(i), 0.002, 0.0);
+        ok += estimate(r, q, w, ws).ok();
+        ok += estimateFromSensor(r, q, w, ws).ok();
+    }
+    // Failure paths too: a rejected configuration and a NaN wrench.
+    const bool rejected = !estimate(r, bad, w, ws).ok();
+    Wrench nan = w;
+    nan.force.x() = std::numeric_limits<double>::quiet_NaN();
+    const bool nanRejected = !estimate(r, q, nan, ws).ok();
+    const long allocations = g_allocations.load() - before;
+    Eigen::internal::set_is_malloc_allowed(true);
+
+    QCOMPARE(ok, 2000);
+    QVERIFY(rejected && nanRejected);
+    QCOMPARE(allocations, 0L);
+}
+
+void TestEstimatorAlloc::filterAllocatesNothing() {
+    const ButterworthDesign design(5, 30.0, 1000.0);
+    WrenchFilter filter(design);
+    Eigen::internal::set_is_malloc_allowed(false);
+    const long before = g_allocations.load();
+    Vec6 y = Vec6::Zero();
+    for (int i = 0; i < 1000; ++i) y += filter.process(Vec6::Constant(std::sin(0.01 * i)));
+    filter.reset();
+    y += filter.process(Vec6::Ones());
+    const long allocations = g_allocations.load() - before;
+    Eigen::internal::set_is_malloc_allowed(true);
+    QCOMPARE(allocations, 0L);
+    QVERIFY(y.allFinite());
+}
+
+QTEST_APPLESS_MAIN(TestEstimatorAlloc)
 #include "tst_estimator_alloc.moc"

@@ -50,7 +50,9 @@ public:
     explicit ButterworthFilter(const ButterworthDesign& design);
 
     /// Filters one sample of all channels. The first sample after reset() initialises the
-    /// state to steady state at that value (no start-up transient from zero).
+    /// state to steady state at that value (no start-up transient from zero). A non-finite
+    /// sample poisons the state until reset(): callers check samples first (the pipeline
+    /// drops and counts them).
     Sample process(const Sample& x) noexcept;
     void reset() noexcept { m_primed = false; }
 
@@ -68,8 +70,8 @@ extern template class ButterworthFilter<1>;
 extern template class ButterworthFilter<6>;
 
 /// Zero-phase (forward-backward) filtering of a whole record, for offline data: the magnitude
-/// response is |H|^2, no phase lag. Pads each end by reflection (odd extension, 3 x the
-/// order x the number of sections samples, limited by the record's length) to suppress edge
+/// response is |H|^2, no phase lag. Pads each end by reflection (odd extension of
+/// 3 x (2 x sections + 1) samples, limited by the record's length) to suppress edge
 /// transients. `x` is one channel; returns a record of the same length.
 std::vector<double> filtfilt(const ButterworthDesign& design, const std::vector<double>& x);
 

@@ -13,7 +13,13 @@ namespace ctr::detail {
 inline void sinCos(double x, double& s, double& c) noexcept {
     const double ax = std::abs(x);
     const double x2 = x * x;
-    if (ax <= 0.3) {
+    if (ax <= 0.1) {
+        // |x| <= 0.1: sin to x^9 (truncation 0.1^10 / 11! < 3e-18 relative), cos to x^10.
+        const double x3 = x * x2, x4 = x2 * x2;
+        s = x + x3 * (((-1.0 / 6) + x2 * (1.0 / 120)) + x4 * ((-1.0 / 5040) + x2 * (1.0 / 362880)));
+        c = 1.0 + x2 * (((-0.5) + x2 * (1.0 / 24)) +
+                        x4 * (((-1.0 / 720) + x2 * (1.0 / 40320)) + x4 * (-1.0 / 3628800)));
+    } else if (ax <= 0.3) {
         const double x4 = x2 * x2;
         // Estrin-style pairing: independent halves evaluate in parallel.
         const double sLo = (-1.0 / 6) + x2 * (1.0 / 120) + x4 * ((-1.0 / 5040) + x2 * (1.0 / 362880));
