@@ -6,3 +6,10 @@ foreach(b estimate)
   target_compile_definitions(bench_${b} PRIVATE CTRSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   ctrsense_target_defaults(bench_${b})
 endforeach()
+
+# Smoke run (label bench): the benchmarks start, load the example robots and finish. Speed is
+# read from the benchmark's own output, never asserted in a test.
+if(CTRSENSE_BUILD_TESTS)
+  add_test(NAME bench_estimate_smoke COMMAND bench_estimate --benchmark_min_time=0.001)
+  set_tests_properties(bench_estimate_smoke PROPERTIES LABELS bench TIMEOUT 120)
+endif()

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages ctrsense needs, only those that are missing.
+# Uses apt-get as root, or through sudo when not root. Sourced or run by run.sh and test.sh.
+set -euo pipefail
+
+CTRSENSE_PACKAGES=(
+  cmake ninja-build g++ pkg-config
+  libeigen3-dev          # core: linear algebra and geometry
+  nlohmann-json3-dev     # core: robot files without Qt (header-only)
+  qt6-base-dev           # tests (Qt Test), and the GUI to come
+  libbenchmark-dev       # bench/: Google Benchmark
+)
+
+missing=()
+for p in "${CTRSENSE_PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "deps: all ${#CTRSENSE_PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "deps: installing ${missing[*]}"
+if [[ $(id -u) -eq 0 ]]; then
+  SUDO=()
+elif command -v sudo >/dev/null 2>&1; then
+  SUDO=(sudo)
+else
+  echo "deps: missing packages (${missing[*]}) and neither root nor sudo to install them" >&2
+  exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${SUDO[@]}" apt-get update -qq
+"${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
