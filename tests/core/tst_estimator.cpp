@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "ctr/detail/sincos.h"
 #include "ctr/estimator.h"
 #include "test_robots.h"
 
@@ -151,6 +152,7 @@ private slots:
     void nonFiniteInputGivesStatus();
     void invalidConfigurationGivesStatus();
     void workspaceRejectsBadLinkCounts();
+    void fastSinCosMatchesLibm();
 };
 
 void TestEstimator::unloadedSingleTubeMatchesArc() {
@@ -554,6 +556,21 @@ void TestEstimator::workspaceRejectsBadLinkCounts() {
                              EstimatorWorkspace(r, options(kMaxLinksPerSegment + 1, Scheme::Paper)));
     EstimatorWorkspace ws(r, options(3, Scheme::Paper));
     QCOMPARE(ws.jointCapacity(), 2 * 2 * 3 + 1);
+}
+
+void TestEstimator::fastSinCosMatchesLibm() {
+    // The polynomial tiers (|x| <= 0.1, 0.3, pi/4) and the libm fallback: within 2 ulp of
+    // std::sin / std::cos (both have magnitude <= 1 here, so 4.5e-16 absolute), sampled densely
+    // across every tier boundary and beyond.
+    double worst = 0;
+    for (int i = -200000; i <= 200000; ++i) {
+        const double x = i * 1.7e-5;  // [-3.4, 3.4]
+        double s, c;
+        detail::sinCos(x, s, c);
+        worst = std::max({worst, std::abs(s - std::sin(x)), std::abs(c - std::cos(x))});
+    }
+    qInfo("largest |sinCos - libm| on [-3.4, 3.4]: %.3g", worst);
+    QVERIFY(worst < 4.5e-16);
 }
 
 QTEST_APPLESS_MAIN(TestEstimator)
