@@ -27,12 +27,13 @@ Configuration typicalConfiguration(const Robot& r) {
     return q;
 }
 
-// args: robot (2 or 3 tubes), links per segment, scheme (0 paper, 1 midpoint)
+// args: robot (2 or 3 tubes), links per segment, scheme (0 paper, 1 midpoint, 2 midpoint2)
 void BM_Estimate(benchmark::State& state) {
     const Robot& r = exampleRobot(static_cast<int>(state.range(0)));
     EstimatorOptions o;
     o.linksPerSegment = static_cast<int>(state.range(1));
-    o.scheme = state.range(2) ? Scheme::Midpoint : Scheme::Paper;
+    const Scheme schemes[] = {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2};
+    o.scheme = schemes[state.range(2)];
     EstimatorWorkspace ws(r, o);
     const Configuration q = typicalConfiguration(r);
     Wrench w;
@@ -53,9 +54,9 @@ void BM_Estimate(benchmark::State& state) {
         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Estimate)
-    ->ArgNames({"tubes", "links", "midpoint"})
-    ->ArgsProduct({{2}, {25, 50, 100, 200}, {0, 1}})
-    ->ArgsProduct({{3}, {50}, {0, 1}})
+    ->ArgNames({"tubes", "links", "scheme"})
+    ->ArgsProduct({{2}, {25, 50, 100, 200}, {0, 1, 2}})
+    ->ArgsProduct({{3}, {50}, {0, 1, 2}})
     ->Unit(benchmark::kMicrosecond);
 
 // One stream sample: 5th-order Butterworth on six channels, then the estimate (the work the

@@ -20,6 +20,25 @@ const char* toString(EstimateStatus status) {
     return "unknown";
 }
 
+const char* toString(Scheme scheme) {
+    switch (scheme) {
+        case Scheme::Paper: return "paper";
+        case Scheme::Midpoint: return "midpoint";
+        case Scheme::Midpoint2: return "midpoint2";
+    }
+    return "unknown";
+}
+
+bool parseScheme(const std::string& name, Scheme& out) {
+    for (Scheme s : {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2}) {
+        if (name == toString(s)) {
+            out = s;
+            return true;
+        }
+    }
+    return false;
+}
+
 EstimatorWorkspace::EstimatorWorkspace(const Robot& robot, const EstimatorOptions& options)
     : m_options(options) {
     if (options.linksPerSegment < 1 || options.linksPerSegment > kMaxLinksPerSegment)
@@ -57,7 +76,51 @@ struct ChainState {
     double mJ[3];    // internal moment in the joint frame
 };
 
-template <bool kMidpoint>
+/// cos(x) and sin(x)/x from y = x^2 (no square root, no division at small angles): the
+/// rotation exponential through its half-angle quaternion needs exactly these.
+inline void cosSincFromSquare(double y, double& c, double& sinc) noexcept {
+    if (y <= 0.09) {  // |x| <= 0.3: Taylor to x^14, truncation < 0.3^14 / 14! < 1e-18
+        c = 1.0 + y * (-0.5 + y * (1.0 / 24 + y * (-1.0 / 720 + y * (1.0 / 40320 + y * (
+                -1.0 / 3628800 + y * (1.0 / 479001600 + y * (-1.0 / 87178291200)))))));
+        sinc = 1.0 + y * (-1.0 / 6 + y * (1.0 / 120 + y * (-1.0 / 5040 + y * (1.0 / 362880 + y * (
+                -1.0 / 39916800 + y * (1.0 / 6227020800 + y * (-1.0 / 1307674368000)))))));
+    } else {
+        const double x = std::sqrt(y);
+        c = std::cos(x);
+        sinc = std::sin(x) / x;
+    }
+}
+
+/// The quaternion of exp(theta^ / 2): (cos(|theta|/4), sin(|theta|/4) theta / |theta|).
+inline void halfQuaternion(const double th[3], double h[4]) noexcept {
+    double c, sinc;
+    cosSincFromSquare((th[0] * th[0] + th[1] * th[1] + th[2] * th[2]) / 16.0, c, sinc);
+    const double k = 0.25 * sinc;  // sin(x) / |theta| with x = |theta| / 4
+    h[0] = c, h[1] = k * th[0], h[2] = k * th[1], h[3] = k * th[2];
+}
+
+/// Rotation matrix (row-major) of a unit quaternion (w, x, y, z).
+inline void quaternionMatrix(const double h[4], double q[3][3]) noexcept {
+    const double w = h[0], x = h[1], y = h[2], z = h[3];
+    q[0][0] = 1 - 2 * (y * y + z * z), q[0][1] = 2 * (x * y - w * z), q[0][2] = 2 * (x * z + w * y);
+    q[1][0] = 2 * (x * y + w * z), q[1][1] = 1 - 2 * (x * x + z * z), q[1][2] = 2 * (y * z - w * x);
+    q[2][0] = 2 * (x * z - w * y), q[2][1] = 2 * (y * z + w * x), q[2][2] = 1 - 2 * (x * x + y * y);
+}
+
+/// exp(theta^) as Q and exp(theta^ / 2) e_z as v, through the half-angle quaternion h and its
+/// square h^2 = (w^2 - |xyz|^2, 2 w xyz): one cos/sinc pair for both rotations.
+inline void expAndHalfStep(const double th[3], double q[3][3], double v[3]) noexcept {
+    double h[4];
+    halfQuaternion(th, h);
+    const double w = h[0], x = h[1], y = h[2], z = h[3];
+    v[0] = 2.0 * (x * z + w * y);  // third column of R(h)
+    v[1] = 2.0 * (y * z - w * x);
+    v[2] = 1.0 - 2.0 * (x * x + y * y);
+    const double full[4] = {w * w - (x * x + y * y + z * z), 2 * w * x, 2 * w * y, 2 * w * z};
+    quaternionMatrix(full, q);
+}
+
+template <Scheme kScheme>
 inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c, Backbone& b,
                         int& j, int segIndex) noexcept {
     const double l = sg.length() / n;
@@ -73,6 +136,32 @@ inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c
         double B[3], bJ[3];
         for (int i = 0; i < 3; ++i) B[i] = l * (c.d[i] - 0.5 * w[i]);
         for (int i = 0; i < 3; ++i) bJ[i] = r[0][i] * B[0] + r[1][i] * B[1] + r[2][i] * B[2];
+        double q[3][3];  // the link's rotation Q: R_{k+1} = R_k Q
+        double v[3];     // step direction in the joint frame
+        if constexpr (kScheme == Scheme::Midpoint2) {
+            // Predictor: the link's rotation vector from the joint's moment gives the link's
+            // middle frame R_k H, H = exp(theta/2), and point c~ = p_k + (l/2) R_k H e_z. The
+            // moment there is m(c~) = m_k - (c~ - p_k) x (d_k - w/4) (the half link's weight w/2
+            // acts at its own middle). The corrector turns by theta = K^-1 m(c~) + u l, with
+            // m(c~) in the middle frame, as one rotation exponential: splitting a turn into
+            // z, y, x, or taking the moment in the joint frame, costs O(theta^2) per link.
+            const double th0[3] = {mJ[0] * invXiB + ulx, mJ[1] * invXiB + uly,
+                                   mJ[2] * invXiT + ulz};
+            double h0[4], H[3][3];
+            halfQuaternion(th0, h0);
+            quaternionMatrix(h0, H);
+            const double vPred[3] = {H[0][2], H[1][2], H[2][2]};
+            double D[3], dJ[3];
+            for (int i = 0; i < 3; ++i) D[i] = 0.5 * l * (c.d[i] - 0.25 * w[i]);
+            for (int i = 0; i < 3; ++i) dJ[i] = r[0][i] * D[0] + r[1][i] * D[1] + r[2][i] * D[2];
+            const double mMid[3] = {mJ[0] - (vPred[1] * dJ[2] - vPred[2] * dJ[1]),
+                                    mJ[1] - (vPred[2] * dJ[0] - vPred[0] * dJ[2]),
+                                    mJ[2] - (vPred[0] * dJ[1] - vPred[1] * dJ[0])};
+            double mC[3];  // H^T mMid: the moment in the link's middle frame
+            for (int i = 0; i < 3; ++i) mC[i] = H[0][i] * mMid[0] + H[1][i] * mMid[1] + H[2][i] * mMid[2];
+            const double th[3] = {mC[0] * invXiB + ulx, mC[1] * invXiB + uly, mC[2] * invXiT + ulz};
+            expAndHalfStep(th, q, v);
+        } else {
         // Steps 2-4 in the joint frame: after turning by theta_z the frame's y axis sees
         // cos(tz) mJy - sin(tz) mJx; after theta_y its x axis sees cos(ty) mx1 - sin(ty) mJz.
         const double tz = mJ[2] * invXiT + ulz;
@@ -85,11 +174,10 @@ inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c
         sinCos(tx, sx, cx);
         // Q = Rot_z(tz) Rot_y(ty) Rot_x(tx).
         const double czsy = cz * sy, szsy = sz * sy;
-        const double q[3][3] = {{cz * cy, czsy * sx - sz * cx, czsy * cx + sz * sx},
-                                {sz * cy, szsy * sx + cz * cx, szsy * cx - cz * sx},
-                                {-sy, cy * sx, cy * cx}};
-        double v[3];  // step direction in the joint frame
-        if constexpr (!kMidpoint) {
+        q[0][0] = cz * cy, q[0][1] = czsy * sx - sz * cx, q[0][2] = czsy * cx + sz * sx;
+        q[1][0] = sz * cy, q[1][1] = szsy * sx + cz * cx, q[1][2] = szsy * cx - cz * sx;
+        q[2][0] = -sy, q[2][1] = cy * sx, q[2][2] = cy * cx;
+        if constexpr (kScheme == Scheme::Paper) {
             // Step 5, the paper's order: along the new z axis, Q e_z.
             v[0] = q[0][2], v[1] = q[1][2], v[2] = q[2][2];
         } else {
@@ -103,6 +191,7 @@ inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c
             v[0] = hcz * hsy * hcx + hsz * hsx;
             v[1] = hsz * hsy * hcx - hcz * hsx;
             v[2] = hcy * hcx;
+        }
         }
         // mJ <- Q^T (mJ - v x bJ)
         const double u0 = mJ[0] - (v[1] * bJ[2] - v[2] * bJ[1]);
@@ -147,7 +236,6 @@ EstimateResult estimate(const Robot& robot, const Configuration& q, const Wrench
 
     const EstimatorOptions& opt = ws.options();
     const int n = opt.linksPerSegment;
-    const bool midpoint = opt.scheme == Scheme::Midpoint;
     const Vec3 g_B = opt.gravity ? robot.gravity_B() : Vec3::Zero();
     const Vec3& f0 = w_B.force;
     const Vec3& m0 = w_B.moment;
@@ -160,10 +248,12 @@ EstimateResult estimate(const Robot& robot, const Configuration& q, const Wrench
     b.R_B[0].setIdentity();
     b.segment[0] = 0;
     for (int seg = 0; seg < ws.segments.count; ++seg) {
-        if (midpoint)
-            walkSegment<true>(ws.segments.items[seg], n, g_B, c, b, j, seg);
-        else
-            walkSegment<false>(ws.segments.items[seg], n, g_B, c, b, j, seg);
+        const Segment& sg = ws.segments.items[seg];
+        switch (opt.scheme) {
+            case Scheme::Paper: walkSegment<Scheme::Paper>(sg, n, g_B, c, b, j, seg); break;
+            case Scheme::Midpoint: walkSegment<Scheme::Midpoint>(sg, n, g_B, c, b, j, seg); break;
+            case Scheme::Midpoint2: walkSegment<Scheme::Midpoint2>(sg, n, g_B, c, b, j, seg); break;
+        }
     }
     b.count = j + 1;
     if (!b.p_B[j].allFinite() || !b.R_B[j].allFinite()) {

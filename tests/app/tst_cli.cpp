@@ -1,5 +1,860 @@
-// placeholder, replaced by the real test
+// ctrsense-cli run as a process (label app). Expected values come from ctr_core called here on
+// the same robot, configuration and wrench. The tool prints every double in its shortest
+// round-trip form, so the 1e-9 tolerance (m for positions, unitless for R) only absorbs the
+// text round trip of this test's own reading, never a model difference.
+#include <QDir>
+#include <QFile>
+#include <QProcess>
+#include <QRegularExpression>
+#include <QTemporaryDir>
 #include <QtTest>
-class Placeholder : public QObject { Q_OBJECT };
-QTEST_APPLESS_MAIN(Placeholder)
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <optional>
+#include <set>
+#include <vector>
+
+#include "ctr/butterworth.h"
+#include "ctr/estimator.h"
+#include "ctr/robot.h"
+
+using namespace ctr;
+
+namespace {
+
+constexpr double kTol = 1e-9;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct CliResult {
+    bool finished = false;
+    QProcess::ExitStatus exitStatus = QProcess::CrashExit;
+    int exitCode = -1;
+    QByteArray out, err;
+
+    bool ranNormally() const { return finished && exitStatus == QProcess::NormalExit; }
+};
+
+CliResult runCli(const QStringList& args) {
+    QProcess p;
+    p.start(QStringLiteral(CTRSENSE_CLI), args);
+    CliResult r;
+    if (!p.waitForStarted(30000)) return r;
+    r.finished = p.waitForFinished(120000);
+    r.exitStatus = p.exitStatus();
+    r.exitCode = p.exitCode();
+    r.out = p.readAllStandardOutput();
+    r.err = p.readAllStandardError();
+    return r;
+}
+
+QString resourceRobot(const char* file) {
+    return QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/robots/") + QLatin1String(file);
+}
+
+/// %.17g: the tool reads back exactly the double this test holds.
+QString num(double v) {
+    if (!std::isfinite(v)) return QString();  // a missing value is an empty cell
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return QString::fromLatin1(buf);
+}
+
+QString numList(const std::vector<double>& values) {
+    QStringList items;
+    for (double v : values) items << num(v);
+    return items.join(QLatin1Char(','));
+}
+
+bool writeFile(const QString& path, const QByteArray& text) {
+    QFile f(path);
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) return false;
+    return f.write(text) == text.size();
+}
+
+QByteArray readFile(const QString& path) {
+    QFile f(path);
+    return f.open(QIODevice::ReadOnly) ? f.readAll() : QByteArray();
+}
+
+struct CsvText {
+    QList<QByteArray> header;
+    QList<QList<QByteArray>> rows;
+};
+
+CsvText splitCsv(const QByteArray& text) {
+    CsvText t;
+    for (const QByteArray& line : text.split('\n')) {
+        if (line.isEmpty()) continue;
+        if (t.header.isEmpty()) {
+            t.header = line.split(',');
+        } else {
+            t.rows.push_back(line.split(','));
+        }
+    }
+    return t;
+}
+
+/// Configuration and wrench from plain SI lists (the forms the tool documents as SI).
+Configuration configFrom(const QString& text, int tubes) {
+    Configuration q = Configuration::home(tubes);
+    const QStringList items = text.split(QLatin1Char(','));
+    for (int i = 0; i < tubes && 2 * i + 1 < items.size(); ++i) {
+        q.alpha[i] = items[2 * i].toDouble();
+        q.beta[i] = items[2 * i + 1].toDouble();
+    }
+    return q;
+}
+
+Wrench wrenchFrom(const QString& text) {
+    const QStringList items = text.split(QLatin1Char(','));
+    Vec6 v = Vec6::Zero();
+    for (int i = 0; i < 6 && i < items.size(); ++i) v[i] = items[i].toDouble();
+    return Wrench::fromVec6(v);
+}
+
+/// Compares cells [first, first + 12) (x, y, z, r11..r33) with a pose; empty string if equal.
+QString comparePose(const QList<QByteArray>& cells, int first, const Pose& X,
+                    const QString& where) {
+    if (cells.size() < first + 12) return where + QStringLiteral(": too few cells");
+    double expected[12];
+    for (int i = 0; i < 3; ++i) expected[i] = X.p[i];
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) expected[3 + 3 * r + c] = X.R(r, c);
+    }
+    for (int k = 0; k < 12; ++k) {
+        bool ok = false;
+        const double v = cells[first + k].toDouble(&ok);
+        if (!ok || std::abs(v - expected[k]) > kTol) {
+            return QStringLiteral("%1, cell %2: got '%3', expected %4")
+                .arg(where)
+                .arg(first + k + 1)
+                .arg(QString::fromLatin1(cells[first + k]))
+                .arg(num(expected[k]));
+        }
+    }
+    return {};
+}
+
+/// Compares a shape CSV with a backbone (in B, or mapped to W with the robot's base pose).
+QString compareShape(const QByteArray& csv, const Robot& robot, const Backbone& b, bool world) {
+    const CsvText t = splitCsv(csv);
+    if (t.header.join(',') != "s,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33")
+        return QStringLiteral("header: ") + QString::fromLatin1(t.header.join(','));
+    if (t.rows.size() != b.count)
+        return QStringLiteral("%1 rows, expected %2 joints").arg(t.rows.size()).arg(b.count);
+    for (int i = 0; i < b.count; ++i) {
+        const QList<QByteArray>& cells = t.rows[i];
+        if (cells.size() != 13) return QStringLiteral("row %1: %2 cells").arg(i).arg(cells.size());
+        if (std::abs(cells[0].toDouble() - b.s[i]) > kTol)
+            return QStringLiteral("row %1: s = %2").arg(i).arg(QString::fromLatin1(cells[0]));
+        const Pose X = world ? worldPose(robot, b, i) : b.pose_B(i);
+        const QString e = comparePose(cells, 1, X, QStringLiteral("joint %1").arg(i));
+        if (!e.isEmpty()) return e;
+    }
+    return {};
+}
+
+/// Largest difference between two CSV texts of the same shape, cell by cell (inf if they differ
+/// in shape or a cell is not a number).
+double maxCellDifference(const QByteArray& a, const QByteArray& b) {
+    const CsvText ta = splitCsv(a), tb = splitCsv(b);
+    if (ta.header != tb.header || ta.rows.size() != tb.rows.size() || ta.rows.isEmpty())
+        return std::numeric_limits<double>::infinity();
+    double worst = 0;
+    for (int i = 0; i < ta.rows.size(); ++i) {
+        if (ta.rows[i].size() != tb.rows[i].size()) return std::numeric_limits<double>::infinity();
+        for (int k = 0; k < ta.rows[i].size(); ++k) {
+            bool okA = false, okB = false;
+            const double va = ta.rows[i][k].toDouble(&okA), vb = tb.rows[i][k].toDouble(&okB);
+            if (!okA || !okB) return std::numeric_limits<double>::infinity();
+            worst = std::max(worst, std::abs(va - vb));
+        }
+    }
+    return worst;
+}
+
+/// The two example tubes (robot-paper-two-tube.json) followed by `extra` JSON members.
+QByteArray twoTubeJson(const QByteArray& extra) {
+    QByteArray json = R"({
+  "name": "two-tube test robot",
+  "tubes": [
+    {"name": "inner rod", "outer_diameter": 0.0028, "inner_diameter": 0.0,
+     "straight_length": 0.1788, "curved_length": 0.150, "curvature": 10.47,
+     "youngs_modulus": 1.7e9, "poisson_ratio": 0.35, "density": 1140},
+    {"name": "outer tube", "outer_diameter": 0.0051, "inner_diameter": 0.0034,
+     "straight_length": 0.1093, "curved_length": 0.100, "curvature": 6.98,
+     "youngs_modulus": 1.7e9, "poisson_ratio": 0.35, "density": 1140}
+  ],
+)";
+    json += extra;
+    json += "\n  \"gravity\": [0, 0, -9.81]\n}\n";
+    return json;
+}
+
+QByteArray matrixJson(const Mat3& R) {
+    QStringList rows;
+    for (int r = 0; r < 3; ++r)
+        rows << QStringLiteral("[%1,%2,%3]").arg(num(R(r, 0)), num(R(r, 1)), num(R(r, 2)));
+    return ("[" + rows.join(QLatin1Char(',')) + "]").toLatin1();
+}
+
+/// A generated stream: wrench samples at 1 kHz and a few configuration rows.
+struct Stream {
+    std::vector<double> t;
+    std::vector<Wrench> w;
+    std::vector<double> tConfig;
+    std::vector<Configuration> q;
+};
+
+Stream makeStream(int samples) {
+    Stream s;
+    for (int i = 0; i < samples; ++i) {
+        const double t = 0.001 * i;
+        // Slow load changes plus a deterministic "noise" near Nyquist that the filter removes.
+        const double noise = 0.004 * std::sin(2.7 * i) + 0.003 * std::sin(1.9 * i + 0.5);
+        Wrench w;
+        w.force = Vec3(0.05 * std::sin(2 * kPi * 3 * t) + noise, 0.03 * std::cos(2 * kPi * 2 * t),
+                       0.01 - noise);
+        w.moment = Vec3(0.004 + 0.002 * std::sin(2 * kPi * 5 * t), 0.006 + 0.1 * noise, -0.0005);
+        s.t.push_back(t);
+        s.w.push_back(w);
+    }
+    // The first row comes after the first samples (they must use it), one row falls exactly on a
+    // sample (t_config <= t holds it from that sample on), the change is halfway.
+    auto config = [](double a1, double b1, double a2, double b2) {
+        Configuration q = Configuration::home(2);
+        q.alpha[0] = a1;
+        q.beta[0] = b1;
+        q.alpha[1] = a2;
+        q.beta[1] = b2;
+        return q;
+    };
+    s.tConfig = {0.0105, 0.001 * (samples / 2), 0.001 * (samples * 3 / 4) + 0.0003};
+    s.q = {config(0.3, -0.02, -0.4, -0.01), config(-0.2, -0.03, 0.8, -0.015),
+           config(0.1, -0.025, 0.1, -0.005)};
+    return s;
+}
+
+bool writeStream(const Stream& s, const QString& wrenchPath, const QString& configPath) {
+    QByteArray w = "t,fx,fy,fz,mx,my,mz\n";
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+        const Vec6 v = s.w[i].toVec6();
+        w += (num(s.t[i]) + "," + numList({v[0], v[1], v[2], v[3], v[4], v[5]}) + "\n").toLatin1();
+    }
+    QByteArray c = "t,alpha_1,beta_1,alpha_2,beta_2\n";
+    for (std::size_t r = 0; r < s.tConfig.size(); ++r) {
+        const Configuration& q = s.q[r];
+        c += (num(s.tConfig[r]) + "," + numList({q.alpha[0], q.beta[0], q.alpha[1], q.beta[1]}) +
+              "\n")
+                 .toLatin1();
+    }
+    return writeFile(wrenchPath, w) && writeFile(configPath, c);
+}
+
+/// The configuration row in force at t, written out plainly: the last with tConfig <= t, else
+/// the first.
+std::size_t heldRow(const std::vector<double>& tConfig, double t) {
+    std::size_t row = 0;
+    for (std::size_t r = 0; r < tConfig.size(); ++r) {
+        if (tConfig[r] <= t) row = r;
+    }
+    return row;
+}
+
+double medianStep(std::vector<double> t) {
+    std::vector<double> dt;
+    for (std::size_t i = 0; i + 1 < t.size(); ++i) dt.push_back(t[i + 1] - t[i]);
+    std::sort(dt.begin(), dt.end());
+    const std::size_t m = dt.size() / 2;
+    return dt.size() % 2 ? dt[m] : 0.5 * (dt[m - 1] + dt[m]);
+}
+
+const char* statusWord(EstimateStatus s) {
+    switch (s) {
+        case EstimateStatus::Ok:
+            return "ok";
+        case EstimateStatus::NonFiniteWrench:
+            return "nonfinite_wrench";
+        case EstimateStatus::InvalidConfiguration:
+            return "invalid_configuration";
+        case EstimateStatus::NonFiniteResult:
+            return "nonfinite_result";
+    }
+    return "?";
+}
+
+struct StreamCase {
+    EstimatorOptions options;
+    int filterOrder = 0;  ///< 0: no filter
+    double cutoffHz = 0;
+    bool world = false;
+    bool sensor = false;
+};
+
+/// Per-sample reference: zero-order-hold configuration, the library's filter (non-finite
+/// samples left out of it, as the tool documents), estimate or estimateFromSensor.
+struct ExpectedTip {
+    EstimateStatus status;
+    Pose X;
+};
+std::vector<ExpectedTip> expectedTips(const Robot& robot, const Stream& s, const StreamCase& c) {
+    EstimatorWorkspace ws(robot, c.options);
+    std::optional<WrenchFilter> filter;
+    if (c.filterOrder)
+        filter.emplace(ButterworthDesign(c.filterOrder, c.cutoffHz, 1.0 / medianStep(s.t)));
+    std::vector<ExpectedTip> tips;
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+        const Configuration& q = s.q[heldRow(s.tConfig, s.t[i])];
+        Wrench w = s.w[i];
+        if (filter && w.allFinite()) w = Wrench::fromVec6(filter->process(w.toVec6()));
+        const EstimateResult r =
+            c.sensor ? estimateFromSensor(robot, q, w, ws) : estimate(robot, q, w, ws);
+        ExpectedTip tip{r.status, {}};
+        if (r.ok()) {
+            const int last = ws.backbone.count - 1;
+            tip.X = c.world ? worldPose(robot, ws.backbone, last) : ws.backbone.pose_B(last);
+        }
+        tips.push_back(tip);
+    }
+    return tips;
+}
+
+/// Compares a tips CSV with the reference, row by row.
+QString compareTips(const QByteArray& csv, const Stream& s, const std::vector<ExpectedTip>& tips) {
+    const CsvText t = splitCsv(csv);
+    if (t.header.join(',') != "t,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33,status")
+        return QStringLiteral("header: ") + QString::fromLatin1(t.header.join(','));
+    if (t.rows.size() != static_cast<int>(tips.size()))
+        return QStringLiteral("%1 rows, expected %2").arg(t.rows.size()).arg(tips.size());
+    for (int i = 0; i < t.rows.size(); ++i) {
+        const QList<QByteArray>& cells = t.rows[i];
+        const QString where = QStringLiteral("sample %1").arg(i);
+        if (cells.size() != 14) return where + QStringLiteral(": %1 cells").arg(cells.size());
+        if (cells[0].toDouble() != s.t[i]) return where + QStringLiteral(": t differs");
+        const ExpectedTip& e = tips[static_cast<std::size_t>(i)];
+        if (cells[13] != statusWord(e.status))
+            return where + QStringLiteral(": status '%1'").arg(QString::fromLatin1(cells[13]));
+        if (e.status == EstimateStatus::Ok) {
+            const QString d = comparePose(cells, 1, e.X, where);
+            if (!d.isEmpty()) return d;
+        } else {
+            for (int k = 1; k < 13; ++k) {
+                // A failed sample has no pose: empty cells, never zeros.
+                if (!cells[k].isEmpty())
+                    return where + QStringLiteral(": cell %1 not empty").arg(k);
+            }
+        }
+    }
+    return {};
+}
+
+const QRegularExpression kRateLine(
+    QStringLiteral("^(\\d+) samples in (\\S+) s: (\\d+) samples/s$"));
+
+}  // namespace
+
+class TestCli : public QObject {
+    Q_OBJECT
+
+private slots:
+    void initTestCase();
+
+    void helpAndVersion_data();
+    void helpAndVersion();
+    void estimateMatchesLibrary_data();
+    void estimateMatchesLibrary();
+    void unitSuffixes_data();
+    void unitSuffixes();
+    void valueForms_data();
+    void valueForms();
+    void worldFrame();
+    void sensorFrame();
+    void outWritesFile();
+    void stream_data();
+    void stream();
+    void streamReportsFailedSamples();
+    void errors_data();
+    void errors();
+
+private:
+    QString path(const char* name) const { return m_dir.filePath(QLatin1String(name)); }
+
+    QTemporaryDir m_dir;
+    QString m_twoTube;
+    QString m_threeTube;
+    QString m_posed;  ///< two tubes with a base pose and a sensor calibration
+};
+
+void TestCli::initTestCase() {
+    QVERIFY(QFile::exists(QStringLiteral(CTRSENSE_CLI)));
+    QVERIFY(m_dir.isValid());
+    m_twoTube = resourceRobot("robot-paper-two-tube.json");
+    m_threeTube = resourceRobot("robot-nitinol-three-tube.json");
+
+    const Mat3 R_WB = Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+    Mat3 R_BS;  // sensor turned 90 degrees about z, exactly representable
+    R_BS << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+    QByteArray extra = R"(  "base_pose": {"position": [0.1, -0.2, 0.3], "rotation": )";
+    extra += matrixJson(R_WB) + "},\n";
+    extra += R"(  "sensor": {"rotation_base_from_sensor": )" + matrixJson(R_BS) + ",\n";
+    extra += "    \"translation_base_from_sensor\": [0.001, -0.002, -0.03],\n";
+    extra += R"(    "tare": [0.01, -0.02, 0.03, 0.001, 0.002, -0.003]},)";
+    m_posed = path("posed.json");
+    QVERIFY(writeFile(m_posed, twoTubeJson(extra)));
+    const Robot posed = loadRobotFile(m_posed.toStdString());  // the file must be valid
+    QVERIFY(!posed.X_WB.p.isZero());
+
+    // Files for the error rows.
+    QVERIFY(writeFile(path("broken.json"), R"({"name": "broken", "tubes": [)"));
+    QVERIFY(writeFile(path("w_ok.csv"),
+                      "t,fx,fy,fz,mx,my,mz\n0,0,0,0,0,0,0\n0.001,0,0,0,0,0,0\n"
+                      "0.002,0,0,0,0,0,0\n0.003,0,0,0,0,0,0\n"));
+    QVERIFY(writeFile(path("c_ok.csv"), "t,alpha_1,beta_1,alpha_2,beta_2\n0,0,-0.02,0,-0.01\n"));
+    QVERIFY(writeFile(path("w_bad_t.csv"),
+                      "t,fx,fy,fz,mx,my,mz\n0,0,0,0,0,0,0\n"
+                      "0.001,0,0,0,0,0,0\n0.002,0,0,0,0,0,0\n"
+                      "0.0015,0,0,0,0,0,0\n"));
+    QVERIFY(writeFile(path("c_bad_t.csv"),
+                      "t,alpha_1,beta_1,alpha_2,beta_2\n0,0,-0.02,0,-0.01\n0,0,-0.02,0,-0.01\n"));
+    QVERIFY(writeFile(path("c_missing.csv"), "t,alpha_1,beta_1,alpha_2\n0,0,-0.02,0\n"));
+}
+
+void TestCli::helpAndVersion_data() {
+    QTest::addColumn<QStringList>("args");
+    QTest::addColumn<QString>("expected");
+    QTest::newRow("--help") << QStringList{"--help"} << "estimate";
+    QTest::newRow("-h") << QStringList{"-h"} << "Usage";
+    QTest::newRow("estimate --help") << QStringList{"estimate", "--help"} << "--wrench-csv";
+    QTest::newRow("estimate -h") << QStringList{"estimate", "-h"} << "--config";
+    QTest::newRow("--version") << QStringList{"--version"} << "ctrsense-cli 0.";
+}
+
+void TestCli::helpAndVersion() {
+    QFETCH(QStringList, args);
+    QFETCH(QString, expected);
+    const CliResult r = runCli(args);
+    QVERIFY(r.ranNormally());
+    QCOMPARE(r.exitCode, 0);
+    QVERIFY2(r.out.contains(expected.toUtf8()), r.out.constData());
+    QVERIFY(r.err.isEmpty());
+}
+
+void TestCli::estimateMatchesLibrary_data() {
+    QTest::addColumn<QString>("robot");
+    QTest::addColumn<QString>("config");  // SI
+    QTest::addColumn<QString>("wrench");  // SI
+    QTest::addColumn<QStringList>("extra");
+    QTest::addColumn<int>("links");
+    QTest::addColumn<QString>("scheme");
+    QTest::addColumn<bool>("gravity");
+
+    const QString two = resourceRobot("robot-paper-two-tube.json");
+    const QString three = resourceRobot("robot-nitinol-three-tube.json");
+    const QString w2 = "0.05,-0.02,0.01,0.004,0.006,-0.0005";
+    QTest::newRow("two tubes, defaults")
+        << two << "0.3,-0.02,-0.4,-0.01" << w2 << QStringList{} << 50 << "midpoint" << true;
+    QTest::newRow("two tubes, paper scheme, 20 links")
+        << two << "0.3,-0.02,-0.4,-0.01" << w2 << QStringList{"--scheme", "paper", "--links", "20"}
+        << 20 << "paper" << true;
+    QTest::newRow("two tubes, no gravity, explicit midpoint")
+        << two << "1.5,-0.05,0,-0.03"
+        << "0,0,0,0,0,0" << QStringList{"--no-gravity", "--scheme", "midpoint", "--frame", "base"}
+        << 50 << "midpoint" << false;
+    QTest::newRow("three tubes") << three << "0.1,-0.04,0.5,-0.03,-1,-0.01"
+                                 << "0.02,0.01,-0.01,0.001,-0.002,0.0001" << QStringList{} << 50
+                                 << "midpoint" << true;
+    QTest::newRow("three tubes, 7 links, paper")
+        << three << "0,-0.1,3.1,-0.05,-2,-0.02"
+        << "-0.01,0,0.02,0,0.0005,0" << QStringList{"--links", "7", "--scheme", "paper"} << 7
+        << "paper" << true;
+    QTest::newRow("three tubes, midpoint2")
+        << three << "0.1,-0.04,0.5,-0.03,-1,-0.01"
+        << "0.02,0.01,-0.01,0.001,-0.002,0.0001" << QStringList{"--scheme", "midpoint2"} << 50
+        << "midpoint2" << true;
+}
+
+void TestCli::estimateMatchesLibrary() {
+    QFETCH(QString, robot);
+    QFETCH(QString, config);
+    QFETCH(QString, wrench);
+    QFETCH(QStringList, extra);
+    QFETCH(int, links);
+    QFETCH(QString, scheme);
+    QFETCH(bool, gravity);
+
+    const CliResult r = runCli(
+        QStringList{"estimate", "--robot", robot, "--config", config, "--wrench", wrench} + extra);
+    QVERIFY(r.ranNormally());
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    QVERIFY(r.err.isEmpty());
+
+    const Robot model = loadRobotFile(robot.toStdString());
+    EstimatorOptions o;
+    o.linksPerSegment = links;
+    QVERIFY(parseScheme(scheme.toStdString(), o.scheme));
+    o.gravity = gravity;
+    EstimatorWorkspace ws(model, o);
+    const EstimateResult e =
+        estimate(model, configFrom(config, model.tubeCount()), wrenchFrom(wrench), ws);
+    QVERIFY(e.ok());
+    QVERIFY(ws.backbone.count > links);  // at least one whole segment
+    const QString diff = compareShape(r.out, model, ws.backbone, false);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+}
+
+void TestCli::unitSuffixes_data() {
+    QTest::addColumn<QString>("configUnits");
+    QTest::addColumn<QString>("wrenchUnits");
+    QTest::addColumn<QString>("configSi");
+    QTest::addColumn<QString>("wrenchSi");
+    const QString w = "0.05,-0.02,0.01,0.004,0.006,-0.0005";
+    QTest::newRow("deg and mm") << "30deg,-25mm,-45deg,-12mm" << w
+                                << num(30 * kPi / 180) + ",-0.025," + num(-45 * kPi / 180) +
+                                       ",-0.012"
+                                << w;
+    QTest::newRow("rad and m") << "0.5rad,-0.025m,-0.25rad,-0.012m" << w
+                               << "0.5,-0.025,-0.25,-0.012" << w;
+    QTest::newRow("mixed, spaces, plus sign")
+        << "+0.5, -25mm, -0.25 rad,-12 mm" << w << "0.5,-0.025,-0.25,-0.012" << w;
+    QTest::newRow("wrench N, Nm, Nmm") << "0.5,-0.025,-0.25,-0.012"
+                                       << "0.05N,-0.02N,0.01,4Nmm,0.006Nm,-0.5Nmm"
+                                       << "0.5,-0.025,-0.25,-0.012" << w;
+}
+
+void TestCli::unitSuffixes() {
+    QFETCH(QString, configUnits);
+    QFETCH(QString, wrenchUnits);
+    QFETCH(QString, configSi);
+    QFETCH(QString, wrenchSi);
+    const CliResult a = runCli(
+        {"estimate", "--robot", m_twoTube, "--config", configUnits, "--wrench", wrenchUnits});
+    const CliResult b =
+        runCli({"estimate", "--robot", m_twoTube, "--config", configSi, "--wrench", wrenchSi});
+    QVERIFY(a.ranNormally() && b.ranNormally());
+    QVERIFY2(a.exitCode == 0, a.err.constData());
+    QVERIFY2(b.exitCode == 0, b.err.constData());
+    // deg -> rad may differ from the printed SI value in the last bit; nothing more.
+    const double d = maxCellDifference(a.out, b.out);
+    QVERIFY2(d <= 1e-12, qPrintable(QString::number(d)));
+}
+
+void TestCli::valueForms_data() {
+    QTest::addColumn<QStringList>("args");
+    const QString c = "-0.5,-0.02,0.1,-0.01";
+    const QString w = "-0.01,0.02,-0.03,-0.001,0.002,-0.0003";
+    QTest::newRow("--opt value") << QStringList{"--config", c, "--wrench", w};
+    QTest::newRow("--opt=value") << QStringList{"--config=" + c, "--wrench=" + w};
+    QTest::newRow("mixed, options reordered") << QStringList{"--wrench", w, "--config=" + c};
+}
+
+void TestCli::valueForms() {
+    QFETCH(QStringList, args);
+    const CliResult r = runCli(QStringList{"estimate", "--robot=" + m_twoTube} + args);
+    QVERIFY(r.ranNormally());
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    const Robot robot = loadRobotFile(m_twoTube.toStdString());
+    EstimatorWorkspace ws(robot, EstimatorOptions{});
+    QVERIFY(estimate(robot, configFrom("-0.5,-0.02,0.1,-0.01", 2),
+                     wrenchFrom("-0.01,0.02,-0.03,-0.001,0.002,-0.0003"), ws)
+                .ok());
+    const QString diff = compareShape(r.out, robot, ws.backbone, false);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+}
+
+void TestCli::worldFrame() {
+    const QString config = "0.3,-0.02,-0.4,-0.01";
+    const QString wrench = "0.05,-0.02,0.01,0.004,0.006,-0.0005";
+    const CliResult world = runCli({"estimate", "--robot", m_posed, "--config", config, "--wrench",
+                                    wrench, "--frame", "world"});
+    const CliResult base = runCli(
+        {"estimate", "--robot", m_posed, "--config", config, "--wrench", wrench, "--frame=base"});
+    QVERIFY(world.ranNormally() && base.ranNormally());
+    QVERIFY2(world.exitCode == 0, world.err.constData());
+    QVERIFY2(base.exitCode == 0, base.err.constData());
+
+    const Robot robot = loadRobotFile(m_posed.toStdString());
+    EstimatorWorkspace ws(robot, EstimatorOptions{});
+    QVERIFY(estimate(robot, configFrom(config, 2), wrenchFrom(wrench), ws).ok());
+    QString diff = compareShape(world.out, robot, ws.backbone, true);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+    diff = compareShape(base.out, robot, ws.backbone, false);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+    QVERIFY(maxCellDifference(world.out, base.out) > 0.05);  // the base pose is not identity
+}
+
+void TestCli::sensorFrame() {
+    const QString config = "0.3,-0.02,-0.4,-0.01";
+    const QString raw = "0.06,-0.03,0.04,0.005,0.008,-0.0035";
+    const CliResult r = runCli({"estimate", "--robot", m_posed, "--config", config, "--wrench", raw,
+                                "--wrench-frame", "sensor"});
+    QVERIFY(r.ranNormally());
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+
+    const Robot robot = loadRobotFile(m_posed.toStdString());
+    EstimatorWorkspace ws(robot, EstimatorOptions{});
+    QVERIFY(estimateFromSensor(robot, configFrom(config, 2), wrenchFrom(raw), ws).ok());
+    const QString diff = compareShape(r.out, robot, ws.backbone, false);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+
+    // The same numbers taken as a base-frame wrench give another shape: the calibration is used.
+    const CliResult asBase =
+        runCli({"estimate", "--robot", m_posed, "--config", config, "--wrench", raw});
+    QCOMPARE(asBase.exitCode, 0);
+    QVERIFY(maxCellDifference(r.out, asBase.out) > 1e-4);
+}
+
+void TestCli::outWritesFile() {
+    const QString out = path("shape.csv");
+    QFile::remove(out);
+    const QStringList args{
+        "estimate", "--robot",    m_threeTube, "--config", "0.1,-0.04,0.5,-0.03,-1,-0.01",
+        "--wrench", "0,0,0,0,0,0"};
+    const CliResult toFile = runCli(args + QStringList{"--out", out});
+    QVERIFY(toFile.ranNormally());
+    QVERIFY2(toFile.exitCode == 0, toFile.err.constData());
+    QVERIFY(toFile.out.isEmpty());  // the shape went to the file, not to stdout
+    const CliResult toStdout = runCli(args);
+    QCOMPARE(toStdout.exitCode, 0);
+    QVERIFY(!toStdout.out.isEmpty());
+    QCOMPARE(readFile(out), toStdout.out);
+}
+
+void TestCli::stream_data() {
+    QTest::addColumn<QStringList>("extra");
+    QTest::addColumn<int>("filterOrder");
+    QTest::addColumn<double>("cutoffHz");
+    QTest::addColumn<bool>("paper");
+    QTest::addColumn<bool>("world");
+    QTest::addColumn<bool>("sensor");
+    QTest::addColumn<bool>("gravity");
+    QTest::newRow("unfiltered") << QStringList{} << 0 << 0.0 << false << false << false << true;
+    QTest::newRow("filter 5,30") << QStringList{"--filter", "5,30"} << 5 << 30.0 << false << false
+                                 << false << true;
+    QTest::newRow("filter 2,50Hz, paper, no gravity")
+        << QStringList{"--filter=2,50Hz", "--scheme", "paper", "--no-gravity"} << 2 << 50.0 << true
+        << false << false << false;
+    QTest::newRow("filter 5,30, sensor wrench, world frame (posed robot)")
+        << QStringList{"--filter", "5,30", "--wrench-frame", "sensor", "--frame", "world"} << 5
+        << 30.0 << false << true << true << true;
+}
+
+void TestCli::stream() {
+    QFETCH(QStringList, extra);
+    QFETCH(int, filterOrder);
+    QFETCH(double, cutoffHz);
+    QFETCH(bool, paper);
+    QFETCH(bool, world);
+    QFETCH(bool, sensor);
+    QFETCH(bool, gravity);
+
+    const Stream s = makeStream(2000);
+    const QString wPath = path("stream_w.csv"), cPath = path("stream_c.csv");
+    const QString tips = path("stream_tips.csv");
+    QVERIFY(writeStream(s, wPath, cPath));
+    QFile::remove(tips);
+    const QString robotPath = (world || sensor) ? m_posed : m_twoTube;
+    const CliResult r = runCli(QStringList{"estimate", "--robot", robotPath, "--wrench-csv", wPath,
+                                           "--config-csv", cPath, "--out", tips} +
+                               extra);
+    QVERIFY(r.ranNormally());
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    QVERIFY2(r.err.isEmpty(), r.err.constData());
+
+    const QList<QByteArray> lines = r.out.trimmed().split('\n');
+    QCOMPARE(lines.size(), 2);
+    QCOMPARE(lines[0], QByteArray("0 of 2000 samples failed"));
+    const QRegularExpressionMatch m = kRateLine.match(QString::fromLatin1(lines[1]));
+    QVERIFY2(m.hasMatch(), lines[1].constData());
+    QCOMPARE(m.captured(1), QStringLiteral("2000"));
+    QVERIFY(m.captured(3).toDouble() > 0);
+
+    const Robot robot = loadRobotFile(robotPath.toStdString());
+    StreamCase c;
+    c.options.scheme = paper ? Scheme::Paper : Scheme::Midpoint;
+    c.options.gravity = gravity;
+    c.filterOrder = filterOrder;
+    c.cutoffHz = cutoffHz;
+    c.world = world;
+    c.sensor = sensor;
+    const std::vector<ExpectedTip> expected = expectedTips(robot, s, c);
+    const QByteArray text = readFile(tips);
+    const QString diff = compareTips(text, s, expected);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+
+    // The held configuration matters (the tip moves when it changes) and so does the filter:
+    // the reference without either would not match.
+    QVERIFY((expected[999].X.p - expected[1000].X.p).norm() > 1e-3);
+    if (filterOrder) {
+        StreamCase raw = c;
+        raw.filterOrder = 0;
+        const std::vector<ExpectedTip> unfiltered = expectedTips(robot, s, raw);
+        double worst = 0;
+        for (std::size_t i = 0; i < expected.size(); ++i)
+            worst = std::max(worst, (expected[i].X.p - unfiltered[i].X.p).norm());
+        QVERIFY2(worst > 1e-5, qPrintable(QString::number(worst)));
+    }
+}
+
+void TestCli::streamReportsFailedSamples() {
+    Stream s = makeStream(2000);
+    s.w[500].force.x() = kNaN;  // written as an empty cell
+    s.w[700].moment.z() = kNaN;
+    // Samples 1200..1299 hold a configuration with beta_1 > 0; the row after it is valid again.
+    Configuration bad = s.q[1];
+    bad.beta[0] = 0.001;
+    s.tConfig.insert(s.tConfig.begin() + 2, {1.2, 1.3});
+    s.q.insert(s.q.begin() + 2, {bad, s.q[1]});
+    const QString wPath = path("nan_w.csv"), cPath = path("nan_c.csv"), tips = path("nan_tips.csv");
+    QVERIFY(writeStream(s, wPath, cPath));
+    QVERIFY(readFile(wPath).contains("\n0.5,,"));  // the NaN really is an empty cell
+
+    const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", wPath,
+                                "--config-csv", cPath, "--filter", "5,30", "--out", tips});
+    QVERIFY(r.ranNormally());
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    const QList<QByteArray> lines = r.out.trimmed().split('\n');
+    QCOMPARE(lines.size(), 2);
+    QVERIFY2(lines[0].startsWith("102 of 2000 samples failed (2 nonfinite_wrench, "
+                                 "100 invalid_configuration); first at t = 0.5 s"),
+             lines[0].constData());
+    QVERIFY(kRateLine.match(QString::fromLatin1(lines[1])).hasMatch());
+
+    // Every row is still written, failed ones with their status, and the rest matches the
+    // reference (whose filter also skips the NaN samples).
+    StreamCase c;
+    c.filterOrder = 5;
+    c.cutoffHz = 30;
+    const Robot robot = loadRobotFile(m_twoTube.toStdString());
+    const std::vector<ExpectedTip> expected = expectedTips(robot, s, c);
+    QCOMPARE(expected[500].status, EstimateStatus::NonFiniteWrench);
+    QCOMPARE(expected[700].status, EstimateStatus::NonFiniteWrench);
+    QCOMPARE(expected[1200].status, EstimateStatus::InvalidConfiguration);
+    QCOMPARE(expected[1299].status, EstimateStatus::InvalidConfiguration);
+    QCOMPARE(expected[1300].status, EstimateStatus::Ok);
+    QVERIFY(expected[1999].X.p.allFinite());
+    const QString diff = compareTips(readFile(tips), s, expected);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+}
+
+void TestCli::errors_data() {
+    QTest::addColumn<QStringList>("args");
+    QTest::addColumn<int>("exitCode");
+    QTest::addColumn<QString>("word");
+
+    const QString two = m_twoTube;
+    const QStringList ok{"estimate",        "--robot",  two,          "--config",
+                         "0,-0.02,0,-0.01", "--wrench", "0,0,0,0,0,0"};
+    const QString wOk = path("w_ok.csv"), cOk = path("c_ok.csv");
+    auto single = [&](const QString& config, const QString& wrench) {
+        return QStringList{"estimate", "--robot", two, "--config", config, "--wrench", wrench};
+    };
+    auto stream = [&](const QString& w, const QString& c) {
+        return QStringList{"estimate",     "--robot", two,     "--wrench-csv",      w,
+                           "--config-csv", c,         "--out", path("err_tips.csv")};
+    };
+    const QString zero = "0,0,0,0,0,0";
+
+    QTest::newRow("no command") << QStringList{} << 2 << "no command";
+    QTest::newRow("unknown command") << QStringList{"frobnicate"} << 2 << "unknown command";
+    QTest::newRow("unknown top-level option") << QStringList{"--frobnicate"} << 2 << "unknown";
+    QTest::newRow("unknown option") << ok + QStringList{"--bogus"} << 2 << "unknown option";
+    QTest::newRow("stray argument") << ok + QStringList{"extra"} << 2 << "unexpected argument";
+    QTest::newRow("missing --robot")
+        << QStringList{"estimate", "--config", "0,0,0,0", "--wrench", zero} << 2 << "--robot";
+    QTest::newRow("missing value")
+        << QStringList{"estimate", "--robot", two, "--config"} << 2 << "needs a value";
+    QTest::newRow("missing --wrench")
+        << QStringList{"estimate", "--robot", two, "--config", "0,-0.02,0,-0.01"} << 2
+        << "--wrench";
+    QTest::newRow("flag given a value")
+        << ok + QStringList{"--no-gravity=1"} << 2 << "takes no value";
+    QTest::newRow("option twice") << ok + QStringList{"--links", "5", "--links", "6"} << 2
+                                  << "twice";
+    QTest::newRow("missing robot file")
+        << QStringList{"estimate", "--robot", path("nope.json"), "--config", "0,0,0,0",
+                       "--wrench", zero}
+        << 1 << "cannot open";
+    QTest::newRow("malformed robot JSON")
+        << QStringList{"estimate", "--robot", path("broken.json"), "--config", "0,0,0,0",
+                       "--wrench", zero}
+        << 1 << "JSON";
+    QTest::newRow("config count") << single("0,-0.02,0", zero) << 2 << "expected 4 values";
+    QTest::newRow("config count, three tubes")
+        << QStringList{"estimate",        "--robot",  m_threeTube, "--config",
+                       "0,-0.02,0,-0.01", "--wrench", zero}
+        << 2 << "expected 6 values";
+    QTest::newRow("bad number 1.2.3") << single("1.2.3,-0.02,0,-0.01", zero) << 2 << "not a number";
+    QTest::newRow("empty value") << single("0,,0,-0.01", zero) << 2 << "empty value";
+    QTest::newRow("5mm as alpha") << single("5mm,-0.02,0,-0.01", zero) << 2 << "angle";
+    QTest::newRow("deg as beta") << single("0,-2deg,0,-0.01", zero) << 2 << "length";
+    QTest::newRow("deg on a wrench value")
+        << single("0,-0.02,0,-0.01", "0,0,1deg,0,0,0") << 2 << "force";
+    QTest::newRow("unknown unit") << single("0,-0.02,0,-0.01", "0,0,0,0,0,3furlong") << 2
+                                  << "unknown unit";
+    QTest::newRow("invalid configuration names the tube")
+        << single("0,0.01,0,0", zero) << 2 << "tube 1 (inner rod)";
+    QTest::newRow("invalid configuration, beta order")
+        << single("0,-0.01,0,-0.02", zero) << 2 << "beta_1 <= beta_2";
+    QTest::newRow("--links 0") << ok + QStringList{"--links", "0"} << 2 << "--links";
+    QTest::newRow("--links abc") << ok + QStringList{"--links=abc"} << 2 << "whole number";
+    QTest::newRow("--scheme foo") << ok + QStringList{"--scheme", "foo"} << 2 << "--scheme";
+    QTest::newRow("--frame foo") << ok + QStringList{"--frame", "foo"} << 2 << "--frame";
+    QTest::newRow("--wrench-frame foo")
+        << ok + QStringList{"--wrench-frame", "foo"} << 2 << "--wrench-frame";
+    QTest::newRow("NaN wrench") << single("0,-0.02,0,-0.01", "nan,0,0,0,0,0") << 2 << "finite";
+    QTest::newRow("inf wrench") << single("0,-0.02,0,-0.01", "0,0,0,0,inf,0") << 2 << "finite";
+    QTest::newRow("wrench count") << single("0,-0.02,0,-0.01", "0,0,0,0,0") << 2
+                                  << "expected 6 values";
+    QTest::newRow("--filter on one estimate")
+        << ok + QStringList{"--filter", "5,30"} << 2 << "stream";
+    QTest::newRow("stream and single mixed")
+        << ok + QStringList{"--wrench-csv", wOk, "--config-csv", cOk, "--out", path("x.csv")} << 2
+        << "mixed";
+    QTest::newRow("stream without --out")
+        << QStringList{"estimate", "--robot", two, "--wrench-csv", wOk, "--config-csv", cOk} << 2
+        << "--out";
+    QTest::newRow("stream without --config-csv")
+        << QStringList{"estimate", "--robot", two, "--wrench-csv", wOk, "--out", path("x.csv")} << 2
+        << "--config-csv";
+    QTest::newRow("missing wrench CSV") << stream(path("nope.csv"), cOk) << 1 << "cannot open";
+    QTest::newRow("non-monotonic t in wrench CSV names file and line")
+        << stream(path("w_bad_t.csv"), cOk) << 1 << "w_bad_t.csv:5: t must be strictly increasing";
+    QTest::newRow("repeated t in config CSV names file and line")
+        << stream(wOk, path("c_bad_t.csv")) << 1 << "c_bad_t.csv:3:";
+    QTest::newRow("config CSV missing a column")
+        << stream(wOk, path("c_missing.csv")) << 1 << "beta_2";
+    QTest::newRow("config CSV of another robot")
+        << QStringList{"estimate",     "--robot", m_threeTube, "--wrench-csv", wOk,
+                       "--config-csv", cOk,       "--out",     path("x.csv")}
+        << 1 << "alpha_3";
+    QTest::newRow("--filter cutoff above Nyquist")
+        << stream(wOk, cOk) + QStringList{"--filter", "5,600"} << 2 << "cutoff";
+    QTest::newRow("--filter order 9")
+        << stream(wOk, cOk) + QStringList{"--filter", "9,30"} << 2 << "order";
+    QTest::newRow("--filter one value")
+        << stream(wOk, cOk) + QStringList{"--filter", "5"} << 2 << "order,cutoff";
+}
+
+void TestCli::errors() {
+    QFETCH(QStringList, args);
+    QFETCH(int, exitCode);
+    QFETCH(QString, word);
+    const CliResult r = runCli(args);
+    QVERIFY2(r.ranNormally(), "the tool crashed or hung");
+    QVERIFY2(r.exitCode == exitCode, qPrintable(QStringLiteral("exit code %1, stderr: %2")
+                                                    .arg(r.exitCode)
+                                                    .arg(QString::fromUtf8(r.err))));
+    QVERIFY2(r.out.isEmpty(), r.out.constData());
+    // Exactly one line, with the tool's prefix, naming the problem.
+    QVERIFY2(r.err.startsWith("ctrsense-cli: "), r.err.constData());
+    QVERIFY2(r.err.endsWith('\n') && r.err.count('\n') == 1, r.err.constData());
+    QVERIFY2(r.err.contains(word.toUtf8()), r.err.constData());
+}
+
+QTEST_GUILESS_MAIN(TestCli)
 #include "tst_cli.moc"

@@ -80,6 +80,30 @@ Direct directTranscription(const Robot& robot, const Configuration& q, const Wre
                 W += w[qi];
             }
             const Vec3 m = w0.moment + (Vec3::Zero() - pk).cross(w0.force) - G + pk.cross(W);
+            if (o.scheme == Scheme::Midpoint2) {
+                // Rotation vector in the joint frame, rotation exponential by AngleAxis; moment
+                // at the predicted link midpoint (the half link's weight at its own middle).
+                auto expo = [](const Vec3& th) -> Mat3 {
+                    const double a = th.norm();
+                    return a == 0 ? Mat3::Identity().eval()
+                                  : Eigen::AngleAxisd(a, th / a).toRotationMatrix();
+                };
+                auto thetaOf = [&](const Mat3& frame, const Vec3& mm) -> Vec3 {
+                    const Vec3 mJ = frame.transpose() * mm;
+                    return Vec3(mJ.x() / xiX, mJ.y() / xiY, mJ.z() / xiZ) + sg.u * l;
+                };
+                const Mat3 Rmid = R * expo(0.5 * thetaOf(R, m));  // predicted middle frame
+                const Vec3 cPred = pk + 0.5 * l * Rmid * Vec3::UnitZ();
+                const Vec3 wl = sg.massPerLength * l * g_B;
+                const Vec3 mMid = m - (cPred - pk).cross(w0.force - W - 0.25 * wl);
+                const Vec3 th = thetaOf(Rmid, mMid);
+                const Vec3 next = pk + l * R * expo(0.5 * th) * Vec3::UnitZ();
+                c.push_back(0.5 * (pk + next));
+                w.push_back(wl);
+                d.p.push_back(next);
+                d.R.push_back(R * expo(th));
+                continue;
+            }
             const Mat3 Rstart = R;
             const double tz = (R * Vec3::UnitZ()).dot(m) / xiZ + sg.u.z() * l;
             R = R * rot(Vec3::UnitZ(), tz);
@@ -153,6 +177,10 @@ private slots:
     void invalidConfigurationGivesStatus();
     void workspaceRejectsBadLinkCounts();
     void fastSinCosMatchesLibm();
+    void convergenceOrderInThreeDimensions_data();
+    void convergenceOrderInThreeDimensions();
+    void midpoint2MatchesAnalyticCases();
+    void schemeNames();
 };
 
 void TestEstimator::unloadedSingleTubeMatchesArc() {
@@ -405,10 +433,9 @@ void TestEstimator::matchesDirectTranscription_data() {
     QTest::addColumn<Scheme>("scheme");
     QTest::addColumn<int>("seed");
     for (int robot : {2, 3})
-        for (Scheme s : {Scheme::Paper, Scheme::Midpoint})
+        for (Scheme s : {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2})
             for (int seed : {1, 2, 3})
-                QTest::addRow("%d tubes, %s, seed %d", robot, s == Scheme::Paper ? "paper" : "mid",
-                              seed)
+                QTest::addRow("%d tubes, %s, seed %d", robot, toString(s), seed)
                     << robot << s << seed;
 }
 
@@ -571,6 +598,86 @@ void TestEstimator::fastSinCosMatchesLibm() {
     }
     qInfo("largest |sinCos - libm| on [-3.4, 3.4]: %.3g", worst);
     QVERIFY(worst < 4.5e-16);
+}
+
+void TestEstimator::convergenceOrderInThreeDimensions_data() {
+    QTest::addColumn<Scheme>("scheme");
+    QTest::addColumn<double>("order");
+    QTest::newRow("paper") << Scheme::Paper << 1.0;
+    QTest::newRow("midpoint") << Scheme::Midpoint << 1.0;
+    QTest::newRow("midpoint2") << Scheme::Midpoint2 << 2.0;
+}
+
+void TestEstimator::convergenceOrderInThreeDimensions() {
+    // Two tubes at 60 deg (the combined bending plane is not a coordinate plane), a tip force,
+    // gravity across the robot: the general case. Self-convergence |tip(n) - tip(2n)| must fall
+    // by 2^order per doubling. The midpoint scheme is second order only for bending about one
+    // axis: splitting a link's turn into z, y, x costs O(theta^2) per link, so here it is first
+    // order like the paper's; midpoint2 (moment at the link middle, one rotation exponential)
+    // is second order.
+    QFETCH(Scheme, scheme);
+    QFETCH(double, order);
+    Robot r = test::paperTwoTubeRobot(true);
+    r.gravity_W = Vec3(0, -9.81, 0);
+    Configuration q = Configuration::home(2);
+    q.alpha = {0.0, kPi / 3};
+    Wrench w;
+    w.force = Vec3(0.05, 0.03, -0.02);
+    w.moment = Vec3(0.2, 0.1, 0.3).cross(w.force) + Vec3(0.001, 0.0, 0.0005);
+    std::vector<Vec3> tips;
+    for (int n : {25, 50, 100, 200, 400}) {
+        EstimatorWorkspace ws(r, options(n, scheme, true));
+        QVERIFY(estimate(r, q, w, ws).ok());
+        tips.push_back(ws.backbone.tip_B().p);
+    }
+    for (size_t i = 1; i + 1 < tips.size(); ++i) {
+        const double e1 = (tips[i - 1] - tips[i]).norm(), e2 = (tips[i] - tips[i + 1]).norm();
+        const double observed = std::log2(e1 / e2);
+        qInfo("%s: |tip(n) - tip(2n)| %.2e -> %.2e m, order %.2f", toString(scheme), e1, e2,
+              observed);
+        if (i >= 2) QVERIFY2(std::abs(observed - order) < 0.15, qPrintable(QString::number(observed)));
+    }
+}
+
+void TestEstimator::midpoint2MatchesAnalyticCases() {
+    // Unloaded pre-curved tube (exact arc) and the cantilever, as for the other schemes; for the
+    // cantilever the load error is second order here: at 50 links per segment it is already
+    // well inside the tolerance the midpoint scheme needs 200 for.
+    const Tube t = test::paperInnerRod();
+    const Robot r = test::singleTubeRobot(t);
+    EstimatorWorkspace ws(r, options(50, Scheme::Midpoint2));
+    QVERIFY(estimate(r, Configuration::home(1), Wrench{}, ws).ok());
+    const Vec3 tip = Vec3(0, 0, t.straightLength) + arc(t.curvature, t.curvedLength);
+    QVERIFY((ws.backbone.tip_B().p - tip).norm() < 0.01e-3);
+
+    const Robot rod = straightRod();
+    const double F = 2e-3, L = rod.tubes[0].length(), EI = rod.tubes[0].bendingStiffness();
+    const double expected = F * L * L * L / (3 * EI);
+    EstimatorWorkspace cw(rod, options(50, Scheme::Midpoint2));
+    Wrench w;
+    w.force = Vec3(F, 0, 0);
+    Vec3 tipRod(0, 0, L);
+    for (int it = 0; it < 20; ++it) {
+        w.moment = tipRod.cross(w.force);
+        estimate(rod, Configuration::home(1), w, cw);
+        tipRod = cw.backbone.tip_B().p;
+    }
+    qInfo("midpoint2 cantilever at n = 50: %.5f mm, Euler-Bernoulli %.5f mm", tipRod.x() * 1e3,
+          expected * 1e3);
+    // Geometric nonlinearity at delta/L = 1.2 %: the large-deflection tip is lower than linear
+    // theory by about (2/5)... of (delta/L)^2 relative; 0.1 % covers it.
+    QVERIFY(std::abs(tipRod.x() - expected) < 1e-3 * expected);
+}
+
+void TestEstimator::schemeNames() {
+    for (Scheme s : {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2}) {
+        Scheme parsed = Scheme::Paper;
+        QVERIFY(parseScheme(toString(s), parsed));
+        QCOMPARE(parsed, s);
+    }
+    Scheme parsed = Scheme::Midpoint;
+    QVERIFY(!parseScheme("rk4", parsed));
+    QCOMPARE(parsed, Scheme::Midpoint);
 }
 
 QTEST_APPLESS_MAIN(TestEstimator)

@@ -5,6 +5,7 @@
 /// writes into it without allocating or throwing.
 
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "ctr/segments.h"
@@ -14,7 +15,16 @@ namespace ctr {
 enum class Scheme {
     Paper,     ///< turn, then step along the new z axis (first order in the link length)
     Midpoint,  ///< step along the half-turned z axis (second order in the pre-curvature)
+    /// Not the paper's: the moment at the link midpoint (predictor step) and the link's turn as
+    /// one rotation exponential instead of z-y-x: second order in pre-curvature and load, for
+    /// bending in any plane. About twice the cost.
+    Midpoint2,
 };
+
+/// "paper", "midpoint", "midpoint2".
+const char* toString(Scheme scheme);
+/// Parses toString(Scheme)'s names; returns false for anything else.
+bool parseScheme(const std::string& name, Scheme& out);
 
 struct EstimatorOptions {
     int linksPerSegment = 50;         ///< n_j, the same for every segment; 1..kMaxLinksPerSegment

@@ -1,0 +1,120 @@
+#pragma once
+/// ctrsense-cli: the headless tool over ctr_core. Parsing is done by free functions that throw
+/// UsageError, so that each rule can be exercised on its own; run() maps every exception to a
+/// one-line message on stderr and an exit code (0 ok, 1 runtime error, 2 usage error).
+
+#include <optional>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ctr/configuration.h"
+#include "ctr/estimator.h"
+#include "ctr/types.h"
+
+namespace ctr::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRuntime = 1;  ///< a file, the data or the estimate failed
+inline constexpr int kExitUsage = 2;    ///< the command line itself is wrong
+
+/// A command line that cannot be used as given (unknown option, bad number, wrong unit, ...).
+/// what() is the message without the "ctrsense-cli: " prefix.
+class UsageError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+/// What a number on the command line measures; decides which unit suffixes it may carry.
+enum class Quantity {
+    Angle,      ///< rad (plain number), "rad", "deg"
+    Length,     ///< m (plain number), "m", "mm"
+    Force,      ///< N (plain number), "N"
+    Moment,     ///< N·m (plain number), "Nm", "Nmm"
+    Frequency,  ///< Hz (plain number), "Hz"
+};
+
+/// Parses one finite number with an optional unit suffix that fits `quantity` and returns it in
+/// SI ("30deg" -> 0.5236 rad, "-12mm" -> -0.012 m). `what` names the value in messages.
+/// Throws UsageError for an empty, unparsable or non-finite number or a unit that does not fit.
+double parseQuantity(std::string_view text, Quantity quantity, const std::string& what);
+
+/// Splits a comma-separated list; surrounding spaces of each item are dropped.
+std::vector<std::string_view> splitList(std::string_view text);
+
+/// Parses "--config a1,b1,...,aN,bN" (alpha_i angle, beta_i length, tube 1 = innermost first).
+/// Throws UsageError unless there are exactly 2 tubeCount values, each valid for its quantity.
+/// Does not check the configuration rules (that needs the robot: checkConfiguration).
+Configuration parseConfiguration(std::string_view text, int tubeCount);
+
+/// Parses "--wrench fx,fy,fz,mx,my,mz" (N, N·m). Throws UsageError unless there are exactly six
+/// finite values.
+Wrench parseWrench(std::string_view text);
+
+/// Parses a whole integer in [min, max]. Throws UsageError naming `what` otherwise.
+int parseInt(std::string_view text, int min, int max, const std::string& what);
+
+/// "--filter order,cutoff_hz" of the stream command.
+struct FilterSpec {
+    int order = 0;
+    double cutoffHz = 0;
+};
+/// Throws UsageError unless the text is "order,cutoff" with order in 1..8 and cutoff > 0 Hz.
+FilterSpec parseFilter(std::string_view text);
+
+/// Throws UsageError unless the text is "paper", "midpoint" or "midpoint2".
+Scheme parseScheme(std::string_view text);
+
+enum class OutputFrame { Base, World };
+enum class WrenchFrame { Base, Sensor };
+
+/// Everything "ctrsense-cli estimate ..." was given, before any file is read.
+struct EstimateArgs {
+    bool help = false;
+    std::string robotPath;
+    // Single estimate. Kept as text: how many values --config needs depends on the robot.
+    std::optional<std::string> configText;
+    std::optional<std::string> wrenchText;
+    // Stream.
+    std::optional<std::string> wrenchCsv;
+    std::optional<std::string> configCsv;
+    std::optional<FilterSpec> filter;
+    // Both.
+    EstimatorOptions estimator;  ///< --links, --scheme, --no-gravity
+    OutputFrame frame = OutputFrame::Base;
+    WrenchFrame wrenchFrame = WrenchFrame::Base;
+    std::optional<std::string> outPath;
+
+    bool isStream() const { return wrenchCsv.has_value() || configCsv.has_value(); }
+};
+
+/// Parses the arguments after "estimate". Both "--opt value" and "--opt=value" work; an option
+/// that takes a value always consumes the next argument, so values may start with '-'.
+/// Throws UsageError for an unknown or repeated option, a missing value, a flag given a value,
+/// a stray argument, a bad value or a mix of single-estimate and stream options.
+EstimateArgs parseEstimateArgs(const std::vector<std::string>& args);
+
+/// Index of the configuration row in force at time t: the last row with tConfig <= t (zero-order
+/// hold), or 0 when t lies before the first row. `tConfig` is strictly increasing and not empty.
+/// `hint` is the previous answer (rows are searched forward from it; pass 0 to start).
+std::size_t heldRow(const std::vector<double>& tConfig, double t, std::size_t hint) noexcept;
+
+/// Median of the steps t[i+1] - t[i] (mean of the two middle ones for an even count), s.
+/// Throws std::invalid_argument for fewer than two times.
+double medianStep(const std::vector<double>& t);
+
+/// Appends v in the shortest form that reads back to the same double (std::to_chars); NaN and
+/// infinity never reach here (failed samples are written as empty cells).
+void appendNumber(std::string& out, double v);
+
+/// The usage texts.
+std::string mainUsage();
+std::string estimateUsage();
+
+/// Runs the tool: argv[0] is the program, argv[1] the command. Writes results to `out`, one-line
+/// errors ("ctrsense-cli: ...") to `err`, and returns the exit code. Never throws.
+int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) noexcept;
+
+}  // namespace ctr::cli
