@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
-foreach(b estimate)
+foreach(b estimate cosserat)
   add_executable(bench_${b} bench_${b}.cpp)
   target_link_libraries(bench_${b} PRIVATE ctr::core benchmark::benchmark)
   target_include_directories(bench_${b} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

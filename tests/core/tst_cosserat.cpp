@@ -1,0 +1,920 @@
+// The Cosserat-rod model (ctr/cosserat.h, Rucker, Jones & Webster 2010) against two reference
+// solutions from independent solvers, analytic solutions, its own inverse, finite differences,
+// and the torsionally rigid Algorithm 1.
+#include <QtTest>
+
+#include <QFile>
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QJsonObject>
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include "ctr/cosserat.h"
+#include "ctr/estimator.h"
+#include "test_robots.h"
+
+// Heap allocations are counted in a window (solves must not allocate). Interposing malloc sees
+// every allocation of the process, Eigen's (which calls std::malloc directly) and operator
+// new's (libstdc++ implements it with malloc) alike. glibc exports its allocator as
+// __libc_malloc & co., so the replacement only counts and forwards; free stays glibc's.
+// Sanitizers bring their own allocator, which must not be bypassed (nor half replaced: Qt uses
+// operator new variants that a partial replacement would pair with the wrong delete), so the
+// asan and tsan builds skip the count; the dev build runs it.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || !defined(__GLIBC__)
+#define CTR_TEST_SANITIZED 1  // or not glibc: no __libc_malloc to forward to
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define CTR_TEST_SANITIZED 1
+#endif
+#endif
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+#ifndef CTR_TEST_SANITIZED
+namespace {
+void countAllocation() {
+    if (g_counting.load(std::memory_order_relaxed))
+        g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* __libc_calloc(std::size_t n, std::size_t size);
+extern "C" void* __libc_realloc(void* p, std::size_t size);
+extern "C" void* malloc(std::size_t size) {
+    countAllocation();
+    return __libc_malloc(size);
+}
+extern "C" void* calloc(std::size_t n, std::size_t size) {
+    countAllocation();
+    return __libc_calloc(n, size);
+}
+extern "C" void* realloc(void* p, std::size_t size) {
+    countAllocation();
+    return __libc_realloc(p, size);
+}
+#endif
+
+using namespace ctr;
+
+Q_DECLARE_METATYPE(ctr::InverseTorsion)
+Q_DECLARE_METATYPE(ctr::Integrator)
+Q_DECLARE_METATYPE(ctr::Vec3)
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+CosseratOptions options(int steps = 50, bool gravity = false) {
+    CosseratOptions o;
+    o.stepsPerSegment = steps;
+    o.gravity = gravity;
+    return o;
+}
+
+Configuration config(const Robot& r, std::initializer_list<double> alpha,
+                     std::initializer_list<double> beta = {}) {
+    Configuration q = Configuration::home(r.tubeCount());
+    int i = 0;
+    for (double a : alpha) q.alpha[i++] = a;
+    i = 0;
+    for (double b : beta) q.beta[i++] = b;
+    return q;
+}
+
+/// A straight rod (zero curvature) of the paper's rod material.
+Robot straightRod(double straight = 0.2, double curved = 0.1) {
+    Tube t = test::paperInnerRod();
+    t.straightLength = straight;
+    t.curvedLength = curved;
+    t.curvature = 0.0;
+    return test::singleTubeRobot(t);
+}
+
+/// Exact planar arc from the origin along +z bending toward direction d (unit, in xy) with
+/// curvature k, at arc length s.
+Vec3 arc(double k, double s, const Vec3& d = Vec3::UnitX()) {
+    if (k == 0.0) return {0, 0, s};
+    return (1 - std::cos(k * s)) / k * d + Vec3(0, 0, std::sin(k * s) / k);
+}
+
+Mat3 rot(const Vec3& axis, double angle) {
+    return Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+}
+
+/// Largest distance between two solutions' nodes (same robot, configuration and mesh).
+double maxNodeDistance(const CosseratSolution& a, const CosseratSolution& b) {
+    if (a.count != b.count) return std::numeric_limits<double>::infinity();
+    double e = 0;
+    for (int i = 0; i < a.count; ++i) e = std::max(e, (a.p_B[i] - b.p_B[i]).norm());
+    return e;
+}
+
+QJsonObject readReferenceCases() {
+    // A copy of shared/reference/cosserat-cases.json inside the repository: the tests run from
+    // a clean clone too, where ../shared may be absent.
+    QFile f(QStringLiteral(CTRSENSE_SOURCE_DIR "/tests/data/cosserat-cases.json"));
+    if (!f.open(QIODevice::ReadOnly)) return {};
+    return QJsonDocument::fromJson(f.readAll()).object();
+}
+
+Vec3 vec3(const QJsonValue& v) {
+    const QJsonArray a = v.toArray();
+    return {a.at(0).toDouble(), a.at(1).toDouble(), a.at(2).toDouble()};
+}
+
+/// Two tubes with equal bending stiffness and curvature, fully overlapping (equal lengths).
+Robot equalTwoTubeRobot() {
+    Tube inner = test::paperInnerRod();
+    Tube outer = test::paperOuterTube();
+    outer.straightLength = inner.straightLength;
+    outer.curvedLength = inner.curvedLength;
+    outer.curvature = inner.curvature;
+    outer.youngsModulus = inner.bendingStiffness() / outer.secondMoment();  // E2 I2 = E1 I1
+    Robot r = test::paperTwoTubeRobot(false);
+    r.tubes = {inner, outer};
+    return r;
+}
+
+}  // namespace
+
+class TestCosserat : public QObject {
+    Q_OBJECT
+private slots:
+    void referenceCases_data();
+    void referenceCases();
+    void unloadedSingleTubeIsArc_data();
+    void unloadedSingleTubeIsArc();
+    void smallLoadCantilever();
+    void pureTipMomentIsArc_data();
+    void pureTipMomentIsArc();
+    void antiAlignedEqualTubesStraighten();
+    void unloadedTwoTubeTwists();
+    void twistBehindTheBase();
+    void roundTripForwardInverse_data();
+    void roundTripForwardInverse();
+    void torsionFreeTipWeighsMeasuredMz();
+    void rk4ConvergesAtFourthOrder();
+    void adaptiveMatchesFineRk4();
+    void jacobianMatchesFiniteDifferences();
+    void unconvergedIsReported();
+    void pointForces();
+    void gravityBaseForceIsWeight();
+    void ninetyDegreesAgainstAlgorithm1_data();
+    void ninetyDegreesAgainstAlgorithm1();
+    void warmStart();
+    void warmSolvesDoNotAllocate();
+    void resampleAtFixedSpacing();
+    void setupErrorsThrow();
+    void solveErrorsGiveStatus();
+};
+
+// ------------------------------------------------------------------------------------------------
+
+void TestCosserat::referenceCases_data() {
+    QTest::addColumn<int>("index");
+    QTest::addColumn<Integrator>("integrator");
+    QTest::newRow("a_Fmx0.05, RK4") << 0 << Integrator::Rk4;
+    QTest::newRow("a_Fmx0.05, RK45") << 0 << Integrator::Rk45;
+    QTest::newRow("b_d90_F0, RK4") << 1 << Integrator::Rk4;
+    QTest::newRow("b_d90_F0, RK45") << 1 << Integrator::Rk45;
+}
+
+void TestCosserat::referenceCases() {
+    QFETCH(int, index);
+    QFETCH(Integrator, integrator);
+    const QJsonObject all = readReferenceCases();
+    QVERIFY2(!all.isEmpty(), "tests/data/cosserat-cases.json missing or not JSON");
+    const QJsonObject c = all.value("cases").toArray().at(index).toObject();
+    const std::string robotJson = QJsonDocument(c.value("robot").toObject()).toJson().toStdString();
+    const Robot r = parseRobotJson(robotJson, "cosserat-cases.json");
+    const QJsonArray alpha = c.value("configuration").toObject().value("alpha").toArray();
+    const QJsonArray beta = c.value("configuration").toObject().value("beta").toArray();
+    Configuration q = Configuration::home(r.tubeCount());
+    for (int i = 0; i < r.tubeCount(); ++i) {
+        q.alpha[i] = alpha.at(i).toDouble();
+        q.beta[i] = beta.at(i).toDouble();
+    }
+    TipLoad load;
+    load.force_B = vec3(c.value("tip_force"));
+
+    CosseratOptions o = options(50, true);  // the files say gravity: off; honour the robot
+    o.integrator = integrator;
+    CosseratWorkspace ws(r, o);
+    const CosseratSolution& sol = solveForward(r, q, load, ws);
+    QVERIFY2(sol.converged, toString(sol.status));
+
+    const QJsonObject e = c.value("expected").toObject();
+    // The requirement: tip and backbone within 0.01 mm of the reference (1e-5 m). A tighter
+    // guard pins this integrator's accuracy: at 50 RK4 steps per segment both cases lie within
+    // 1e-9 m of the references (which agree with each other to 1e-9 m), so 2e-8 m leaves margin.
+    constexpr double kSpecTolerance = 1e-5;
+    constexpr double kTightTolerance = 2e-8;
+    const double tipError = (sol.tipPose_B.p - vec3(e.value("tip_position"))).norm();
+    const QJsonArray Rrow = e.value("tip_rotation_rowmajor").toArray();
+    Mat3 Rref;
+    for (int i = 0; i < 9; ++i) Rref(i / 3, i % 3) = Rrow.at(i).toDouble();
+    // Frame error in rad (Frobenius norm / sqrt 2 for a small rotation): the same 2e-8 over
+    // a lever of 1 m; measured 4e-9.
+    const double rotError = (sol.tipPose_B.R - Rref).norm() / std::sqrt(2.0);
+
+    Backbone samples;
+    resampleCentreline(sol, 0.01, samples);
+    const QJsonArray rows = e.value("backbone_every_10mm").toArray();
+    QCOMPARE(samples.count, static_cast<int>(rows.size()));
+    double backboneError = 0;
+    for (int k = 0; k < samples.count; ++k) {
+        const QJsonArray row = rows.at(k).toArray();
+        QVERIFY(std::abs(samples.s[k] - row.at(0).toDouble()) < 1e-12);
+        const Vec3 p(row.at(1).toDouble(), row.at(2).toDouble(), row.at(3).toDouble());
+        backboneError = std::max(backboneError, (samples.p_B[k] - p).norm());
+    }
+    // Base wrench: the force is the sum of the loads (no weight here) up to rounding; the moment
+    // p_tip x F moves by |F| times the tip error, so it gets |F| kTightTolerance, plus 1e-12 N·m
+    // for the rounding of a zero moment (case b).
+    const Vec3 fRef = vec3(e.value("base_force")), mRef = vec3(e.value("base_moment"));
+    const double forceError = (sol.base_B.force - fRef).norm();
+    const double momentError = (sol.base_B.moment - mRef).norm();
+    qInfo(
+        "tip %.2e m, frame %.2e rad, backbone %.2e m, base force %.1e N, moment %.1e N·m "
+        "(%d iterations, %.3f ms)",
+        tipError, rotError, backboneError, forceError, momentError, sol.iterations, sol.timeMs);
+    QVERIFY(tipError < kSpecTolerance && backboneError < kSpecTolerance);
+    QVERIFY(tipError < kTightTolerance);
+    QVERIFY(backboneError < kTightTolerance);
+    QVERIFY(rotError < kTightTolerance);
+    QVERIFY(forceError < 1e-14);
+    QVERIFY(momentError < load.force_B.norm() * kTightTolerance + 1e-12);
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void TestCosserat::unloadedSingleTubeIsArc_data() {
+    QTest::addColumn<double>("alpha");
+    QTest::addColumn<double>("beta");
+    QTest::newRow("alpha 0") << 0.0 << 0.0;
+    QTest::newRow("alpha 60 deg") << kPi / 3 << 0.0;
+    QTest::newRow("alpha -135 deg, retracted 50 mm") << -0.75 * kPi << -0.05;
+}
+
+void TestCosserat::unloadedSingleTubeIsArc() {
+    QFETCH(double, alpha);
+    QFETCH(double, beta);
+    const Tube t = test::paperInnerRod();
+    const Robot r = test::singleTubeRobot(t);
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, config(r, {alpha}, {beta}), TipLoad{}, ws);
+    QVERIFY(sol.converged);
+    // No load: no moment anywhere, no torsion, and the centreline is the pre-curved shape: a
+    // straight part up to beta + Ls, then an arc toward (cos alpha, sin alpha, 0) (CONVENTIONS).
+    const Vec3 d(std::cos(alpha), std::sin(alpha), 0);
+    const double sc = beta + t.straightLength;
+    double dev = 0;
+    for (int i = 0; i < sol.count; ++i) {
+        const double s = sol.s[i];
+        const Vec3 exact =
+            s <= sc ? Vec3(0, 0, s) : Vec3(Vec3(0, 0, sc) + arc(t.curvature, s - sc, d));
+        dev = std::max(dev, (sol.p_B[i] - exact).norm());
+    }
+    // RK4 on a rotation with kappa h = 0.031 (3 mm steps): the angle error per step is about
+    // (kappa h)^5 / 120 = 2.5e-10 rad, 1.3e-8 rad over the 50 curved steps, i.e. ~1.2e-9 m at
+    // the tip (measured). 5e-9 m leaves margin.
+    QVERIFY2(dev < 5e-9, qPrintable(QString::number(dev)));
+    QVERIFY(sol.base_B.force.norm() < 1e-15 && sol.base_B.moment.norm() < 1e-15);
+    QVERIFY(std::abs(sol.baseTorsion[0]) < 1e-12);
+    QVERIFY(std::abs(sol.baseAngle[0] - alpha) < 1e-12);
+}
+
+void TestCosserat::smallLoadCantilever() {
+    // A straight rod under a small tip force: Euler-Bernoulli delta = F L^3 / (3 EI). With
+    // delta / L = 6e-3 the geometric nonlinearity changes delta by O((delta/L)^2) ~ 1e-4
+    // relative; tolerance 1e-3 relative.
+    const Robot r = straightRod();
+    const double L = r.tubes[0].length(), EI = r.tubes[0].bendingStiffness();
+    CosseratWorkspace ws(r, options());
+    TipLoad load;
+    load.force_B = Vec3(1e-3, 0, 0);
+    const CosseratSolution& sol = solveForward(r, Configuration::home(1), load, ws);
+    QVERIFY(sol.converged);
+    const double expected = load.force_B.x() * L * L * L / (3 * EI);
+    const double delta = sol.tipPose_B.p.x();
+    qInfo("cantilever: delta %.6f mm, Euler-Bernoulli %.6f mm", delta * 1e3, expected * 1e3);
+    QVERIFY(std::abs(delta / expected - 1) < 1e-3);
+    QVERIFY(std::abs(sol.tipPose_B.p.y()) < 1e-15);
+    // Base wrench: f0 = F, m0 = p_tip x F (CONVENTIONS.md "Base wrench"), exactly.
+    QVERIFY((sol.base_B.force - load.force_B).norm() < 1e-15);
+    QVERIFY((sol.base_B.moment - sol.tipPose_B.p.cross(load.force_B)).norm() < 1e-12 * 1e-3);
+}
+
+void TestCosserat::pureTipMomentIsArc_data() {
+    QTest::addColumn<Vec3>("axis");
+    QTest::newRow("about +y: toward +x") << Vec3(Vec3::UnitY());
+    QTest::newRow("about +x: toward -y") << Vec3(Vec3::UnitX());
+}
+
+void TestCosserat::pureTipMomentIsArc() {
+    QFETCH(Vec3, axis);
+    const Robot r = straightRod();
+    const double L = r.tubes[0].length();
+    const double kappa = (kPi / 2) / L;  // a quarter circle
+    TipLoad load;
+    load.moment_B = kappa * r.tubes[0].bendingStiffness() * axis;
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, Configuration::home(1), load, ws);
+    QVERIFY(sol.converged);
+    const Vec3 d = axis.cross(Vec3::UnitZ());  // about y: toward +x; about x: toward -y
+    double dev = 0;
+    for (int i = 0; i < sol.count; ++i)
+        dev = std::max(dev, (sol.p_B[i] - arc(kappa, sol.s[i], d)).norm());
+    // The moment is constant in B and stays on the bending axis: an exact arc; RK4 error as in
+    // unloadedSingleTubeIsArc (kappa h <= 0.021 here).
+    QVERIFY2(dev < 5e-9, qPrintable(QString::number(dev)));
+    QVERIFY((sol.tipPose_B.R - rot(axis, kPi / 2)).norm() < 5e-8);
+    QVERIFY((sol.base_B.moment - load.moment_B).norm() < 1e-14);
+}
+
+void TestCosserat::antiAlignedEqualTubesStraighten() {
+    // Equal E I and kappa, fully overlapping, at 180 deg: the curvatures cancel exactly, no
+    // torsion arises (the bending is parallel to both pre-curvatures), the robot stays straight.
+    const Robot r = equalTwoTubeRobot();
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, config(r, {0.3, 0.3 + kPi}), TipLoad{}, ws);
+    QVERIFY(sol.converged);
+    double dev = 0;
+    for (int i = 0; i < sol.count; ++i)
+        dev = std::max(dev, (sol.p_B[i] - Vec3(0, 0, sol.s[i])).norm());
+    // Only rounding: sin(pi) is 1.2e-16, not 0.
+    QVERIFY2(dev < 1e-12, qPrintable(QString::number(dev)));
+    QVERIFY(std::abs(sol.baseTorsion[0]) < 1e-9 && std::abs(sol.baseTorsion[1]) < 1e-9);
+}
+
+void TestCosserat::unloadedTwoTubeTwists() {
+    // The paper's robot, no load, outer tube turned 90 deg: the tubes' bending is shared, so
+    // each curved tube is bent away from its own plane and twists (Rucker 2010, eq. of u_iz').
+    const Robot r = test::paperTwoTubeRobot(false);
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, config(r, {0, kPi / 2}), TipLoad{}, ws);
+    QVERIFY(sol.converged);
+    const double GJ1 = r.tubes[0].torsionalStiffness(), GJ2 = r.tubes[1].torsionalStiffness();
+    // No external load: base force and moment vanish (rounding only); in particular the base
+    // torques of the two tubes cancel, G1 J1 u_1z(0) + G2 J2 u_2z(0) = m_z(0) = 0.
+    QVERIFY(sol.base_B.force.norm() < 1e-15);
+    QVERIFY(sol.base_B.moment.norm() < 1e-12);
+    const double t1 = GJ1 * sol.baseTorsion[0], t2 = GJ2 * sol.baseTorsion[1];
+    qInfo("base torques %.3e and %.3e N·m, torsions %.4f and %.4f 1/m", t1, t2, sol.baseTorsion[0],
+          sol.baseTorsion[1]);
+    QVERIFY(std::abs(t1) > 1e-4);  // a real twist, not rounding
+    QVERIFY(std::abs(t1 + t2) < 1e-12);
+    // The tubes' angles at their distal ends differ from those at the base: the outer tube's
+    // relative angle at its end (s = 209.3 mm) is not 90 deg any more.
+    int endOuter = 0;
+    while (sol.s[endOuter] < r.tubes[1].length() - 1e-12) ++endOuter;
+    const double relative = sol.angle[endOuter][1] - sol.angle[endOuter][0];
+    qInfo("relative angle at the outer tube's end: %.3f deg", relative * 180 / kPi);
+    QVERIFY(std::abs(relative - kPi / 2) > 5 * kPi / 180);
+    // Torsion-free ends: the residual tolerance 1e-10 rad bounds G J u_z at an end to 1e-10 EI/L.
+    QVERIFY(std::abs(sol.endTorsion[1]) < 1e-8 && std::abs(sol.endTorsion[0]) < 1e-8);
+    QVERIFY(std::isnan(sol.torsion[sol.count - 1][1]));  // the outer tube ended before the tip
+}
+
+void TestCosserat::twistBehindTheBase() {
+    // A straight tube retracted 100 mm, twisted by a pure torsional tip moment: the torsion
+    // M / GJ is uniform over the whole tube, behind the base too, so the material frame at the
+    // tip is turned by alpha + L M / GJ from B, while the angle at s = 0 is alpha - beta u_z.
+    const Robot r = straightRod(0.25, 0.1);
+    const double GJ = r.tubes[0].torsionalStiffness(), L = r.tubes[0].length();
+    const double alpha = 0.4, beta = -0.1, Mz = 2e-3;
+    TipLoad load;
+    load.moment_B = Vec3(0, 0, Mz);
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, config(r, {alpha}, {beta}), load, ws);
+    QVERIFY(sol.converged);
+    QVERIFY(std::abs(sol.baseTorsion[0] - Mz / GJ) < 1e-12);
+    QVERIFY(std::abs(sol.baseAngle[0] - (alpha - beta * Mz / GJ)) < 1e-12);
+    // Tube 1's material frame is R_B Rot_z(psi_1).
+    const Mat3 material = sol.tipPose_B.R * rot(Vec3::UnitZ(), sol.angle[sol.count - 1][0]);
+    QVERIFY((material - rot(Vec3::UnitZ(), alpha + L * Mz / GJ)).norm() < 1e-12);
+    QVERIFY((sol.tipPose_B.p - Vec3(0, 0, L + beta)).norm() < 1e-14);
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void TestCosserat::roundTripForwardInverse_data() {
+    QTest::addColumn<int>("robot");  // 2: paper two-tube, 3: NiTi three-tube
+    QTest::addColumn<bool>("gravity");
+    QTest::addColumn<double>("relative");  // rotation of the outer tubes relative to tube 1
+    QTest::addColumn<double>("retract");   // m, beta of the outer tube(s); tube 1 retracts half
+    QTest::addColumn<Vec3>("force");
+    QTest::addColumn<Vec3>("moment");
+    QTest::addColumn<InverseTorsion>("mode");
+    const Vec3 zero = Vec3::Zero();
+    const auto mz = InverseTorsion::MeasuredMz, tf = InverseTorsion::TorsionFreeTip;
+    QTest::newRow("2 tubes, lateral force")
+        << 2 << false << kPi / 2 << 0.0 << Vec3(0.05, -0.02, 0.01) << zero << mz;
+    QTest::newRow("2 tubes, gravity, retracted")
+        << 2 << true << 2.0 << -0.03 << Vec3(-0.03, 0.04, -0.02) << zero << mz;
+    QTest::newRow("2 tubes, tip moment with torsion")
+        << 2 << true << 1.0 << -0.01 << Vec3(0.02, 0, 0) << Vec3(1e-3, -2e-3, 1.5e-3) << mz;
+    QTest::newRow("2 tubes, torsion-free tip mode")
+        << 2 << true << kPi / 2 << -0.02 << Vec3(0.05, -0.02, 0.01) << zero << tf;
+    QTest::newRow("3 tubes NiTi, force")
+        << 3 << true << 2.5 << -0.02 << Vec3(0.2, -0.1, 0.05) << zero << mz;
+    QTest::newRow("3 tubes NiTi, torsion-free tip mode")
+        << 3 << true << 2.5 << -0.02 << Vec3(0.2, -0.1, 0.05) << zero << tf;
+}
+
+void TestCosserat::roundTripForwardInverse() {
+    QFETCH(int, robot);
+    QFETCH(bool, gravity);
+    QFETCH(double, relative);
+    QFETCH(double, retract);
+    QFETCH(Vec3, force);
+    QFETCH(Vec3, moment);
+    QFETCH(InverseTorsion, mode);
+    const Robot r = robot == 2 ? test::paperTwoTubeRobot(true) : test::nitinolThreeTubeRobot();
+    Configuration q = Configuration::home(r.tubeCount());
+    q.alpha[0] = 0.2;
+    q.beta[0] = 1.5 * retract;
+    for (int i = 1; i < r.tubeCount(); ++i) {
+        q.alpha[i] = 0.2 + i * relative;
+        q.beta[i] = retract;
+    }
+    TipLoad load;
+    load.force_B = force;
+    load.moment_B = moment;
+    CosseratOptions o = options(50, gravity);
+    o.inverseTorsion = mode;
+    CosseratWorkspace fws(r, o), iws(r, o);
+    const CosseratSolution& fwd = solveForward(r, q, load, fws);
+    QVERIFY2(fwd.converged, toString(fwd.status));
+    const CosseratSolution& inv = solveInverse(r, q, fwd.base_B, iws);
+    QVERIFY2(inv.converged, toString(inv.status));
+    // The requirement: the same shape within 1e-6 m. Both solves run on the same mesh and
+    // converge to 1e-10 rad, so in fact they agree to ~1e-11 m.
+    const double dev = maxNodeDistance(fwd, inv);
+    qInfo("round trip: max node distance %.2e m; inverse %d iterations, %.3f ms", dev,
+          inv.iterations, inv.timeMs);
+    QVERIFY(dev < 1e-6);
+    QVERIFY(dev < 1e-9);
+    // The inverse also recovers the tip load (1e-9 relative: the same convergence margin).
+    const double scale = force.norm() + moment.norm() / 0.1;
+    QVERIFY((inv.tip_B.force - force).norm() < 1e-9 * scale);
+    QVERIFY((inv.tip_B.moment - moment).norm() < 1e-9 * scale);
+    QCOMPARE(inv.tubesInFront, r.tubeCount());
+}
+
+void TestCosserat::torsionFreeTipWeighsMeasuredMz() {
+    // A measured m_z off by 1 N·mm (sensor noise, tare drift) with a tip load that has no
+    // torsional moment. MeasuredMz turns the error into a torsional tip moment; TorsionFreeTip
+    // fits m_z and the torsion-free tip by least squares, and the smaller mzWeight, the closer
+    // it follows the tip condition: the shape error falls with the weight (here the end
+    // conditions pin the total base torque only weakly, so it takes small weights to matter).
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = config(r, {0, kPi / 2});
+    TipLoad load;
+    load.force_B = Vec3(0.05, -0.02, 0.0);
+    CosseratWorkspace fws(r, options(50, true));
+    const CosseratSolution& fwd = solveForward(r, q, load, fws);
+    QVERIFY(fwd.converged);
+    Wrench noisy = fwd.base_B;
+    noisy.moment.z() += 1e-3;
+    CosseratWorkspace mws(r, options(50, true));
+    const double measured = maxNodeDistance(fwd, solveInverse(r, q, noisy, mws));
+    double previous = std::numeric_limits<double>::infinity();
+    for (double weight : {1.0, 0.1, 0.01, 0.001}) {
+        CosseratOptions o = options(50, true);
+        o.inverseTorsion = InverseTorsion::TorsionFreeTip;
+        o.mzWeight = weight;
+        CosseratWorkspace iws(r, o);
+        const CosseratSolution& inv = solveInverse(r, q, noisy, iws);
+        QVERIFY(inv.converged);
+        const double dev = maxNodeDistance(fwd, inv);
+        qInfo("m_z off by 1 N·mm: MeasuredMz %.3f mm; TorsionFreeTip, weight %g: %.3f mm",
+              measured * 1e3, weight, dev * 1e3);
+        QVERIFY(dev < previous);
+        previous = dev;
+        // The fitted base m_z lies between the model's (consistent) value and the measurement.
+        QVERIFY(inv.base_B.moment.z() > fwd.base_B.moment.z());
+        QVERIFY(inv.base_B.moment.z() < noisy.moment.z() + 1e-12);
+    }
+    QVERIFY(previous < 0.6 * measured);
+    // With a consistent m_z both modes are exact (roundTripForwardInverse); the weight then
+    // does not matter.
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void TestCosserat::rk4ConvergesAtFourthOrder() {
+    // The two-tube robot at 90 deg with a tip force and its own weight: twist, bending and
+    // changing segments. The tip error against a 16x finer solution falls 2^4 = 16x per halving
+    // of the step; [12, 20] allows for the next term of the error expansion.
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = config(r, {0, kPi / 2});
+    TipLoad load;
+    load.force_B = Vec3(0.05, 0.03, 0);
+    auto tip = [&](int steps) {
+        CosseratWorkspace ws(r, options(steps, true));
+        const CosseratSolution& sol = solveForward(r, q, load, ws);
+        return sol.converged ? sol.tipPose_B.p : Vec3::Constant(1e9);
+    };
+    const Vec3 fine = tip(320);
+    double previous = 0;
+    for (int steps : {5, 10, 20}) {
+        const double e = (tip(steps) - fine).norm();
+        qInfo("RK4, %d steps per segment: tip error %.3e m", steps, e);
+        if (previous > 0) {
+            const double ratio = previous / e;
+            QVERIFY2(ratio > 12 && ratio < 20, qPrintable(QString::number(ratio)));
+        }
+        previous = e;
+    }
+    // And the default, 50 steps, is within 1e-8 m of it (reported accuracy).
+    QVERIFY((tip(50) - fine).norm() < 1e-8);
+}
+
+void TestCosserat::adaptiveMatchesFineRk4() {
+    const Robot r = test::nitinolThreeTubeRobot();
+    const Configuration q = config(r, {0.1, 1.9, 4.0}, {-0.04, -0.02, -0.01});
+    TipLoad load;
+    load.force_B = Vec3(0.1, 0.2, -0.1);
+    CosseratWorkspace fine(r, options(400, true));
+    const CosseratSolution& ref = solveForward(r, q, load, fine);
+    QVERIFY(ref.converged);
+    CosseratOptions o = options(50, true);
+    o.integrator = Integrator::Rk45;
+    CosseratWorkspace ws(r, o);
+    const CosseratSolution& sol = solveForward(r, q, load, ws);
+    QVERIFY2(sol.converged, toString(sol.status));
+    const double e = (sol.tipPose_B.p - ref.tipPose_B.p).norm();
+    qInfo("RK45 (tolerances 1e-10): %d nodes, tip %.2e m from RK4 at 400 steps", sol.count, e);
+    // Local errors of 1e-10 (scaled) over a few hundred steps: ~1e-9 of the length (0.35 m).
+    QVERIFY(e < 1e-9);
+    QVERIFY((sol.base_B.moment - ref.base_B.moment).norm() < 1e-9);
+}
+
+void TestCosserat::jacobianMatchesFiniteDifferences() {
+    // The variational equations against central differences of the same discrete map. The
+    // difference step 1e-6 (relative to each unknown's scale) leaves truncation ~1e-12 and
+    // rounding ~1e-10 relative; the tolerance is 1e-6 of the largest entry.
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = config(r, {0.3, 2.0}, {-0.02, -0.01});
+    TipLoad load;
+    load.force_B = Vec3(0.04, -0.03, 0.02);
+    load.moment_B = Vec3(1e-3, 0, 5e-4);
+    load.pointForces = {{0.15, Vec3(0, 0.02, 0)}};
+    CosseratWorkspace ws(r, options(20, true));
+    Eigen::VectorXd x(4);
+    x << 0.01, -0.015, 0.8, -0.3;
+    Eigen::VectorXd r0;
+    Eigen::MatrixXd J;
+    QVERIFY(evaluateForwardShooting(r, q, load, x, ws, r0, J));
+    QCOMPARE(J.rows(), 4);
+    QCOMPARE(J.cols(), 4);
+    Eigen::MatrixXd Jfd(4, 4);
+    for (int k = 0; k < 4; ++k) {
+        const double h = 1e-6 * (k < 2 ? 0.01 : 1.0);
+        Eigen::VectorXd xp = x, xm = x, rp, rm;
+        Eigen::MatrixXd unused;
+        xp(k) += h;
+        xm(k) -= h;
+        QVERIFY(evaluateForwardShooting(r, q, load, xp, ws, rp, unused));
+        QVERIFY(evaluateForwardShooting(r, q, load, xm, ws, rm, unused));
+        Jfd.col(k) = (rp - rm) / (2 * h);
+    }
+    const double err = (J - Jfd).cwiseAbs().maxCoeff() / J.cwiseAbs().maxCoeff();
+    qInfo("Jacobian vs central differences: %.2e relative", err);
+    QVERIFY(err < 1e-6);
+}
+
+void TestCosserat::unconvergedIsReported() {
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = config(r, {0, kPi / 2});
+    {
+        // One Newton step from the cold guess cannot absorb a 1 N lateral load (tip deflection
+        // of the order of the length).
+        CosseratOptions o = options(50, true);
+        o.maxIterations = 1;
+        CosseratWorkspace ws(r, o);
+        TipLoad load;
+        load.force_B = Vec3(1.0, 0.5, 0);
+        const CosseratSolution& sol = solveForward(r, q, load, ws);
+        QVERIFY(!sol.converged);
+        QCOMPARE(sol.status, CosseratStatus::NotConverged);
+        QVERIFY(sol.residual > o.residualTolerance);
+        QVERIFY(sol.count > 0);  // the best iterate is still there to look at
+        // With the default budget it converges through the load continuation, to the solution
+        // that a manual continuation (20 warm-started solves) reaches; 1e-9 m: both converged
+        // to 1e-10 rad.
+        CosseratWorkspace full(r, options(50, true)), manual(r, options(50, true));
+        const CosseratSolution& a = solveForward(r, q, load, full);
+        QVERIFY(a.converged);
+        qInfo("1 N cold: %d iterations, %d integrations", a.iterations, a.integrations);
+        TipLoad part;
+        for (int k = 1; k <= 20; ++k) {
+            part.force_B = load.force_B * (k / 20.0);
+            QVERIFY(solveForward(r, q, part, manual).converged);
+        }
+        QVERIFY(maxNodeDistance(a, manual.solution) < 1e-9);
+    }
+    {
+        // An absurd load: 1e6 N on a nylon rod.
+        CosseratWorkspace ws(r, options(50, true));
+        TipLoad load;
+        load.force_B = Vec3(1e6, 0, 0);
+        const CosseratSolution& sol = solveForward(r, q, load, ws);
+        QVERIFY(!sol.converged);
+        QVERIFY(sol.status != CosseratStatus::Converged);
+        // Inverse with an absurd measured wrench.
+        Wrench w;
+        w.force = Vec3(1e6, 0, 0);
+        w.moment = Vec3(0, 1e5, 0);
+        QVERIFY(!solveInverse(r, q, w, ws).converged);
+    }
+}
+
+void TestCosserat::pointForces() {
+    const Robot r = test::paperTwoTubeRobot(false);
+    const Configuration q = config(r, {0, 1.0}, {-0.01, 0});
+    TipLoad load;
+    load.force_B = Vec3(0.02, 0, 0.01);
+    load.pointForces = {{0.25, Vec3(0, 0.03, 0)},
+                        {0.1, Vec3(-0.01, 0.01, 0)},
+                        {0.1093, Vec3(0.0, 0.0, -0.02)}};  // on the outer tube's transition
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, q, load, ws);
+    QVERIFY(sol.converged);
+    // Base force = sum of the loads, exactly (n(0) is the sum; no iteration involved).
+    Vec3 sum = load.force_B;
+    Vec3 moment = sol.tipPose_B.p.cross(load.force_B) + load.moment_B;
+    for (const PointForce& f : load.pointForces) {
+        sum += f.force_B;
+        int k = 0;
+        while (std::abs(sol.s[k] - f.s) > 1e-12) ++k;  // point forces are nodes
+        moment += sol.p_B[k].cross(f.force_B);
+        // n jumps by the point force across it (node k holds the proximal side).
+        QVERIFY((sol.n_B[k] - sol.n_B[k + 1] - f.force_B).norm() < 1e-15);
+    }
+    QVERIFY((sol.base_B.force - sum).norm() < 1e-15);
+    // Base moment = moment of every load about B's origin at the deformed positions: converged
+    // to 1e-10 rad, i.e. moment errors ~1e-10 EI / L ~ 1e-12 N·m.
+    QVERIFY2((sol.base_B.moment - moment).norm() < 1e-11,
+             qPrintable(QString::number((sol.base_B.moment - moment).norm())));
+    // A point force at the tip is the same as a tip force.
+    TipLoad atTip, asTip;
+    atTip.pointForces = {{r.tubes[0].length() - 0.01, Vec3(0.03, -0.02, 0)}};
+    asTip.force_B = Vec3(0.03, -0.02, 0);
+    CosseratWorkspace ws2(r, options());
+    const Vec3 tipA = solveForward(r, q, atTip, ws).tipPose_B.p;
+    const Vec3 tipB = solveForward(r, q, asTip, ws2).tipPose_B.p;
+    // Both converged to 1e-10 rad: ~3e-11 m apart at most.
+    QVERIFY((tipA - tipB).norm() < 1e-10);
+}
+
+void TestCosserat::gravityBaseForceIsWeight() {
+    // Base pose tilted 90 deg about x: gravity acts along +y of B (g_B = R_WB^T g_W).
+    Robot r = test::nitinolThreeTubeRobot();
+    r.X_WB.R = rot(Vec3::UnitX(), kPi / 2);
+    const Configuration q = config(r, {0.5, 2.0, 4.0}, {-0.05, -0.03, -0.02});
+    CosseratWorkspace ws(r, options(50, true));
+    const CosseratSolution& sol = solveForward(r, q, TipLoad{}, ws);
+    QVERIFY(sol.converged);
+    const Vec3 g_B = r.X_WB.R.transpose() * r.gravity_W;
+    QVERIFY(std::abs(g_B.y() + 9.81) < 1e-12);
+    double mass = 0;
+    for (int i = 0; i < r.tubeCount(); ++i)
+        mass += r.tubes[i].massPerLength() * (q.beta[i] + r.tubes[i].length());  // in front only
+    QVERIFY((sol.base_B.force - mass * g_B).norm() < 1e-15 * mass * 9.81 * 10);
+    // The base moment is the weight's moment about B's origin: integrate p x (rho A g) over the
+    // nodes with Simpson's rule per interval (uniform steps, even count per segment).
+    Vec3 m = Vec3::Zero();
+    for (int i = 0; i + 2 < sol.count; i += 2) {
+        if (sol.segment[i + 1] != sol.segment[i + 2]) continue;  // never: 50 steps per segment
+        const double h = sol.s[i + 1] - sol.s[i];
+        const Segment& sg = ws.segments.items[sol.segment[i + 1]];
+        const Vec3 f = sg.massPerLength * g_B;
+        m += h / 3 * (sol.p_B[i] + 4 * sol.p_B[i + 1] + sol.p_B[i + 2]).cross(f);
+    }
+    qInfo("base moment %.6e %.6e %.6e, Simpson %.6e %.6e %.6e", sol.base_B.moment.x(),
+          sol.base_B.moment.y(), sol.base_B.moment.z(), m.x(), m.y(), m.z());
+    // Simpson on 2 mm steps of a smooth curve: ~1e-10 relative.
+    QVERIFY((sol.base_B.moment - m).norm() < 1e-8 * m.norm());
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void TestCosserat::ninetyDegreesAgainstAlgorithm1_data() {
+    QTest::addColumn<double>("relativeDeg");
+    QTest::newRow("0 deg") << 0.0;
+    QTest::newRow("90 deg (issue: 31 mm, 9.5 %)") << 90.0;
+    QTest::newRow("180 deg") << 180.0;
+}
+
+void TestCosserat::ninetyDegreesAgainstAlgorithm1() {
+    // The figure from the issue: the paper's two-tube robot, no load (no gravity), the outer
+    // tube turned against the inner one. Algorithm 1 with a zero base wrench is torsionally
+    // rigid (no moment, no twist), the Cosserat model lets the tubes twist.
+    QFETCH(double, relativeDeg);
+    const Robot r = test::paperTwoTubeRobot(false);
+    const Configuration q = config(r, {0, relativeDeg * kPi / 180});
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, q, TipLoad{}, ws);
+    QVERIFY(sol.converged);
+    EstimatorOptions eo;
+    eo.gravity = false;
+    EstimatorWorkspace ews(r, eo);
+    QVERIFY(estimate(r, q, Wrench{}, ews).ok());
+    const double length = ws.segments.tipArcLength();
+    const double d = (sol.tipPose_B.p - ews.backbone.tip_B().p).norm();
+    qInfo(
+        "%.0f deg: Cosserat tip %.2f mm from Algorithm 1 (%.2f %% of the length); "
+        "|base wrench| %.1e",
+        relativeDeg, d * 1e3, 100 * d / length, sol.base_B.force.norm() + sol.base_B.moment.norm());
+    // The base wrench is zero (rounding): a sensor sees nothing of the twist.
+    QVERIFY(sol.base_B.force.norm() + sol.base_B.moment.norm() < 1e-12);
+    if (relativeDeg == 90.0) {
+        // The issue's figure, 31 mm (9.5 % of 328.8 mm), to its stated precision.
+        QVERIFY2(std::abs(d - 31e-3) < 0.5e-3, qPrintable(QString::number(d)));
+        QVERIFY(std::abs(100 * d / length - 9.5) < 0.05);
+    } else {
+        // Torsion-free cases: both models give the same piecewise arcs; what is left is
+        // Algorithm 1's midpoint error at 50 links (0.006 mm on the single tube, CONVENTIONS).
+        QVERIFY2(d < 0.02e-3, qPrintable(QString::number(d)));
+    }
+}
+
+void TestCosserat::warmStart() {
+    const Robot r = test::paperTwoTubeRobot(true);
+    Configuration q = config(r, {0, kPi / 2});
+    TipLoad load;
+    load.force_B = Vec3(0.05, 0.02, 0);
+    CosseratWorkspace ws(r, options(50, true));
+    const int cold = solveForward(r, q, load, ws).iterations;
+    // The same input again: the warm start is the solution, one integration confirms it.
+    const CosseratSolution& again = solveForward(r, q, load, ws);
+    QVERIFY(again.converged);
+    QCOMPARE(again.iterations, 0);
+    QCOMPARE(again.integrations, 1);
+    // A small change of the configuration (1 deg): fewer iterations than cold.
+    q.alpha[1] += kPi / 180;
+    const CosseratSolution& next = solveForward(r, q, load, ws);
+    QVERIFY(next.converged);
+    qInfo("iterations: cold %d, warm after 1 deg %d", cold, next.iterations);
+    QVERIFY(next.iterations < cold);
+    // After clearWarmStart it is a cold solve again.
+    ws.clearWarmStart();
+    QCOMPARE(solveForward(r, q, load, ws).iterations, cold);
+}
+
+void TestCosserat::warmSolvesDoNotAllocate() {
+#ifdef CTR_TEST_SANITIZED
+    QSKIP("allocation counting needs glibc's plain allocator (sanitizer build or other libc)");
+#endif
+    // The counter must be able to fail: a std::vector and an Eigen vector.
+    g_allocations = 0;
+    g_counting = true;
+    {
+        std::vector<double> v(100);
+        Eigen::VectorXd e(100);
+        e.setZero();
+        v[0] = e.sum();
+    }
+    g_counting = false;
+    QVERIFY(g_allocations.load() >= 2);
+
+    // Every kind of solve after the workspace is made: warm tracking (forward, both inverse
+    // modes, RK4 and RK45), cold, and a cold start that needs the load continuation.
+    const Robot r = test::paperTwoTubeRobot(true);
+    Configuration q = config(r, {0, kPi / 2}, {-0.01, 0});
+    TipLoad load;
+    load.force_B = Vec3(0.05, 0.02, 0);
+    load.pointForces = {{0.2, Vec3(0, 0.01, 0)}};
+    TipLoad heavy;
+    heavy.force_B = Vec3(1.0, 0.5, 0);  // needs the continuation from a cold start
+    CosseratOptions o = options(50, true);
+    CosseratWorkspace fws(r, o), iws(r, o);
+    o.inverseTorsion = InverseTorsion::TorsionFreeTip;
+    CosseratWorkspace lws(r, o);
+    o.integrator = Integrator::Rk45;
+    CosseratWorkspace aws(r, o);
+    g_allocations = 0;
+    g_counting = true;
+    bool ok = solveForward(r, q, load, fws).converged;
+    Wrench w = fws.solution.base_B;
+    ok = ok && solveInverse(r, q, w, iws).converged;
+    ok = ok && solveInverse(r, q, w, lws).converged;
+    ok = ok && solveForward(r, q, load, aws).converged;
+    for (int k = 0; k < 20; ++k) {
+        q.alpha[1] += 0.01;
+        load.force_B.y() += 1e-3;
+        ok = ok && solveForward(r, q, load, fws).converged;
+        w = fws.solution.base_B;
+        ok = ok && solveInverse(r, q, w, iws).converged;
+        ok = ok && solveInverse(r, q, w, lws).converged;
+        ok = ok && solveForward(r, q, load, aws).converged;
+    }
+    fws.clearWarmStart();
+    const CosseratSolution& hard = solveForward(r, q, heavy, fws);
+    ok = ok && hard.converged;
+    const int hardIterations = hard.iterations;
+    g_counting = false;
+    QVERIFY(ok);
+    QVERIFY(hardIterations > 10);  // the continuation did run
+    QCOMPARE(g_allocations.load(), 0L);
+}
+
+void TestCosserat::resampleAtFixedSpacing() {
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = config(r, {0, 1.2});
+    TipLoad load;
+    load.force_B = Vec3(0.03, 0, 0.02);
+    CosseratWorkspace coarse(r, options(20, true)), fine(r, options(400, true));
+    const CosseratSolution& a = solveForward(r, q, load, coarse);
+    const CosseratSolution& b = solveForward(r, q, load, fine);
+    QVERIFY(a.converged && b.converged);
+    Backbone sa, sb;
+    const int n = resampleCentreline(a, 1e-3, sa);
+    QCOMPARE(resampleCentreline(b, 1e-3, sb), n);
+    // 328.8 mm every 1 mm: 0, 1, ..., 328 mm and the tip.
+    QCOMPARE(n, 330);
+    QVERIFY(std::abs(sa.s[328] - 0.328) < 1e-15 && sa.s[329] == a.s[a.count - 1]);
+    double e = 0, eR = 0;
+    for (int k = 0; k < n; ++k) {
+        e = std::max(e, (sa.p_B[k] - sb.p_B[k]).norm());
+        eR = std::max(eR, (sa.R_B[k] - sb.R_B[k]).norm());
+    }
+    qInfo("resampled 20-step solution vs 400-step: %.2e m, frames %.2e", e, eR);
+    // Hermite on ~5 mm node spacing: kappa^3 h^4 / 384 ~ 2e-9 m, plus the 20-step solution's own
+    // RK4 error (~3e-9 m); geodesic frame interpolation is second order: (kappa h)^2 / 8 ~ 3e-4.
+    QVERIFY(e < 2e-8);
+    QVERIFY(eR < 1e-3);
+    QCOMPARE(resampleCentreline(a, 0.0, sa), 0);
+}
+
+void TestCosserat::setupErrorsThrow() {
+    const Robot r = test::paperTwoTubeRobot(true);
+    auto throwsField = [&](const CosseratOptions& o, const char* field) {
+        try {
+            CosseratWorkspace ws(r, o);
+        } catch (const CosseratWorkspace::OptionsError& e) {
+            return e.field() == field && QString(e.what()).startsWith("CosseratOptions.");
+        }
+        return false;
+    };
+    CosseratOptions o;
+    o.stepsPerSegment = 0;
+    QVERIFY(throwsField(o, "stepsPerSegment"));
+    o = {};
+    o.maxIterations = 0;
+    QVERIFY(throwsField(o, "maxIterations"));
+    o = {};
+    o.relTolerance = std::nan("");
+    QVERIFY(throwsField(o, "relTolerance"));
+    o = {};
+    o.mzWeight = -1;
+    QVERIFY(throwsField(o, "mzWeight"));
+    Robot bad = r;
+    bad.tubes[0].outerDiameter = -1;
+    QVERIFY_THROWS_EXCEPTION(RobotError, CosseratWorkspace(bad, CosseratOptions{}));
+}
+
+void TestCosserat::solveErrorsGiveStatus() {
+    const Robot r = test::paperTwoTubeRobot(true);
+    CosseratWorkspace ws(r, options());
+    Configuration q = Configuration::home(2);
+    q.beta[0] = 0.01;  // in front of the base
+    const CosseratSolution& s1 = solveForward(r, q, TipLoad{}, ws);
+    QCOMPARE(s1.status, CosseratStatus::InvalidConfiguration);
+    QCOMPARE(s1.config.issue, ConfigIssue::BetaPositive);
+    QVERIFY(!s1.converged && s1.count == 0);
+    q = Configuration::home(2);
+    TipLoad load;
+    load.force_B.x() = std::nan("");
+    QCOMPARE(solveForward(r, q, load, ws).status, CosseratStatus::NonFiniteInput);
+    Wrench w;
+    w.moment.y() = INFINITY;
+    QCOMPARE(solveInverse(r, q, w, ws).status, CosseratStatus::NonFiniteInput);
+    load = {};
+    load.pointForces = {{0.0, Vec3(1, 0, 0)}};  // at the base: not on the robot
+    QCOMPARE(solveForward(r, q, load, ws).status, CosseratStatus::InvalidLoad);
+    load.pointForces = {{0.4, Vec3(1, 0, 0)}};  // beyond the tip
+    QCOMPARE(solveForward(r, q, load, ws).status, CosseratStatus::InvalidLoad);
+    load.pointForces.assign(9, PointForce{0.1, Vec3(0, 0, 0.01)});  // maxPointForces = 8
+    QCOMPARE(solveForward(r, q, load, ws).status, CosseratStatus::InvalidLoad);
+    QVERIFY(QString(toString(CosseratStatus::InvalidLoad)).contains("point force"));
+    // A workspace for another robot.
+    const Robot one = test::singleTubeRobot(test::paperInnerRod());
+    QCOMPARE(solveForward(one, Configuration::home(1), TipLoad{}, ws).status,
+             CosseratStatus::InvalidConfiguration);
+}
+
+QTEST_APPLESS_MAIN(TestCosserat)
+#include "tst_cosserat.moc"
