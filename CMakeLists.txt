@@ -22,6 +22,7 @@ if(CTRSENSE_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(ui)
 add_subdirectory(app)
 if(CTRSENSE_BUILD_TESTS)
   add_subdirectory(tests)

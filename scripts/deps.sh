@@ -9,6 +9,7 @@ CTRSENSE_PACKAGES=(
   nlohmann-json3-dev     # core: robot files without Qt (header-only)
   qt6-base-dev           # tests (Qt Test), and the GUI to come
   libbenchmark-dev       # bench/: Google Benchmark
+  fonts-dejavu-core      # text in the PNG charts (Qt offscreen painting)
 )
 
 missing=()

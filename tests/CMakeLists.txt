@@ -1,9 +1,9 @@
 set(CMAKE_AUTOMOC ON)
-find_package(Qt6 6.4 REQUIRED COMPONENTS Core Test)
+find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Test)
 
 # Core: numerical tests of ctr_core (label core; the ASan/UBSan build runs exactly these).
 include_directories(${CMAKE_CURRENT_SOURCE_DIR}/support)
-foreach(unit robot csv configuration segments estimator butterworth cosserat)
+foreach(unit robot csv configuration segments estimator butterworth cosserat simulator)
   ctrsense_add_test(NAME tst_${unit} SOURCES core/tst_${unit}.cpp LIBS ctr::core LABELS core)
 endforeach()
 # The allocation test replaces the global operator new to count heap allocations.
@@ -11,9 +11,11 @@ ctrsense_add_test(NAME tst_estimator_alloc SOURCES core/tst_estimator_alloc.cpp 
                   LABELS core)
 
 # The headless tool, run as a process (label app).
-ctrsense_add_test(NAME tst_cli SOURCES app/tst_cli.cpp LIBS ctr::core LABELS app)
-target_compile_definitions(tst_cli PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
-add_dependencies(tst_cli ctrsense-cli)
+foreach(t tst_cli tst_cli_model)
+  ctrsense_add_test(NAME ${t} SOURCES app/${t}.cpp LIBS ctr::core Qt6::Gui LABELS app)
+  target_compile_definitions(${t} PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+  add_dependencies(${t} ctrsense-cli)
+endforeach()
 
 # Everything labelled core, for the sanitizer build (scripts/test.sh builds only this).
 add_custom_target(core_tests)
@@ -24,3 +26,6 @@ foreach(t ${_ctr_tests})
     add_dependencies(core_tests ${t})
   endif()
 endforeach()
+
+# ui: drawing and widgets, offscreen (label ui).
+ctrsense_add_test(NAME tst_chart_painter SOURCES ui/tst_chart_painter.cpp LIBS ctr::ui LABELS ui)

@@ -110,52 +110,6 @@ const char* statusWord(EstimateStatus status) {
     return "unknown";
 }
 
-std::string formatShort(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", v);
-    return buf;
-}
-
-/// Appends the 3 position and 9 rotation cells (row-major) of a pose, each preceded by a comma.
-void appendPose(std::string& out, const Vec3& p, const Mat3& R) {
-    for (int i = 0; i < 3; ++i) {
-        out += ',';
-        appendNumber(out, p[i]);
-    }
-    for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) {
-            out += ',';
-            appendNumber(out, R(r, c));
-        }
-    }
-}
-
-constexpr const char* kPoseHeader = "x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33";
-
-/// Writes the whole text to the file, or to `out` when there is no path. Throws
-/// std::runtime_error naming the file and the system's reason.
-void writeText(const std::string& text, const std::optional<std::string>& path, std::ostream& out) {
-    if (!path) {
-        out.write(text.data(), static_cast<std::streamsize>(text.size()));
-        out.flush();
-        if (!out) throw std::runtime_error("cannot write to standard output");
-        return;
-    }
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path->c_str(), "wb"),
-                                                         &std::fclose);
-    if (!file) {
-        throw std::runtime_error(*path +
-                                 ": cannot write file: " + std::generic_category().message(errno));
-    }
-    const std::size_t written = std::fwrite(text.data(), 1, text.size(), file.get());
-    // fclose flushes: a full disk may only show up there.
-    const int closeResult = std::fclose(file.release());
-    if (written != text.size() || closeResult != 0) {
-        throw std::runtime_error(*path +
-                                 ": cannot write file: " + std::generic_category().message(errno));
-    }
-}
-
 /// The line number of data row `row` (0-based) of a CSV file, counted the way ctr::parseCsv
 /// counts (blank lines skipped, the first non-blank line is the header), so that an error names
 /// the line an editor shows. Returns 0 if the file cannot be read again.
@@ -222,7 +176,8 @@ struct OptionSpec {
     bool takesValue;
 };
 
-constexpr std::array<OptionSpec, 14> kEstimateOptions{{
+constexpr std::array<OptionSpec, 15> kEstimateOptions{{
+    {"--model", true},
     {"--help", false},
     {"--robot", true},
     {"--config", true},
@@ -259,6 +214,13 @@ int runSingle(const EstimateArgs& args, std::ostream& out) {
     const ConfigCheck check = checkConfiguration(robot, q);
     if (!check.ok()) throw UsageError("--config: " + describe(check, robot, q));
 
+    if (args.model == EstimatorModel::Cosserat) {
+        const Wrench w_B = args.wrenchFrame == WrenchFrame::Sensor ? robot.sensor.toBase(w) : w;
+        const Backbone b = solveCosseratInverse(robot, q, w_B, args.estimator.gravity);
+        writeText(shapeCsv(robot, b, args.frame), args.outPath, out);
+        return kExitOk;
+    }
+
     EstimatorWorkspace ws = makeWorkspace(robot, args.estimator);
     const EstimateResult result = args.wrenchFrame == WrenchFrame::Sensor
                                       ? estimateFromSensor(robot, q, w, ws)
@@ -266,22 +228,7 @@ int runSingle(const EstimateArgs& args, std::ostream& out) {
     if (!result.ok())
         throw std::runtime_error(std::string("estimate failed: ") + toString(result.status));
 
-    const Backbone& b = ws.backbone;
-    std::string text;
-    text.reserve(static_cast<std::size_t>(b.count) * 300 + 64);
-    text += "s,";
-    text += kPoseHeader;
-    text += '\n';
-    for (int i = 0; i < b.count; ++i) {
-        appendNumber(text, b.s[i]);
-        if (args.frame == OutputFrame::World) {
-            const Pose X_WJ = worldPose(robot, b, i);
-            appendPose(text, X_WJ.p, X_WJ.R);
-        } else {
-            appendPose(text, b.p_B[i], b.R_B[i]);
-        }
-        text += '\n';
-    }
+    const std::string text = shapeCsv(robot, ws.backbone, args.frame);
     writeText(text, args.outPath, out);
     return kExitOk;
 }
@@ -291,6 +238,7 @@ struct TipSample {
     Pose X;  ///< tip pose in the output frame
     EstimateStatus status = EstimateStatus::Ok;
     ConfigCheck config;         ///< the failed check when status is InvalidConfiguration
+    bool notConverged = false;  ///< cosserat model: the inverse solve did not converge
     std::size_t configRow = 0;  ///< the configuration row held for this sample
 };
 
@@ -357,6 +305,12 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
     }
 
     EstimatorWorkspace ws = makeWorkspace(robot, args.estimator);
+    std::optional<CosseratWorkspace> cosserat;
+    if (args.model == EstimatorModel::Cosserat) {
+        CosseratOptions co;
+        co.gravity = args.estimator.gravity;
+        cosserat.emplace(robot, co);
+    }
     std::vector<TipSample> tips(n);
     const bool sensorFrame = args.wrenchFrame == WrenchFrame::Sensor;
     const bool worldFrame = args.frame == OutputFrame::World;
@@ -364,7 +318,9 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
 
     // The timed loop: everything it touches is sized above, so it neither allocates nor throws.
 #ifdef EIGEN_RUNTIME_NO_MALLOC
-    Eigen::internal::set_is_malloc_allowed(false);  // asserts in debug builds if Eigen allocates
+    // Asserts in debug builds if Eigen allocates (Algorithm 1 only: the Cosserat solver's
+    // cold-start fallbacks may size scratch space).
+    if (!cosserat) Eigen::internal::set_is_malloc_allowed(false);
 #endif
     const auto start = std::chrono::steady_clock::now();
     std::size_t held = 0;
@@ -374,9 +330,26 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
         // A NaN sample would poison the IIR state for good: it is left out of the filter (the
         // filter holds its state), reported, and the samples after it are filtered normally.
         if (filter && w.allFinite()) w = Wrench::fromVec6(filter->process(w.toVec6()));
+        TipSample& tip = tips[i];
+        if (cosserat) {
+            // Warm started from the previous sample: consecutive samples are close.
+            const CosseratSolution& sol = solveInverse(
+                robot, configs[held], sensorFrame ? robot.sensor.toBase(w) : w, *cosserat);
+            tip.status = sol.converged ? EstimateStatus::Ok
+                         : sol.status == CosseratStatus::InvalidConfiguration
+                             ? EstimateStatus::InvalidConfiguration
+                         : sol.status == CosseratStatus::NonFiniteInput
+                             ? EstimateStatus::NonFiniteWrench
+                             : EstimateStatus::NonFiniteResult;
+            tip.notConverged = !sol.converged && tip.status == EstimateStatus::NonFiniteResult;
+            tip.config = sol.config;
+            tip.configRow = held;
+            if (sol.converged)
+                tip.X = worldFrame ? robot.X_WB.compose(sol.tipPose_B) : sol.tipPose_B;
+            continue;
+        }
         const EstimateResult r = sensorFrame ? estimateFromSensor(robot, configs[held], w, ws)
                                              : estimate(robot, configs[held], w, ws);
-        TipSample& tip = tips[i];
         tip.status = r.status;
         tip.config = r.config;
         tip.configRow = held;
@@ -410,7 +383,7 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
             if (firstFailed == n) firstFailed = i;
         }
         text += ',';
-        text += statusWord(tip.status);
+        text += tip.notConverged ? "not_converged" : statusWord(tip.status);
         text += '\n';
     }
     writeText(text, args.outPath, out);
@@ -466,6 +439,8 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out) {
         return kExitOk;
     }
     if (command == "estimate") return runEstimate({args.begin() + 1, args.end()}, out);
+    if (command == "simulate") return runSimulate({args.begin() + 1, args.end()}, out);
+    if (command == "accuracy-study") return runAccuracyStudy({args.begin() + 1, args.end()}, out);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -481,6 +456,69 @@ void report(std::ostream& err, const char* message) noexcept {
 }
 
 }  // namespace
+
+std::string formatShort(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return buf;
+}
+
+/// Appends the 3 position and 9 rotation cells (row-major) of a pose, each preceded by a comma.
+void appendPose(std::string& out, const Vec3& p, const Mat3& R) {
+    for (int i = 0; i < 3; ++i) {
+        out += ',';
+        appendNumber(out, p[i]);
+    }
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            out += ',';
+            appendNumber(out, R(r, c));
+        }
+    }
+}
+
+/// Writes the whole text to the file, or to `out` when there is no path. Throws
+/// std::runtime_error naming the file and the system's reason.
+void writeText(const std::string& text, const std::optional<std::string>& path, std::ostream& out) {
+    if (!path) {
+        out.write(text.data(), static_cast<std::streamsize>(text.size()));
+        out.flush();
+        if (!out) throw std::runtime_error("cannot write to standard output");
+        return;
+    }
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path->c_str(), "wb"),
+                                                         &std::fclose);
+    if (!file) {
+        throw std::runtime_error(*path +
+                                 ": cannot write file: " + std::generic_category().message(errno));
+    }
+    const std::size_t written = std::fwrite(text.data(), 1, text.size(), file.get());
+    // fclose flushes: a full disk may only show up there.
+    const int closeResult = std::fclose(file.release());
+    if (written != text.size() || closeResult != 0) {
+        throw std::runtime_error(*path +
+                                 ": cannot write file: " + std::generic_category().message(errno));
+    }
+}
+
+std::string shapeCsv(const Robot& robot, const Backbone& b, OutputFrame frame) {
+    std::string text;
+    text.reserve(static_cast<std::size_t>(b.count) * 300 + 64);
+    text += "s,";
+    text += kPoseHeader;
+    text += '\n';
+    for (int i = 0; i < b.count; ++i) {
+        appendNumber(text, b.s[i]);
+        if (frame == OutputFrame::World) {
+            const Pose X_WJ = worldPose(robot, b, i);
+            appendPose(text, X_WJ.p, X_WJ.R);
+        } else {
+            appendPose(text, b.p_B[i], b.R_B[i]);
+        }
+        text += '\n';
+    }
+    return text;
+}
 
 double parseQuantity(std::string_view text, Quantity quantity, const std::string& what) {
     const std::string_view cell = trim(text);
@@ -654,6 +692,14 @@ EstimateArgs parseEstimateArgs(const std::vector<std::string>& args) {
             out.estimator.linksPerSegment = parseInt(value, 1, kMaxLinksPerSegment, "--links");
         } else if (name == "--scheme") {
             out.estimator.scheme = parseScheme(value);
+        } else if (name == "--model") {
+            if (value == "algorithm1") {
+                out.model = EstimatorModel::Algorithm1;
+            } else if (value == "cosserat") {
+                out.model = EstimatorModel::Cosserat;
+            } else {
+                throw UsageError("--model: expected algorithm1 or cosserat, got " + quoted(value));
+            }
         } else if (name == "--no-gravity") {
             out.estimator.gravity = false;
         } else if (name == "--frame") {
@@ -742,7 +788,9 @@ std::string mainUsage() {
            "Shape estimation for concentric tube continuum robots from the base wrench.\n"
            "\n"
            "Commands:\n"
-           "  estimate     estimate the backbone from one wrench, or tip poses from a stream\n"
+           "  estimate        estimate the backbone from one wrench, or tip poses from a stream\n"
+           "  simulate        the Cosserat model's shape and base wrench for known loads\n"
+           "  accuracy-study  Algorithm 1 against the Cosserat model over n = 5..200 links\n"
            "\n"
            "Options:\n"
            "  -h, --help   show this help ('ctrsense-cli estimate --help' for the command)\n"
@@ -776,6 +824,9 @@ std::string estimateUsage() {
            "\n"
            "Options:\n"
            "  --links N             links per segment, 1..100000 (default 50)\n"
+           "  --model M             algorithm1 (the paper's, default) or cosserat (the\n"
+           "                        Rucker model's inverse problem: slower, exact within the\n"
+           "                        model; its shape CSV is the centreline every 1 mm)\n"
            "  --scheme S            paper, midpoint or midpoint2 (default midpoint)\n"
            "  --no-gravity          ignore the tubes' weight (default: the robot's gravity)\n"
            "  --frame F             output in base or world frame (default base)\n"

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ctr/configuration.h"
+#include "ctr/cosserat.h"
 #include "ctr/estimator.h"
 #include "ctr/types.h"
 
@@ -68,6 +69,7 @@ FilterSpec parseFilter(std::string_view text);
 Scheme parseScheme(std::string_view text);
 
 enum class OutputFrame { Base, World };
+enum class EstimatorModel { Algorithm1, Cosserat };
 enum class WrenchFrame { Base, Sensor };
 
 /// Everything "ctrsense-cli estimate ..." was given, before any file is read.
@@ -83,6 +85,7 @@ struct EstimateArgs {
     std::optional<FilterSpec> filter;
     // Both.
     EstimatorOptions estimator;  ///< --links, --scheme, --no-gravity
+    EstimatorModel model = EstimatorModel::Algorithm1;  ///< --model
     OutputFrame frame = OutputFrame::Base;
     WrenchFrame wrenchFrame = WrenchFrame::Base;
     std::optional<std::string> outPath;
@@ -108,6 +111,36 @@ double medianStep(const std::vector<double>& t);
 /// Appends v in the shortest form that reads back to the same double (std::to_chars); NaN and
 /// infinity never reach here (failed samples are written as empty cells).
 void appendNumber(std::string& out, double v);
+
+/// Shared by the commands (cli.cpp).
+inline constexpr const char* kPoseHeader = "x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33";
+std::string formatShort(double v);
+/// Appends the 3 position and 9 rotation cells (row-major) of a pose, each after a comma.
+void appendPose(std::string& out, const Vec3& p, const Mat3& R);
+/// Writes the whole text to the file, or to `out` when there is no path. Throws
+/// std::runtime_error naming the file and the system's reason.
+void writeText(const std::string& text, const std::optional<std::string>& path, std::ostream& out);
+/// The shape CSV (s, pose per joint) in the chosen frame.
+std::string shapeCsv(const Robot& robot, const Backbone& b, OutputFrame frame);
+
+/// The Cosserat model's inverse solve (cli_model.cpp), its centreline resampled every 1 mm.
+/// Throws std::runtime_error naming the status if it does not converge.
+Backbone solveCosseratInverse(const Robot& robot, const Configuration& q, const Wrench& w_B,
+                              bool gravity);
+/// "ctrsense-cli simulate ..." and "ctrsense-cli accuracy-study ..." (cli_model.cpp).
+int runSimulate(const std::vector<std::string>& args, std::ostream& out);
+int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out);
+
+/// Generic option parsing for the newer commands: "--opt value" and "--opt=value"; an option
+/// that takes a value always consumes the next argument. Throws UsageError for an unknown or
+/// repeated option, a missing value or a stray argument. Flags map to "".
+struct OptionDef {
+    std::string_view name;
+    bool takesValue;
+};
+std::vector<std::pair<std::string, std::string>> parseOptions(
+    const std::vector<std::string>& args, const std::vector<OptionDef>& defs,
+    const std::string& command);
 
 /// The usage texts.
 std::string mainUsage();

@@ -20,41 +20,19 @@
 
 #include "ctr/butterworth.h"
 #include "ctr/estimator.h"
+#include "cli_process.h"
 #include "ctr/robot.h"
 
 using namespace ctr;
+using ctr::test::CliResult;
+using ctr::test::resourceRobot;
+using ctr::test::runCli;
 
 namespace {
 
 constexpr double kTol = 1e-9;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-struct CliResult {
-    bool finished = false;
-    QProcess::ExitStatus exitStatus = QProcess::CrashExit;
-    int exitCode = -1;
-    QByteArray out, err;
-
-    bool ranNormally() const { return finished && exitStatus == QProcess::NormalExit; }
-};
-
-CliResult runCli(const QStringList& args) {
-    QProcess p;
-    p.start(QStringLiteral(CTRSENSE_CLI), args);
-    CliResult r;
-    if (!p.waitForStarted(30000)) return r;
-    r.finished = p.waitForFinished(120000);
-    r.exitStatus = p.exitStatus();
-    r.exitCode = p.exitCode();
-    r.out = p.readAllStandardOutput();
-    r.err = p.readAllStandardError();
-    return r;
-}
-
-QString resourceRobot(const char* file) {
-    return QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/robots/") + QLatin1String(file);
-}
 
 /// %.17g: the tool reads back exactly the double this test holds.
 QString num(double v) {

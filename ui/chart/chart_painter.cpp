@@ -1,0 +1,204 @@
+#include "chart/chart_painter.h"
+
+#include <QFontMetricsF>
+#include <QPainter>
+#include <QPainterPath>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace ctr::ui {
+
+QColor seriesColor(int index) {
+    static const QColor palette[] = {QColor(31, 119, 180), QColor(255, 127, 14), QColor(44, 160, 44),
+                                     QColor(214, 39, 40),  QColor(148, 103, 189), QColor(140, 86, 75),
+                                     QColor(227, 119, 194), QColor(127, 127, 127), QColor(188, 189, 34),
+                                     QColor(23, 190, 207)};
+    return palette[static_cast<unsigned>(index) % 10];
+}
+
+namespace {
+
+struct Range {
+    double lo = std::numeric_limits<double>::infinity();
+    double hi = -std::numeric_limits<double>::infinity();
+    bool valid() const { return lo <= hi; }
+};
+
+bool usable(double v, bool log) { return std::isfinite(v) && (!log || v > 0); }
+
+Range dataRange(const Chart& c, bool xAxis) {
+    Range r;
+    const bool log = xAxis ? c.xAxis.log : c.yAxis.log;
+    for (const ChartSeries& s : c.series) {
+        const int n = static_cast<int>(std::min(s.x.size(), s.y.size()));
+        for (int i = 0; i < n; ++i) {
+            if (!usable(s.x[i], c.xAxis.log) || !usable(s.y[i], c.yAxis.log)) continue;
+            const double v = xAxis ? s.x[i] : s.y[i];
+            r.lo = std::min(r.lo, log ? std::log10(v) : v);
+            r.hi = std::max(r.hi, log ? std::log10(v) : v);
+        }
+    }
+    return r;
+}
+
+/// The axis range in plot units (log10 for a log axis) and its ticks.
+struct Scale {
+    double lo = 0, hi = 1;
+    bool log = false;
+    QVector<double> ticks;  ///< in plot units
+    double toPlot(double v) const { return log ? std::log10(v) : v; }
+};
+
+Scale makeScale(const ChartAxis& axis, Range data) {
+    Scale s;
+    s.log = axis.log;
+    if (axis.min != 0 || axis.max != 0) {
+        data.lo = s.log ? std::log10(axis.min) : axis.min;
+        data.hi = s.log ? std::log10(axis.max) : axis.max;
+    } else if (!data.valid()) {
+        data.lo = 0;
+        data.hi = 1;
+    }
+    if (data.hi - data.lo < 1e-12) {
+        data.lo -= s.log ? 0.5 : (std::abs(data.lo) * 0.1 + 1e-9);
+        data.hi += s.log ? 0.5 : (std::abs(data.hi) * 0.1 + 1e-9);
+    }
+    if (s.log) {
+        s.lo = std::floor(data.lo);
+        s.hi = std::ceil(data.hi);
+        for (double d = s.lo; d <= s.hi + 1e-9; d += 1) s.ticks.push_back(d);
+    } else {
+        // "Nice" step: 1, 2 or 5 times a power of ten, 4 to 10 ticks.
+        const double span = data.hi - data.lo;
+        const double raw = span / 6;
+        const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+        double step = mag;
+        for (double m : {1.0, 2.0, 5.0, 10.0}) {
+            step = m * mag;
+            if (span / step <= 8) break;
+        }
+        s.lo = std::floor(data.lo / step) * step;
+        s.hi = std::ceil(data.hi / step) * step;
+        for (double v = s.lo; v <= s.hi + step * 1e-9; v += step) s.ticks.push_back(v);
+    }
+    return s;
+}
+
+QString tickLabel(double v, bool log) {
+    if (log) return QString("1e%1").arg(static_cast<int>(std::lround(v)));
+    if (std::abs(v) < 1e-12) return "0";
+    return QString::number(v, 'g', 4);
+}
+
+}  // namespace
+
+void paintChart(QPainter& p, const QRectF& area, const Chart& c) {
+    p.save();
+    p.setRenderHint(QPainter::Antialiasing, true);
+    p.fillRect(area, Qt::white);
+    QFont font = p.font();
+    font.setPixelSize(std::max(10, static_cast<int>(area.height() / 40)));
+    p.setFont(font);
+    const QFontMetricsF fm(font);
+    const double line = fm.height();
+    const QRectF plot(area.left() + 4.5 * line, area.top() + 2.0 * line, area.width() - 6.0 * line,
+                      area.height() - 5.0 * line);
+
+    const Scale sx = makeScale(c.xAxis, dataRange(c, true));
+    const Scale sy = makeScale(c.yAxis, dataRange(c, false));
+    auto X = [&](double v) { return plot.left() + (v - sx.lo) / (sx.hi - sx.lo) * plot.width(); };
+    auto Y = [&](double v) { return plot.bottom() - (v - sy.lo) / (sy.hi - sy.lo) * plot.height(); };
+
+    // Grid and ticks.
+    p.setPen(QPen(QColor(225, 225, 225), 1));
+    for (double t : sx.ticks) p.drawLine(QPointF(X(t), plot.top()), QPointF(X(t), plot.bottom()));
+    for (double t : sy.ticks) p.drawLine(QPointF(plot.left(), Y(t)), QPointF(plot.right(), Y(t)));
+    p.setPen(QPen(Qt::black, 1));
+    p.drawRect(plot);
+    for (double t : sx.ticks) {
+        const QString s = tickLabel(t, sx.log);
+        p.drawText(QRectF(X(t) - 3 * line, plot.bottom() + 0.2 * line, 6 * line, line),
+                   Qt::AlignHCenter | Qt::AlignTop, s);
+    }
+    for (double t : sy.ticks) {
+        const QString s = tickLabel(t, sy.log);
+        p.drawText(QRectF(area.left(), Y(t) - 0.5 * line, 4.2 * line, line),
+                   Qt::AlignRight | Qt::AlignVCenter, s);
+    }
+    p.drawText(QRectF(plot.left(), plot.bottom() + 1.4 * line, plot.width(), line),
+               Qt::AlignHCenter, c.xAxis.label);
+    p.save();
+    p.translate(area.left() + 0.2 * line, plot.center().y());
+    p.rotate(-90);
+    p.drawText(QRectF(-plot.height() / 2, 0, plot.height(), line), Qt::AlignHCenter, c.yAxis.label);
+    p.restore();
+    QFont bold = font;
+    bold.setBold(true);
+    p.setFont(bold);
+    p.drawText(QRectF(area.left(), area.top() + 0.4 * line, area.width(), line), Qt::AlignHCenter,
+               c.title);
+    p.setFont(font);
+
+    // Series, clipped to the plot.
+    p.setClipRect(plot);
+    bool any = false;
+    for (const ChartSeries& s : c.series) {
+        QPen pen(s.color, 2);
+        if (s.dashed) pen.setStyle(Qt::DashLine);
+        p.setPen(pen);
+        QPainterPath path;
+        bool open = false;
+        const int n = static_cast<int>(std::min(s.x.size(), s.y.size()));
+        for (int i = 0; i < n; ++i) {
+            if (!usable(s.x[i], sx.log) || !usable(s.y[i], sy.log)) {
+                open = false;
+                continue;
+            }
+            const QPointF pt(X(sx.toPlot(s.x[i])), Y(sy.toPlot(s.y[i])));
+            if (open) path.lineTo(pt); else path.moveTo(pt);
+            open = true;
+            any = true;
+            if (s.markers) {
+                p.save();
+                p.setBrush(s.color);
+                p.drawEllipse(pt, 3, 3);
+                p.restore();
+            }
+        }
+        p.drawPath(path);
+    }
+    p.setClipping(false);
+    if (!any) p.drawText(plot, Qt::AlignCenter, "no data");
+
+    // Legend in the chosen corner inside the plot.
+    double width = 0;
+    for (const ChartSeries& s : c.series) width = std::max(width, fm.horizontalAdvance(s.name));
+    if (!c.series.isEmpty()) {
+        const double boxW = width + 3 * line;
+        const double boxH = static_cast<double>(c.series.size()) * line + 0.6 * line;
+        const bool right = c.legend == LegendCorner::TopRight || c.legend == LegendCorner::BottomRight;
+        const bool top = c.legend == LegendCorner::TopRight || c.legend == LegendCorner::TopLeft;
+        const QRectF box(right ? plot.right() - boxW - 0.5 * line : plot.left() + 0.5 * line,
+                         top ? plot.top() + 0.2 * line : plot.bottom() - boxH - 0.2 * line, boxW,
+                         boxH);
+        double yLegend = box.top() + 0.3 * line;
+        p.fillRect(box, QColor(255, 255, 255, 220));
+        p.setPen(QColor(180, 180, 180));
+        p.drawRect(box);
+        for (const ChartSeries& s : c.series) {
+            QPen pen(s.color, 2);
+            if (s.dashed) pen.setStyle(Qt::DashLine);
+            p.setPen(pen);
+            const double yl = yLegend + 0.5 * line;
+            p.drawLine(QPointF(box.left() + 0.3 * line, yl), QPointF(box.left() + 1.8 * line, yl));
+            p.setPen(Qt::black);
+            p.drawText(QRectF(box.left() + 2.2 * line, yLegend, width + line, line),
+                       Qt::AlignLeft | Qt::AlignVCenter, s.name);
+            yLegend += line;
+        }
+    }
+    p.restore();
+}
+
+}  // namespace ctr::ui

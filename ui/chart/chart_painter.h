@@ -1,0 +1,45 @@
+#pragma once
+/// XY line charts painted with QPainter onto any paint device (a widget, a QImage for a PNG
+/// report, a PDF later). Linear or log10 axes, labelled units, a legend. No chart library: Qt
+/// Charts is GPL-only (see README).
+
+#include <QColor>
+#include <QRectF>
+#include <QString>
+#include <QVector>
+
+class QPainter;
+
+namespace ctr::ui {
+
+struct ChartSeries {
+    QString name;
+    QVector<double> x, y;  ///< same length; non-finite or (on a log axis) non-positive points are skipped
+    QColor color;
+    bool dashed = false;
+    bool markers = true;
+};
+
+struct ChartAxis {
+    QString label;     ///< with its unit, e.g. "tip error (mm)"
+    bool log = false;  ///< log10 scale
+    double min = 0, max = 0;  ///< both 0: fit the data (with a margin)
+};
+
+enum class LegendCorner { TopRight, TopLeft, BottomRight, BottomLeft };
+
+struct Chart {
+    QString title;
+    LegendCorner legend = LegendCorner::TopRight;
+    ChartAxis xAxis, yAxis;
+    QVector<ChartSeries> series;
+};
+
+/// Paints the chart into `area` (device coordinates). Never throws; an empty chart shows its
+/// axes and "no data".
+void paintChart(QPainter& painter, const QRectF& area, const Chart& chart);
+
+/// A colour per index, distinguishable on white (Tableau 10).
+QColor seriesColor(int index);
+
+}  // namespace ctr::ui
