@@ -23,6 +23,7 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(ui)
+add_subdirectory(devices)
 add_subdirectory(app)
 if(CTRSENSE_BUILD_TESTS)
   add_subdirectory(tests)

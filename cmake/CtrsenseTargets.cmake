@@ -31,3 +31,28 @@ function(ctrsense_add_test)
   set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
                        ENVIRONMENT "QT_QPA_PLATFORM=offscreen;${T_ENV}")
 endfunction()
+
+# ctrsense_add_render_test(NAME name SOURCES ... LIBS ... [LABELS ...])
+# A test that renders pixels: runs under xvfb-run on the xcb platform (Qt's offscreen platform has
+# no OpenGL here). Label render. Skipped (return code 77 = skip) when xvfb-run is missing.
+function(ctrsense_add_render_test)
+  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${T_NAME} ${T_SOURCES})
+  ctrsense_target_defaults(${T_NAME})
+  target_link_libraries(${T_NAME} PRIVATE Qt6::Test ${T_LIBS})
+  target_compile_definitions(${T_NAME} PRIVATE
+    CTRSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CTRSENSE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  find_program(CTRSENSE_XVFB_RUN xvfb-run)
+  if(CTRSENSE_XVFB_RUN)
+    add_test(NAME ${T_NAME} COMMAND ${CTRSENSE_XVFB_RUN} -a -s "-screen 0 1600x1000x24"
+             $<TARGET_FILE:${T_NAME}>)
+  else()
+    add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -E echo "xvfb-run missing")
+    set_tests_properties(${T_NAME} PROPERTIES DISABLED TRUE)
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "render;${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                       ENVIRONMENT "QT_QPA_PLATFORM=xcb")
+endfunction()

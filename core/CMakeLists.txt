@@ -26,6 +26,7 @@ add_library(ctr_core STATIC
   src/csv.cpp
   src/cosserat.cpp
   src/simulator.cpp
+  src/snapshot.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

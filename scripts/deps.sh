@@ -7,7 +7,12 @@ CTRSENSE_PACKAGES=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev          # core: linear algebra and geometry
   nlohmann-json3-dev     # core: robot files without Qt (header-only)
-  qt6-base-dev           # tests (Qt Test), and the GUI to come
+  qt6-base-dev           # Qt Core/Gui/Widgets/Test: the GUI, plugins, settings, tests
+  libqt6opengl6-dev      # QOpenGLWidget, which hosts the VTK view
+  libvtk9-dev            # the 3D view (plain VTK; never libvtk9-qt-dev, it is built for Qt 5)
+  libgl-dev              # OpenGL headers for the VTK window
+  xvfb xauth             # tests that render pixels run under xvfb-run
+  libgl1-mesa-dri libglx-mesa0  # software OpenGL (llvmpipe) for Xvfb
   libbenchmark-dev       # bench/: Google Benchmark
   fonts-dejavu-core      # text in the PNG charts (Qt offscreen painting)
 )

@@ -28,4 +28,10 @@ foreach(t ${_ctr_tests})
 endforeach()
 
 # ui: drawing and widgets, offscreen (label ui).
-ctrsense_add_test(NAME tst_chart_painter SOURCES ui/tst_chart_painter.cpp LIBS ctr::ui LABELS ui)
+ctrsense_add_test(NAME tst_chart_painter SOURCES ui/tst_chart_painter.cpp LIBS ctr::ui_chart LABELS ui)
+
+# Issue 4 areas, one CMakeLists each.
+add_subdirectory(ui)
+add_subdirectory(render)
+add_subdirectory(devices)
+add_subdirectory(pipeline)

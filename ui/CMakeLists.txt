@@ -1,8 +1,14 @@
-# ctr_ui: Qt 6 drawing and widgets over ctr_core. Charts are painted with QPainter (no GPL chart
-# library); the VTK 3D view comes with the operator application.
-find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui)
-add_library(ctr_ui STATIC chart/chart_painter.cpp)
-add_library(ctr::ui ALIAS ctr_ui)
-target_include_directories(ctr_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ctr_ui PUBLIC ctr::core Qt6::Gui)
-ctrsense_target_defaults(ctr_ui)
+# ui/: Qt 6 drawing and widgets over ctr_core.
+#   ctr_ui_chart   QPainter XY charts (Qt Gui only; the CLI's PNG reports use it)
+#   ctr_ui_view3d  the VTK 3D backbone view in our own QOpenGLWidget (view3d/)
+#   ctr_ui_widgets wrench plots, tube controls, robot editor, estimator settings (widgets/)
+find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets)
+
+add_library(ctr_ui_chart STATIC chart/chart_painter.cpp)
+add_library(ctr::ui_chart ALIAS ctr_ui_chart)
+target_include_directories(ctr_ui_chart PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ctr_ui_chart PUBLIC ctr::core Qt6::Gui)
+ctrsense_target_defaults(ctr_ui_chart)
+
+add_subdirectory(view3d)
+add_subdirectory(widgets)

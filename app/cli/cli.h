@@ -12,6 +12,7 @@
 
 #include "ctr/configuration.h"
 #include "ctr/cosserat.h"
+#include "ctr/snapshot.h"
 #include "ctr/estimator.h"
 #include "ctr/types.h"
 
@@ -69,7 +70,6 @@ FilterSpec parseFilter(std::string_view text);
 Scheme parseScheme(std::string_view text);
 
 enum class OutputFrame { Base, World };
-enum class EstimatorModel { Algorithm1, Cosserat };
 enum class WrenchFrame { Base, Sensor };
 
 /// Everything "ctrsense-cli estimate ..." was given, before any file is read.

@@ -188,6 +188,7 @@ bool RobotSimulator::nextWrench(WrenchSample& out) {
     Vec6 raw = m_options.coupling * ideal.toVec6() + m_options.bias_S;
     for (int i = 0; i < 6; ++i)
         if (m_options.noiseStd_S[i] > 0) raw[i] += m_options.noiseStd_S[i] * m_normal(m_rngWrench);
+    out.sequence = m_sample;
     out.t = t;
     out.raw_S = Wrench::fromVec6(raw);
     ++m_sample;

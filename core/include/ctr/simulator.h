@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "ctr/cosserat.h"
+#include "ctr/samples.h"
 
 namespace ctr {
 
@@ -62,20 +63,6 @@ struct SimulatorOptions {
 /// Typical F/T sensor imperfections for the demo (a few mN / uN·m of noise, a small bias and
 /// 1 % cross-coupling).
 SimulatorOptions realisticSensorOptions();
-
-inline constexpr int kMaxMarkers = 64;
-
-struct WrenchSample {
-    double t = 0;       ///< s
-    Wrench raw_S;       ///< as the sensor reports it (sensor frame, before calibration)
-};
-
-struct MarkerFrame {
-    double t = 0;
-    int count = 0;
-    std::array<Vec3, kMaxMarkers> p_W{};      ///< m, NaN for a dropped marker (never zero)
-    std::array<double, kMaxMarkers> s{};      ///< arc length of each marker on the robot, m
-};
 
 /// What the simulator knows is true at a time: the hold's configuration, load and solution.
 struct SimulatedTruth {

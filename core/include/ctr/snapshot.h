@@ -1,0 +1,53 @@
+#pragma once
+/// The estimator thread's published state: one immutable value per estimate, handed to the GUI
+/// through a TripleBuffer (lockfree.h). Everything the display, a recorder or a streamer needs
+/// for one instant: inputs, both estimates, the simulator's truth when there is one, markers,
+/// timing and counters. Its buffers are sized once (Snapshot::reserve); copying estimates into
+/// them does not allocate.
+
+#include <cstdint>
+
+#include "ctr/cosserat.h"
+#include "ctr/estimator.h"
+#include "ctr/samples.h"
+
+namespace ctr {
+
+enum class EstimatorModel { Algorithm1, Cosserat, Both };
+const char* toString(EstimatorModel model);
+
+struct Snapshot {
+    std::int64_t sequence = -1;  ///< the wrench sample's sequence number; -1 before the first
+    double t = 0;                ///< the sample's time, s
+    std::int64_t receivedNs = 0;  ///< steady clock when the worker took the sample
+    std::int64_t publishedNs = 0; ///< steady clock when this snapshot was published
+
+    Configuration q;
+    Wrench raw_S;       ///< the sensor reading
+    Wrench filtered_B;  ///< calibrated, tared and filtered: the estimator's input
+
+    EstimatorModel model = EstimatorModel::Algorithm1;
+    EstimateStatus status = EstimateStatus::Ok;  ///< Algorithm 1
+    Backbone estimate;                           ///< Algorithm 1, base frame (count 0 if failed)
+    CosseratStatus cosseratStatus = CosseratStatus::NotConverged;
+    Backbone cosserat;   ///< the inverse Cosserat estimate, base frame (count 0 if not run)
+    Backbone truth;      ///< the simulator's true centreline, base frame (count 0 if none)
+    MarkerFrame markers; ///< the latest tracked markers (count 0 if none)
+
+    // Counters since the worker started.
+    std::int64_t samples = 0;      ///< wrench samples taken from the source
+    std::int64_t estimates = 0;    ///< samples estimated
+    std::int64_t skipped = 0;      ///< samples dropped because the worker was behind
+    std::int64_t outOfOrder = 0;   ///< samples whose sequence did not follow the previous one
+    std::int64_t failed = 0;       ///< estimates that returned a non-ok status
+    double sampleRateHz = 0;       ///< measured over the last second
+    double estimateRateHz = 0;
+
+    /// Sizes the backbone buffers for `joints` points each.
+    void reserve(int joints);
+};
+
+/// Copies a backbone's valid points into `dst` without allocating when dst is reserved.
+void copyBackbone(const Backbone& src, Backbone& dst) noexcept;
+
+}  // namespace ctr

@@ -1,0 +1,1 @@
+# filled in by the operator-application work (issue 4)
