@@ -35,3 +35,8 @@ add_subdirectory(ui)
 add_subdirectory(render)
 add_subdirectory(devices)
 add_subdirectory(pipeline)
+
+# The operator window (offscreen) and its rendering (xvfb).
+ctrsense_add_test(NAME tst_main_window SOURCES app/tst_main_window.cpp LIBS ctr::gui LABELS ui
+                  TIMEOUT 600)
+add_dependencies(tst_main_window ctrsense_device_simulator)

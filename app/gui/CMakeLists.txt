@@ -1,1 +1,14 @@
-# filled in by the operator-application work (issue 4)
+# ctrsense: the operator GUI.
+find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets)
+add_library(ctr_gui STATIC main_window.cpp run_stats.cpp ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
+add_library(ctr::gui ALIAS ctr_gui)
+set_target_properties(ctr_gui PROPERTIES AUTOMOC ON AUTORCC ON)
+target_include_directories(ctr_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ctr_gui PUBLIC ctr::core ctr::devices ctr::pipeline ctr::ui_view3d
+                                     ctr::ui_widgets Qt6::Widgets)
+ctrsense_target_defaults(ctr_gui)
+
+add_executable(ctrsense main.cpp)
+target_link_libraries(ctrsense PRIVATE ctr::gui)
+target_compile_definitions(ctrsense PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
+ctrsense_target_defaults(ctrsense)

@@ -1,1 +1,23 @@
-# filled in by the operator-application work (issue 4)
+# Device API, plugin registry and the simulated robot device (label devices).
+
+# Debian's Qt is not built with ThreadSanitizer: suppress its internal false positives (the QtTest
+# watchdog thread) in a TSan build; see tsan-qt.supp.
+set(_ctr_test_env "")
+if(CTRSENSE_SANITIZER MATCHES "thread")
+  set(_ctr_test_env
+      "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_LIST_DIR}/../pipeline/tsan-qt.supp")
+endif()
+
+ctrsense_add_test(NAME tst_device SOURCES tst_device.cpp LIBS ctr::devices LABELS devices
+                  ENV ${_ctr_test_env})
+
+# Loads the real plugin from ${PROJECT_BINARY_DIR}/plugins and the broken ones from
+# ${PROJECT_BINARY_DIR}/test-plugins (devices/CMakeLists.txt builds both).
+ctrsense_add_test(NAME tst_device_registry SOURCES tst_device_registry.cpp LIBS ctr::devices
+                  LABELS devices ENV ${_ctr_test_env})
+add_dependencies(tst_device_registry ctrsense_device_simulator ctrsense_test_plugins)
+
+ctrsense_add_test(NAME tst_simulator_device SOURCES tst_simulator_device.cpp
+                  LIBS ctr::device_simulator LABELS devices ENV ${_ctr_test_env})
+target_compile_definitions(tst_simulator_device PRIVATE
+  CTRSENSE_RESOURCES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../resources")

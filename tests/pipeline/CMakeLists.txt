@@ -1,1 +1,27 @@
-# filled in by the operator-application work (issue 4)
+# The lock-free hand-over (core, no Qt in the code under test) and the estimator worker
+# (offscreen, label ui), fed by a fake device or the simulated robot.
+
+# Debian's Qt is not built with ThreadSanitizer: suppress its internal false positives (the QtTest
+# watchdog thread) in a TSan build; see tsan-qt.supp.
+set(_ctr_test_env "")
+if(CTRSENSE_SANITIZER MATCHES "thread")
+  set(_ctr_test_env "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_LIST_DIR}/tsan-qt.supp")
+endif()
+
+ctrsense_add_test(NAME tst_lockfree SOURCES tst_lockfree.cpp LIBS ctr::core LABELS core
+                  ENV ${_ctr_test_env})
+
+ctrsense_add_test(NAME tst_estimator_worker SOURCES tst_estimator_worker.cpp fake_device.h
+                  LIBS ctr::pipeline ctr::device_simulator LABELS ui ENV ${_ctr_test_env})
+# Its own executable: it replaces the global operator new (and malloc) to count allocations.
+ctrsense_add_test(NAME tst_estimator_worker_alloc SOURCES tst_estimator_worker_alloc.cpp
+                  fake_device.h LIBS ctr::pipeline LABELS ui ENV ${_ctr_test_env})
+foreach(t tst_estimator_worker tst_estimator_worker_alloc)
+  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endforeach()
+
+# tst_lockfree carries the core label: the sanitizer run (scripts/test.sh) builds only the
+# core_tests target and then runs every core-labelled test, so it must build this one too.
+if(TARGET core_tests)
+  add_dependencies(core_tests tst_lockfree)
+endif()

@@ -1,1 +1,4 @@
-# filled in by the operator-application work (issue 4)
+# ui widgets (ctr::ui_widgets), offscreen. tst_chart_painter is registered in tests/CMakeLists.txt.
+foreach(unit wrench_plot tube_controls robot_editor estimator_settings)
+  ctrsense_add_test(NAME tst_${unit} SOURCES tst_${unit}.cpp LIBS ctr::ui_widgets LABELS ui)
+endforeach()

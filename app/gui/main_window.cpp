@@ -1,0 +1,441 @@
+#include "main_window.h"
+
+#include <QActionGroup>
+#include <QApplication>
+#include <QCloseEvent>
+#include <QDateTime>
+#include <QDockWidget>
+#include <QFile>
+#include <QFileDialog>
+#include <QJsonObject>
+#include <QLabel>
+#include <QListWidget>
+#include <QMenuBar>
+#include <QPalette>
+#include <QSettings>
+#include <QStatusBar>
+#include <QStyleFactory>
+
+#include "ctr/devices/device.h"
+#include "ctr/devices/device_factory.h"
+#include "ctr/devices/device_registry.h"
+#include "estimator_worker.h"
+#include "run_stats.h"
+#include "view3d/backbone_view.h"
+#include "widgets/estimator_settings.h"
+#include "widgets/robot_editor.h"
+#include "widgets/tube_controls.h"
+#include "widgets/wrench_plot.h"
+
+// Q_INIT_RESOURCE must be used outside any namespace; the resources live in a static library, so
+// nothing would pull them into the executable otherwise.
+static void initCtrsenseResources() { Q_INIT_RESOURCE(ctrsense); }
+
+namespace ctr::gui {
+
+namespace {
+
+/// The bundled example robot, compiled into the program (resources/ctrsense.qrc), so the app
+/// starts on the simulated robot with no file anywhere.
+Robot bundledRobot() {
+    initCtrsenseResources();
+    QFile f(":/robots/robot-paper-two-tube.json");
+    f.open(QIODevice::ReadOnly);
+    return parseRobotJson(f.readAll().toStdString(), "bundled robot-paper-two-tube.json");
+}
+
+std::unique_ptr<QSettings> openSettings(const QString& path) {
+    if (path.isEmpty()) return std::make_unique<QSettings>();
+    return std::make_unique<QSettings>(path, QSettings::IniFormat);
+}
+
+pipeline::WorkerSettings workerSettings(const ui::EstimatorSettings& s, double sampleRateHz) {
+    pipeline::WorkerSettings w;
+    w.estimator = s.estimator;
+    w.model = s.model;
+    w.filterOn = s.filterOn;
+    w.filterOrder = s.filterOrder;
+    w.filterCutoffHz = s.filterCutoffHz;
+    w.sampleRateHz = sampleRateHz;
+    return w;
+}
+
+}  // namespace
+
+MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
+    : QMainWindow(parent), m_options(options), m_registry(std::make_unique<devices::DeviceRegistry>()) {
+    setWindowTitle("ctrsense");
+    m_robot = bundledRobot();
+    m_robotPath.clear();
+    QString error;
+    QString path = options.robotPath;
+    if (path.isEmpty() && options.restoreSettings)
+        path = openSettings(options.settingsPath)->value("robot/path").toString();
+    if (!path.isEmpty()) {
+        try {
+            m_robot = loadRobotFile(path.toStdString());
+            m_robotPath = path;
+        } catch (const RobotError& e) {
+            error = QString::fromStdString(e.what());
+        }
+    }
+    buildUi();
+    buildMenus();
+    if (options.restoreSettings) restoreSettings();
+    m_registry->scanDefaultPaths();
+    for (const QString& e : m_registry->errors()) addMessage("plugin: " + e);
+    if (!error.isEmpty()) addMessage("robot: " + error + " (using the bundled example)");
+    startPipeline();
+    m_frameTimer.setTimerType(Qt::PreciseTimer);
+    m_frameTimer.setInterval(16);  // ~60 Hz display rate
+    connect(&m_frameTimer, &QTimer::timeout, this, &MainWindow::onFrame);
+    m_frameTimer.start();
+}
+
+MainWindow::~MainWindow() { stopPipeline(); }
+
+void MainWindow::buildUi() {
+    m_view = new ui::BackboneView(this);
+    setCentralWidget(m_view);
+    connect(m_view, &ui::BackboneView::frameRendered, this, &MainWindow::onViewRendered);
+
+    auto dock = [this](const QString& title, const QString& name, QWidget* w, Qt::DockWidgetArea a) {
+        auto* d = new QDockWidget(title, this);
+        d->setObjectName(name);
+        d->setWidget(w);
+        addDockWidget(a, d);
+        return d;
+    };
+    m_plot = new ui::WrenchPlot(this);
+    dock("Wrench (sensor, base frame)", "dock.wrench", m_plot, Qt::BottomDockWidgetArea);
+    m_controls = new ui::TubeControls(this);
+    dock("Tubes", "dock.tubes", m_controls, Qt::RightDockWidgetArea);
+    m_settingsWidget = new ui::EstimatorSettingsWidget(this);
+    dock("Estimator", "dock.estimator", m_settingsWidget, Qt::RightDockWidgetArea);
+    m_editor = new ui::RobotEditor(this);
+    auto* editorDock = dock("Robot", "dock.robot", m_editor, Qt::LeftDockWidgetArea);
+    editorDock->hide();
+    m_messages = new QListWidget(this);
+    auto* messagesDock = dock("Messages", "dock.messages", m_messages, Qt::BottomDockWidgetArea);
+    tabifyDockWidget(findChild<QDockWidget*>("dock.wrench"), messagesDock);
+    findChild<QDockWidget*>("dock.wrench")->raise();
+
+    QVector<QColor> colors;
+    for (int i = 0; i < m_robot.tubeCount(); ++i) colors.push_back(ui::BackboneView::tubeColor(i));
+    m_controls->setTubeColors(colors);
+    m_controls->setRobot(m_robot);
+    m_controls->setConfiguration(Configuration::home(m_robot.tubeCount()));
+    m_editor->setRobot(m_robot);
+    m_view->setRobot(m_robot);
+
+    connect(m_controls, &ui::TubeControls::configurationRequested, this,
+            [this](const Configuration& q) {
+                if (m_device) m_device->setConfigurationSetpoint(q);
+                if (m_worker) m_worker->setConfiguration(q);
+            });
+    connect(m_controls, &ui::TubeControls::configurationRefused, this, [this](const QString& why) {
+        statusBar()->showMessage("Refused: " + why, 8000);
+    });
+    connect(m_settingsWidget, &ui::EstimatorSettingsWidget::settingsChanged, this,
+            [this](const ui::EstimatorSettings& s) {
+                if (m_worker) m_worker->setSettings(workerSettings(s, m_options.sampleRateHz));
+            });
+    connect(m_settingsWidget, &ui::EstimatorSettingsWidget::tareRequested, this, [this] {
+        if (m_worker) m_worker->requestTare();
+        statusBar()->showMessage("Sensor tared: the current wrench is the new zero", 5000);
+    });
+    connect(m_editor, &ui::RobotEditor::robotChanged, this, [this](const Robot& r) {
+        QString error;
+        if (!setRobot(r, m_robotPath, &error)) statusBar()->showMessage(error, 8000);
+    });
+
+    m_rateLabel = new QLabel(this);
+    m_latencyLabel = new QLabel(this);
+    m_skipLabel = new QLabel(this);
+    m_sourceLabel = new QLabel(this);
+    m_statusLabel = new QLabel(this);
+    for (QLabel* l : {m_sourceLabel, m_rateLabel, m_latencyLabel, m_skipLabel, m_statusLabel})
+        statusBar()->addPermanentWidget(l);
+    resize(1400, 900);
+}
+
+void MainWindow::buildMenus() {
+    QMenu* file = menuBar()->addMenu("&File");
+    file->addAction("&Open robot...", QKeySequence::Open, this, &MainWindow::openRobot);
+    file->addAction("Save robot &as...", QKeySequence::SaveAs, this, &MainWindow::saveRobotAs);
+    file->addAction("Save &screenshot of the 3D view...", QKeySequence("Ctrl+P"), this,
+                    &MainWindow::saveScreenshot);
+    file->addSeparator();
+    file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
+
+    QMenu* view = menuBar()->addMenu("&View");
+    struct Preset {
+        const char* name;
+        ui::BackboneView::CameraPreset preset;
+        const char* key;
+    };
+    for (const Preset& p : {Preset{"&Iso", ui::BackboneView::CameraPreset::Iso, "1"},
+                            Preset{"&Front", ui::BackboneView::CameraPreset::Front, "2"},
+                            Preset{"&Side", ui::BackboneView::CameraPreset::Side, "3"},
+                            Preset{"&Top", ui::BackboneView::CameraPreset::Top, "4"}}) {
+        const auto preset = p.preset;
+        view->addAction(QString("Camera: ") + p.name, QKeySequence(p.key), this,
+                        [this, preset] { m_view->setCameraPreset(preset); });
+    }
+    view->addAction("&Reset view", QKeySequence("R"), this, [this] { m_view->resetView(); });
+    view->addSeparator();
+    struct OverlayItem {
+        const char* name;
+        ui::BackboneView::Overlay overlay;
+        const char* key;
+    };
+    for (const OverlayItem& o :
+         {OverlayItem{"Cosserat estimate", ui::BackboneView::Overlay::Cosserat, "overlay/cosserat"},
+          OverlayItem{"True shape (simulator)", ui::BackboneView::Overlay::Truth, "overlay/truth"},
+          OverlayItem{"Markers and errors", ui::BackboneView::Overlay::Markers, "overlay/markers"},
+          OverlayItem{"Tip frame", ui::BackboneView::Overlay::TipFrame, "overlay/tip"}}) {
+        QAction* a = view->addAction(o.name);
+        a->setCheckable(true);
+        a->setChecked(m_view->overlayVisible(o.overlay));
+        a->setObjectName(o.key);
+        const auto overlay = o.overlay;
+        connect(a, &QAction::toggled, this, [this, overlay](bool on) {
+            m_view->setOverlayVisible(overlay, on);
+        });
+    }
+    view->addSeparator();
+    QAction* dark = view->addAction("&Dark theme");
+    dark->setObjectName("theme/dark");
+    dark->setCheckable(true);
+    connect(dark, &QAction::toggled, this, &MainWindow::applyTheme);
+    view->addSeparator();
+    for (QDockWidget* d : findChildren<QDockWidget*>()) view->addAction(d->toggleViewAction());
+}
+
+void MainWindow::applyTheme(bool dark) {
+    m_dark = dark;
+    qApp->setStyle(QStyleFactory::create("Fusion"));
+    if (!dark) {
+        qApp->setPalette(qApp->style()->standardPalette());
+        return;
+    }
+    QPalette p;
+    const QColor window(45, 45, 48), base(30, 30, 32), text(225, 225, 225), accent(42, 130, 218);
+    p.setColor(QPalette::Window, window);
+    p.setColor(QPalette::WindowText, text);
+    p.setColor(QPalette::Base, base);
+    p.setColor(QPalette::AlternateBase, window);
+    p.setColor(QPalette::ToolTipBase, base);
+    p.setColor(QPalette::ToolTipText, text);
+    p.setColor(QPalette::Text, text);
+    p.setColor(QPalette::Button, window);
+    p.setColor(QPalette::ButtonText, text);
+    p.setColor(QPalette::Highlight, accent);
+    p.setColor(QPalette::HighlightedText, Qt::white);
+    p.setColor(QPalette::Disabled, QPalette::Text, QColor(120, 120, 120));
+    p.setColor(QPalette::Disabled, QPalette::ButtonText, QColor(120, 120, 120));
+    qApp->setPalette(p);
+}
+
+void MainWindow::startPipeline() {
+    devices::DeviceFactory* factory = m_registry->factory("simulator");
+    if (!factory) {
+        addMessage("no 'simulator' source plugin found; searched: " +
+                   devices::DeviceRegistry::defaultSearchPaths().join(", "));
+        m_sourceLabel->setText("source: none");
+        return;
+    }
+    QJsonObject settings;
+    settings["robotJson"] = QString::fromStdString(robotToJson(m_robot));
+    settings["sampleRateHz"] = m_options.sampleRateHz;
+    settings["realisticNoise"] = m_options.realisticNoise;
+    settings["pacing"] = "realtime";
+    try {
+        m_device.reset(factory->create(settings, nullptr));
+    } catch (const std::exception& e) {
+        addMessage(QString("source: ") + e.what());
+    }
+    if (!m_device) {
+        addMessage("the simulator plugin could not create a device");
+        return;
+    }
+    connect(m_device.get(), &devices::Device::errorOccurred, this,
+            [this](const QString& e) { addMessage("source: " + e); });
+    m_worker = std::make_unique<pipeline::EstimatorWorker>(
+        m_robot, workerSettings(m_settingsWidget->settings(), m_options.sampleRateHz));
+    m_worker->attach(m_device.get());
+    m_worker->setConfiguration(m_controls->configuration());
+    m_device->setConfigurationSetpoint(m_controls->configuration());
+    m_worker->start();
+    if (!m_device->start()) addMessage("source: the simulator did not start");
+}
+
+void MainWindow::stopPipeline() {
+    if (m_device) m_device->stop();
+    if (m_worker) m_worker->stop();
+    m_worker.reset();
+    m_device.reset();
+}
+
+bool MainWindow::setRobot(const Robot& robot, const QString& sourcePath, QString* error) {
+    try {
+        validateRobot(robot, sourcePath.isEmpty() ? "robot" : sourcePath.toStdString());
+    } catch (const RobotError& e) {
+        if (error) *error = QString::fromStdString(e.what());
+        return false;
+    }
+    stopPipeline();
+    m_robot = robot;
+    m_robotPath = sourcePath;
+    QVector<QColor> colors;
+    for (int i = 0; i < m_robot.tubeCount(); ++i) colors.push_back(ui::BackboneView::tubeColor(i));
+    m_controls->setTubeColors(colors);
+    m_controls->setRobot(m_robot);
+    m_controls->setConfiguration(Configuration::home(m_robot.tubeCount()));
+    m_view->setRobot(m_robot);
+    m_editor->setRobot(m_robot);
+    m_latest = Snapshot{};
+    startPipeline();
+    setWindowTitle("ctrsense — " + QString::fromStdString(m_robot.name));
+    return true;
+}
+
+void MainWindow::onFrame() {
+    if (!m_worker) return;
+    if (!m_worker->output().update()) return;
+    m_latest = m_worker->output().front();
+    m_plot->append(m_latest.t, m_robot.sensor.toBase(m_latest.raw_S), m_latest.filtered_B);
+    m_pendingReceivedNs = m_latest.receivedNs;
+    m_view->showSnapshot(m_latest);
+    if (m_view->isPlaceholder()) onViewRendered(0);  // nothing to wait for
+    updateStatus(m_latest);
+}
+
+void MainWindow::onViewRendered(double) {
+    if (m_pendingReceivedNs == 0) return;
+    ++m_frames;
+    m_latencies.push_back(static_cast<double>(steadyNowNs() - m_pendingReceivedNs) * 1e-6);
+    if (m_latencies.size() > 200000) m_latencies.erase(m_latencies.begin(), m_latencies.begin() + 100000);
+    m_pendingReceivedNs = 0;
+}
+
+void MainWindow::clearFrameStats() {
+    m_frames = 0;
+    m_latencies.clear();
+}
+
+void MainWindow::updateStatus(const Snapshot& s) {
+    m_sourceLabel->setText(m_device && m_device->isRunning() ? "source: simulator, running"
+                                                             : "source: stopped");
+    m_rateLabel->setText(QString("samples %1 Hz | estimates %2 Hz")
+                             .arg(s.sampleRateHz, 0, 'f', 0)
+                             .arg(s.estimateRateHz, 0, 'f', 0));
+    const double latency = m_latencies.empty() ? 0 : m_latencies.back();
+    m_latencyLabel->setText(QString("latency %1 ms").arg(latency, 0, 'f', 1));
+    m_skipLabel->setText(QString("skipped %1 | failed %2").arg(s.skipped).arg(s.failed));
+    m_statusLabel->setText(s.status == EstimateStatus::Ok ? "estimate ok"
+                                                          : QString("estimate: ") + toString(s.status));
+}
+
+void MainWindow::addMessage(const QString& text) {
+    const QString line = QDateTime::currentDateTime().toString("HH:mm:ss  ") + text;
+    m_messages->addItem(line);
+    m_messages->scrollToBottom();
+    statusBar()->showMessage(text, 8000);
+}
+
+QStringList MainWindow::messages() const {
+    QStringList out;
+    for (int i = 0; i < m_messages->count(); ++i) out << m_messages->item(i)->text();
+    return out;
+}
+
+void MainWindow::openRobot() {
+    const QString path = QFileDialog::getOpenFileName(this, "Open robot", QString(),
+                                                      "Robot files (*.json)");
+    if (path.isEmpty()) return;
+    try {
+        const Robot r = loadRobotFile(path.toStdString());
+        QString error;
+        if (!setRobot(r, path, &error)) addMessage(error);
+    } catch (const RobotError& e) {
+        addMessage(QString::fromStdString(e.what()));
+    }
+}
+
+void MainWindow::saveRobotAs() {
+    const QString path = QFileDialog::getSaveFileName(this, "Save robot", m_robotPath,
+                                                      "Robot files (*.json)");
+    if (path.isEmpty()) return;
+    try {
+        saveRobotFile(m_robot, path.toStdString());
+        m_robotPath = path;
+        statusBar()->showMessage("Saved " + path, 5000);
+    } catch (const RobotError& e) {
+        addMessage(QString::fromStdString(e.what()));
+    }
+}
+
+void MainWindow::saveScreenshot() {
+    const QString path = QFileDialog::getSaveFileName(this, "Save screenshot", "ctrsense.png",
+                                                      "PNG images (*.png)");
+    if (path.isEmpty()) return;
+    const QImage img = m_view->renderImage(QSize(1920, 1080));
+    if (img.isNull() || !img.save(path)) {
+        addMessage("screenshot: cannot render or write " + path + " (no OpenGL?)");
+        return;
+    }
+    statusBar()->showMessage("Saved " + path, 5000);
+}
+
+void MainWindow::saveSettings() {
+    auto s = openSettings(m_options.settingsPath);
+    s->setValue("window/geometry", saveGeometry());
+    s->setValue("window/state", saveState());
+    s->setValue("theme/dark", m_dark);
+    s->setValue("robot/path", m_robotPath);
+    const ui::EstimatorSettings es = m_settingsWidget->settings();
+    s->setValue("estimator/scheme", toString(es.estimator.scheme));
+    s->setValue("estimator/links", es.estimator.linksPerSegment);
+    s->setValue("estimator/gravity", es.estimator.gravity);
+    s->setValue("estimator/model", toString(es.model));
+    s->setValue("estimator/filterOn", es.filterOn);
+    s->setValue("estimator/filterOrder", es.filterOrder);
+    s->setValue("estimator/filterCutoffHz", es.filterCutoffHz);
+    for (QAction* a : findChildren<QAction*>())
+        if (a->objectName().startsWith("overlay/")) s->setValue(a->objectName(), a->isChecked());
+    s->sync();
+}
+
+void MainWindow::restoreSettings() {
+    auto s = openSettings(m_options.settingsPath);
+    restoreGeometry(s->value("window/geometry").toByteArray());
+    restoreState(s->value("window/state").toByteArray());
+    ui::EstimatorSettings es = m_settingsWidget->settings();
+    Scheme scheme = es.estimator.scheme;
+    if (parseScheme(s->value("estimator/scheme", toString(scheme)).toString().toStdString(), scheme))
+        es.estimator.scheme = scheme;
+    es.estimator.linksPerSegment =
+        std::clamp(s->value("estimator/links", es.estimator.linksPerSegment).toInt(), 1, 1000);
+    es.estimator.gravity = s->value("estimator/gravity", es.estimator.gravity).toBool();
+    const QString model = s->value("estimator/model", toString(es.model)).toString();
+    for (EstimatorModel m : {EstimatorModel::Algorithm1, EstimatorModel::Cosserat, EstimatorModel::Both})
+        if (model == toString(m)) es.model = m;
+    es.filterOn = s->value("estimator/filterOn", es.filterOn).toBool();
+    es.filterOrder = std::clamp(s->value("estimator/filterOrder", es.filterOrder).toInt(), 1, 8);
+    es.filterCutoffHz = s->value("estimator/filterCutoffHz", es.filterCutoffHz).toDouble();
+    m_settingsWidget->setSettings(es);
+    for (QAction* a : findChildren<QAction*>()) {
+        if (a->objectName().startsWith("overlay/"))
+            a->setChecked(s->value(a->objectName(), a->isChecked()).toBool());
+        if (a->objectName() == "theme/dark") a->setChecked(s->value("theme/dark", false).toBool());
+    }
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+    saveSettings();
+    stopPipeline();
+    event->accept();
+}
+
+}  // namespace ctr::gui

@@ -1,0 +1,118 @@
+#pragma once
+/// The ctrsense operator window: the 3D backbone view in the middle, wrench plots below, tube
+/// controls and estimator settings at the side, the robot editor in a dock. It owns the source
+/// device and the estimator worker and polls the worker's latest snapshot on a display-rate
+/// timer (the worker never calls into the GUI).
+
+#include <QMainWindow>
+#include <QPointer>
+#include <QTimer>
+#include <memory>
+#include <vector>
+
+#include "ctr/robot.h"
+#include "ctr/snapshot.h"
+
+class QLabel;
+class QListWidget;
+class QAction;
+
+namespace ctr::devices {
+class Device;
+class DeviceRegistry;
+}  // namespace ctr::devices
+namespace ctr::pipeline {
+class EstimatorWorker;
+}
+namespace ctr::ui {
+class BackboneView;
+class WrenchPlot;
+class TubeControls;
+class RobotEditor;
+class EstimatorSettingsWidget;
+struct EstimatorSettings;
+}  // namespace ctr::ui
+
+namespace ctr::gui {
+
+struct MainWindowOptions {
+    QString robotPath;            ///< empty: the last robot (settings) or the bundled example
+    double sampleRateHz = 1000;   ///< the simulated sensor's rate
+    bool realisticNoise = true;   ///< simulated sensor noise, bias and coupling
+    QString settingsPath;         ///< empty: the user's QSettings; else an INI file (tests)
+    bool restoreSettings = true;
+};
+
+class MainWindow : public QMainWindow {
+    Q_OBJECT
+public:
+    explicit MainWindow(const MainWindowOptions& options, QWidget* parent = nullptr);
+    ~MainWindow() override;
+
+    const Robot& robot() const { return m_robot; }
+    /// The newest snapshot the window has taken from the worker.
+    const Snapshot& latestSnapshot() const { return m_latest; }
+    /// Frames that showed a new snapshot, and each one's latency (sample taken by the estimator
+    /// -> frame drawn), ms.
+    std::int64_t frameCount() const { return m_frames; }
+    const std::vector<double>& latenciesMs() const { return m_latencies; }
+    void clearFrameStats();
+
+    ui::BackboneView* view() const { return m_view; }
+    ui::TubeControls* tubeControls() const { return m_controls; }
+    ui::EstimatorSettingsWidget* estimatorSettings() const { return m_settingsWidget; }
+    devices::DeviceRegistry& registry() const { return *m_registry; }
+    pipeline::EstimatorWorker* worker() const { return m_worker.get(); }
+    /// Messages shown to the operator (plugin failures, device errors), newest last.
+    QStringList messages() const;
+
+    /// Applies a robot (from a file or the editor): restarts the source and the worker on it.
+    bool setRobot(const Robot& robot, const QString& sourcePath, QString* error = nullptr);
+    /// Saves window geometry, layout and settings now (also done on close).
+    void saveSettings();
+
+protected:
+    void closeEvent(QCloseEvent* event) override;
+
+private:
+    void buildUi();
+    void buildMenus();
+    void startPipeline();
+    void stopPipeline();
+    void onFrame();
+    void onViewRendered(double ms);
+    void updateStatus(const Snapshot& s);
+    void addMessage(const QString& text);
+    void applyTheme(bool dark);
+    void restoreSettings();
+    void openRobot();
+    void saveRobotAs();
+    void saveScreenshot();
+
+    MainWindowOptions m_options;
+    Robot m_robot;
+    QString m_robotPath;
+    std::unique_ptr<devices::DeviceRegistry> m_registry;
+    std::unique_ptr<devices::Device> m_device;
+    std::unique_ptr<pipeline::EstimatorWorker> m_worker;
+    Snapshot m_latest;
+    std::int64_t m_pendingReceivedNs = 0;  ///< the shown snapshot's sample time, for latency
+    std::int64_t m_frames = 0;
+    std::vector<double> m_latencies;
+    QTimer m_frameTimer;
+    bool m_dark = false;
+
+    ui::BackboneView* m_view = nullptr;
+    ui::WrenchPlot* m_plot = nullptr;
+    ui::TubeControls* m_controls = nullptr;
+    ui::EstimatorSettingsWidget* m_settingsWidget = nullptr;
+    ui::RobotEditor* m_editor = nullptr;
+    QListWidget* m_messages = nullptr;
+    QLabel* m_rateLabel = nullptr;
+    QLabel* m_latencyLabel = nullptr;
+    QLabel* m_skipLabel = nullptr;
+    QLabel* m_sourceLabel = nullptr;
+    QLabel* m_statusLabel = nullptr;
+};
+
+}  // namespace ctr::gui

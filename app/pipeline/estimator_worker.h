@@ -1,0 +1,171 @@
+#pragma once
+/// The estimator thread: device queues in, one immutable ctr::Snapshot per wrench sample out,
+/// through a latest-value slot (TripleBuffer) that the GUI polls on its display timer.
+///
+/// Per wrench sample, on the worker thread:
+///  1. the configuration: the newest configuration sample from the source with t <= the wrench
+///     sample's t (from another device than the wrench source: the newest one that arrived);
+///     while no attached device has delivered one, the last setConfiguration() value (initially
+///     home). A source's configuration overrides setConfiguration() for good.
+///  2. calibration: w_B = robot.sensor.toBase(raw_S) (rotation, lever arm, the file's tare);
+///  3. tare: w_B -= tare_B (see requestTare());
+///  4. NaN check: a non-finite sample is counted failed, published with status NonFiniteWrench
+///     and an empty estimate, and never reaches the filter (it would poison its state);
+///  5. filter (ctr::WrenchFilter, Butterworth, designed for settings.sampleRateHz) if on;
+///  6. ctr::estimate (Algorithm 1) for every sample; ctr::solveInverse (Cosserat) when the
+///     model is Cosserat or Both, only on the newest sample and at most every
+///     cosseratIntervalMs: the inverse takes ~0.2 ms and more, longer than a sample period at
+///     8 kHz, so running it per sample would put the worker behind for good;
+///  7. publish: the snapshot (inputs, estimates, the device's truth refreshed at truthRateHz,
+///     the newest marker frame, counters, measured rates, steady-clock times).
+/// When more than maxBacklog samples wait, all but the newest are taken and counted skipped:
+/// the display wants the present, not a late replay. Every sample taken is exactly one of
+/// estimated, skipped or failed: estimates + skipped + failed == samples.
+///
+/// The loop allocates nothing (tst_estimator_worker_alloc counts every operator new and malloc
+/// while it runs), never throws and never waits for the GUI: hand-overs are a TripleBuffer
+/// (configuration), atomics (tare) and a mutex the worker only try_locks (settings, robot).
+/// Applying new settings or a new robot rebuilds the workspaces and the filter on the worker
+/// thread, between two samples: the only moment it allocates (and the next three snapshots each
+/// grow their buffers once if the estimate got longer).
+///
+/// Idle: with nothing queued it sleeps idleSleepUs (default 100 us), after 20 ms without data
+/// 1 ms: a sample waits at most that long plus the kernel's timer slack (~50 us) before the
+/// worker looks, and an idle worker costs a few thousand wake-ups a second at first, a thousand
+/// later, instead of a busy core.
+///
+/// Threads: construct, start(), stop(), attach() and read output() on one thread (the GUI
+/// thread); setConfiguration(), setSettings(), setRobot(), requestTare() from any thread.
+/// No signal per sample: stateChanged on start/stop, errorOccurred on failures.
+
+#include <QObject>
+#include <QPointer>
+#include <QString>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "ctr/cosserat.h"
+#include "ctr/devices/device.h"
+#include "ctr/estimator.h"
+#include "ctr/lockfree.h"
+#include "ctr/robot.h"
+#include "ctr/snapshot.h"
+
+namespace ctr::pipeline {
+
+struct WorkerSettings {
+    EstimatorOptions estimator;  ///< links per segment, scheme, gravity
+    EstimatorModel model = EstimatorModel::Algorithm1;
+    /// The inverse Cosserat model's options (model Cosserat or Both); its gravity follows
+    /// estimator.gravity so that both estimators see the same loads.
+    CosseratOptions cosserat;
+    double cosseratIntervalMs = 20.0;  ///< at most one Cosserat inverse per interval, > 0
+    bool filterOn = true;
+    int filterOrder = 5;           ///< 1..8 (the paper: 5)
+    double filterCutoffHz = 30.0;  ///< 0 < cutoff < sampleRateHz / 2
+    double sampleRateHz = 1000.0;  ///< the source's rate: only for the filter design
+    int maxBacklog = 512;          ///< >= 1 samples waiting before skipping to the newest
+    int tareSamples = 500;         ///< requestTare() averages this many samples, 1..10^7
+    double truthRateHz = 60.0;     ///< Device::latestTruth() at most this often, > 0
+    int idleSleepUs = 100;         ///< 1..100000
+};
+
+class EstimatorWorker : public QObject {
+    Q_OBJECT
+
+public:
+    static constexpr int kMaxDevices = 4;  ///< e.g. an F/T sensor, a drive and a tracker
+
+    /// Throws RobotError for an invalid robot, std::invalid_argument with validate()'s message
+    /// for invalid settings.
+    EstimatorWorker(const Robot& robot, const WorkerSettings& settings, QObject* parent = nullptr);
+    /// Stops and joins.
+    ~EstimatorWorker() override;
+
+    /// Empty if the settings are usable, else a message naming the field and the reason.
+    static QString validate(const WorkerSettings& settings);
+
+    /// Reads the device's queues it has capabilities for: wrenches from the first attached
+    /// device that has them, configurations and markers from any, the truth from the first with
+    /// Capability::Truth. Not owned: stop the worker before destroying the device (a device
+    /// destroyed while the worker is stopped is forgotten). Only while stopped; false if
+    /// running, null, already attached or kMaxDevices reached.
+    bool attach(devices::Device* device);
+    /// Forgets every device (only while stopped).
+    void detachAll();
+
+    /// Builds the workspaces, sizes the snapshot buffers (Snapshot::reserve) and starts the
+    /// thread. Counters restart at 0. False (and errorOccurred) if no attached device provides
+    /// wrenches or a workspace cannot be built. True if already running.
+    bool start();
+    /// Asks the thread to stop and joins it. Idempotent.
+    void stop();
+    bool isRunning() const noexcept { return m_thread.joinable(); }
+
+    /// The configuration to estimate with while the source provides none (latest value wins).
+    void setConfiguration(const Configuration& q);
+    /// Applied between two samples (the filter restarts; the tare is kept). False (and
+    /// errorOccurred) if validate() rejects the settings; the old ones stay.
+    bool setSettings(const WorkerSettings& settings);
+    /// Applied between two samples. The tare is cleared (another robot weighs something else)
+    /// and the setConfiguration() value returns to home if the tube count changed. False (and
+    /// errorOccurred naming the rule) if validateRobot rejects it.
+    bool setRobot(const Robot& robot);
+    /// The mean base wrench of the next tareSamples finite samples (calibrated, before the old
+    /// tare) becomes the tare, minus the robot's own weight: the estimator's input must keep the
+    /// weight (CONVENTIONS.md, "Base wrench"), so the tare removes only what the model does not
+    /// explain, i.e. the sensor's bias and anything hanging on the robot while taring. Tare with
+    /// nothing but the robot on the sensor. The weight is the base wrench of the robot's own
+    /// weight on its Algorithm 1 shape at the configuration of that moment (a fixed point:
+    /// weight -> shape -> weight, a few iterations). With estimator.gravity off the model has no
+    /// weight and the tare removes everything. The filter restarts when the tare changes.
+    void requestTare();
+    /// Back to no tare (the sensor's own calibration tare still applies). A tare survives
+    /// stop() / start(), not setRobot().
+    void clearTare();
+
+    /// The settings and robot last given (applied, or about to be). Thread-safe copies.
+    WorkerSettings settings() const;
+    Robot robot() const;
+
+    /// The latest-value slot. One reader (the GUI thread): update(), then read front().
+    TripleBuffer<Snapshot>& output() noexcept { return m_output; }
+
+signals:
+    void stateChanged(bool running);
+    void errorOccurred(const QString& message);
+
+private:
+    struct Engine;
+    struct Loop;
+    void run() noexcept;
+    void reserveAllSlots(int joints);
+
+    TripleBuffer<Snapshot> m_output;
+    std::unique_ptr<Loop> m_loop;  // the worker thread's state (between start and stop)
+
+    std::array<QPointer<devices::Device>, kMaxDevices> m_devices{};  // GUI thread only
+
+    std::thread m_thread;
+    std::atomic<bool> m_stop{false};
+
+    // Hand-over to the worker. Writers lock m_pendingMutex; the worker only try_locks it.
+    mutable std::mutex m_pendingMutex;
+    Robot m_robot;
+    WorkerSettings m_settings;
+    bool m_robotChanged = false, m_settingsChanged = false;
+    std::atomic<bool> m_pending{false};
+
+    std::mutex m_configWriteMutex;  // TripleBuffer has one writer: serialise setConfiguration()
+    TripleBuffer<Configuration> m_guiConfiguration;
+
+    std::atomic<bool> m_tareRequested{false}, m_tareCleared{false};
+    Wrench m_savedTare;  // the tare across stop() / start() (GUI thread, thread not running)
+};
+
+}  // namespace ctr::pipeline

@@ -1,0 +1,498 @@
+// ctr::pipeline::EstimatorWorker, fed by a scripted fake device or the simulated robot. No
+// wall-clock timing in any assertion: waits are QTRY on the counters of the latest snapshot.
+#include <QtTest>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "ctr/devices/simulator_device.h"
+#include "ctr/segments.h"
+#include "ctr/simulator.h"
+#include "estimator_worker.h"
+#include "fake_device.h"
+#include "test_robots.h"
+
+using namespace ctr;
+using ctr::devices::Capability;
+using ctr::pipeline::EstimatorWorker;
+using ctr::pipeline::WorkerSettings;
+using ctr::test::FakeDevice;
+
+namespace {
+
+constexpr int kTimeoutMs = 60000;  // generous: the sanitizer builds run several times slower
+
+const Snapshot& latest(EstimatorWorker& w) {
+    w.output().update();
+    return w.output().front();
+}
+
+WorkerSettings noSkipSettings() {
+    WorkerSettings s;
+    s.maxBacklog = std::numeric_limits<int>::max();
+    return s;
+}
+
+Wrench tipLoadWrench(const Robot& robot, const Vec3& tipForce_B) {
+    // A plausible base wrench: a tip force at the unloaded tip of the home configuration.
+    EstimatorWorkspace ws(robot, {});
+    Wrench none;
+    estimate(robot, Configuration::home(robot.tubeCount()), none, ws);
+    Wrench w;
+    w.force = tipForce_B;
+    w.moment = ws.backbone.tip_B().p.cross(tipForce_B);
+    return w;
+}
+
+int jointsFor(const Robot& robot, const Configuration& q, int links) {
+    SegmentList seg;
+    computeSegments(robot, q, seg);
+    return seg.count * links + 1;
+}
+
+/// Largest joint position difference between a snapshot's estimate and ctr::estimate on the
+/// snapshot's own inputs, or infinity if they differ in length or status.
+double differenceFromCore(const Robot& robot, const Snapshot& snap, const EstimatorOptions& o) {
+    EstimatorWorkspace ws(robot, o);
+    const EstimateResult r = estimate(robot, snap.q, snap.filtered_B, ws);
+    if (!r.ok() || ws.backbone.count != snap.estimate.count)
+        return std::numeric_limits<double>::infinity();
+    double d = 0;
+    for (int i = 0; i < snap.estimate.count; ++i) {
+        d = std::max(d, (ws.backbone.p_B[i] - snap.estimate.p_B[i]).cwiseAbs().maxCoeff());
+        d = std::max(d, (ws.backbone.R_B[i] - snap.estimate.R_B[i]).cwiseAbs().maxCoeff());
+        d = std::max(d, std::abs(ws.backbone.s[i] - snap.estimate.s[i]));
+    }
+    return d;
+}
+
+devices::SimulatorSettings fastSimulator(std::int64_t samples, bool noise) {
+    devices::SimulatorSettings s;
+    s.pacing = devices::Pacing::AsFastAsPossible;
+    s.maxSamples = samples;
+    s.realisticNoise = noise;
+    return s;
+}
+
+}  // namespace
+
+class TestEstimatorWorker : public QObject {
+    Q_OBJECT
+private slots:
+    void startWithoutWrenchSourceFails();
+    void invalidSettingsRejected();
+    void estimatesEverySampleOnceInOrder();
+    void skipsToNewestWhenBehind();
+    void setConfigurationMovesTheEstimate();
+    void sourceConfigurationOverridesSetConfiguration();
+    void nanSampleCountedFailedNextOnesFine();
+    void invalidConfigurationCountedFailed();
+    void settingsChangeApplied();
+    void robotChangeApplied();
+    void tareRemovesBiasKeepsWeight();
+    void tareWithoutGravityRemovesEverything();
+    void simulatorEndToEnd();
+    void snapshotEstimateMatchesCore();
+    void cosseratRunsOnTheNewestSample();
+    void throughput();
+};
+
+void TestEstimatorWorker::startWithoutWrenchSourceFails() {
+    EstimatorWorker w(test::paperTwoTubeRobot(), WorkerSettings{});
+    QSignalSpy errors(&w, &EstimatorWorker::errorOccurred);
+    QVERIFY(!w.start());
+    QCOMPARE(errors.count(), 1);
+    QVERIFY(errors.at(0).at(0).toString().contains("no attached device provides wrench"));
+    FakeDevice markersOnly(Capability::Markers);
+    QVERIFY(w.attach(&markersOnly));
+    QVERIFY(!w.attach(&markersOnly));  // once
+    QVERIFY(!w.start());
+    QVERIFY(!w.isRunning());
+}
+
+void TestEstimatorWorker::invalidSettingsRejected() {
+    WorkerSettings bad;
+    bad.filterCutoffHz = 600;  // above Nyquist at 1 kHz
+    QVERIFY(EstimatorWorker::validate(bad).contains("filterCutoffHz"));
+    QVERIFY_THROWS_EXCEPTION(std::invalid_argument,
+                             EstimatorWorker(test::paperTwoTubeRobot(), bad));
+    EstimatorWorker w(test::paperTwoTubeRobot(), WorkerSettings{});
+    QSignalSpy errors(&w, &EstimatorWorker::errorOccurred);
+    QVERIFY(!w.setSettings(bad));
+    QCOMPARE(errors.count(), 1);
+    QVERIFY(errors.at(0).at(0).toString().contains("WorkerSettings.filterCutoffHz"));
+    QCOMPARE(w.settings().filterCutoffHz, 30.0);  // the old ones stay
+    WorkerSettings links;
+    links.estimator.linksPerSegment = 0;
+    QVERIFY(!w.setSettings(links));
+    QVERIFY(errors.at(1).at(0).toString().contains("estimator.linksPerSegment"));
+    Robot broken = test::paperTwoTubeRobot();
+    broken.tubes[0].outerDiameter = -1;
+    QVERIFY(!w.setRobot(broken));
+    QCOMPARE(errors.count(), 3);
+}
+
+void TestEstimatorWorker::estimatesEverySampleOnceInOrder() {
+    const Robot robot = test::paperTwoTubeRobot();
+    FakeDevice dev(Capability::Wrenches, 1024);  // small queue: the device waits on it often
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.05, -0.02, 0.0));
+    for (std::int64_t k = 0; k < 40000; ++k) {
+        Wrench raw = w_B;
+        raw.force.x() += 1e-4 * std::sin(0.01 * static_cast<double>(k));  // not constant
+        dev.script.push_back(FakeDevice::sample(k, raw));
+    }
+    EstimatorWorker w(robot, noSkipSettings());
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(40000), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.estimates, std::int64_t(40000));
+    QCOMPARE(s.skipped, std::int64_t(0));
+    QCOMPARE(s.outOfOrder, std::int64_t(0));
+    QCOMPARE(s.failed, std::int64_t(0));
+    QCOMPARE(s.sequence, std::int64_t(39999));
+    QCOMPARE(s.status, EstimateStatus::Ok);
+    QCOMPARE(dev.droppedSamples(), std::int64_t(0));
+    w.stop();
+    QVERIFY(!w.isRunning());
+}
+
+void TestEstimatorWorker::skipsToNewestWhenBehind() {
+    const Robot robot = test::paperTwoTubeRobot();
+    FakeDevice dev(Capability::Wrenches, 8192);
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.0, 0.05, 0.0));
+    // 8000 samples wait before the worker starts: far more than maxBacklog, so skipping is
+    // certain, not a matter of thread timing.
+    for (std::int64_t k = 0; k < 8000; ++k)
+        QVERIFY(dev.wrenches().tryPush(FakeDevice::sample(k, w_B)));
+    for (std::int64_t k = 8000; k < 40000; ++k) dev.script.push_back(FakeDevice::sample(k, w_B));
+    WorkerSettings settings;
+    settings.maxBacklog = 4;
+    EstimatorWorker w(robot, settings);
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(40000), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QVERIFY(s.skipped > 0);
+    QVERIFY(s.estimates > 0);
+    QCOMPARE(s.estimates + s.skipped + s.failed, s.samples);
+    QCOMPARE(s.outOfOrder, std::int64_t(0));    // skipped samples still count for the order
+    QCOMPARE(s.sequence, std::int64_t(39999));  // the newest is never skipped
+    qInfo("estimated %lld, skipped %lld of 40000", static_cast<long long>(s.estimates),
+          static_cast<long long>(s.skipped));
+}
+
+void TestEstimatorWorker::setConfigurationMovesTheEstimate() {
+    const Robot robot = test::paperTwoTubeRobot(false);
+    FakeDevice dev;
+    dev.endless = true;  // zero wrench: the unloaded shape
+    WorkerSettings settings;
+    settings.estimator.gravity = false;
+    EstimatorWorker w(robot, settings);
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).estimates > 10, kTimeoutMs);
+    const Configuration home = Configuration::home(2);
+    QCOMPARE(latest(w).q.alpha[1], home.alpha[1]);
+    const Vec3 tipHome = latest(w).estimate.tip_B().p;
+
+    Configuration q = home;
+    q.alpha[1] = M_PI / 2;  // turn the outer tube: the tip swings sideways
+    q.beta[0] = -0.01;
+    q.beta[1] = -0.01;
+    w.setConfiguration(q);
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.alpha[1], M_PI / 2, kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.q.beta[0], -0.01);
+    const Vec3 tip = s.estimate.tip_B().p;
+    QVERIFY2((tip - tipHome).norm() > 0.01, "the tip should move by more than 10 mm");
+    EstimatorWorkspace ws(robot, settings.estimator);
+    QVERIFY(estimate(robot, q, s.filtered_B, ws).ok());
+    QVERIFY((ws.backbone.tip_B().p - tip).norm() < 1e-12);
+}
+
+void TestEstimatorWorker::sourceConfigurationOverridesSetConfiguration() {
+    const Robot robot = test::paperTwoTubeRobot(false);
+    FakeDevice dev(Capability::Wrenches | Capability::Configurations);
+    dev.endless = true;
+    WorkerSettings settings;
+    settings.estimator.gravity = false;
+    EstimatorWorker w(robot, settings);
+    Configuration gui = Configuration::home(2);
+    gui.alpha[1] = 0.5;
+    w.setConfiguration(gui);
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.alpha[1], 0.5, kTimeoutMs);
+
+    ConfigurationSample c;
+    c.t = 0.0;  // applies to every wrench sample from t = 0 on
+    c.q = Configuration::home(2);
+    c.q.alpha[1] = -1.0;
+    QVERIFY(dev.configurations().tryPush(c));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.alpha[1], -1.0, kTimeoutMs);
+    // From now on the source decides; a GUI value is ignored.
+    gui.alpha[1] = 1.5;
+    w.setConfiguration(gui);
+    const std::int64_t after = latest(w).estimates;
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).estimates > after + 100, kTimeoutMs);
+    QCOMPARE(latest(w).q.alpha[1], -1.0);
+}
+
+void TestEstimatorWorker::nanSampleCountedFailedNextOnesFine() {
+    const Robot robot = test::paperTwoTubeRobot();
+    FakeDevice dev;
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.02, 0.0, 0.0));
+    for (std::int64_t k = 0; k < 1000; ++k) {
+        Wrench raw = w_B;
+        if (k == 500) raw.force.y() = std::numeric_limits<double>::quiet_NaN();
+        dev.script.push_back(FakeDevice::sample(k, raw));
+    }
+    EstimatorWorker w(robot, noSkipSettings());  // filter on: a NaN would poison it
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(1000), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.failed, std::int64_t(1));
+    QCOMPARE(s.estimates, std::int64_t(999));
+    QCOMPARE(s.status, EstimateStatus::Ok);
+    QVERIFY(s.filtered_B.allFinite());
+    // The filter never saw the NaN: constant input, so its output is the input.
+    QVERIFY((s.filtered_B.toVec6() - w_B.toVec6()).norm() < 1e-12);
+}
+
+void TestEstimatorWorker::invalidConfigurationCountedFailed() {
+    const Robot robot = test::paperTwoTubeRobot();
+    FakeDevice dev;
+    for (std::int64_t k = 0; k < 100; ++k) dev.script.push_back(FakeDevice::sample(k, Wrench{}));
+    EstimatorWorker w(robot, noSkipSettings());
+    Configuration bad = Configuration::home(2);
+    bad.beta[0] = 0.01;  // beta > 0
+    w.setConfiguration(bad);
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(100), kTimeoutMs);
+    QCOMPARE(latest(w).failed, std::int64_t(100));
+    QCOMPARE(latest(w).status, EstimateStatus::InvalidConfiguration);
+    QCOMPARE(latest(w).estimate.count, 0);
+}
+
+void TestEstimatorWorker::settingsChangeApplied() {
+    const Robot robot = test::paperTwoTubeRobot();
+    const Configuration home = Configuration::home(2);
+    FakeDevice dev;
+    dev.endless = true;
+    dev.endlessRaw_S = tipLoadWrench(robot, Vec3(0.03, 0.01, 0.0));
+    EstimatorWorker w(robot, WorkerSettings{});
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimate.count, jointsFor(robot, home, 50), kTimeoutMs);
+
+    WorkerSettings changed;
+    changed.estimator.scheme = Scheme::Paper;
+    changed.estimator.linksPerSegment = 20;
+    changed.filterOn = false;
+    QVERIFY(w.setSettings(changed));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimate.count, jointsFor(robot, home, 20), kTimeoutMs);
+    QVERIFY(differenceFromCore(robot, latest(w), changed.estimator) <= 1e-12);
+    // Unfiltered now: the estimator's input is the calibrated sample itself.
+    QVERIFY((latest(w).filtered_B.toVec6() - dev.endlessRaw_S.toVec6()).norm() < 1e-15);
+
+    // More links than at start: the snapshot buffers grow on the worker thread.
+    changed.estimator.linksPerSegment = 120;
+    changed.estimator.scheme = Scheme::Midpoint;
+    QVERIFY(w.setSettings(changed));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimate.count, jointsFor(robot, home, 120), kTimeoutMs);
+    QVERIFY(differenceFromCore(robot, latest(w), changed.estimator) <= 1e-12);
+    QCOMPARE(w.settings().estimator.linksPerSegment, 120);
+}
+
+void TestEstimatorWorker::robotChangeApplied() {
+    FakeDevice dev;
+    dev.endless = true;
+    EstimatorWorker w(test::paperTwoTubeRobot(), WorkerSettings{});
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.tubeCount, 2, kTimeoutMs);
+    const Robot three = test::nitinolThreeTubeRobot();
+    QVERIFY(w.setRobot(three));
+    // Tube count changed: the worker's own configuration returns to home of the new robot.
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.tubeCount, 3, kTimeoutMs);
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimate.count,
+                              jointsFor(three, Configuration::home(3), 50), kTimeoutMs);
+    QVERIFY(differenceFromCore(three, latest(w), EstimatorOptions{}) <= 1e-12);
+    QCOMPARE(w.robot().tubeCount(), 3);
+}
+
+void TestEstimatorWorker::tareRemovesBiasKeepsWeight() {
+    const Robot robot = test::paperTwoTubeRobot(true);
+    const Configuration home = Configuration::home(2);
+    // The model's true base wrench of the robot's own weight (Cosserat forward, no tip load).
+    RobotSimulator sim(robot, SimulationScript::constant(home));
+    SimulatedTruth truth;
+    QVERIFY(sim.truthAt(0.0, truth));
+    const Wrench weight = truth.base_B;
+    Wrench bias;
+    bias.force = Vec3(0.3, -0.2, 0.5);
+    bias.moment = Vec3(0.01, 0.02, -0.005);
+    Wrench raw = idealSensorReading(robot.sensor, weight);
+    raw.force += bias.force;
+    raw.moment += bias.moment;
+
+    FakeDevice dev;
+    dev.endless = true;
+    dev.endlessRaw_S = raw;
+    WorkerSettings settings;
+    settings.tareSamples = 200;
+    EstimatorWorker w(robot, settings);
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).estimates > 0, kTimeoutMs);
+    QVERIFY((latest(w).filtered_B.force - (weight.force + bias.force)).norm() < 1e-12);
+
+    w.requestTare();
+    const std::int64_t requested = latest(w).samples;
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).samples > requested + 400, kTimeoutMs);
+    const Snapshot& s = latest(w);
+    // The weight's resultant force is the robot's mass times g, whatever the shape: exact in
+    // both models. Its moment depends on the sag, and Algorithm 1's sag differs slightly from
+    // the Cosserat model's.
+    QVERIFY((s.filtered_B.force - weight.force).norm() < 1e-9);
+    const double momentError = (s.filtered_B.moment - weight.moment).norm();
+    qInfo("after tare: moment differs from the Cosserat weight moment by %.3g N*m (of %.3g)",
+          momentError, weight.moment.norm());
+    QVERIFY(momentError < 0.02 * weight.moment.norm());
+    QVERIFY(s.filtered_B.force.norm() > 0.01);  // the weight was not tared away
+
+    // The tare survives a restart.
+    w.stop();
+    QVERIFY(w.start());
+    const std::int64_t restarted = 0;
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).samples > restarted + 10, kTimeoutMs);
+    QVERIFY((latest(w).filtered_B.force - weight.force).norm() < 1e-9);
+    w.clearTare();
+    QTRY_VERIFY_WITH_TIMEOUT(
+        (latest(w).filtered_B.force - (weight.force + bias.force)).norm() < 1e-12, kTimeoutMs);
+}
+
+void TestEstimatorWorker::tareWithoutGravityRemovesEverything() {
+    const Robot robot = test::paperTwoTubeRobot(false);
+    FakeDevice dev;
+    dev.endless = true;
+    dev.endlessRaw_S.force = Vec3(0.1, 0.2, 0.3);
+    dev.endlessRaw_S.moment = Vec3(-0.01, 0.0, 0.02);
+    WorkerSettings settings;
+    settings.estimator.gravity = false;
+    settings.tareSamples = 50;
+    EstimatorWorker w(robot, settings);
+    w.requestTare();  // before start: taken at the first samples
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).samples > 100, kTimeoutMs);
+    QVERIFY(latest(w).filtered_B.toVec6().norm() < 1e-12);
+}
+
+void TestEstimatorWorker::simulatorEndToEnd() {
+    const Robot robot = test::paperTwoTubeRobot(true);
+    devices::SimulatorDevice sim(robot, fastSimulator(40000, false));
+    EstimatorWorker w(robot, noSkipSettings());
+    QVERIFY(w.attach(&sim));
+    QVERIFY(w.start());
+    QVERIFY(sim.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(40000), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.estimates, std::int64_t(40000));
+    QCOMPARE(s.skipped, std::int64_t(0));
+    QCOMPARE(s.outOfOrder, std::int64_t(0));
+    QCOMPARE(s.failed, std::int64_t(0));
+    QCOMPARE(s.t, 39999.0 / 1000.0);
+    QCOMPARE(s.q.tubeCount, 2);  // from the simulator's configuration sample
+    QVERIFY(s.truth.count > 100);
+    QVERIFY(s.markers.count > 0);
+    // Algorithm 1 on the model's own base wrench against the model's shape: the two models
+    // differ by the discretisation (50 links per segment, midpoint) and Algorithm 1's
+    // lumped torsion.
+    const double tipError = (s.estimate.tip_B().p - s.truth.tip_B().p).norm();
+    qInfo("end to end, no load: Algorithm 1 tip %.3f mm from the Cosserat truth", tipError * 1e3);
+    QVERIFY(tipError < 2e-3);
+}
+
+void TestEstimatorWorker::snapshotEstimateMatchesCore() {
+    const Robot robot = test::paperTwoTubeRobot(true);
+    devices::SimulatorDevice sim(robot, fastSimulator(5000, true));  // noise: the filter works
+    EstimatorWorker w(robot, noSkipSettings());
+    QVERIFY(w.attach(&sim));
+    QVERIFY(w.start());
+    QVERIFY(sim.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimates, std::int64_t(5000), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QVERIFY(s.estimate.count > 0);
+    QVERIFY((s.filtered_B.toVec6() - robot.sensor.toBase(s.raw_S).toVec6()).norm() > 0);
+    QVERIFY(differenceFromCore(robot, s, EstimatorOptions{}) <= 1e-12);
+}
+
+void TestEstimatorWorker::cosseratRunsOnTheNewestSample() {
+    const Robot robot = test::paperTwoTubeRobot(true);
+    devices::SimulatorSettings simSettings;
+    simSettings.realisticNoise = false;
+    simSettings.tipMassKg = 0.015;
+    devices::SimulatorDevice sim(robot, simSettings);  // realtime, 1 kHz
+    WorkerSettings settings;
+    settings.model = EstimatorModel::Both;
+    settings.cosseratIntervalMs = 5;
+    EstimatorWorker w(robot, settings);
+    QVERIFY(w.attach(&sim));
+    QVERIFY(w.start());
+    QVERIFY(sim.start());
+    QTRY_VERIFY_WITH_TIMEOUT(
+        latest(w).cosserat.count > 0 && latest(w).truth.count > 0 && latest(w).estimates > 500,
+        kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.model, EstimatorModel::Both);
+    QCOMPARE(s.cosseratStatus, CosseratStatus::Converged);
+    // The inverse of the simulator's own (noise-free) forward model: it finds the truth again.
+    const double cosseratError = (s.cosserat.tip_B().p - s.truth.tip_B().p).norm();
+    const double algorithm1Error = (s.estimate.tip_B().p - s.truth.tip_B().p).norm();
+    qInfo("15 g at the tip: Cosserat tip %.4f mm, Algorithm 1 tip %.3f mm from the truth",
+          cosseratError * 1e3, algorithm1Error * 1e3);
+    QVERIFY(cosseratError < 1e-4);
+    QCOMPARE(s.failed, std::int64_t(0));
+}
+
+void TestEstimatorWorker::throughput() {
+    // Not an assertion on speed: a number for the report (samples/s with Algorithm 1 at 50
+    // links per segment, filter on, a snapshot published per sample).
+    const Robot robot = test::paperTwoTubeRobot(true);
+    constexpr std::int64_t kSamples = 100000;
+    FakeDevice dev(Capability::Wrenches, static_cast<std::size_t>(kSamples));
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.02, 0.03, 0.0));
+    for (std::int64_t k = 0; k < kSamples; ++k)
+        QVERIFY(dev.wrenches().tryPush(FakeDevice::sample(k, w_B)));
+    EstimatorWorker w(robot, noSkipSettings());
+    QVERIFY(w.attach(&dev));
+    QElapsedTimer timer;
+    timer.start();
+    QVERIFY(w.start());
+    while (latest(w).samples < kSamples && timer.elapsed() < kTimeoutMs)
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    const double seconds = static_cast<double>(timer.nsecsElapsed()) * 1e-9;
+    QCOMPARE(latest(w).estimates, kSamples);
+    qInfo(
+        "worker throughput: %.0f samples/s (Algorithm 1, two tubes, 50 links per segment, "
+        "5th-order filter, one snapshot per sample; %.2f us per sample)",
+        static_cast<double>(kSamples) / seconds, seconds / static_cast<double>(kSamples) * 1e6);
+}
+
+QTEST_GUILESS_MAIN(TestEstimatorWorker)
+#include "tst_estimator_worker.moc"

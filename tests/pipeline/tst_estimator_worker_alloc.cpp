@@ -1,0 +1,179 @@
+// The worker's real-time loop allocates nothing (STYLE.md): while it estimates pre-filled
+// samples, with every stream in use (configuration samples, marker frames, the truth, the
+// filter, a tare, the Cosserat inverse), every heap allocation in the process is counted:
+// the global operator new is replaced, and on glibc malloc/calloc/realloc too, which also sees
+// Eigen's allocations (they bypass operator new). The counting window opens after the first
+// estimates (start() allocates, on purpose) and closes when all samples are in; meanwhile this
+// thread only sleeps and reads the snapshot.
+#include <QtTest>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <new>
+#include <thread>
+
+#include "ctr/simulator.h"
+#include "estimator_worker.h"
+#include "fake_device.h"
+#include "test_robots.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+// Replaceable global allocation functions ([new.delete]): every operator new in the process.
+void* operator new(std::size_t size) {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(size ? size : 1)) return p;
+    throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) {
+    return operator new(size);
+}
+void operator delete(void* p) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+    std::free(p);
+}
+
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+// glibc exports its allocator under these names too: the executable's malloc interposes the
+// library's for every shared object (Qt's, libstdc++'s, Eigen's inline code) and forwards here.
+// Sanitizers bring their own malloc, so they keep it.
+#define CTR_COUNT_MALLOC 1
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t n, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* malloc(std::size_t size) noexcept {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) noexcept {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) noexcept {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    return __libc_realloc(p, size);
+}
+}
+#endif
+
+using namespace ctr;
+using ctr::devices::Capability;
+using ctr::pipeline::EstimatorWorker;
+using ctr::pipeline::WorkerSettings;
+using ctr::test::FakeDevice;
+
+class TestEstimatorWorkerAlloc : public QObject {
+    Q_OBJECT
+private slots:
+    void counterWorks();
+    void loopAllocatesNothing_data();
+    void loopAllocatesNothing();
+};
+
+void TestEstimatorWorkerAlloc::counterWorks() {
+    // The test must be able to fail: a vector's growth is seen, and so is a plain malloc.
+    long before = g_allocations.load();
+    std::vector<double> v(100);
+    QVERIFY(g_allocations.load() > before);
+    QCOMPARE(v.size(), std::size_t(100));
+#ifdef CTR_COUNT_MALLOC
+    before = g_allocations.load();
+    void* volatile p = std::malloc(64);
+    QVERIFY(g_allocations.load() > before);
+    std::free(p);
+#else
+    qInfo("malloc is not counted in this build (sanitizer or not glibc): operator new only");
+#endif
+}
+
+void TestEstimatorWorkerAlloc::loopAllocatesNothing_data() {
+    QTest::addColumn<int>("model");
+    QTest::newRow("algorithm1") << static_cast<int>(EstimatorModel::Algorithm1);
+    QTest::newRow("both (Cosserat inverse every 1 ms)") << static_cast<int>(EstimatorModel::Both);
+}
+
+void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
+    QFETCH(int, model);
+    const Robot robot = test::paperTwoTubeRobot(true);
+    const Configuration home = Configuration::home(2);
+
+    // Realistic inputs from the simulator, made before anything is counted.
+    SimulatorOptions options = realisticSensorOptions();
+    RobotSimulator sim(robot, SimulationScript::paperSweep(robot, 3, 0.01), options);
+    constexpr std::int64_t kSamples = 20000;
+    FakeDevice dev(
+        Capability::Wrenches | Capability::Configurations | Capability::Markers | Capability::Truth,
+        static_cast<std::size_t>(kSamples));
+    for (std::int64_t k = 0; k < kSamples; ++k) {
+        WrenchSample s;
+        QVERIFY(sim.nextWrench(s));
+        QVERIFY(dev.wrenches().tryPush(s));
+    }
+    // Configuration samples spread over the record (the worker applies them by time).
+    for (int i = 0; i < 50; ++i) {
+        ConfigurationSample c;
+        c.sequence = i;
+        c.t = i * 0.4;
+        c.q = home;
+        c.q.alpha[1] = 0.01 * i;
+        QVERIFY(dev.configurations().tryPush(c));
+    }
+    MarkerFrame frame;
+    for (int i = 0; i < 40; ++i) {
+        QVERIFY(sim.markersAt(19.99, frame));
+        frame.sequence = i;
+        QVERIFY(dev.markers().tryPush(frame));
+    }
+    SimulatedTruth truth;
+    QVERIFY(sim.truthAt(19.99, truth));
+    resampleCentreline(*truth.solution, 1e-3, dev.truth);
+
+    WorkerSettings settings;
+    settings.maxBacklog = std::numeric_limits<int>::max();
+    settings.model = static_cast<EstimatorModel>(model);
+    settings.cosseratIntervalMs = 1;
+    settings.truthRateHz = 1e4;  // refresh the truth often: it must not allocate either
+    settings.tareSamples = 1000;
+    EstimatorWorker w(robot, settings);
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+
+    auto latest = [&w]() -> const Snapshot& {
+        w.output().update();
+        return w.output().front();
+    };
+    // Warm up outside the window: the first snapshots and Cosserat solve. Only sleep and read
+    // here (a QTRY macro would allocate).
+    while (latest().estimates < 1000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    const long before = g_allocations.load();
+    w.requestTare();  // an atomic store; the worker computes the tare (and the weight) in-loop
+    while (latest().samples < kSamples) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    const long allocations = g_allocations.load() - before;
+    const Snapshot& s = latest();
+    const std::int64_t estimates = s.estimates, failed = s.failed;
+    const int truthCount = s.truth.count, markerCount = s.markers.count;
+    const CosseratStatus cosserat = s.cosseratStatus;
+    w.stop();
+
+    QCOMPARE(allocations, 0L);
+    QCOMPARE(estimates + failed, kSamples);
+    QCOMPARE(failed, std::int64_t(0));
+    QVERIFY(truthCount > 0);
+    QVERIFY(markerCount > 0);
+    if (settings.model != EstimatorModel::Algorithm1) QCOMPARE(cosserat, CosseratStatus::Converged);
+}
+
+QTEST_APPLESS_MAIN(TestEstimatorWorkerAlloc)
+#include "tst_estimator_worker_alloc.moc"

@@ -1,0 +1,276 @@
+#include "view3d/backbone_view.h"
+
+#include <QGuiApplication>
+#include <QKeyEvent>
+#include <QLabel>
+#include <QOffscreenSurface>
+#include <QOpenGLContext>
+#include <QSurfaceFormat>
+#include <QVBoxLayout>
+#include <cmath>
+#include <limits>
+
+#include "view3d/backbone_scene.h"
+#include "view3d/offscreen_renderer.h"
+#include "view3d/vtk_gl_widget.h"
+
+namespace ctr::ui {
+
+namespace {
+
+struct GlProbe {
+    bool ok = false;
+    QString reason;
+};
+
+GlProbe probeOpenGL() {
+    const QString platform = QGuiApplication::platformName();
+    // Qt's offscreen platform has no OpenGL here, and VTK crashes rendering without a context:
+    // decide by name before trying anything (VTK-IN-QT6.md step 8).
+    if (platform == QLatin1String("offscreen") || platform == QLatin1String("minimal"))
+        return {false, QObject::tr("Qt platform \"%1\" has no OpenGL.").arg(platform)};
+    QOpenGLContext context;
+    context.setFormat(BackboneView::surfaceFormat());
+    if (!context.create())
+        return {false, QObject::tr("Could not create an OpenGL 3.2 core context.")};
+    const QSurfaceFormat f = context.format();
+    if (f.version() < qMakePair(3, 2))
+        return {false, QObject::tr("OpenGL %1.%2 is older than the 3.2 that VTK needs.")
+                           .arg(f.majorVersion())
+                           .arg(f.minorVersion())};
+    QOffscreenSurface surface;
+    surface.setFormat(f);
+    surface.create();
+    if (!surface.isValid() || !context.makeCurrent(&surface))
+        return {false, QObject::tr("The OpenGL context cannot be made current.")};
+    context.doneCurrent();
+    return {true, {}};
+}
+
+const GlProbe& cachedProbe() {
+    static const GlProbe probe = probeOpenGL();
+    return probe;
+}
+
+}  // namespace
+
+struct BackboneView::Impl {
+    detail::SceneData scene;
+    detail::VtkGlWidget* gl = nullptr;
+    QLabel* placeholder = nullptr;
+    std::unique_ptr<detail::OffscreenRenderer> offscreen;
+
+    double aspect() const {
+        if (gl && gl->width() > 0 && gl->height() > 0)
+            return static_cast<double>(gl->width()) / gl->height();
+        return scene.lastAspect;
+    }
+    void repaint() const {
+        if (gl) gl->update();
+    }
+};
+
+BackboneView::BackboneView(QWidget* parent) : QWidget(parent), m_impl(std::make_unique<Impl>()) {
+    auto* layout = new QVBoxLayout(this);
+    layout->setContentsMargins(0, 0, 0, 0);
+    setFocusPolicy(Qt::StrongFocus);
+    setMinimumSize(160, 120);
+    if (!openGLAvailable()) {
+        switchToPlaceholder(qGuiApp ? cachedProbe().reason : tr("No QGuiApplication."));
+        return;
+    }
+    m_impl->gl = new detail::VtkGlWidget(m_impl->scene, this);
+    layout->addWidget(m_impl->gl);
+    setFocusProxy(m_impl->gl);
+    connect(m_impl->gl, &detail::VtkGlWidget::frameRendered, this, &BackboneView::frameRendered);
+    // Queued: the widget reports from inside its initializeGL, it cannot be deleted there.
+    connect(m_impl->gl, &detail::VtkGlWidget::contextFailed, this,
+            &BackboneView::switchToPlaceholder, Qt::QueuedConnection);
+}
+
+BackboneView::~BackboneView() {
+    // GL objects first, each with its own context current, while the scene they draw exists.
+    delete m_impl->gl;
+    m_impl->gl = nullptr;
+    m_impl->offscreen.reset();
+}
+
+QSurfaceFormat BackboneView::surfaceFormat() {
+    QSurfaceFormat f;
+    f.setRenderableType(QSurfaceFormat::OpenGL);
+    f.setVersion(3, 2);
+    f.setProfile(QSurfaceFormat::CoreProfile);
+    f.setDepthBufferSize(24);
+    f.setStencilBufferSize(8);
+    f.setRedBufferSize(8);
+    f.setGreenBufferSize(8);
+    f.setBlueBufferSize(8);
+    f.setSamples(0);  // VTK renders into its own framebuffers; multisampling here is wasted
+    f.setSwapBehavior(QSurfaceFormat::DoubleBuffer);
+    return f;
+}
+
+void BackboneView::setDefaultSurfaceFormat() {
+    QSurfaceFormat::setDefaultFormat(surfaceFormat());
+}
+
+bool BackboneView::openGLAvailable() {
+    if (!qGuiApp) return false;
+    return cachedProbe().ok;
+}
+
+bool BackboneView::isPlaceholder() const {
+    return m_impl->placeholder != nullptr;
+}
+
+void BackboneView::switchToPlaceholder(const QString& reason) {
+    if (m_impl->placeholder) return;
+    if (m_impl->gl) {
+        setFocusProxy(nullptr);
+        delete m_impl->gl;
+        m_impl->gl = nullptr;
+    }
+    m_impl->offscreen.reset();
+    auto* label = new QLabel(this);
+    label->setObjectName(QStringLiteral("backboneViewPlaceholder"));
+    label->setAlignment(Qt::AlignCenter);
+    label->setWordWrap(true);
+    label->setText(tr("3D view unavailable (no OpenGL)") + QLatin1Char('\n') + reason);
+    label->setStyleSheet(
+        QStringLiteral("QLabel { background: #1d2024; color: #b8bcc6; "
+                       "font-size: 14px; padding: 12px; }"));
+    layout()->addWidget(label);
+    m_impl->placeholder = label;
+}
+
+void BackboneView::setRobot(const ctr::Robot& robot) {
+    detail::SceneData& scene = m_impl->scene;
+    scene.setRobot(robot);
+    scene.applyPreset(scene.preset, m_impl->aspect());
+    m_impl->repaint();
+}
+
+void BackboneView::showSnapshot(const ctr::Snapshot& s) {
+    m_impl->scene.lastAspect = m_impl->aspect();
+    m_impl->scene.update(s);
+    m_impl->repaint();
+}
+
+void BackboneView::setOverlayVisible(Overlay o, bool visible) {
+    const int i = detail::overlayIndex(o);
+    if (i < 0 || i >= detail::kOverlayCount) return;
+    m_impl->scene.visible[i] = visible;
+    m_impl->repaint();
+}
+
+bool BackboneView::overlayVisible(Overlay o) const {
+    const int i = detail::overlayIndex(o);
+    return i >= 0 && i < detail::kOverlayCount && m_impl->scene.visible[i];
+}
+
+void BackboneView::setCameraPreset(CameraPreset p) {
+    m_impl->scene.applyPreset(p, m_impl->aspect());
+    m_impl->repaint();
+}
+
+BackboneView::CameraPreset BackboneView::cameraPreset() const {
+    return m_impl->scene.preset;
+}
+
+void BackboneView::resetView() {
+    setCameraPreset(m_impl->scene.preset);
+}
+
+void BackboneView::setAntiAliasing(bool on) {
+    m_impl->scene.antiAliasing = on;
+    m_impl->repaint();
+}
+
+bool BackboneView::antiAliasing() const {
+    return m_impl->scene.antiAliasing;
+}
+
+QImage BackboneView::renderImage(const QSize& size) {
+    // 16384 is the smallest maximum framebuffer size of the drivers we meet (llvmpipe's too).
+    if (isPlaceholder() || size.isEmpty() || size.width() > 16384 || size.height() > 16384)
+        return {};
+    if (!m_impl->offscreen)
+        m_impl->offscreen = std::make_unique<detail::OffscreenRenderer>(m_impl->scene);
+    return m_impl->offscreen->render(size);
+}
+
+QPointF BackboneView::projectWorldPoint(const ctr::Vec3& p_W, const QSize& imageSize) const {
+    double x = 0, y = 0;
+    m_impl->scene.project(p_W, imageSize.width(), imageSize.height(), x, y);
+    return {x, y};
+}
+
+QColor BackboneView::tubeColor(int tube) {
+    // Hues at least 27 degrees apart and 27 from the Cosserat overlay's red; the overlays' grey
+    // and white have no hue at all.
+    static const QColor kPalette[] = {
+        QColor(235, 135, 30),   // orange, 31 deg
+        QColor(70, 160, 235),   // sky blue, 207
+        QColor(70, 185, 95),    // green, 133
+        QColor(160, 110, 225),  // purple, 266
+        QColor(220, 220, 50),   // yellow, 60
+        QColor(40, 190, 190),   // teal, 180
+        QColor(225, 110, 175),  // pink, 326
+        QColor(90, 100, 235),   // indigo, 236
+    };
+    constexpr int n = static_cast<int>(std::size(kPalette));
+    return kPalette[((tube % n) + n) % n];
+}
+
+QColor BackboneView::overlayColor(Overlay o) {
+    switch (o) {
+        case Overlay::Cosserat:
+            return {240, 55, 75};
+        case Overlay::Truth:
+            return {205, 205, 210};
+        case Overlay::Markers:
+            return {250, 250, 250};
+        case Overlay::TipFrame:
+        case Overlay::BaseFrame:
+            return {230, 230, 230};
+        case Overlay::Grid:
+            return {110, 116, 128};
+        case Overlay::Gravity:
+            return {185, 160, 235};
+    }
+    return {255, 255, 255};
+}
+
+void BackboneView::keyPressEvent(QKeyEvent* event) {
+    const Qt::KeyboardModifiers mods = event->modifiers() & ~Qt::KeypadModifier;
+    if (mods == Qt::NoModifier) {
+        bool handled = true;
+        switch (event->key()) {
+            case Qt::Key_1:
+                setCameraPreset(CameraPreset::Iso);
+                break;
+            case Qt::Key_2:
+                setCameraPreset(CameraPreset::Front);
+                break;
+            case Qt::Key_3:
+                setCameraPreset(CameraPreset::Side);
+                break;
+            case Qt::Key_4:
+                setCameraPreset(CameraPreset::Top);
+                break;
+            case Qt::Key_R:
+                resetView();
+                break;
+            default:
+                handled = false;
+                break;
+        }
+        if (handled) {
+            event->accept();
+            return;
+        }
+    }
+    QWidget::keyPressEvent(event);
+}
+
+}  // namespace ctr::ui

@@ -1,0 +1,95 @@
+#pragma once
+/// The live 3D view of the robot: the estimated backbone drawn as the robot's tubes, with
+/// overlays for the Cosserat estimate, the simulator's truth, tracked markers and frames.
+/// VTK renders into our own QOpenGLWidget (shared/spec/VTK-IN-QT6.md); no VTK type appears here.
+///
+/// Units: the scene is in metres (world frame W, CONVENTIONS.md); only labels show millimetres.
+/// GUI thread only, like every QWidget.
+
+#include <QColor>
+#include <QImage>
+#include <QPointF>
+#include <QSize>
+#include <QWidget>
+#include <memory>
+
+#include "ctr/robot.h"
+#include "ctr/snapshot.h"
+
+class QSurfaceFormat;
+
+namespace ctr::ui {
+
+class BackboneView : public QWidget {
+    Q_OBJECT
+public:
+    enum class Overlay { Cosserat, Truth, Markers, TipFrame, BaseFrame, Grid, Gravity };
+    enum class CameraPreset { Iso, Front, Side, Top };
+
+    explicit BackboneView(QWidget* parent = nullptr);
+    ~BackboneView() override;
+
+    /// The surface format VTK needs: OpenGL 3.2 core, 24-bit depth, 8-bit stencil, no
+    /// multisampling (VTK antialiases itself when asked).
+    static QSurfaceFormat surfaceFormat();
+    /// Sets surfaceFormat() as Qt's default. Call before the QApplication is constructed
+    /// (VTK-IN-QT6.md step 1): the window that composes a QOpenGLWidget shares its context.
+    static void setDefaultSurfaceFormat();
+    /// False on Qt's offscreen platform or when an OpenGL 3.2 core context cannot be created.
+    /// Needs a QGuiApplication; the answer is probed once and then cached.
+    static bool openGLAvailable();
+    /// True when the view shows the "3D view unavailable (no OpenGL)" placeholder.
+    bool isPlaceholder() const;
+
+    /// Tube diameters, lengths, base pose X_WB and gravity. Resets the camera to fit the robot.
+    void setRobot(const ctr::Robot& robot);
+    /// Copies what it draws from the snapshot (Algorithm 1 estimate s.estimate, s.cosserat,
+    /// s.truth, s.markers, the configuration s.q); GUI thread only; cheap at 60 Hz: updates the
+    /// existing VTK points in place, never rebuilds actors per frame; schedules a repaint.
+    void showSnapshot(const ctr::Snapshot& s);
+
+    void setOverlayVisible(Overlay o, bool visible);
+    bool overlayVisible(Overlay o) const;
+
+    /// Looks at the robot from a fixed direction, "up" against gravity (world +z without it):
+    /// Front looks along +y_W, Side along -x_W, Top down the gravity vector. Fits the robot.
+    /// Keyboard on the view: 1 iso, 2 front, 3 side, 4 top, R reset.
+    void setCameraPreset(CameraPreset p);
+    CameraPreset cameraPreset() const;
+    /// Fits the robot (the last estimate, or the fully extended robot before one) into the view
+    /// from the current preset's direction.
+    void resetView();
+
+    /// FXAA anti-aliasing, off by default: software OpenGL loses frame rate to it.
+    void setAntiAliasing(bool on);
+    bool antiAliasing() const;
+
+    /// Renders the current scene offscreen at `size` in device pixels (independent of the
+    /// widget's size; for screenshots and tests); a null QImage when there is no OpenGL.
+    QImage renderImage(const QSize& size);
+    /// Where the world point p_W (m) appears in an image of `imageSize` rendered now with the
+    /// current camera: pixels, origin top-left, y down. NaN coordinates if it is behind the
+    /// camera. Pure geometry; works without OpenGL.
+    QPointF projectWorldPoint(const ctr::Vec3& p_W, const QSize& imageSize) const;
+
+    /// One colour per tube, innermost (0) first (also used by the GUI's tube controls legend).
+    /// Indices beyond the palette wrap around.
+    static QColor tubeColor(int tube);
+    /// Colours of the overlays, for legends outside the view.
+    static QColor overlayColor(Overlay o);
+
+signals:
+    /// After each on-screen frame: the time VTK took to render it, ms.
+    void frameRendered(double milliseconds);
+
+protected:
+    void keyPressEvent(QKeyEvent* event) override;
+
+private:
+    void switchToPlaceholder(const QString& reason);
+
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace ctr::ui

@@ -1,0 +1,72 @@
+#pragma once
+// Private to ctr_ui_view3d: VTK rendering into a QOpenGLWidget, following
+// shared/spec/VTK-IN-QT6.md (Debian's QVTKOpenGLNativeWidget is built for Qt 5).
+// The widget owns the on-screen vtkGenericOpenGLRenderWindow, its interactor and its actors;
+// the scene's data and camera belong to BackboneView (SceneData).
+
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkGenericRenderWindowInteractor.h>
+#include <vtkInteractorStyleTrackballCamera.h>
+#include <vtkNew.h>
+
+#include <QMetaObject>
+#include <QOpenGLWidget>
+#include <memory>
+
+class QMouseEvent;
+class QOpenGLContext;
+class vtkObject;
+
+namespace ctr::ui::detail {
+
+class SceneActors;
+class SceneData;
+
+/// Renders `window` into the framebuffer bound now in `context` (current): VTK-IN-QT6.md
+/// steps 5 and 6. Then sets alpha to 1 over `deviceSize`, so that the result is opaque.
+void renderWindowNow(vtkGenericOpenGLRenderWindow* window, QOpenGLContext* context,
+                     const QSize& deviceSize);
+
+class VtkGlWidget : public QOpenGLWidget {
+    Q_OBJECT
+public:
+    VtkGlWidget(SceneData& scene, QWidget* parent);
+    ~VtkGlWidget() override;
+
+signals:
+    void frameRendered(double milliseconds);
+    /// The context Qt gave us cannot run VTK (not created, or older than OpenGL 3.2).
+    void contextFailed(const QString& reason);
+
+protected:
+    void initializeGL() override;
+    void resizeGL(int w, int h) override;
+    void paintGL() override;
+
+    void mousePressEvent(QMouseEvent* e) override;
+    void mouseReleaseEvent(QMouseEvent* e) override;
+    void mouseDoubleClickEvent(QMouseEvent* e) override;
+    void mouseMoveEvent(QMouseEvent* e) override;
+    void wheelEvent(QWheelEvent* e) override;
+    void keyPressEvent(QKeyEvent* e) override;
+    void keyReleaseEvent(QKeyEvent* e) override;
+    void enterEvent(QEnterEvent* e) override;
+    void leaveEvent(QEvent* e) override;
+
+private:
+    void onWindowEvent(vtkObject* caller, unsigned long event, void* callData);
+    void onInteractorRender(vtkObject* caller, unsigned long event, void* callData);
+    void setPointerInfo(const QPointF& pos, Qt::KeyboardModifiers mods, int repeat = 0);
+    void releaseGraphics();
+
+    SceneData& m_scene;
+    std::unique_ptr<SceneActors> m_actors;
+    vtkNew<vtkGenericOpenGLRenderWindow> m_window;
+    vtkNew<vtkGenericRenderWindowInteractor> m_interactor;
+    vtkNew<vtkInteractorStyleTrackballCamera> m_style;
+    QMetaObject::Connection m_contextGone;
+    bool m_ready = false;  ///< initializeGL succeeded for the current context
+    bool m_failed = false;
+};
+
+}  // namespace ctr::ui::detail
