@@ -12,7 +12,7 @@ cmake -S "$CTRSENSE_ROOT" -B "$build" "${CTRSENSE_GENERATOR[@]}" -DCMAKE_BUILD_T
   -DCTRSENSE_BUILD_TESTS=OFF -DCTRSENSE_BUILD_BENCH=OFF >/dev/null
 cmake --build "$build" -j "$CTRSENSE_JOBS" --target ctrsense ctrsense-cli ctrsense_device_simulator
 
-app="$build/app/gui/ctrsense"
+app="$build/bin/ctrsense"
 if [[ -n "${DISPLAY:-}" || -n "${WAYLAND_DISPLAY:-}" ]]; then
   exec "$app" --demo "$@"
 fi

@@ -40,3 +40,7 @@ add_subdirectory(pipeline)
 ctrsense_add_test(NAME tst_main_window SOURCES app/tst_main_window.cpp LIBS ctr::gui LABELS ui
                   TIMEOUT 600)
 add_dependencies(tst_main_window ctrsense_device_simulator)
+ctrsense_add_render_test(NAME tst_app_render SOURCES app/tst_app_render.cpp LIBS ctr::gui
+                         LABELS app TIMEOUT 600)
+add_dependencies(tst_app_render ctrsense_device_simulator)
+set_target_properties(tst_app_render PROPERTIES AUTOMOC ON)

@@ -10,5 +10,8 @@ ctrsense_target_defaults(ctr_gui)
 
 add_executable(ctrsense main.cpp)
 target_link_libraries(ctrsense PRIVATE ctr::gui)
+# In bin/, so that the device registry's <appDir>/../plugins is the build's plugins/ folder.
+set_target_properties(ctrsense PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_dependencies(ctrsense ctrsense_device_simulator)
 target_compile_definitions(ctrsense PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 ctrsense_target_defaults(ctrsense)

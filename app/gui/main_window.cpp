@@ -157,6 +157,9 @@ void MainWindow::buildUi() {
     for (QLabel* l : {m_sourceLabel, m_rateLabel, m_latencyLabel, m_skipLabel, m_statusLabel})
         statusBar()->addPermanentWidget(l);
     resize(1400, 900);
+    // Most of the window for the 3D view: the side docks start narrow.
+    resizeDocks({findChild<QDockWidget*>("dock.tubes")}, {440}, Qt::Horizontal);
+    resizeDocks({findChild<QDockWidget*>("dock.wrench")}, {330}, Qt::Vertical);
 }
 
 void MainWindow::buildMenus() {
@@ -267,6 +270,8 @@ void MainWindow::startPipeline() {
     m_worker->setConfiguration(m_controls->configuration());
     m_device->setConfigurationSetpoint(m_controls->configuration());
     m_worker->start();
+    m_controls->setDriveConnected(static_cast<bool>(m_device->capabilities() &
+                                                    devices::Capability::Configurations));
     if (!m_device->start()) addMessage("source: the simulator did not start");
 }
 
@@ -302,12 +307,19 @@ bool MainWindow::setRobot(const Robot& robot, const QString& sourcePath, QString
 
 void MainWindow::onFrame() {
     if (!m_worker) return;
+    // Plot every sample since the last frame (the plot decimates to pixel columns), then the
+    // newest snapshot for the 3D view and the status bar.
+    pipeline::EstimatorWorker::PlotSample p;
+    while (m_worker->plotSamples().tryPop(p)) m_plot->append(p.t, p.input_B, p.filtered_B);
     if (!m_worker->output().update()) return;
     m_latest = m_worker->output().front();
-    m_plot->append(m_latest.t, m_robot.sensor.toBase(m_latest.raw_S), m_latest.filtered_B);
     m_pendingReceivedNs = m_latest.receivedNs;
     m_view->showSnapshot(m_latest);
     if (m_view->isPlaceholder()) onViewRendered(0);  // nothing to wait for
+    // The configuration the estimator used is what the source reports: for a drive its actual
+    // positions, for the simulator the commanded ones once it has applied them.
+    if (m_device && (m_device->capabilities() & devices::Capability::Configurations))
+        m_controls->setActualConfiguration(m_latest.q);
     updateStatus(m_latest);
 }
 

@@ -401,6 +401,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
             o.estimate.count = 0;
         }
         runCosserat(q, o.filtered_B, received, newest);
+        w.m_plotSamples.tryPush({s.t, w_B, o.filtered_B});  // full: the plot skips, we do not wait
     }
     refreshTruth(received);
 

@@ -136,6 +136,16 @@ public:
     /// The latest-value slot. One reader (the GUI thread): update(), then read front().
     TripleBuffer<Snapshot>& output() noexcept { return m_output; }
 
+    /// Every processed sample's wrench for the plots: the calibrated, tared input and the
+    /// filtered one, base frame. One reader (the GUI thread) drains it at display rate; when
+    /// nobody drains it (window hidden) the newest samples are dropped, never waited for.
+    struct PlotSample {
+        double t = 0;
+        Wrench input_B;
+        Wrench filtered_B;
+    };
+    SpscQueue<PlotSample>& plotSamples() noexcept { return m_plotSamples; }
+
 signals:
     void stateChanged(bool running);
     void errorOccurred(const QString& message);
@@ -147,6 +157,7 @@ private:
     void reserveAllSlots(int joints);
 
     TripleBuffer<Snapshot> m_output;
+    SpscQueue<PlotSample> m_plotSamples{1 << 16};  // 8 s at 8 kHz
     std::unique_ptr<Loop> m_loop;  // the worker thread's state (between start and stop)
 
     std::array<QPointer<devices::Device>, kMaxDevices> m_devices{};  // GUI thread only
