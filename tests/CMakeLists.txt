@@ -40,6 +40,10 @@ add_subdirectory(pipeline)
 ctrsense_add_test(NAME tst_main_window SOURCES app/tst_main_window.cpp LIBS ctr::gui LABELS ui
                   TIMEOUT 600)
 add_dependencies(tst_main_window ctrsense_device_simulator)
+if(TARGET ctrsense_test_wrong_iid)
+  add_dependencies(tst_main_window ctrsense_test_wrong_iid ctrsense_test_wrong_api
+                   ctrsense_test_no_interface)
+endif()
 ctrsense_add_render_test(NAME tst_app_render SOURCES app/tst_app_render.cpp LIBS ctr::gui
                          LABELS app TIMEOUT 600)
 add_dependencies(tst_app_render ctrsense_device_simulator)

@@ -177,15 +177,17 @@ void MainWindow::buildMenus() {
         ui::BackboneView::CameraPreset preset;
         const char* key;
     };
-    for (const Preset& p : {Preset{"&Iso", ui::BackboneView::CameraPreset::Iso, "1"},
-                            Preset{"&Front", ui::BackboneView::CameraPreset::Front, "2"},
-                            Preset{"&Side", ui::BackboneView::CameraPreset::Side, "3"},
-                            Preset{"&Top", ui::BackboneView::CameraPreset::Top, "4"}}) {
+    // Ctrl+digit in the menu (plain digits belong to the spin boxes; the 3D view itself also
+    // takes 1-4 and R while it has the focus).
+    for (const Preset& p : {Preset{"&Iso", ui::BackboneView::CameraPreset::Iso, "Ctrl+1"},
+                            Preset{"&Front", ui::BackboneView::CameraPreset::Front, "Ctrl+2"},
+                            Preset{"&Side", ui::BackboneView::CameraPreset::Side, "Ctrl+3"},
+                            Preset{"&Top", ui::BackboneView::CameraPreset::Top, "Ctrl+4"}}) {
         const auto preset = p.preset;
         view->addAction(QString("Camera: ") + p.name, QKeySequence(p.key), this,
                         [this, preset] { m_view->setCameraPreset(preset); });
     }
-    view->addAction("&Reset view", QKeySequence("R"), this, [this] { m_view->resetView(); });
+    view->addAction("&Reset view", QKeySequence("Ctrl+0"), this, [this] { m_view->resetView(); });
     view->addSeparator();
     struct OverlayItem {
         const char* name;

@@ -123,13 +123,17 @@ void TestMainWindow::settingsRoundTrip() {
 }
 
 void TestMainWindow::failingPluginsAreReported() {
-    const QByteArray broken = CTRSENSE_BINARY_DIR "/plugins-broken";
+    // The deliberately broken plugins the devices/ build makes for tests (wrong IID, wrong API
+    // version, no factory interface, not a plugin at all).
+    const QByteArray broken = CTRSENSE_BINARY_DIR "/test-plugins";
     qputenv("CTRSENSE_PLUGIN_PATH", CTRSENSE_BINARY_DIR "/plugins:" + broken);
     MainWindow w(options("e.ini"));
     qputenv("CTRSENSE_PLUGIN_PATH", CTRSENSE_BINARY_DIR "/plugins");
-    bool reported = false;
-    for (const QString& m : w.messages()) reported |= m.contains("plugin:");
-    QVERIFY2(reported, qPrintable(w.messages().join("\n")));
+    int reported = 0;
+    for (const QString& m : w.messages())
+        reported += m.contains("plugin:") && m.contains("ctrsense_test_");
+    // Each broken file is named in its own message (4 of them).
+    QVERIFY2(reported >= 4, qPrintable(w.messages().join("\n")));
     // The good plugin still runs.
     QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 0, 20000);
 }
