@@ -48,3 +48,4 @@ ctrsense_add_render_test(NAME tst_app_render SOURCES app/tst_app_render.cpp LIBS
                          LABELS app TIMEOUT 600)
 add_dependencies(tst_app_render ctrsense_device_simulator)
 set_target_properties(tst_app_render PROPERTIES AUTOMOC ON)
+ctrsense_add_test(NAME tst_run_stats SOURCES app/tst_run_stats.cpp LIBS ctr::gui LABELS app)

@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
             stats.frames = window.frameCount();
             stats.latencyMs = window.latenciesMs();
             stats.maxGuiBlockMs = monitor.maxBlockMs();
+            stats.guiBlocksOver50Ms = monitor.blocksOver50Ms();
             stats.rssEndMb = ctr::gui::residentMegabytes();
             stats.sampleRateHz = options.sampleRateHz;
             std::printf("%s\n", stats.toJson().c_str());

@@ -5,6 +5,8 @@
 #include <QCloseEvent>
 #include <QDateTime>
 #include <QDockWidget>
+#include <QDoubleSpinBox>
+#include <QFormLayout>
 #include <QFile>
 #include <QFileDialog>
 #include <QJsonObject>
@@ -115,6 +117,21 @@ void MainWindow::buildUi() {
     m_editor = new ui::RobotEditor(this);
     auto* editorDock = dock("Robot", "dock.robot", m_editor, Qt::LeftDockWidgetArea);
     editorDock->hide();
+    // The simulated robot's tip load: a hanging mass (the paper loaded 15 g and 25 g).
+    auto* sim = new QWidget(this);
+    auto* simLayout = new QFormLayout(sim);
+    auto* tipMass = new QDoubleSpinBox(sim);
+    tipMass->setObjectName("simulator.tipMass");
+    tipMass->setRange(0, 200);
+    tipMass->setDecimals(1);
+    tipMass->setSuffix(" g");
+    tipMass->setToolTip("A mass hanging at the simulated robot's tip (weight along gravity)");
+    simLayout->addRow("Tip load:", tipMass);
+    connect(tipMass, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this](double grams) {
+        if (m_device)
+            QMetaObject::invokeMethod(m_device.get(), "setTipMass", Q_ARG(double, grams * 1e-3));
+    });
+    dock("Simulated robot", "dock.simulator", sim, Qt::RightDockWidgetArea);
     m_messages = new QListWidget(this);
     auto* messagesDock = dock("Messages", "dock.messages", m_messages, Qt::BottomDockWidgetArea);
     tabifyDockWidget(findChild<QDockWidget*>("dock.wrench"), messagesDock);
@@ -269,6 +286,8 @@ void MainWindow::startPipeline() {
     m_worker = std::make_unique<pipeline::EstimatorWorker>(
         m_robot, workerSettings(m_settingsWidget->settings(), m_options.sampleRateHz));
     m_worker->attach(m_device.get());
+    if (auto* tipMass = findChild<QDoubleSpinBox*>("simulator.tipMass"); tipMass && tipMass->value() > 0)
+        QMetaObject::invokeMethod(m_device.get(), "setTipMass", Q_ARG(double, tipMass->value() * 1e-3));
     m_worker->setConfiguration(m_controls->configuration());
     m_device->setConfigurationSetpoint(m_controls->configuration());
     m_worker->start();

@@ -49,6 +49,7 @@ GuiBlockMonitor::GuiBlockMonitor(int periodMs, QObject* parent)
 void GuiBlockMonitor::start() {
     m_last = steadyNowNs();
     m_maxBlockMs = 0;
+    m_over50 = 0;
     m_timer.start();
 }
 
@@ -58,6 +59,7 @@ void GuiBlockMonitor::tick() {
     const std::int64_t now = steadyNowNs();
     const double lateMs = static_cast<double>(now - m_last) * 1e-6 - m_periodMs;
     m_maxBlockMs = std::max(m_maxBlockMs, lateMs);
+    if (lateMs > 50) ++m_over50;
     m_last = now;
 }
 
@@ -67,11 +69,13 @@ std::string RunStats::toJson() const {
     std::snprintf(buf, sizeof buf,
                   "{\"samples\":%lld,\"estimates\":%lld,\"skipped\":%lld,\"failed\":%lld,"
                   "\"fps\":%.1f,\"latency_p50_ms\":%.2f,\"latency_p99_ms\":%.2f,"
-                  "\"max_gui_block_ms\":%.1f,\"rss_mb_start\":%.1f,\"rss_mb_end\":%.1f,"
+                  "\"max_gui_block_ms\":%.1f,\"gui_blocks_over_50ms\":%d,\"rss_mb_start\":%.1f,"
+                  "\"rss_mb_end\":%.1f,"
                   "\"seconds\":%.1f,\"sample_rate_hz\":%.0f}",
                   static_cast<long long>(samples), static_cast<long long>(estimates),
                   static_cast<long long>(skipped), static_cast<long long>(failed), fps,
-                  percentile(latencyMs, 50), percentile(latencyMs, 99), maxGuiBlockMs, rssStartMb,
+                  percentile(latencyMs, 50), percentile(latencyMs, 99), maxGuiBlockMs, guiBlocksOver50Ms,
+                  rssStartMb,
                   rssEndMb, seconds, sampleRateHz);
     return buf;
 }

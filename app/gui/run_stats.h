@@ -29,6 +29,8 @@ public:
     void start();
     void stop();
     double maxBlockMs() const { return m_maxBlockMs; }
+    /// Firings more than 50 ms late (the limit for a GUI block).
+    int blocksOver50Ms() const { return m_over50; }
 
 private:
     void tick();
@@ -36,6 +38,7 @@ private:
     int m_periodMs;
     std::int64_t m_last = 0;
     double m_maxBlockMs = 0;
+    int m_over50 = 0;
 };
 
 struct RunStats {
@@ -44,11 +47,13 @@ struct RunStats {
     std::int64_t frames = 0;
     std::vector<double> latencyMs;  ///< one per frame that showed a new snapshot
     double maxGuiBlockMs = 0;
+    int guiBlocksOver50Ms = 0;
     double rssStartMb = 0, rssEndMb = 0;
     double sampleRateHz = 0;
 
     /// One JSON line: samples, estimates, skipped, failed, fps, latency_p50_ms, latency_p99_ms,
-    /// max_gui_block_ms, rss_mb_start, rss_mb_end, seconds, sample_rate_hz.
+    /// max_gui_block_ms, gui_blocks_over_50ms, rss_mb_start, rss_mb_end, seconds,
+    /// sample_rate_hz.
     std::string toJson() const;
 };
 
