@@ -6,7 +6,7 @@
 #include <QDateTime>
 #include <QDockWidget>
 #include <QDoubleSpinBox>
-#include <QFormLayout>
+#include <QToolBar>
 #include <QFile>
 #include <QFileDialog>
 #include <QJsonObject>
@@ -118,20 +118,23 @@ void MainWindow::buildUi() {
     auto* editorDock = dock("Robot", "dock.robot", m_editor, Qt::LeftDockWidgetArea);
     editorDock->hide();
     // The simulated robot's tip load: a hanging mass (the paper loaded 15 g and 25 g).
-    auto* sim = new QWidget(this);
-    auto* simLayout = new QFormLayout(sim);
-    auto* tipMass = new QDoubleSpinBox(sim);
+    // In a tool bar, not a dock: one more dock in the right column measurably halved the frame
+    // rate under software OpenGL (41 -> 19 fps at 8 kHz; the dock layout's relayouts repaint
+    // beside the GL view), a tool bar does not.
+    QToolBar* simBar = addToolBar("Simulated robot");
+    simBar->setObjectName("toolbar.simulator");
+    simBar->addWidget(new QLabel(" Simulated robot, tip load: ", simBar));
+    auto* tipMass = new QDoubleSpinBox(simBar);
     tipMass->setObjectName("simulator.tipMass");
     tipMass->setRange(0, 200);
     tipMass->setDecimals(1);
     tipMass->setSuffix(" g");
     tipMass->setToolTip("A mass hanging at the simulated robot's tip (weight along gravity)");
-    simLayout->addRow("Tip load:", tipMass);
+    simBar->addWidget(tipMass);
     connect(tipMass, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this](double grams) {
         if (m_device)
             QMetaObject::invokeMethod(m_device.get(), "setTipMass", Q_ARG(double, grams * 1e-3));
     });
-    dock("Simulated robot", "dock.simulator", sim, Qt::RightDockWidgetArea);
     m_messages = new QListWidget(this);
     auto* messagesDock = dock("Messages", "dock.messages", m_messages, Qt::BottomDockWidgetArea);
     tabifyDockWidget(findChild<QDockWidget*>("dock.wrench"), messagesDock);
@@ -332,9 +335,17 @@ void MainWindow::onFrame() {
     // newest snapshot for the 3D view and the status bar.
     pipeline::EstimatorWorker::PlotSample p;
     while (m_worker->plotSamples().tryPop(p)) m_plot->append(p.t, p.input_B, p.filtered_B);
+    // One 3D frame at a time: while the last one is not drawn yet, do not ask for another (a
+    // software-rendered frame can take longer than the timer period; queuing more only delays
+    // the event loop).
+    // A hidden view never draws: after 250 ms go on regardless.
+    if (m_pendingReceivedNs != 0 && !m_view->isPlaceholder() &&
+        steadyNowNs() - m_pendingSinceNs < 250'000'000)
+        return;
     if (!m_worker->output().update()) return;
     m_latest = m_worker->output().front();
     m_pendingReceivedNs = m_latest.receivedNs;
+    m_pendingSinceNs = steadyNowNs();
     m_view->showSnapshot(m_latest);
     if (m_view->isPlaceholder()) onViewRendered(0);  // nothing to wait for
     // The configuration the estimator used is what the source reports: for a drive its actual

@@ -97,6 +97,7 @@ private:
     std::unique_ptr<pipeline::EstimatorWorker> m_worker;
     Snapshot m_latest;
     std::int64_t m_pendingReceivedNs = 0;  ///< the shown snapshot's sample time, for latency
+    std::int64_t m_pendingSinceNs = 0;     ///< when that frame was requested
     std::int64_t m_frames = 0;
     std::vector<double> m_latencies;
     QTimer m_frameTimer;
