@@ -348,11 +348,17 @@ void MainWindow::onFrame() {
     m_pendingSinceNs = steadyNowNs();
     m_view->showSnapshot(m_latest);
     if (m_view->isPlaceholder()) onViewRendered(0);  // nothing to wait for
+    // The status bar at 4 Hz: readable, and its labels' changing widths relayout the status
+    // bar, which repaints beside the OpenGL view (costly under software OpenGL).
+    const std::int64_t now = steadyNowNs();
+    if (now - m_statusUpdatedNs >= 250'000'000) {
+        updateStatus(m_latest);
+        m_statusUpdatedNs = now;
+    }
     // The configuration the estimator used is what the source reports: for a drive its actual
     // positions, for the simulator the commanded ones once it has applied them.
     if (m_device && (m_device->capabilities() & devices::Capability::Configurations))
         m_controls->setActualConfiguration(m_latest.q);
-    updateStatus(m_latest);
 }
 
 void MainWindow::onViewRendered(double) {

@@ -98,6 +98,7 @@ private:
     Snapshot m_latest;
     std::int64_t m_pendingReceivedNs = 0;  ///< the shown snapshot's sample time, for latency
     std::int64_t m_pendingSinceNs = 0;     ///< when that frame was requested
+    std::int64_t m_statusUpdatedNs = 0;
     std::int64_t m_frames = 0;
     std::vector<double> m_latencies;
     QTimer m_frameTimer;
