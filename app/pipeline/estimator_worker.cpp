@@ -1,3 +1,4 @@
+#include "ctr/snapshot.h"
 #include "estimator_worker.h"
 
 #include <algorithm>
@@ -33,15 +34,6 @@ std::int64_t nowNs() noexcept {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(
                std::chrono::steady_clock::now().time_since_epoch())
         .count();
-}
-
-void reserveBackbone(Backbone& b, int n) {
-    const auto size = static_cast<std::size_t>(n);
-    b.s.resize(size);
-    b.p_B.resize(size);
-    b.R_B.resize(size);
-    b.segment.resize(size);
-    b.count = 0;
 }
 
 /// Points of the longest centreline resampled every kLineSpacing: the tip arc length is at most

@@ -13,14 +13,17 @@ const char* toString(EstimatorModel model) {
     return "unknown";
 }
 
+void reserveBackbone(Backbone& b, int n) {
+    const auto size = static_cast<std::size_t>(n);
+    b.s.resize(size);
+    b.p_B.resize(size);
+    b.R_B.resize(size);
+    b.segment.resize(size);
+    b.count = 0;
+}
+
 void Snapshot::reserve(int joints) {
-    for (Backbone* b : {&estimate, &cosserat, &truth}) {
-        b->s.resize(static_cast<size_t>(joints));
-        b->p_B.resize(static_cast<size_t>(joints));
-        b->R_B.resize(static_cast<size_t>(joints));
-        b->segment.resize(static_cast<size_t>(joints));
-        b->count = 0;
-    }
+    for (Backbone* b : {&estimate, &cosserat, &truth}) reserveBackbone(*b, joints);
 }
 
 void copyBackbone(const Backbone& src, Backbone& dst) noexcept {

@@ -94,15 +94,6 @@ bool sameConfiguration(const Configuration& a, const Configuration& b) {
     return true;
 }
 
-void reserveBackbone(Backbone& b, int n) {
-    const auto size = static_cast<std::size_t>(n);
-    b.s.resize(size);
-    b.p_B.resize(size);
-    b.R_B.resize(size);
-    b.segment.resize(size);
-    b.count = 0;
-}
-
 Capabilities capabilitiesFor(const SimulatorSettings& s) {
     Capabilities c = Capability::Wrenches | Capability::Configurations |
                      Capability::ConfigurationSetpoint | Capability::Truth;

@@ -47,6 +47,9 @@ struct Snapshot {
     void reserve(int joints);
 };
 
+/// Sizes a backbone's buffers for n points (count 0); later copies up to n points allocate nothing.
+void reserveBackbone(Backbone& b, int n);
+
 /// Copies a backbone's valid points into `dst` without allocating when dst is reserved.
 void copyBackbone(const Backbone& src, Backbone& dst) noexcept;
 
