@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
     // VTK-IN-QT6.md step 1: the default surface format before the QApplication exists.
     ctr::ui::BackboneView::setDefaultSurfaceFormat();
 
-    QApplication app(argc, argv);
+    ctr::gui::ProfiledApplication app(argc, argv);
     QApplication::setOrganizationName("ctrsense");
     QApplication::setApplicationName("ctrsense");
     QApplication::setApplicationVersion(CTRSENSE_VERSION);
@@ -84,19 +84,29 @@ int main(int argc, char** argv) {
             window.clearFrameStats();
             stats.rssStartMb = ctr::gui::residentMegabytes();
             monitor.start();
+            app.startProfiling();
         });
         QTimer::singleShot(static_cast<int>((1.0 + seconds) * 1000), &window, [&] {
             monitor.stop();
+            app.stopProfiling();
             const ctr::Snapshot& s = window.latestSnapshot();
             stats.samples = s.samples;
             stats.estimates = s.estimates;
             stats.skipped = s.skipped;
             stats.failed = s.failed;
+            stats.plotDropped = s.plotDropped;
             stats.seconds = seconds;
             stats.frames = window.frameCount();
             stats.latencyMs = window.latenciesMs();
             stats.maxGuiBlockMs = monitor.maxBlockMs();
             stats.guiBlocksOver50Ms = monitor.blocksOver50Ms();
+            stats.longestEventMs = app.longestEventMs();
+            stats.longestEvent = app.longestEvent();
+            // The slow events on stderr (the JSON line on stdout stays one line).
+            for (const std::string& e : app.slowEvents())
+                std::fprintf(stderr, "ctrsense: slow GUI event %s\n", e.c_str());
+            for (const std::string& line : app.summary(20))
+                std::fprintf(stderr, "ctrsense: GUI events  %s\n", line.c_str());
             stats.rssEndMb = ctr::gui::residentMegabytes();
             stats.sampleRateHz = options.sampleRateHz;
             std::printf("%s\n", stats.toJson().c_str());

@@ -7,6 +7,10 @@
 #include <fstream>
 #include <string>
 
+#include <QEvent>
+#include <QMetaEnum>
+#include <QThread>
+
 namespace ctr::gui {
 
 double residentMegabytes() {
@@ -63,19 +67,101 @@ void GuiBlockMonitor::tick() {
     m_last = now;
 }
 
+ProfiledApplication::ProfiledApplication(int& argc, char** argv) : QApplication(argc, argv) {}
+
+void ProfiledApplication::startProfiling() {
+    m_startNs = steadyNowNs();
+    m_longestMs = 0;
+    m_longest.clear();
+    m_slow.clear();
+    m_kinds.clear();
+    m_profiling = true;
+}
+
+bool ProfiledApplication::notify(QObject* receiver, QEvent* event) {
+    // The GUI thread only. The longest and the slow events are outermost dispatches (nested
+    // sends are part of their parent's time); the per-kind totals also count nested events a
+    // few levels down, so that a slow repaint shows which widget's paint it was.
+    if (!m_profiling || m_depth >= kSummaryDepth || QThread::currentThread() != thread())
+        return QApplication::notify(receiver, event);
+    // What the receiver is, read before dispatch: the event may delete it.
+    const char* cls = receiver ? receiver->metaObject()->className() : "?";
+    const QString name = receiver ? receiver->objectName() : QString();
+    const QEvent::Type type = event->type();
+    const int depth = m_depth++;
+    const std::int64_t t0 = steadyNowNs();
+    const bool result = QApplication::notify(receiver, event);
+    const std::int64_t t1 = steadyNowNs();
+    --m_depth;
+    const double ms = static_cast<double>(t1 - t0) * 1e-6;
+    Kind& k = m_kinds[{depth, cls, static_cast<int>(type)}];
+    ++k.count;
+    k.totalMs += ms;
+    k.maxMs = std::max(k.maxMs, ms);
+    if (depth == 0 && (ms > m_longestMs || ms > slowMs)) {
+        const char* typeName = QMetaEnum::fromType<QEvent::Type>().valueToKey(type);
+        std::string what = std::string(cls) + (name.isEmpty() ? "" : " '" + name.toStdString() + "'") +
+                           " " + (typeName ? typeName : std::to_string(static_cast<int>(type)));
+        if (ms > m_longestMs) {
+            m_longestMs = ms;
+            m_longest = what;
+        }
+        if (ms > slowMs && m_slow.size() < 100) {
+            char head[64];
+            std::snprintf(head, sizeof head, "t=%.0f ms: %.1f ms ",
+                          static_cast<double>(t0 - m_startNs) * 1e-6, ms);
+            m_slow.push_back(head + what);
+        }
+    }
+    return result;
+}
+
+std::vector<std::string> ProfiledApplication::summary(std::size_t kinds) const {
+    std::vector<std::pair<KindKey, Kind>> v(m_kinds.begin(), m_kinds.end());
+    std::sort(v.begin(), v.end(),
+              [](const auto& a, const auto& b) { return a.second.totalMs > b.second.totalMs; });
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < v.size() && i < kinds; ++i) {
+        const auto& [depth, cls, type] = v[i].first;
+        const char* typeName = QMetaEnum::fromType<QEvent::Type>().valueToKey(type);
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "depth %d  %-36s %-16s %8lld events %9.1f ms total %6.1f ms max", depth, cls,
+                      typeName ? typeName : "?", static_cast<long long>(v[i].second.count),
+                      v[i].second.totalMs, v[i].second.maxMs);
+        out.emplace_back(line);
+    }
+    return out;
+}
+
+namespace {
+std::string jsonEscaped(const std::string& s) {
+    std::string out;
+    for (char c : s) {
+        if (c == '"' || c == '\\') out += '\\';
+        if (static_cast<unsigned char>(c) < 0x20) continue;
+        out += c;
+    }
+    return out;
+}
+}  // namespace
+
 std::string RunStats::toJson() const {
-    char buf[512];
+    char buf[2048];
     const double fps = seconds > 0 ? static_cast<double>(frames) / seconds : 0;
     std::snprintf(buf, sizeof buf,
                   "{\"samples\":%lld,\"estimates\":%lld,\"skipped\":%lld,\"failed\":%lld,"
+                  "\"plot_dropped\":%lld,"
                   "\"fps\":%.1f,\"latency_p50_ms\":%.2f,\"latency_p99_ms\":%.2f,"
-                  "\"max_gui_block_ms\":%.1f,\"gui_blocks_over_50ms\":%d,\"rss_mb_start\":%.1f,"
+                  "\"max_gui_block_ms\":%.1f,\"gui_blocks_over_50ms\":%d,\"longest_event_ms\":%.1f,"
+                  "\"longest_event\":\"%s\",\"rss_mb_start\":%.1f,"
                   "\"rss_mb_end\":%.1f,"
                   "\"seconds\":%.1f,\"sample_rate_hz\":%.0f}",
                   static_cast<long long>(samples), static_cast<long long>(estimates),
-                  static_cast<long long>(skipped), static_cast<long long>(failed), fps,
+                  static_cast<long long>(skipped), static_cast<long long>(failed),
+                  static_cast<long long>(plotDropped), fps,
                   percentile(latencyMs, 50), percentile(latencyMs, 99), maxGuiBlockMs, guiBlocksOver50Ms,
-                  rssStartMb,
+                  longestEventMs, jsonEscaped(longestEvent.substr(0, 300)).c_str(), rssStartMb,
                   rssEndMb, seconds, sampleRateHz);
     return buf;
 }

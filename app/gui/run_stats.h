@@ -3,9 +3,12 @@
 /// sample reaching the estimator to the frame that shows it, how long the GUI thread was ever
 /// blocked, and memory. Plain C++ apart from the block monitor's timer.
 
+#include <QApplication>
 #include <QObject>
 #include <QTimer>
 #include <cstdint>
+#include <map>
+#include <tuple>
 #include <string>
 #include <vector>
 
@@ -41,19 +44,56 @@ private:
     int m_over50 = 0;
 };
 
+/// Times every event the GUI thread dispatches (outermost QApplication::notify only), so a
+/// benchmark can say *what* blocked the event loop, not only for how long. Off until start().
+class ProfiledApplication : public QApplication {
+public:
+    ProfiledApplication(int& argc, char** argv);
+    bool notify(QObject* receiver, QEvent* event) override;
+    void startProfiling();
+    void stopProfiling() { m_profiling = false; }
+    double longestEventMs() const { return m_longestMs; }
+    /// "ClassName 'objectName' EventType" of the longest event.
+    const std::string& longestEvent() const { return m_longest; }
+    /// Events that took longer than `slowMs` (the first 100), "t=… ms: 12.3 ms Class 'name' Type".
+    const std::vector<std::string>& slowEvents() const { return m_slow; }
+    /// Per kind of event (nesting depth, receiver class, event type; depth 0 is the event
+    /// loop's own dispatch): count, total and longest ms, most total time first, one line each.
+    std::vector<std::string> summary(std::size_t kinds = 8) const;
+    double slowMs = 30;
+
+private:
+    struct Kind {
+        std::int64_t count = 0;
+        double totalMs = 0, maxMs = 0;
+    };
+    using KindKey = std::tuple<int, const char*, int>;  // depth, class (a static string), type
+    static constexpr int kSummaryDepth = 4;
+    std::map<KindKey, Kind> m_kinds;
+    bool m_profiling = false;
+    int m_depth = 0;
+    std::int64_t m_startNs = 0;
+    double m_longestMs = 0;
+    std::string m_longest;
+    std::vector<std::string> m_slow;
+};
+
 struct RunStats {
     std::int64_t samples = 0, estimates = 0, skipped = 0, failed = 0;
+    std::int64_t plotDropped = 0;  ///< samples the wrench plot never got (GUI behind)
     double seconds = 0;
     std::int64_t frames = 0;
     std::vector<double> latencyMs;  ///< one per frame that showed a new snapshot
     double maxGuiBlockMs = 0;
     int guiBlocksOver50Ms = 0;
+    double longestEventMs = 0;
+    std::string longestEvent;  ///< what that event was (class, object name, event type)
     double rssStartMb = 0, rssEndMb = 0;
     double sampleRateHz = 0;
 
-    /// One JSON line: samples, estimates, skipped, failed, fps, latency_p50_ms, latency_p99_ms,
-    /// max_gui_block_ms, gui_blocks_over_50ms, rss_mb_start, rss_mb_end, seconds,
-    /// sample_rate_hz.
+    /// One JSON line: samples, estimates, skipped, failed, plot_dropped, fps, latency_p50_ms, latency_p99_ms,
+    /// max_gui_block_ms, gui_blocks_over_50ms, longest_event_ms, longest_event, rss_mb_start,
+    /// rss_mb_end, seconds, sample_rate_hz.
     std::string toJson() const;
 };
 

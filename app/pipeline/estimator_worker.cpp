@@ -116,6 +116,7 @@ struct EstimatorWorker::Loop {
     Vec6 tareSum = Vec6::Zero();
 
     std::int64_t samples = 0, estimates = 0, skipped = 0, outOfOrder = 0, failed = 0;
+    std::int64_t plotDropped = 0;
     std::int64_t lastSequence = 0;
     bool haveSequence = false;
 
@@ -393,7 +394,8 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
             o.estimate.count = 0;
         }
         runCosserat(q, o.filtered_B, received, newest);
-        w.m_plotSamples.tryPush({s.t, w_B, o.filtered_B});  // full: the plot skips, we do not wait
+        // Full (the GUI is behind or hidden): the plot gets a gap, counted; the worker never waits.
+        if (!w.m_plotSamples.tryPush({s.t, w_B, o.filtered_B})) ++plotDropped;
     }
     refreshTruth(received);
 
@@ -429,6 +431,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     o.skipped = skipped;
     o.outOfOrder = outOfOrder;
     o.failed = failed;
+    o.plotDropped = plotDropped;
     o.sampleRateHz = sampleRateHz;
     o.estimateRateHz = estimateRateHz;
     o.publishedNs = nowNs();
@@ -518,7 +521,7 @@ void EstimatorWorker::reserveAllSlots(int joints) {
         o.cosseratStatus = CosseratStatus::NotConverged;
         o.estimate.count = o.cosserat.count = o.truth.count = 0;
         o.markers.count = 0;
-        o.samples = o.estimates = o.skipped = o.outOfOrder = o.failed = 0;
+        o.samples = o.estimates = o.skipped = o.outOfOrder = o.failed = o.plotDropped = 0;
         o.sampleRateHz = o.estimateRateHz = 0;
     };
     for (int i = 0; i < 3; ++i) {

@@ -157,7 +157,7 @@ private:
     void reserveAllSlots(int joints);
 
     TripleBuffer<Snapshot> m_output;
-    SpscQueue<PlotSample> m_plotSamples{1 << 16};  // 8 s at 8 kHz
+    SpscQueue<PlotSample> m_plotSamples{(1 << 16) - 1};  // 8 s at 8 kHz
     std::unique_ptr<Loop> m_loop;  // the worker thread's state (between start and stop)
 
     std::array<QPointer<devices::Device>, kMaxDevices> m_devices{};  // GUI thread only

@@ -84,6 +84,7 @@ private slots:
     void invalidSettingsRejected();
     void estimatesEverySampleOnceInOrder();
     void skipsToNewestWhenBehind();
+    void plotGapsCounted();
     void setConfigurationMovesTheEstimate();
     void sourceConfigurationOverridesSetConfiguration();
     void nanSampleCountedFailedNextOnesFine();
@@ -157,6 +158,38 @@ void TestEstimatorWorker::estimatesEverySampleOnceInOrder() {
     QCOMPARE(dev.droppedSamples(), std::int64_t(0));
     w.stop();
     QVERIFY(!w.isRunning());
+}
+
+void TestEstimatorWorker::plotGapsCounted() {
+    // Nobody drains the plot queue (a hidden window): it fills, the rest are counted as plot
+    // gaps, and the estimator still takes every sample. What the plot got plus what it missed
+    // is every estimated sample, and what it got is the oldest ones, in order.
+    const Robot robot = test::paperTwoTubeRobot();
+    EstimatorWorker w(robot, noSkipSettings());
+    const auto capacity = static_cast<std::int64_t>(w.plotSamples().capacity());
+    QVERIFY(capacity >= 8 * 8000);  // 8 s at 8 kHz
+    const std::int64_t n = capacity + 10000;  // more than the plot queue holds
+    FakeDevice dev(Capability::Wrenches, 4096);
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.05, 0.0, 0.0));
+    for (std::int64_t k = 0; k < n; ++k) dev.script.push_back(FakeDevice::sample(k, w_B));
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, n, kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.estimates, n);
+    EstimatorWorker::PlotSample p;
+    std::int64_t got = 0;
+    bool inOrder = true;
+    while (w.plotSamples().tryPop(p)) {
+        inOrder = inOrder && std::abs(p.t - static_cast<double>(got) / 1000.0) < 1e-12;
+        ++got;
+    }
+    QVERIFY(inOrder);
+    QVERIFY2(s.plotDropped > 0, "the queue never filled");
+    QCOMPARE(got + s.plotDropped, n);
+    QCOMPARE(got, capacity);
+    w.stop();
 }
 
 void TestEstimatorWorker::skipsToNewestWhenBehind() {
