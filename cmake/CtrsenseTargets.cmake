@@ -36,16 +36,24 @@ endfunction()
 # A test that renders pixels: runs under xvfb-run on the xcb platform (Qt's offscreen platform has
 # no OpenGL here). Label render. Skipped (return code 77 = skip) when xvfb-run is missing.
 function(ctrsense_add_render_test)
-  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;ENVIRONMENT" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   ctrsense_target_defaults(${T_NAME})
   target_link_libraries(${T_NAME} PRIVATE Qt6::Test ${T_LIBS})
   target_compile_definitions(${T_NAME} PRIVATE
     CTRSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CTRSENSE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  ctrsense_add_render_run(NAME ${T_NAME} TARGET ${T_NAME} TIMEOUT "${T_TIMEOUT}"
+                          LABELS ${T_LABELS} ENVIRONMENT ${T_ENVIRONMENT})
+endfunction()
+
+# One more ctest run of a render test's executable, under its own name and environment (e.g.
+# the 3D view presented the other way).
+function(ctrsense_add_render_run)
+  cmake_parse_arguments(T "" "NAME;TARGET;TIMEOUT" "LABELS;ENVIRONMENT" ${ARGN})
   find_program(CTRSENSE_XVFB_RUN xvfb-run)
   if(CTRSENSE_XVFB_RUN)
     add_test(NAME ${T_NAME} COMMAND ${CTRSENSE_XVFB_RUN} -a -s "-screen 0 1600x1000x24"
-             $<TARGET_FILE:${T_NAME}>)
+             $<TARGET_FILE:${T_TARGET}>)
   else()
     add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -E echo "xvfb-run missing")
     set_tests_properties(${T_NAME} PROPERTIES DISABLED TRUE)
@@ -53,6 +61,7 @@ function(ctrsense_add_render_test)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
+  set(_env QT_QPA_PLATFORM=xcb ${T_ENVIRONMENT})
   set_tests_properties(${T_NAME} PROPERTIES LABELS "render;${T_LABELS}" TIMEOUT ${T_TIMEOUT}
-                       ENVIRONMENT "QT_QPA_PLATFORM=xcb")
+                       ENVIRONMENT "${_env}")
 endfunction()

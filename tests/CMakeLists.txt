@@ -44,8 +44,12 @@ if(TARGET ctrsense_test_wrong_iid)
   add_dependencies(tst_main_window ctrsense_test_wrong_iid ctrsense_test_wrong_api
                    ctrsense_test_no_interface)
 endif()
+# The app as it starts under Xvfb (the 3D view presented as an image: software OpenGL), and
+# once more with the view in a QOpenGLWidget, the way for hardware OpenGL.
 ctrsense_add_render_test(NAME tst_app_render SOURCES app/tst_app_render.cpp LIBS ctr::gui
                          LABELS app TIMEOUT 600)
+ctrsense_add_render_run(NAME tst_app_render_gl TARGET tst_app_render LABELS app TIMEOUT 600
+                        ENVIRONMENT CTRSENSE_3D_PRESENTATION=gl)
 add_dependencies(tst_app_render ctrsense_device_simulator)
 set_target_properties(tst_app_render PROPERTIES AUTOMOC ON)
 ctrsense_add_test(NAME tst_run_stats SOURCES app/tst_run_stats.cpp LIBS ctr::gui LABELS app)

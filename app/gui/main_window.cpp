@@ -86,6 +86,12 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
     if (options.restoreSettings) restoreSettings();
     m_registry->scanDefaultPaths();
     for (const QString& e : m_registry->errors()) addMessage("plugin: " + e);
+    if (!m_view->isPlaceholder())
+        addMessage(QString("3D view: OpenGL renderer \"%1\", %2")
+                       .arg(ui::BackboneView::openGLRenderer(),
+                            m_view->presentation() == ui::BackboneView::Presentation::Image
+                                ? "software: drawn offscreen and shown as an image"
+                                : "drawn in an OpenGL widget"));
     if (!error.isEmpty()) addMessage("robot: " + error + " (using the bundled example)");
     startPipeline();
     m_frameTimer.setTimerType(Qt::PreciseTimer);
@@ -382,7 +388,10 @@ void MainWindow::updateStatus(const Snapshot& s) {
                              .arg(s.estimateRateHz, 0, 'f', 0));
     const double latency = m_latencies.empty() ? 0 : m_latencies.back();
     m_latencyLabel->setText(QString("latency %1 ms").arg(latency, 0, 'f', 1));
-    m_skipLabel->setText(QString("skipped %1 | failed %2").arg(s.skipped).arg(s.failed));
+    QString counts = QString("skipped %1 | failed %2").arg(s.skipped).arg(s.failed);
+    // Samples the wrench plot never got (the GUI fell behind by more than its 8 s queue).
+    if (s.plotDropped > 0) counts += QString(" | plot gaps %1").arg(s.plotDropped);
+    m_skipLabel->setText(counts);
     m_statusLabel->setText(s.status == EstimateStatus::Ok ? "estimate ok"
                                                           : QString("estimate: ") + toString(s.status));
 }

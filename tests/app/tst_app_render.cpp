@@ -56,12 +56,23 @@ void TestAppRender::windowRendersTheBackbone() {
     const QImage view = w.view()->renderImage(QSize(1200, 800));
     QCOMPARE(view.size(), QSize(1200, 800));
     window.save(QDir::tempPath() + "/tst_app_render_window.png");
+    // The live view's part of the window, as it is on screen (either presentation).
+    const qreal dpr = window.devicePixelRatio();
+    const QRect viewRect(w.view()->mapTo(&w, QPoint(0, 0)) * dpr, w.view()->size() * dpr);
+    const QImage onScreen = window.copy(viewRect);
+    qInfo("3D view presented as %s, %dx%d px",
+          w.view()->presentation() == ui::BackboneView::Presentation::Image ? "an image"
+                                                                           : "an OpenGL widget",
+          onScreen.width(), onScreen.height());
     for (int tube = 0; tube < w.robot().tubeCount(); ++tube) {
         const QColor c = ui::BackboneView::tubeColor(tube);
         const int inView = countHue(view, c);
-        qInfo("tube %d: %d pixels of its colour in the 3D view", tube + 1, inView);
+        const int live = countHue(onScreen, c);
+        qInfo("tube %d: %d pixels of its colour in the 3D view, %d on screen", tube + 1, inView,
+              live);
         // A 2.8 / 5.1 mm tube 100-330 mm long fills hundreds of pixels at this size.
         QVERIFY2(inView > 200, qPrintable(QString("tube %1: %2 pixels").arg(tube + 1).arg(inView)));
+        QVERIFY2(live > 100, qPrintable(QString("tube %1: %2 pixels on screen").arg(tube + 1).arg(live)));
     }
     QVERIFY(w.latestSnapshot().estimates > 0);
 }

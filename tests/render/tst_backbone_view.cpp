@@ -118,6 +118,14 @@ private:
     /// the tube occupies and the arc is covered with it; otherwise what went wrong.
     QString checkTubePlacement(const QImage& image, int tube, int minPixels);
     QOpenGLWidget* glWidget() const { return m_view->findChild<QOpenGLWidget*>(); }
+    /// The widget the live view draws in (a QOpenGLWidget or the image widget).
+    QWidget* surface() const { return m_view->findChild<QWidget*>("backboneViewSurface"); }
+    /// What the surface shows now, device pixels.
+    QImage grabSurface() const {
+        if (QOpenGLWidget* gl = glWidget())
+            return gl->grabFramebuffer().convertToFormat(QImage::Format_RGB32);
+        return surface()->grab().toImage().convertToFormat(QImage::Format_RGB32);
+    }
     void settle();
 
     ctr::Robot m_robot;
@@ -149,7 +157,17 @@ void TstBackboneView::initTestCase() {
     m_window->show();
     QVERIFY(QTest::qWaitForWindowExposed(m_window.get()));
     QVERIFY(!m_view->isPlaceholder());
-    QVERIFY(glWidget());
+    // ctest runs this twice, once per way of presenting the view (tests/render/CMakeLists.txt).
+    const QByteArray forced = qgetenv("CTRSENSE_3D_PRESENTATION");
+    qInfo("OpenGL renderer: %s; presentation: %s", qPrintable(BackboneView::openGLRenderer()),
+          m_view->presentation() == BackboneView::Presentation::Image ? "image" : "OpenGL widget");
+    if (forced == "gl") QCOMPARE(m_view->presentation(), BackboneView::Presentation::OpenGLWidget);
+    if (forced == "image") QCOMPARE(m_view->presentation(), BackboneView::Presentation::Image);
+    QVERIFY(surface());
+    // Only the OpenGL-widget way puts a QOpenGLWidget in the window (and with it, OpenGL
+    // composition of the whole window).
+    QCOMPARE(glWidget() != nullptr,
+             m_view->presentation() == BackboneView::Presentation::OpenGLWidget);
 
     m_view->setRobot(m_robot);
     m_view->showSnapshot(m_snapshot);
@@ -252,11 +270,11 @@ void TstBackboneView::tubesInTheirColoursWhereTheBackboneProjects() {
 }
 
 void TstBackboneView::widgetFramebufferShowsTheTubes() {
-    QOpenGLWidget* gl = glWidget();
-    QVERIFY(gl);
-    const QImage fb = gl->grabFramebuffer().convertToFormat(QImage::Format_RGB32);
-    const qreal dpr = gl->devicePixelRatioF();
-    QCOMPARE(fb.size(), (QSizeF(gl->size()) * dpr).toSize());
+    QWidget* w = surface();
+    QVERIFY(w);
+    const QImage fb = grabSurface();
+    const qreal dpr = w->devicePixelRatioF();
+    QCOMPARE(fb.size(), (QSizeF(w->size()) * dpr).toSize());
     fb.save(kOutDir + "/backbone_view_widget.png");
     for (int tube : {0, 1}) {
         const QString error = checkTubePlacement(fb, tube, 300);
@@ -342,12 +360,12 @@ void TstBackboneView::overlayScreenshot() {
 }
 
 void TstBackboneView::resizeThenRenderAgain() {
-    QOpenGLWidget* gl = glWidget();
+    QWidget* gl = surface();
     m_window->resize(400, 300);
     QTRY_COMPARE(gl->size(), QSize(400, 300));
     m_view->resetView();
     settle();
-    const QImage fb = gl->grabFramebuffer().convertToFormat(QImage::Format_RGB32);
+    const QImage fb = grabSurface();
     QCOMPARE(fb.size(), (QSizeF(400, 300) * gl->devicePixelRatioF()).toSize());
     fb.save(kOutDir + "/backbone_view_widget_400x300.png");
     QVERIFY(pixelsOf(fb, BackboneView::tubeColor(0)).size() > 50);
@@ -370,7 +388,7 @@ void TstBackboneView::renderImageAtFullHd() {
 }
 
 void TstBackboneView::cameraKeysAndMouse() {
-    QOpenGLWidget* gl = glWidget();
+    QWidget* gl = surface();
     gl->setFocus();
     QTest::keyClick(gl, Qt::Key_4);
     QCOMPARE(m_view->cameraPreset(), BackboneView::CameraPreset::Top);
@@ -413,6 +431,37 @@ void TstBackboneView::cameraKeysAndMouse() {
     const QPointF zoomed = m_view->projectWorldPoint(tip, size);
     QVERIFY(std::hypot(zoomed.x() - 400, zoomed.y() - 300) >
             std::hypot(reset.x() - 400, reset.y() - 300) + 5);
+
+    // Panning: the scene follows the pointer. In the front view the robot lies in the plane of
+    // the focal point (x-z, looking along +y), so a point on it moves with the pointer, pixel
+    // for pixel, up to perspective: shift+left drag 150 px right, middle drag 100 px down.
+    m_view->resetView();
+    QCOMPARE(gl->size(), size);  // the projection below is for the surface's own size
+    auto drag = [&](Qt::MouseButton button, Qt::KeyboardModifiers mods, QPointF delta) {
+        const QPointF from(400, 300);
+        auto sendMod = [&](QEvent::Type type, QPointF pos, Qt::MouseButton btn,
+                           Qt::MouseButtons btns) {
+            QMouseEvent e(type, pos, gl->mapToGlobal(pos), btn, btns, mods);
+            QCoreApplication::sendEvent(gl, &e);
+        };
+        sendMod(QEvent::MouseButtonPress, from, button, button);
+        for (int i = 1; i <= 10; ++i)
+            sendMod(QEvent::MouseMove, from + delta * (i / 10.0), Qt::NoButton, button);
+        sendMod(QEvent::MouseButtonRelease, from + delta, button, Qt::NoButton);
+    };
+    const QPointF p0 = m_view->projectWorldPoint(tip, size);
+    drag(Qt::LeftButton, Qt::ShiftModifier, QPointF(150, 0));
+    const QPointF p1 = m_view->projectWorldPoint(tip, size);
+    qInfo("shift+left drag 150 px right: the tip moved (%.1f, %.1f) px", p1.x() - p0.x(),
+          p1.y() - p0.y());
+    QVERIFY2(std::abs(p1.x() - p0.x() - 150) < 30 && std::abs(p1.y() - p0.y()) < 5,
+             "shift+left drag did not pan with the pointer");
+    drag(Qt::MiddleButton, Qt::NoModifier, QPointF(0, 100));
+    const QPointF p2 = m_view->projectWorldPoint(tip, size);
+    qInfo("middle drag 100 px down: the tip moved (%.1f, %.1f) px", p2.x() - p1.x(),
+          p2.y() - p1.y());
+    QVERIFY2(std::abs(p2.y() - p1.y() - 100) < 20 && std::abs(p2.x() - p1.x()) < 5,
+             "middle drag did not pan with the pointer");
     m_view->resetView();
 }
 
@@ -429,16 +478,16 @@ void TstBackboneView::reparentToAnotherWindow() {
     m_view->resetView();
     settle();
     QVERIFY(!m_view->isPlaceholder());
-    const QImage there = glWidget()->grabFramebuffer().convertToFormat(QImage::Format_RGB32);
+    const QImage there = grabSurface();
     QVERIFY(pixelsOf(there, BackboneView::tubeColor(0)).size() > 100);
     QVERIFY(pixelsOf(there, BackboneView::tubeColor(1)).size() > 100);
 
     m_window->layout()->addWidget(m_view);
     other.hide();
-    QTRY_COMPARE(glWidget()->size(), QSize(800, 600));
+    QTRY_COMPARE(surface()->size(), QSize(800, 600));
     m_view->resetView();
     settle();
-    const QImage back = glWidget()->grabFramebuffer().convertToFormat(QImage::Format_RGB32);
+    const QImage back = grabSurface();
     QVERIFY(pixelsOf(back, BackboneView::tubeColor(0)).size() > 300);
     QVERIFY(pixelsOf(back, BackboneView::tubeColor(1)).size() > 300);
 }
@@ -477,7 +526,7 @@ void TstBackboneView::liveLoopFrameRate() {
     const double seconds = static_cast<double>(timer.nsecsElapsed()) * 1e-9;
     double vtkMs = 0;
     for (const QList<QVariant>& f : frames) vtkMs += f.at(0).toDouble();
-    const QOpenGLWidget* gl = glWidget();
+    const QWidget* gl = surface();
     qInfo("live loop: %d frames at %dx%d in %.2f s = %.1f fps; VTK render %.2f ms/frame mean",
           int(frames.size()), gl->width(), gl->height(), seconds, double(frames.size()) / seconds,
           frames.isEmpty() ? 0.0 : vtkMs / double(frames.size()));

@@ -28,6 +28,10 @@ add_library(ctr_ui_view3d STATIC
   vtk_gl_widget.cpp
   offscreen_renderer.h
   offscreen_renderer.cpp
+  vtk_image_widget.h
+  vtk_image_widget.cpp
+  vtk_events.h
+  vtk_events.cpp
 )
 add_library(ctr::ui_view3d ALIAS ctr_ui_view3d)
 set_target_properties(ctr_ui_view3d PROPERTIES AUTOMOC ON)

@@ -5,6 +5,7 @@
 #include <QLabel>
 #include <QOffscreenSurface>
 #include <QOpenGLContext>
+#include <QOpenGLFunctions>
 #include <QSurfaceFormat>
 #include <QVBoxLayout>
 #include <cmath>
@@ -13,6 +14,7 @@
 #include "view3d/backbone_scene.h"
 #include "view3d/offscreen_renderer.h"
 #include "view3d/vtk_gl_widget.h"
+#include "view3d/vtk_image_widget.h"
 
 namespace ctr::ui {
 
@@ -21,6 +23,7 @@ namespace {
 struct GlProbe {
     bool ok = false;
     QString reason;
+    QString renderer;  ///< GL_RENDERER
 };
 
 GlProbe probeOpenGL() {
@@ -28,23 +31,26 @@ GlProbe probeOpenGL() {
     // Qt's offscreen platform has no OpenGL here, and VTK crashes rendering without a context:
     // decide by name before trying anything (VTK-IN-QT6.md step 8).
     if (platform == QLatin1String("offscreen") || platform == QLatin1String("minimal"))
-        return {false, QObject::tr("Qt platform \"%1\" has no OpenGL.").arg(platform)};
+        return {false, QObject::tr("Qt platform \"%1\" has no OpenGL.").arg(platform), {}};
     QOpenGLContext context;
     context.setFormat(BackboneView::surfaceFormat());
     if (!context.create())
-        return {false, QObject::tr("Could not create an OpenGL 3.2 core context.")};
+        return {false, QObject::tr("Could not create an OpenGL 3.2 core context."), {}};
     const QSurfaceFormat f = context.format();
     if (f.version() < qMakePair(3, 2))
         return {false, QObject::tr("OpenGL %1.%2 is older than the 3.2 that VTK needs.")
                            .arg(f.majorVersion())
-                           .arg(f.minorVersion())};
+                           .arg(f.minorVersion()),
+                {}};
     QOffscreenSurface surface;
     surface.setFormat(f);
     surface.create();
     if (!surface.isValid() || !context.makeCurrent(&surface))
-        return {false, QObject::tr("The OpenGL context cannot be made current.")};
+        return {false, QObject::tr("The OpenGL context cannot be made current."), {}};
+    const auto* name = context.functions()->glGetString(GL_RENDERER);
+    const QString renderer = name ? QString::fromLatin1(reinterpret_cast<const char*>(name)) : QString();
     context.doneCurrent();
-    return {true, {}};
+    return {true, {}, renderer};
 }
 
 const GlProbe& cachedProbe() {
@@ -56,21 +62,27 @@ const GlProbe& cachedProbe() {
 
 struct BackboneView::Impl {
     detail::SceneData scene;
-    detail::VtkGlWidget* gl = nullptr;
+    Presentation presentation = Presentation::OpenGLWidget;
+    QWidget* surface = nullptr;  ///< the VtkGlWidget or the VtkImageWidget
     QLabel* placeholder = nullptr;
     std::unique_ptr<detail::OffscreenRenderer> offscreen;
 
     double aspect() const {
-        if (gl && gl->width() > 0 && gl->height() > 0)
-            return static_cast<double>(gl->width()) / gl->height();
+        if (surface && surface->width() > 0 && surface->height() > 0)
+            return static_cast<double>(surface->width()) / surface->height();
         return scene.lastAspect;
     }
     void repaint() const {
-        if (gl) gl->update();
+        if (surface) surface->update();
     }
 };
 
-BackboneView::BackboneView(QWidget* parent) : QWidget(parent), m_impl(std::make_unique<Impl>()) {
+BackboneView::BackboneView(QWidget* parent)
+    : BackboneView(qGuiApp ? defaultPresentation() : Presentation::OpenGLWidget, parent) {}
+
+BackboneView::BackboneView(Presentation presentation, QWidget* parent)
+    : QWidget(parent), m_impl(std::make_unique<Impl>()) {
+    m_impl->presentation = presentation;
     auto* layout = new QVBoxLayout(this);
     layout->setContentsMargins(0, 0, 0, 0);
     setFocusPolicy(Qt::StrongFocus);
@@ -79,20 +91,50 @@ BackboneView::BackboneView(QWidget* parent) : QWidget(parent), m_impl(std::make_
         switchToPlaceholder(qGuiApp ? cachedProbe().reason : tr("No QGuiApplication."));
         return;
     }
-    m_impl->gl = new detail::VtkGlWidget(m_impl->scene, this);
-    layout->addWidget(m_impl->gl);
-    setFocusProxy(m_impl->gl);
-    connect(m_impl->gl, &detail::VtkGlWidget::frameRendered, this, &BackboneView::frameRendered);
-    // Queued: the widget reports from inside its initializeGL, it cannot be deleted there.
-    connect(m_impl->gl, &detail::VtkGlWidget::contextFailed, this,
-            &BackboneView::switchToPlaceholder, Qt::QueuedConnection);
+    if (presentation == Presentation::Image) {
+        auto* image = new detail::VtkImageWidget(m_impl->scene, this);
+        connect(image, &detail::VtkImageWidget::frameRendered, this, &BackboneView::frameRendered);
+        // Queued: reported from inside its paintEvent, it cannot be deleted there.
+        connect(image, &detail::VtkImageWidget::contextFailed, this,
+                &BackboneView::switchToPlaceholder, Qt::QueuedConnection);
+        m_impl->surface = image;
+    } else {
+        auto* gl = new detail::VtkGlWidget(m_impl->scene, this);
+        connect(gl, &detail::VtkGlWidget::frameRendered, this, &BackboneView::frameRendered);
+        // Queued: the widget reports from inside its initializeGL, it cannot be deleted there.
+        connect(gl, &detail::VtkGlWidget::contextFailed, this, &BackboneView::switchToPlaceholder,
+                Qt::QueuedConnection);
+        m_impl->surface = gl;
+    }
+    m_impl->surface->setObjectName(QStringLiteral("backboneViewSurface"));
+    layout->addWidget(m_impl->surface);
+    setFocusProxy(m_impl->surface);
 }
 
 BackboneView::~BackboneView() {
     // GL objects first, each with its own context current, while the scene they draw exists.
-    delete m_impl->gl;
-    m_impl->gl = nullptr;
+    delete m_impl->surface;
+    m_impl->surface = nullptr;
     m_impl->offscreen.reset();
+}
+
+BackboneView::Presentation BackboneView::defaultPresentation() {
+    const QByteArray forced = qgetenv("CTRSENSE_3D_PRESENTATION").trimmed().toLower();
+    if (forced == "gl") return Presentation::OpenGLWidget;
+    if (forced == "image") return Presentation::Image;
+    const QString r = openGLRenderer().toLower();
+    for (const char* software : {"llvmpipe", "softpipe", "swrast", "software rasterizer"})
+        if (r.contains(QLatin1String(software))) return Presentation::Image;
+    return Presentation::OpenGLWidget;
+}
+
+QString BackboneView::openGLRenderer() {
+    if (!qGuiApp) return {};
+    return cachedProbe().renderer;
+}
+
+BackboneView::Presentation BackboneView::presentation() const {
+    return m_impl->presentation;
 }
 
 QSurfaceFormat BackboneView::surfaceFormat() {
@@ -125,10 +167,10 @@ bool BackboneView::isPlaceholder() const {
 
 void BackboneView::switchToPlaceholder(const QString& reason) {
     if (m_impl->placeholder) return;
-    if (m_impl->gl) {
+    if (m_impl->surface) {
         setFocusProxy(nullptr);
-        delete m_impl->gl;
-        m_impl->gl = nullptr;
+        delete m_impl->surface;
+        m_impl->surface = nullptr;
     }
     m_impl->offscreen.reset();
     auto* label = new QLabel(this);
@@ -196,7 +238,7 @@ QImage BackboneView::renderImage(const QSize& size) {
         return {};
     if (!m_impl->offscreen)
         m_impl->offscreen = std::make_unique<detail::OffscreenRenderer>(m_impl->scene);
-    return m_impl->offscreen->render(size);
+    return m_impl->offscreen->render(size).convertToFormat(QImage::Format_RGB32);
 }
 
 QPointF BackboneView::projectWorldPoint(const ctr::Vec3& p_W, const QSize& imageSize) const {

@@ -26,8 +26,26 @@ public:
     enum class Overlay { Cosserat, Truth, Markers, TipFrame, BaseFrame, Grid, Gravity };
     enum class CameraPreset { Iso, Front, Side, Top };
 
+    /// How the live view reaches the screen. OpenGLWidget: VTK draws into a QOpenGLWidget (the
+    /// way for hardware OpenGL). Image: VTK draws offscreen in its own context and a raster
+    /// widget paints the frame (the way for software OpenGL: with a QOpenGLWidget in it, Qt
+    /// composes the whole window through OpenGL whenever any widget repaints, which under
+    /// llvmpipe costs more than the 3D frame). Either way the inner widget is named
+    /// "backboneViewSurface".
+    enum class Presentation { OpenGLWidget, Image };
+
+    /// A view presented the defaultPresentation() way.
     explicit BackboneView(QWidget* parent = nullptr);
+    BackboneView(Presentation presentation, QWidget* parent);
     ~BackboneView() override;
+
+    /// CTRSENSE_3D_PRESENTATION=gl or =image if set; otherwise Image when the OpenGL renderer
+    /// is a software one (llvmpipe, softpipe, swrast), OpenGLWidget when it is hardware.
+    static Presentation defaultPresentation();
+    /// The OpenGL renderer's name (GL_RENDERER), empty without OpenGL.
+    static QString openGLRenderer();
+    /// How this view is presented (meaningless for a placeholder).
+    Presentation presentation() const;
 
     /// The surface format VTK needs: OpenGL 3.2 core, 24-bit depth, 8-bit stencil, no
     /// multisampling (VTK antialiases itself when asked).

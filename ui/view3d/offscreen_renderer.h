@@ -1,7 +1,8 @@
 #pragma once
-// Private to ctr_ui_view3d: renderImage's offscreen window (VTK-IN-QT6.md step 9). Its own
-// context, surface and VTK window with its own actors over the view's SceneData, so an image of
-// any size needs neither the widget shown nor its size changed.
+// Private to ctr_ui_view3d: an offscreen VTK window (VTK-IN-QT6.md step 9). Its own context,
+// surface and VTK window with its own actors over the view's SceneData, so an image of any size
+// needs neither the widget shown nor its size changed. Used by renderImage (exports) and by the
+// image-presented live view (VtkImageWidget), which keeps one framebuffer across frames.
 
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkNew.h>
@@ -9,8 +10,11 @@
 #include <QImage>
 #include <QOffscreenSurface>
 #include <QOpenGLContext>
+#include <QOpenGLFramebufferObject>
 #include <QSize>
+#include <QString>
 #include <memory>
+#include <vector>
 
 namespace ctr::ui::detail {
 
@@ -19,16 +23,31 @@ class SceneData;
 
 class OffscreenRenderer {
 public:
-    explicit OffscreenRenderer(SceneData& scene);
+    /// onScreen: draw what only an interactive view shows (the mouse help).
+    explicit OffscreenRenderer(SceneData& scene, bool onScreen = false);
     ~OffscreenRenderer();
     OffscreenRenderer(const OffscreenRenderer&) = delete;
     OffscreenRenderer& operator=(const OffscreenRenderer&) = delete;
 
-    /// The scene as it is now at `size` device pixels; a null image if OpenGL fails.
-    QImage render(const QSize& size);
+    /// The scene as it is now at `size` device pixels; a null image if OpenGL fails. Text at
+    /// `dpi`; 0 scales it with the image (an export reads like the view at 800 x 600,
+    /// magnified). The framebuffer is kept for the next call of the same size. The image is
+    /// opaque ARGB32_Premultiplied, rows top-down.
+    QImage render(const QSize& size, int dpi = 0);
+    /// The same for a live view, without allocating per frame: renders into an image kept here
+    /// and reused while the size stays (Format_RGB32, opaque, rows top-down). Null if OpenGL
+    /// fails. Valid until the next call.
+    const QImage& renderFrame(const QSize& size, int dpi);
+    /// Why the last render() or renderFrame() failed (empty after a good one).
+    const QString& error() const { return m_error; }
+    /// The VTK window (for an interactor; its size follows the last render()).
+    vtkGenericOpenGLRenderWindow* window() { return m_window; }
 
 private:
     bool ensureContext();
+    /// Makes the context current, sizes the framebuffer, renders; the framebuffer stays bound
+    /// and the context current when it returns true.
+    bool renderToFramebuffer(const QSize& size, int dpi);
     void onWindowEvent(vtkObject* caller, unsigned long event, void* data);
 
     SceneData& m_scene;
@@ -36,6 +55,10 @@ private:
     vtkNew<vtkGenericOpenGLRenderWindow> m_window;
     std::unique_ptr<QOpenGLContext> m_context;
     std::unique_ptr<QOffscreenSurface> m_surface;
+    std::unique_ptr<QOpenGLFramebufferObject> m_fbo;  // kept while the size stays
+    QString m_error;
+    QImage m_frame;                  // renderFrame's image
+    std::vector<unsigned char> m_rows;  // renderFrame's read-back, bottom-up
     bool m_ready = false;
     bool m_failed = false;
 };

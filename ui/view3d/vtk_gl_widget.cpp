@@ -4,14 +4,11 @@
 #include <vtkOpenGLState.h>
 
 #include <QElapsedTimer>
-#include <QKeyEvent>
-#include <QMouseEvent>
 #include <QOpenGLContext>
 #include <QOpenGLFunctions>
-#include <QWheelEvent>
-#include <cmath>
 
 #include "view3d/backbone_scene.h"
+#include "view3d/vtk_events.h"
 
 namespace ctr::ui::detail {
 
@@ -158,115 +155,9 @@ void VtkGlWidget::onInteractorRender(vtkObject*, unsigned long, void*) {
     update();
 }
 
-void VtkGlWidget::setPointerInfo(const QPointF& pos, Qt::KeyboardModifiers mods, int repeat) {
-    // VTK wants device pixels with the origin at the bottom left.
-    const qreal dpr = devicePixelRatioF();
-    const int x = static_cast<int>(std::lround(pos.x() * dpr));
-    const int y = static_cast<int>(std::lround(pos.y() * dpr));
-    m_interactor->SetEventInformationFlipY(x, y, mods.testFlag(Qt::ControlModifier) ? 1 : 0,
-                                           mods.testFlag(Qt::ShiftModifier) ? 1 : 0, 0, repeat);
-    m_interactor->SetAltKey(mods.testFlag(Qt::AltModifier) ? 1 : 0);
-}
-
-namespace {
-
-unsigned long pressEvent(Qt::MouseButton b) {
-    switch (b) {
-        case Qt::LeftButton:
-            return vtkCommand::LeftButtonPressEvent;
-        case Qt::MiddleButton:
-            return vtkCommand::MiddleButtonPressEvent;
-        case Qt::RightButton:
-            return vtkCommand::RightButtonPressEvent;
-        default:
-            return vtkCommand::NoEvent;
-    }
-}
-
-unsigned long releaseEvent(Qt::MouseButton b) {
-    switch (b) {
-        case Qt::LeftButton:
-            return vtkCommand::LeftButtonReleaseEvent;
-        case Qt::MiddleButton:
-            return vtkCommand::MiddleButtonReleaseEvent;
-        case Qt::RightButton:
-            return vtkCommand::RightButtonReleaseEvent;
-        default:
-            return vtkCommand::NoEvent;
-    }
-}
-
-}  // namespace
-
-// The trackball camera style does the rest: left rotates (shift+left pans, ctrl+left spins),
-// middle pans, right and the wheel zoom.
-void VtkGlWidget::mousePressEvent(QMouseEvent* e) {
-    setPointerInfo(e->position(), e->modifiers());
-    if (const unsigned long ev = pressEvent(e->button()); ev != vtkCommand::NoEvent)
-        m_interactor->InvokeEvent(ev, nullptr);
-    e->accept();
-}
-
-void VtkGlWidget::mouseDoubleClickEvent(QMouseEvent* e) {
-    setPointerInfo(e->position(), e->modifiers(), 1);
-    if (const unsigned long ev = pressEvent(e->button()); ev != vtkCommand::NoEvent)
-        m_interactor->InvokeEvent(ev, nullptr);
-    e->accept();
-}
-
-void VtkGlWidget::mouseReleaseEvent(QMouseEvent* e) {
-    setPointerInfo(e->position(), e->modifiers());
-    if (const unsigned long ev = releaseEvent(e->button()); ev != vtkCommand::NoEvent)
-        m_interactor->InvokeEvent(ev, nullptr);
-    e->accept();
-}
-
-void VtkGlWidget::mouseMoveEvent(QMouseEvent* e) {
-    setPointerInfo(e->position(), e->modifiers());
-    m_interactor->InvokeEvent(vtkCommand::MouseMoveEvent, nullptr);
-    e->accept();
-}
-
-void VtkGlWidget::wheelEvent(QWheelEvent* e) {
-    setPointerInfo(e->position(), e->modifiers());
-    const int dy = e->angleDelta().y();
-    if (dy > 0) m_interactor->InvokeEvent(vtkCommand::MouseWheelForwardEvent, nullptr);
-    if (dy < 0) m_interactor->InvokeEvent(vtkCommand::MouseWheelBackwardEvent, nullptr);
-    e->accept();
-}
-
-void VtkGlWidget::keyPressEvent(QKeyEvent* e) {
-    const QByteArray text = e->text().toLatin1();
-    const Qt::KeyboardModifiers mods = e->modifiers();
-    m_interactor->SetKeyEventInformation(
-        mods.testFlag(Qt::ControlModifier) ? 1 : 0, mods.testFlag(Qt::ShiftModifier) ? 1 : 0,
-        text.isEmpty() ? '\0' : text.at(0), e->isAutoRepeat() ? 1 : 0,
-        text.isEmpty() ? nullptr : text.constData());
-    m_interactor->InvokeEvent(vtkCommand::KeyPressEvent, nullptr);
-    // No CharEvent: vtkInteractorStyle's character commands (w wireframe, 3 stereo, e/q exit,
-    // r reset, ...) would fight BackboneView's shortcuts, which get the event next.
-    e->ignore();
-}
-
-void VtkGlWidget::keyReleaseEvent(QKeyEvent* e) {
-    const QByteArray text = e->text().toLatin1();
-    const Qt::KeyboardModifiers mods = e->modifiers();
-    m_interactor->SetKeyEventInformation(
-        mods.testFlag(Qt::ControlModifier) ? 1 : 0, mods.testFlag(Qt::ShiftModifier) ? 1 : 0,
-        text.isEmpty() ? '\0' : text.at(0), e->isAutoRepeat() ? 1 : 0,
-        text.isEmpty() ? nullptr : text.constData());
-    m_interactor->InvokeEvent(vtkCommand::KeyReleaseEvent, nullptr);
-    e->ignore();
-}
-
-void VtkGlWidget::enterEvent(QEnterEvent* e) {
-    m_interactor->InvokeEvent(vtkCommand::EnterEvent, nullptr);
-    QOpenGLWidget::enterEvent(e);
-}
-
-void VtkGlWidget::leaveEvent(QEvent* e) {
-    m_interactor->InvokeEvent(vtkCommand::LeaveEvent, nullptr);
-    QOpenGLWidget::leaveEvent(e);
+bool VtkGlWidget::event(QEvent* e) {
+    if (forwardToVtk(m_interactor, this, e)) return true;
+    return QOpenGLWidget::event(e);
 }
 
 }  // namespace ctr::ui::detail

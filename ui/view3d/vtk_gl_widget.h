@@ -13,7 +13,6 @@
 #include <QOpenGLWidget>
 #include <memory>
 
-class QMouseEvent;
 class QOpenGLContext;
 class vtkObject;
 
@@ -43,20 +42,11 @@ protected:
     void resizeGL(int w, int h) override;
     void paintGL() override;
 
-    void mousePressEvent(QMouseEvent* e) override;
-    void mouseReleaseEvent(QMouseEvent* e) override;
-    void mouseDoubleClickEvent(QMouseEvent* e) override;
-    void mouseMoveEvent(QMouseEvent* e) override;
-    void wheelEvent(QWheelEvent* e) override;
-    void keyPressEvent(QKeyEvent* e) override;
-    void keyReleaseEvent(QKeyEvent* e) override;
-    void enterEvent(QEnterEvent* e) override;
-    void leaveEvent(QEvent* e) override;
+    bool event(QEvent* e) override;  // input goes to the VTK interactor (vtk_events.h)
 
 private:
     void onWindowEvent(vtkObject* caller, unsigned long event, void* callData);
     void onInteractorRender(vtkObject* caller, unsigned long event, void* callData);
-    void setPointerInfo(const QPointF& pos, Qt::KeyboardModifiers mods, int repeat = 0);
     void releaseGraphics();
 
     SceneData& m_scene;
