@@ -53,3 +53,6 @@ ctrsense_add_render_run(NAME tst_app_render_gl TARGET tst_app_render LABELS app 
 add_dependencies(tst_app_render ctrsense_device_simulator)
 set_target_properties(tst_app_render PROPERTIES AUTOMOC ON)
 ctrsense_add_test(NAME tst_run_stats SOURCES app/tst_run_stats.cpp LIBS ctr::gui LABELS app)
+# It also runs the ctrsense executable for its command-line errors.
+target_compile_definitions(tst_run_stats PRIVATE CTRSENSE_GUI="$<TARGET_FILE:ctrsense>")
+add_dependencies(tst_run_stats ctrsense)

@@ -3,12 +3,20 @@
 #include <QCommandLineParser>
 #include <QTimer>
 #include <cstdio>
+#include <malloc.h>
 
 #include "main_window.h"
 #include "run_stats.h"
 #include "view3d/backbone_view.h"
 
 int main(int argc, char** argv) {
+    // Every frame, Mesa and VTK allocate and free buffers of a few MB (vertex data, software
+    // OpenGL's scratch). glibc would map each anew and hand it back on free: ~450 fresh-page
+    // faults per frame on the GUI thread (perf stat). Keep freed memory for reuse instead; the
+    // heap settles at its working size (RSS stays flat, see --benchmark).
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+
     // VTK-IN-QT6.md step 1: the default surface format before the QApplication exists.
     ctr::ui::BackboneView::setDefaultSurfaceFormat();
 
@@ -33,8 +41,21 @@ int main(int argc, char** argv) {
                                       "FILE");
     const QCommandLineOption screenshot(
         "screenshot", "After 2 s, save the window to FILE (PNG) and exit.", "FILE");
-    parser.addOptions({demo, robot, rate, quiet, bench, settings, screenshot});
+    const QCommandLineOption presentation(
+        "view-presentation",
+        "How the 3D view reaches the screen: gl (an OpenGL widget, for hardware OpenGL), image "
+        "(rendered offscreen, for software OpenGL) or auto (by the OpenGL renderer; the default).",
+        "MODE", "auto");
+    parser.addOptions({demo, robot, rate, quiet, bench, settings, screenshot, presentation});
     parser.process(app);
+    const QString mode = parser.value(presentation).toLower();
+    if (mode != "auto" && mode != "gl" && mode != "image") {
+        std::fprintf(stderr, "ctrsense: --view-presentation must be gl, image or auto, got '%s'\n",
+                     qPrintable(parser.value(presentation)));
+        return 2;
+    }
+    // BackboneView::defaultPresentation() reads it; auto leaves the environment's choice.
+    if (mode != "auto") qputenv("CTRSENSE_3D_PRESENTATION", mode.toLatin1());
 
     ctr::gui::MainWindowOptions options;
     options.robotPath = parser.value(robot);
@@ -78,6 +99,14 @@ int main(int argc, char** argv) {
 
     ctr::gui::GuiBlockMonitor monitor(5);
     ctr::gui::RunStats stats;
+    std::vector<std::string> blocks;  // what ran while the GUI was blocked over 25 ms
+    QObject::connect(&monitor, &ctr::gui::GuiBlockMonitor::blocked, &app,
+                     [&](std::int64_t from, std::int64_t to, double lateMs) {
+                         if (blocks.size() >= 100) return;
+                         char head[64];
+                         std::snprintf(head, sizeof head, "%.1f ms late: ", lateMs);
+                         blocks.push_back(head + app.eventsBetween(from, to));
+                     });
     if (benchmark) {
         // Measure from 1 s in (start-up, first solves and shader compilation excluded).
         QTimer::singleShot(1000, &window, [&] {
@@ -105,6 +134,10 @@ int main(int argc, char** argv) {
             // The slow events on stderr (the JSON line on stdout stays one line).
             for (const std::string& e : app.slowEvents())
                 std::fprintf(stderr, "ctrsense: slow GUI event %s\n", e.c_str());
+            for (const std::string& b : blocks)
+                std::fprintf(stderr, "ctrsense: GUI blocked %s\n", b.c_str());
+            std::fprintf(stderr, "ctrsense: longest time between two GUI events %.1f ms\n",
+                         app.longestGapMs());
             for (const std::string& line : app.summary(20))
                 std::fprintf(stderr, "ctrsense: GUI events  %s\n", line.c_str());
             stats.rssEndMb = ctr::gui::residentMegabytes();

@@ -95,7 +95,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
     if (!error.isEmpty()) addMessage("robot: " + error + " (using the bundled example)");
     startPipeline();
     m_frameTimer.setTimerType(Qt::PreciseTimer);
-    m_frameTimer.setInterval(16);  // ~60 Hz display rate
+    m_frameTimer.setInterval(FramePacer::kMinIntervalMs);  // up to ~60 Hz; paced in onFrame
     connect(&m_frameTimer, &QTimer::timeout, this, &MainWindow::onFrame);
     m_frameTimer.start();
 }
@@ -360,11 +360,24 @@ void MainWindow::onFrame() {
     if (now - m_statusUpdatedNs >= 250'000'000) {
         updateStatus(m_latest);
         m_statusUpdatedNs = now;
+        // The display rate follows what repainting costs (FramePacer): at most 60 % of the GUI
+        // thread goes to drawing.
+        const int interval = m_pacer.intervalMs();
+        if (interval != m_frameTimer.interval()) m_frameTimer.setInterval(interval);
     }
     // The configuration the estimator used is what the source reports: for a drive its actual
     // positions, for the simulator the commanded ones once it has applied them.
     if (m_device && (m_device->capabilities() & devices::Capability::Configurations))
         m_controls->setActualConfiguration(m_latest.q);
+}
+
+bool MainWindow::event(QEvent* e) {
+    if (e->type() != QEvent::UpdateRequest) return QMainWindow::event(e);
+    // The whole window's repaint: every dirty widget painted, then flushed to the screen.
+    const std::int64_t t0 = steadyNowNs();
+    const bool handled = QMainWindow::event(e);
+    m_pacer.addRepaint(static_cast<double>(steadyNowNs() - t0) * 1e-6);
+    return handled;
 }
 
 void MainWindow::onViewRendered(double) {
@@ -377,15 +390,23 @@ void MainWindow::onViewRendered(double) {
 
 void MainWindow::clearFrameStats() {
     m_frames = 0;
+    m_framesAtStatus = 0;
     m_latencies.clear();
 }
 
 void MainWindow::updateStatus(const Snapshot& s) {
     m_sourceLabel->setText(m_device && m_device->isRunning() ? "source: simulator, running"
                                                              : "source: stopped");
-    m_rateLabel->setText(QString("samples %1 Hz | estimates %2 Hz")
+    // Frames over the status bar's last period (about 250 ms).
+    const std::int64_t now = steadyNowNs();
+    const double dt = static_cast<double>(now - m_statusUpdatedNs) * 1e-9;
+    const double fps =
+        m_statusUpdatedNs > 0 && dt > 0 ? static_cast<double>(m_frames - m_framesAtStatus) / dt : 0;
+    m_framesAtStatus = m_frames;
+    m_rateLabel->setText(QString("samples %1 Hz | estimates %2 Hz | display %3 fps")
                              .arg(s.sampleRateHz, 0, 'f', 0)
-                             .arg(s.estimateRateHz, 0, 'f', 0));
+                             .arg(s.estimateRateHz, 0, 'f', 0)
+                             .arg(fps, 0, 'f', 0));
     const double latency = m_latencies.empty() ? 0 : m_latencies.back();
     m_latencyLabel->setText(QString("latency %1 ms").arg(latency, 0, 'f', 1));
     QString counts = QString("skipped %1 | failed %2").arg(s.skipped).arg(s.failed);

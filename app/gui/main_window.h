@@ -12,6 +12,7 @@
 
 #include "ctr/robot.h"
 #include "ctr/snapshot.h"
+#include "run_stats.h"
 
 class QLabel;
 class QListWidget;
@@ -71,8 +72,12 @@ public:
     /// Saves window geometry, layout and settings now (also done on close).
     void saveSettings();
 
+    /// The display-rate timer's interval now (FramePacer), ms.
+    int frameIntervalMs() const { return m_frameTimer.interval(); }
+
 protected:
     void closeEvent(QCloseEvent* event) override;
+    bool event(QEvent* event) override;  // times every repaint of the window for the pacer
 
 private:
     void buildUi();
@@ -102,6 +107,8 @@ private:
     std::int64_t m_frames = 0;
     std::vector<double> m_latencies;
     QTimer m_frameTimer;
+    FramePacer m_pacer;
+    std::int64_t m_framesAtStatus = 0;
     bool m_dark = false;
 
     ui::BackboneView* m_view = nullptr;

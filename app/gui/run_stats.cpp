@@ -43,6 +43,19 @@ double percentile(std::vector<double> v, double p) {
     return v[i] * (1 - f) + v[j] * f;
 }
 
+void FramePacer::addRepaint(double ms) {
+    if (!std::isfinite(ms) || ms < 0) return;
+    // An exponential mean over the last ~20 repaints: one slow frame barely moves it, a
+    // lasting change (a bigger window, more overlays) does within a third of a second.
+    m_meanMs = m_started ? 0.95 * m_meanMs + 0.05 * ms : ms;
+    m_started = true;
+}
+
+int FramePacer::intervalMs() const {
+    const double wanted = std::round(m_meanMs / kBudget);
+    return static_cast<int>(std::clamp(wanted, double(kMinIntervalMs), double(kMaxIntervalMs)));
+}
+
 GuiBlockMonitor::GuiBlockMonitor(int periodMs, QObject* parent)
     : QObject(parent), m_periodMs(periodMs) {
     m_timer.setTimerType(Qt::PreciseTimer);
@@ -64,6 +77,7 @@ void GuiBlockMonitor::tick() {
     const double lateMs = static_cast<double>(now - m_last) * 1e-6 - m_periodMs;
     m_maxBlockMs = std::max(m_maxBlockMs, lateMs);
     if (lateMs > 50) ++m_over50;
+    if (lateMs > 25) emit blocked(m_last, now, lateMs);
     m_last = now;
 }
 
@@ -75,6 +89,8 @@ void ProfiledApplication::startProfiling() {
     m_longest.clear();
     m_slow.clear();
     m_kinds.clear();
+    m_lastEndNs = 0;
+    m_longestGapMs = 0;
     m_profiling = true;
 }
 
@@ -90,14 +106,31 @@ bool ProfiledApplication::notify(QObject* receiver, QEvent* event) {
     const QEvent::Type type = event->type();
     const int depth = m_depth++;
     const std::int64_t t0 = steadyNowNs();
+    if (depth == 0) {
+        m_inside.clear();
+        // Time between two dispatches: the event loop itself (waiting, reading the X
+        // connection) or the thread not running at all.
+        if (m_lastEndNs != 0) m_longestGapMs = std::max(m_longestGapMs, static_cast<double>(t0 - m_lastEndNs) * 1e-6);
+    }
     const bool result = QApplication::notify(receiver, event);
     const std::int64_t t1 = steadyNowNs();
     --m_depth;
+    if (depth == 0) {
+        m_lastEndNs = t1;
+        m_recent[m_recentNext++ % m_recent.size()] = {t0, t1, cls, static_cast<int>(type)};
+    }
     const double ms = static_cast<double>(t1 - t0) * 1e-6;
     Kind& k = m_kinds[{depth, cls, static_cast<int>(type)}];
     ++k.count;
     k.totalMs += ms;
     k.maxMs = std::max(k.maxMs, ms);
+    // What a slow event spent its time in: the nested events over 2 ms.
+    if (depth > 0 && ms > 2 && m_inside.size() < 400) {
+        char part[160];
+        std::snprintf(part, sizeof part, "%s%s %s %.1f ms", m_inside.empty() ? "" : ", ", cls,
+                      QMetaEnum::fromType<QEvent::Type>().valueToKey(type), ms);
+        m_inside += part;
+    }
     if (depth == 0 && (ms > m_longestMs || ms > slowMs)) {
         const char* typeName = QMetaEnum::fromType<QEvent::Type>().valueToKey(type);
         std::string what = std::string(cls) + (name.isEmpty() ? "" : " '" + name.toStdString() + "'") +
@@ -110,10 +143,27 @@ bool ProfiledApplication::notify(QObject* receiver, QEvent* event) {
             char head[64];
             std::snprintf(head, sizeof head, "t=%.0f ms: %.1f ms ",
                           static_cast<double>(t0 - m_startNs) * 1e-6, ms);
-            m_slow.push_back(head + what);
+            m_slow.push_back(head + what + (m_inside.empty() ? "" : " [" + m_inside + "]"));
         }
     }
     return result;
+}
+
+std::string ProfiledApplication::eventsBetween(std::int64_t fromNs, std::int64_t toNs) const {
+    std::vector<Recent> v;
+    for (const Recent& r : m_recent)
+        if (r.cls && r.t1 >= fromNs && r.t0 <= toNs) v.push_back(r);
+    std::sort(v.begin(), v.end(), [](const Recent& a, const Recent& b) { return a.t0 < b.t0; });
+    std::string out;
+    for (const Recent& r : v) {
+        const char* typeName = QMetaEnum::fromType<QEvent::Type>().valueToKey(r.type);
+        char part[200];
+        std::snprintf(part, sizeof part, "%s%+.1f ms %.1f ms %s %s", out.empty() ? "" : "; ",
+                      static_cast<double>(r.t0 - fromNs) * 1e-6,
+                      static_cast<double>(r.t1 - r.t0) * 1e-6, r.cls, typeName ? typeName : "?");
+        out += part;
+    }
+    return out;
 }
 
 std::vector<std::string> ProfiledApplication::summary(std::size_t kinds) const {

@@ -6,6 +6,7 @@
 #include <QApplication>
 #include <QObject>
 #include <QTimer>
+#include <array>
 #include <cstdint>
 #include <map>
 #include <tuple>
@@ -23,6 +24,28 @@ std::int64_t steadyNowNs();
 /// p-th percentile (0..100) of the values, by linear interpolation; 0 for none. Sorts a copy.
 double percentile(std::vector<double> values, double p);
 
+/// The display rate, paced so that repainting takes at most `budget` of the GUI thread's time:
+/// the frame interval is the recent mean repaint cost / budget, between minMs (60 Hz) and
+/// maxMs (never under ~33 frames/s). The rest of the time stays free for input, the plots'
+/// queue and everything else the event loop runs: where drawing is expensive (software OpenGL)
+/// the rate drops a little instead of the window stalling. Plain C++; GUI thread.
+class FramePacer {
+public:
+    static constexpr int kMinIntervalMs = 16;
+    static constexpr int kMaxIntervalMs = 30;
+    static constexpr double kBudget = 0.6;
+
+    /// One top-level repaint took `ms` (wall time, everything it drew and flushed).
+    void addRepaint(double ms);
+    /// The frame timer's interval now, ms.
+    int intervalMs() const;
+    double meanRepaintMs() const { return m_meanMs; }
+
+private:
+    double m_meanMs = 0;
+    bool m_started = false;
+};
+
 /// Detects GUI-thread stalls: a timer that should fire every `periodMs`; the largest lateness
 /// of any firing is the longest time the event loop was blocked (within one period).
 class GuiBlockMonitor : public QObject {
@@ -34,6 +57,11 @@ public:
     double maxBlockMs() const { return m_maxBlockMs; }
     /// Firings more than 50 ms late (the issue's limit for a GUI block).
     int blocksOver50Ms() const { return m_over50; }
+
+signals:
+    /// The event loop did not run this timer from fromNs to toNs (steadyNowNs), `lateMs` more
+    /// than its period: emitted for every block over 25 ms.
+    void blocked(std::int64_t fromNs, std::int64_t toNs, double lateMs);
 
 private:
     void tick();
@@ -53,9 +81,15 @@ public:
     void startProfiling();
     void stopProfiling() { m_profiling = false; }
     double longestEventMs() const { return m_longestMs; }
+    /// The outermost events that overlapped [fromNs, toNs] (of the last 64), one string:
+    /// "+0.0 ms 12.3 ms Class Type; +12.5 ms ...", times from fromNs.
+    std::string eventsBetween(std::int64_t fromNs, std::int64_t toNs) const;
+    /// The longest time between the end of one dispatch and the start of the next, ms.
+    double longestGapMs() const { return m_longestGapMs; }
     /// "ClassName 'objectName' EventType" of the longest event.
     const std::string& longestEvent() const { return m_longest; }
-    /// Events that took longer than `slowMs` (the first 100), "t=… ms: 12.3 ms Class 'name' Type".
+    /// Events that took longer than `slowMs` (the first 100), "t=… ms: 12.3 ms Class 'name' Type
+    /// [nested events over 2 ms, innermost first]".
     const std::vector<std::string>& slowEvents() const { return m_slow; }
     /// Per kind of event (nesting depth, receiver class, event type; depth 0 is the event
     /// loop's own dispatch): count, total and longest ms, most total time first, one line each.
@@ -76,6 +110,16 @@ private:
     double m_longestMs = 0;
     std::string m_longest;
     std::vector<std::string> m_slow;
+    std::string m_inside;
+    std::int64_t m_lastEndNs = 0;
+    double m_longestGapMs = 0;
+    struct Recent {
+        std::int64_t t0 = 0, t1 = 0;
+        const char* cls = nullptr;
+        int type = 0;
+    };
+    std::array<Recent, 64> m_recent{};  // a ring of the last outermost events
+    std::size_t m_recentNext = 0;  // the current outermost event's nested events over 2 ms
 };
 
 struct RunStats {

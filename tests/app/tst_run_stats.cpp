@@ -2,6 +2,9 @@
 // the JSON line carries every field the issue names, the RSS reader reads something.
 #include <QJsonDocument>
 #include <QJsonObject>
+#include <QProcess>
+#include <cmath>
+#include <limits>
 #include <QThread>
 #include <QtTest>
 
@@ -16,6 +19,9 @@ private slots:
     void jsonLine();
     void residentMemory();
     void profilerNamesTheLongestEvent();
+    void framePacer();
+    void commandLineErrors_data();
+    void commandLineErrors();
 };
 
 namespace {
@@ -23,9 +29,14 @@ namespace {
 class SlowReceiver : public QObject {
 public:
     int ms = 0;
+    QObject* nested = nullptr;  ///< sent a User event from inside this one's
     bool event(QEvent* e) override {
         if (e->type() != QEvent::User) return QObject::event(e);
         QThread::msleep(static_cast<unsigned long>(ms));
+        if (nested) {
+            QEvent inner(QEvent::User);
+            QCoreApplication::sendEvent(nested, &inner);
+        }
         return true;
     }
 };
@@ -80,11 +91,13 @@ void TestRunStats::residentMemory() {
 
 void TestRunStats::profilerNamesTheLongestEvent() {
     auto* app = static_cast<ProfiledApplication*>(QCoreApplication::instance());
-    SlowReceiver fast, slow;
+    SlowReceiver fast, slow, inner;
     fast.setObjectName("fast");
     slow.setObjectName("slow");
     fast.ms = 1;
     slow.ms = 45;
+    inner.ms = 5;  // over the 2 ms a nested event needs to be named in a slow event's line
+    slow.nested = &inner;
     app->slowMs = 30;
     app->startProfiling();
     QCoreApplication::postEvent(&fast, new QEvent(QEvent::User));
@@ -96,11 +109,74 @@ void TestRunStats::profilerNamesTheLongestEvent() {
     QVERIFY2(app->longestEventMs() >= 45, qPrintable(QString::number(app->longestEventMs())));
     QCOMPARE(QString::fromStdString(app->longestEvent()), QString("QObject 'slow' User"));
     QCOMPARE(app->slowEvents().size(), std::size_t(1));
-    QVERIFY(QString::fromStdString(app->slowEvents()[0]).endsWith("QObject 'slow' User"));
+    // "t=... ms: 50.1 ms QObject 'slow' User [QObject User 5.1 ms]": what it spent time in.
+    const QString line = QString::fromStdString(app->slowEvents()[0]);
+    QVERIFY2(line.contains("QObject 'slow' User [QObject User "), qPrintable(line));
+    QVERIFY2(line.endsWith(" ms]"), qPrintable(line));
+    QVERIFY(app->longestEventMs() >= 50);  // its own 45 ms and the nested 5 ms
+    // The per-kind summary counts the nested event at depth 1.
+    bool nestedCounted = false;
+    for (const std::string& k : app->summary(20))
+        nestedCounted = nestedCounted || QString::fromStdString(k).startsWith("depth 1  QObject");
+    QVERIFY(nestedCounted);
     // Stopped: nothing more is recorded.
     QCoreApplication::postEvent(&slow, new QEvent(QEvent::User));
     QCoreApplication::processEvents();
     QCOMPARE(app->slowEvents().size(), std::size_t(1));
+}
+
+void TestRunStats::framePacer() {
+    // Interval = mean repaint cost / 0.6, rounded, within [16, 30] ms.
+    FramePacer p;
+    QCOMPARE(p.intervalMs(), FramePacer::kMinIntervalMs);  // nothing measured: 60 Hz
+    p.addRepaint(5);
+    QCOMPARE(p.intervalMs(), 16);  // 8.3 ms wanted: the 60 Hz floor
+    FramePacer q;
+    q.addRepaint(12);
+    QCOMPARE(q.intervalMs(), 20);  // 12 / 0.6
+    // A single slow repaint moves the mean by 5 % of the difference: 12 + 0.05 * 88 = 16.4.
+    q.addRepaint(100);
+    QVERIFY(std::abs(q.meanRepaintMs() - 16.4) < 1e-12);
+    QCOMPARE(q.intervalMs(), 27);  // 27.33
+    // Lasting costs converge: 200 repaints of 15 ms leave the mean within 1e-3 ms of 15.
+    for (int i = 0; i < 200; ++i) q.addRepaint(15);
+    QVERIFY(std::abs(q.meanRepaintMs() - 15) < 1e-3);
+    QCOMPARE(q.intervalMs(), 25);
+    // Very slow drawing: never under ~33 frames/s' interval.
+    for (int i = 0; i < 200; ++i) q.addRepaint(40);
+    QCOMPARE(q.intervalMs(), FramePacer::kMaxIntervalMs);
+    // Garbage is ignored.
+    const double before = q.meanRepaintMs();
+    q.addRepaint(std::numeric_limits<double>::quiet_NaN());
+    q.addRepaint(-3);
+    QCOMPARE(q.meanRepaintMs(), before);
+}
+
+void TestRunStats::commandLineErrors_data() {
+    QTest::addColumn<QStringList>("args");
+    QTest::addColumn<QString>("message");
+    QTest::newRow("presentation") << QStringList{"--view-presentation", "vulkan"}
+                                  << "--view-presentation must be gl, image or auto, got 'vulkan'";
+    QTest::newRow("rate") << QStringList{"--rate", "9000"}
+                          << "--rate must be a number in 1..8000 Hz, got '9000'";
+    QTest::newRow("benchmark") << QStringList{"--benchmark", "-3"}
+                               << "--benchmark needs a positive number of seconds";
+}
+
+void TestRunStats::commandLineErrors() {
+    // Refused before any window exists: exit code 2 and one line naming the option.
+    QFETCH(QStringList, args);
+    QFETCH(QString, message);
+    QProcess p;
+    QProcessEnvironment env = QProcessEnvironment::systemEnvironment();
+    env.insert("QT_QPA_PLATFORM", "offscreen");
+    p.setProcessEnvironment(env);
+    p.start(CTRSENSE_GUI, args);
+    QVERIFY(p.waitForFinished(30000));
+    QCOMPARE(p.exitStatus(), QProcess::NormalExit);
+    QCOMPARE(p.exitCode(), 2);
+    const QString err = QString::fromUtf8(p.readAllStandardError());
+    QVERIFY2(err.contains(message), qPrintable(err));
 }
 
 // The application is the profiled one (the benchmark's), so the profiler test can use it.

@@ -112,6 +112,7 @@ private slots:
     void cameraKeysAndMouse();
     void reparentToAnotherWindow();
     void liveLoopFrameRate();
+    void imageViewRepaintsWithoutRendering();
 
 private:
     /// Empty if every pixel of tube `tube`'s colour lies on the projection of the arc lengths
@@ -490,6 +491,26 @@ void TstBackboneView::reparentToAnotherWindow() {
     const QImage back = grabSurface();
     QVERIFY(pixelsOf(back, BackboneView::tubeColor(0)).size() > 300);
     QVERIFY(pixelsOf(back, BackboneView::tubeColor(1)).size() > 300);
+}
+
+void TstBackboneView::imageViewRepaintsWithoutRendering() {
+    if (m_view->presentation() != BackboneView::Presentation::Image)
+        QSKIP("the image presentation's frame cache (a QOpenGLWidget caches its own framebuffer)");
+    m_view->showSnapshot(m_snapshot);
+    settle();
+    const QImage before = grabSurface();
+    // A repaint with nothing changed (the view exposed again): the last frame, no VTK render.
+    QSignalSpy frames(m_view, &BackboneView::frameRendered);
+    surface()->repaint();
+    const QImage again = grabSurface();
+    QCOMPARE(frames.size(), 0);
+    QCOMPARE(differingPixels(before, again), 0);
+    // A change renders a new frame.
+    m_view->setCameraPreset(BackboneView::CameraPreset::Top);
+    QVERIFY(QTest::qWaitFor([&] { return !frames.isEmpty(); }, 3000));
+    QVERIFY(differingPixels(before, grabSurface()) > 100);
+    m_view->setCameraPreset(BackboneView::CameraPreset::Front);
+    settle();
 }
 
 void TstBackboneView::liveLoopFrameRate() {

@@ -72,8 +72,12 @@ struct BackboneView::Impl {
             return static_cast<double>(surface->width()) / surface->height();
         return scene.lastAspect;
     }
+    detail::VtkImageWidget* image = nullptr;  ///< the surface, when presented as an image
     void repaint() const {
-        if (surface) surface->update();
+        if (image)
+            image->requestFrame();
+        else if (surface)
+            surface->update();
     }
 };
 
@@ -98,6 +102,7 @@ BackboneView::BackboneView(Presentation presentation, QWidget* parent)
         connect(image, &detail::VtkImageWidget::contextFailed, this,
                 &BackboneView::switchToPlaceholder, Qt::QueuedConnection);
         m_impl->surface = image;
+        m_impl->image = image;
     } else {
         auto* gl = new detail::VtkGlWidget(m_impl->scene, this);
         connect(gl, &detail::VtkGlWidget::frameRendered, this, &BackboneView::frameRendered);
@@ -115,6 +120,7 @@ BackboneView::~BackboneView() {
     // GL objects first, each with its own context current, while the scene they draw exists.
     delete m_impl->surface;
     m_impl->surface = nullptr;
+    m_impl->image = nullptr;
     m_impl->offscreen.reset();
 }
 
@@ -171,6 +177,7 @@ void BackboneView::switchToPlaceholder(const QString& reason) {
         setFocusProxy(nullptr);
         delete m_impl->surface;
         m_impl->surface = nullptr;
+        m_impl->image = nullptr;
     }
     m_impl->offscreen.reset();
     auto* label = new QLabel(this);

@@ -117,6 +117,7 @@ const QImage& OffscreenRenderer::renderFrame(const QSize& size, int dpi) {
     if (!renderToFramebuffer(size, dpi)) return kNone;
     const int w = size.width(), h = size.height();
     if (m_frame.size() != size) m_frame = QImage(size, QImage::Format_RGB32);
+    m_frame.setDevicePixelRatio(dpi / 72.0);  // the live view's text scale is its pixel ratio
     const std::size_t rowBytes = static_cast<std::size_t>(w) * 4;
     m_rows.resize(rowBytes * static_cast<std::size_t>(h));
     // BGRA bytes are QImage's 0xAARRGGBB on a little-endian machine (the only kind we build

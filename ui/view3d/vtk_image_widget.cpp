@@ -29,6 +29,11 @@ VtkImageWidget::~VtkImageWidget() {
     m_interactor->RemoveObservers(vtkCommand::RenderEvent);
 }
 
+void VtkImageWidget::requestFrame() {
+    m_dirty = true;
+    update();
+}
+
 QSize VtkImageWidget::deviceSize() const {
     const qreal dpr = devicePixelRatioF();
     return {std::max(1, qRound(width() * dpr)), std::max(1, qRound(height() * dpr))};
@@ -40,6 +45,7 @@ void VtkImageWidget::resizeEvent(QResizeEvent* e) {
     m_interactor->UpdateSize(d.width(), d.height());
     m_renderer.window()->SetSize(d.width(), d.height());
     m_scene.lastAspect = static_cast<double>(d.width()) / d.height();
+    m_dirty = true;
     QWidget::resizeEvent(e);
 }
 
@@ -49,25 +55,31 @@ void VtkImageWidget::paintEvent(QPaintEvent*) {
         painter.fillRect(rect(), Qt::black);
         return;
     }
+    const qreal dpr = devicePixelRatioF();
+    const QImage& last = m_renderer.lastFrame();
+    if (!m_dirty && !last.isNull() && last.size() == deviceSize() &&
+        qFuzzyCompare(last.devicePixelRatio(), dpr)) {
+        painter.drawImage(QPoint(0, 0), last);  // nothing changed: no new frame
+        return;
+    }
     QElapsedTimer timer;
     timer.start();
-    const qreal dpr = devicePixelRatioF();
     // Text keeps its size on high-DPI screens. The image is the renderer's, reused per frame.
     const QImage& frame = m_renderer.renderFrame(deviceSize(), qRound(72 * dpr));
+    m_dirty = false;
     if (frame.isNull()) {
         painter.fillRect(rect(), Qt::black);
         m_failed = true;
         emit contextFailed(tr("Offscreen OpenGL rendering failed: %1.").arg(m_renderer.error()));
         return;
     }
-    // RGB32 onto the raster backing store: a copy, not a blend. Device pixels into the
-    // widget's logical rectangle.
-    painter.drawImage(QRectF(rect()), frame);
+    // RGB32 at the widget's pixel ratio onto the raster backing store: a copy, not a blend.
+    painter.drawImage(QPoint(0, 0), frame);
     emit frameRendered(static_cast<double>(timer.nsecsElapsed()) * 1e-6);
 }
 
 void VtkImageWidget::onInteractorRender(vtkObject*, unsigned long, void*) {
-    update();
+    requestFrame();
 }
 
 bool VtkImageWidget::event(QEvent* e) {

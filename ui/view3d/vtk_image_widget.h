@@ -26,6 +26,10 @@ public:
     VtkImageWidget(SceneData& scene, QWidget* parent);
     ~VtkImageWidget() override;
 
+    /// The scene changed: render a new frame at the next paint. Other paints (the widget
+    /// exposed again after a menu closed over it, say) repaint the last frame without VTK.
+    void requestFrame();
+
 signals:
     void frameRendered(double milliseconds);
     /// OpenGL failed (no context or no framebuffer): the view should show its placeholder.
@@ -45,6 +49,7 @@ private:
     vtkNew<vtkGenericRenderWindowInteractor> m_interactor;
     vtkNew<vtkInteractorStyleTrackballCamera> m_style;
     bool m_failed = false;
+    bool m_dirty = true;
 };
 
 }  // namespace ctr::ui::detail
