@@ -4,6 +4,8 @@
 #include <QTimer>
 #include <cstdio>
 #include <malloc.h>
+#include <algorithm>
+#include <thread>
 
 #include "main_window.h"
 #include "run_stats.h"
@@ -16,6 +18,14 @@ int main(int argc, char** argv) {
     // heap settles at its working size (RSS stays flat, see --benchmark).
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
+    // Software OpenGL (Mesa's llvmpipe) starts a rasterizer thread per core; the estimator and
+    // the device threads need some of those cores, and a frame waits for its slowest rasterizer.
+    // Half the cores, at least one (hardware drivers ignore the variable; a value already set
+    // wins). Two cores, two rasterizers: GUI blocks up to 86 ms in 120 s; one: at most 23 ms.
+    if (qEnvironmentVariableIsEmpty("LP_NUM_THREADS")) {
+        const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+        qputenv("LP_NUM_THREADS", QByteArray::number(std::max(1u, cores / 2)));
+    }
 
     // VTK-IN-QT6.md step 1: the default surface format before the QApplication exists.
     ctr::ui::BackboneView::setDefaultSurfaceFormat();
@@ -101,10 +111,13 @@ int main(int argc, char** argv) {
     ctr::gui::RunStats stats;
     std::vector<std::string> blocks;  // what ran while the GUI was blocked over 25 ms
     QObject::connect(&monitor, &ctr::gui::GuiBlockMonitor::blocked, &app,
-                     [&](std::int64_t from, std::int64_t to, double lateMs) {
+                     [&](std::int64_t from, std::int64_t to, double lateMs, double cpuMs,
+                         int preemptions) {
                          if (blocks.size() >= 100) return;
-                         char head[64];
-                         std::snprintf(head, sizeof head, "%.1f ms late: ", lateMs);
+                         char head[128];
+                         std::snprintf(head, sizeof head,
+                                       "%.1f ms late (GUI thread CPU %.1f ms, preempted %d x): ",
+                                       lateMs, cpuMs, preemptions);
                          blocks.push_back(head + app.eventsBetween(from, to));
                      });
     if (benchmark) {

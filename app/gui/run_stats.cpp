@@ -7,6 +7,9 @@
 #include <fstream>
 #include <string>
 
+#include <sys/resource.h>
+#include <time.h>
+
 #include <QEvent>
 #include <QMetaEnum>
 #include <QThread>
@@ -56,6 +59,18 @@ int FramePacer::intervalMs() const {
     return static_cast<int>(std::clamp(wanted, double(kMinIntervalMs), double(kMaxIntervalMs)));
 }
 
+namespace {
+/// This thread's CPU time (ns) and involuntary context switches so far.
+void threadUsage(std::int64_t& cpuNs, long& involuntary) {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    cpuNs = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+    rusage ru{};
+    getrusage(RUSAGE_THREAD, &ru);
+    involuntary = ru.ru_nivcsw;
+}
+}  // namespace
+
 GuiBlockMonitor::GuiBlockMonitor(int periodMs, QObject* parent)
     : QObject(parent), m_periodMs(periodMs) {
     m_timer.setTimerType(Qt::PreciseTimer);
@@ -65,6 +80,7 @@ GuiBlockMonitor::GuiBlockMonitor(int periodMs, QObject* parent)
 
 void GuiBlockMonitor::start() {
     m_last = steadyNowNs();
+    threadUsage(m_lastCpuNs, m_lastInvoluntary);
     m_maxBlockMs = 0;
     m_over50 = 0;
     m_timer.start();
@@ -75,9 +91,16 @@ void GuiBlockMonitor::stop() { m_timer.stop(); }
 void GuiBlockMonitor::tick() {
     const std::int64_t now = steadyNowNs();
     const double lateMs = static_cast<double>(now - m_last) * 1e-6 - m_periodMs;
+    std::int64_t cpuNs = 0;
+    long involuntary = 0;
+    threadUsage(cpuNs, involuntary);
+    const double cpuMs = static_cast<double>(cpuNs - m_lastCpuNs) * 1e-6;
+    const long preempted = involuntary - m_lastInvoluntary;
+    m_lastCpuNs = cpuNs;
+    m_lastInvoluntary = involuntary;
     m_maxBlockMs = std::max(m_maxBlockMs, lateMs);
     if (lateMs > 50) ++m_over50;
-    if (lateMs > 25) emit blocked(m_last, now, lateMs);
+    if (lateMs > 25) emit blocked(m_last, now, lateMs, cpuMs, static_cast<int>(preempted));
     m_last = now;
 }
 

@@ -60,14 +60,19 @@ public:
 
 signals:
     /// The event loop did not run this timer from fromNs to toNs (steadyNowNs), `lateMs` more
-    /// than its period: emitted for every block over 25 ms.
-    void blocked(std::int64_t fromNs, std::int64_t toNs, double lateMs);
+    /// than its period: emitted for every block over 25 ms. cpuMs: the GUI thread's own CPU
+    /// time in that span; preemptions: how often the kernel took the CPU from it meanwhile
+    /// (involuntary context switches). cpuMs far below the span means the thread waited.
+    void blocked(std::int64_t fromNs, std::int64_t toNs, double lateMs, double cpuMs,
+                 int preemptions);
 
 private:
     void tick();
     QTimer m_timer;
     int m_periodMs;
     std::int64_t m_last = 0;
+    std::int64_t m_lastCpuNs = 0;
+    long m_lastInvoluntary = 0;
     double m_maxBlockMs = 0;
     int m_over50 = 0;
 };
