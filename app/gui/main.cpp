@@ -18,13 +18,15 @@ int main(int argc, char** argv) {
     // heap settles at its working size (RSS stays flat, see --benchmark).
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
-    // Software OpenGL (Mesa's llvmpipe) starts a rasterizer thread per core; the estimator and
-    // the device threads need some of those cores, and a frame waits for its slowest rasterizer.
-    // Half the cores, at least one (hardware drivers ignore the variable; a value already set
-    // wins). Two cores, two rasterizers: GUI blocks up to 86 ms in 120 s; one: at most 23 ms.
+    // Software OpenGL (Mesa's llvmpipe) starts a rasterizer thread per core, and a frame waits
+    // for its slowest rasterizer: on a machine of two cores the estimator and device threads
+    // preempt them, and the GUI thread waits. There, rasterize on the GUI thread itself (0);
+    // with more cores, give llvmpipe half of them. A value already set wins; hardware drivers
+    // ignore the variable. Measured on two cores, 10 minutes at 8 kHz: GUI blocks over 25 ms
+    // 22 times with one rasterizer thread, 3 times with none.
     if (qEnvironmentVariableIsEmpty("LP_NUM_THREADS")) {
         const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-        qputenv("LP_NUM_THREADS", QByteArray::number(std::max(1u, cores / 2)));
+        qputenv("LP_NUM_THREADS", QByteArray::number(cores <= 2 ? 0u : cores / 2));
     }
 
     // VTK-IN-QT6.md step 1: the default surface format before the QApplication exists.
@@ -128,6 +130,8 @@ int main(int argc, char** argv) {
             monitor.start();
             app.startProfiling();
         });
+        QTimer::singleShot(static_cast<int>((1.0 + seconds / 2) * 1000), &window,
+                           [&] { stats.rssHalfMb = ctr::gui::residentMegabytes(); });
         QTimer::singleShot(static_cast<int>((1.0 + seconds) * 1000), &window, [&] {
             monitor.stop();
             app.stopProfiling();

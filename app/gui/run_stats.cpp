@@ -227,14 +227,14 @@ std::string RunStats::toJson() const {
                   "\"plot_dropped\":%lld,"
                   "\"fps\":%.1f,\"latency_p50_ms\":%.2f,\"latency_p99_ms\":%.2f,"
                   "\"max_gui_block_ms\":%.1f,\"gui_blocks_over_50ms\":%d,\"longest_event_ms\":%.1f,"
-                  "\"longest_event\":\"%s\",\"rss_mb_start\":%.1f,"
+                  "\"longest_event\":\"%s\",\"rss_mb_start\":%.1f,\"rss_mb_half\":%.1f,"
                   "\"rss_mb_end\":%.1f,"
                   "\"seconds\":%.1f,\"sample_rate_hz\":%.0f}",
                   static_cast<long long>(samples), static_cast<long long>(estimates),
                   static_cast<long long>(skipped), static_cast<long long>(failed),
                   static_cast<long long>(plotDropped), fps,
                   percentile(latencyMs, 50), percentile(latencyMs, 99), maxGuiBlockMs, guiBlocksOver50Ms,
-                  longestEventMs, jsonEscaped(longestEvent.substr(0, 300)).c_str(), rssStartMb,
+                  longestEventMs, jsonEscaped(longestEvent.substr(0, 300)).c_str(), rssStartMb, rssHalfMb,
                   rssEndMb, seconds, sampleRateHz);
     return buf;
 }

@@ -137,12 +137,12 @@ struct RunStats {
     int guiBlocksOver50Ms = 0;
     double longestEventMs = 0;
     std::string longestEvent;  ///< what that event was (class, object name, event type)
-    double rssStartMb = 0, rssEndMb = 0;
+    double rssStartMb = 0, rssHalfMb = 0, rssEndMb = 0;  ///< at 1 s, half-time and the end
     double sampleRateHz = 0;
 
     /// One JSON line: samples, estimates, skipped, failed, plot_dropped, fps, latency_p50_ms, latency_p99_ms,
     /// max_gui_block_ms, gui_blocks_over_50ms, longest_event_ms, longest_event, rss_mb_start,
-    /// rss_mb_end, seconds, sample_rate_hz.
+    /// rss_mb_half, rss_mb_end, seconds, sample_rate_hz. Flat memory: half -> end ~ 0.
     std::string toJson() const;
 };
 

@@ -66,13 +66,14 @@ void TestRunStats::jsonLine() {
     s.guiBlocksOver50Ms = 0;
     s.rssStartMb = 200;
     s.rssEndMb = 201;
+    s.rssHalfMb = 200.5;
     s.plotDropped = 7;
     s.longestEventMs = 31.5;
     s.longestEvent = "QWidgetWindow 'main' \"UpdateRequest\" \\";  // quotes, backslash escaped
     const QJsonObject j = QJsonDocument::fromJson(QByteArray::fromStdString(s.toJson())).object();
     for (const char* key : {"samples", "estimates", "skipped", "fps", "latency_p50_ms",
                             "latency_p99_ms", "max_gui_block_ms", "rss_mb_start", "rss_mb_end",
-                            "gui_blocks_over_50ms", "plot_dropped", "longest_event_ms",
+                            "gui_blocks_over_50ms", "plot_dropped", "longest_event_ms", "rss_mb_half",
                             "longest_event"})
         QVERIFY2(j.contains(key), key);
     QCOMPARE(j["samples"].toInt(), 80000);
@@ -80,6 +81,7 @@ void TestRunStats::jsonLine() {
     QCOMPARE(j["fps"].toDouble(), 60.0);
     QCOMPARE(j["latency_p50_ms"].toDouble(), 20.0);
     QCOMPARE(j["plot_dropped"].toInt(), 7);
+    QCOMPARE(j["rss_mb_half"].toDouble(), 200.5);
     QCOMPARE(j["longest_event_ms"].toDouble(), 31.5);
     QCOMPARE(j["longest_event"].toString(), QString::fromStdString(s.longestEvent));
 }

@@ -29,6 +29,35 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 /// The read-out label is text layout: a few updates a second are plenty while data streams.
 constexpr qint64 kLabelIntervalMs = 100;
 
+/// The read-out: its size never depends on the numbers in it. Every setText asks the layouts
+/// again (the plot's, the dock's, the main window's), and a rich-text label answers by laying
+/// its table out, milliseconds each time (--benchmark: 2.5-6 ms per update, 10 per second). The
+/// hint is computed once per font and style instead.
+class ReadoutLabel : public QLabel {
+public:
+    using QLabel::QLabel;
+    QSize sizeHint() const override {
+        if (!m_hint.isValid()) m_hint = QLabel::sizeHint();
+        return m_hint;
+    }
+    QSize minimumSizeHint() const override { return {0, sizeHint().height()}; }
+    bool hasHeightForWidth() const override { return false; }
+    /// Measure again at the next layout (the table's shape changed).
+    void resetHint() {
+        m_hint = QSize();
+        updateGeometry();
+    }
+
+protected:
+    void changeEvent(QEvent* e) override {
+        if (e->type() == QEvent::FontChange || e->type() == QEvent::StyleChange) m_hint = QSize();
+        QLabel::changeEvent(e);
+    }
+
+private:
+    mutable QSize m_hint;
+};
+
 const char* const kChannelNames[kChannels] = {"fx", "fy", "fz", "mx", "my", "mz"};
 
 /// x red, y green, z blue: the axis colours of every 3D view the operator also looks at.
@@ -156,7 +185,7 @@ WrenchPlot::WrenchPlot(QWidget* parent, int capacity)
 
     m_canvas = new Canvas(this);
 
-    m_readout = new QLabel(this);
+    m_readout = new ReadoutLabel(this);
     m_readout->setObjectName("readoutLabel");
     m_readout->setTextFormat(Qt::RichText);
     m_readout->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
@@ -171,6 +200,7 @@ WrenchPlot::WrenchPlot(QWidget* parent, int capacity)
     layout->addWidget(m_canvas, 1);
     layout->addWidget(m_readout);
     updateReadoutLabel();
+    static_cast<ReadoutLabel*>(m_readout)->resetHint();  // measured with its table in it
 }
 
 WrenchPlot::~WrenchPlot() = default;
