@@ -115,6 +115,7 @@ private slots:
     void cursorReadoutFromMouse_data();
     void cursorReadoutFromMouse();
     void readoutPicksNearestSample();
+    void axisTitleFitsThePlot();
     void timeWindowAndZoom();
     void momentUnitLabels();
     void timeGoingBackStartsNewRecord();
@@ -375,6 +376,23 @@ void TestWrenchPlot::cursorReadoutFromMouse() {
     // Leaving the plots hides the cursor.
     QTest::mouseMove(plot.canvas(), QPoint(2, 2));
     QTRY_VERIFY_WITH_TIMEOUT(!plot.cursorReadout().valid, 2000);
+}
+
+void TestWrenchPlot::axisTitleFitsThePlot() {
+    // The longest title that fits the plot's height; the test measures with the same metrics.
+    const QFontMetrics fm(QFont("DejaVu Sans", 9));
+    using P = WrenchPlot::Plot;
+    using U = WrenchPlot::MomentUnit;
+    const int full = fm.horizontalAdvance(QStringLiteral("moment (N·mm)"));
+    const int brief = fm.horizontalAdvance(QStringLiteral("M (N·mm)"));
+    QVERIFY(brief < full);
+    QCOMPARE(WrenchPlot::axisTitle(P::Moments, U::NewtonMillimetre, fm, 1000), QString("moment (N·mm)"));
+    QCOMPARE(WrenchPlot::axisTitle(P::Moments, U::NewtonMillimetre, fm, full), QString("moment (N·mm)"));
+    QCOMPARE(WrenchPlot::axisTitle(P::Moments, U::NewtonMillimetre, fm, full - 1), QString("M (N·mm)"));
+    QCOMPARE(WrenchPlot::axisTitle(P::Moments, U::NewtonMillimetre, fm, brief - 1), QString("N·mm"));
+    QCOMPARE(WrenchPlot::axisTitle(P::Moments, U::NewtonMetre, fm, 1000), QString("moment (N·m)"));
+    QCOMPARE(WrenchPlot::axisTitle(P::Forces, U::NewtonMetre, fm, 1000), QString("force (N)"));
+    QCOMPARE(WrenchPlot::axisTitle(P::Forces, U::NewtonMetre, fm, 1), QString("N"));
 }
 
 void TestWrenchPlot::readoutPicksNearestSample() {

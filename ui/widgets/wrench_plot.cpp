@@ -423,6 +423,18 @@ double WrenchPlot::displayScale(Plot plot) const {
     return m_momentUnit == MomentUnit::NewtonMillimetre ? 1e3 : 1.0;
 }
 
+QString WrenchPlot::axisTitle(Plot plot, MomentUnit unit, const QFontMetrics& fm, int available) {
+    const QString u = plot == Plot::Forces                     ? QStringLiteral("N")
+                      : unit == MomentUnit::NewtonMillimetre ? QStringLiteral("N·mm")
+                                                               : QStringLiteral("N·m");
+    const bool forces = plot == Plot::Forces;
+    const QString full = QStringLiteral("%1 (%2)").arg(forces ? tr("force") : tr("moment"), u);
+    if (fm.horizontalAdvance(full) <= available) return full;
+    const QString brief = QStringLiteral("%1 (%2)").arg(forces ? tr("F") : tr("M"), u);
+    if (fm.horizontalAdvance(brief) <= available) return brief;
+    return u;
+}
+
 QString WrenchPlot::unitText(Plot plot) const {
     if (plot == Plot::Forces) return QStringLiteral("N");
     return m_momentUnit == MomentUnit::NewtonMillimetre ? QStringLiteral("N·mm")
@@ -666,12 +678,11 @@ void WrenchPlot::paintPlot(QPainter& p, Plot plot, const QRect& area, double t0,
                    Qt::AlignRight | Qt::AlignVCenter,
                    QString::number(std::abs(v) < vStep * 1e-6 ? 0.0 : v, 'f', vDecimals));
     }
-    const QString quantity = plot == Plot::Forces ? tr("force") : tr("moment");
+    const QString axisLabel = axisTitle(plot, m_momentUnit, p.fontMetrics(), area.height());
     p.save();
     p.translate(2, area.center().y());
     p.rotate(-90);
-    p.drawText(QRectF(-area.height() / 2.0, 0, area.height(), h), Qt::AlignHCenter,
-               QStringLiteral("%1 (%2)").arg(quantity, unitText(plot)));
+    p.drawText(QRectF(-area.height() / 2.0, 0, area.height(), h), Qt::AlignHCenter, axisLabel);
     p.restore();
     if (timeLabel) {
         // The window spin box shows the setting; say so when the wheel has zoomed away from it.

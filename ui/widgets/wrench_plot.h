@@ -10,6 +10,7 @@
 
 #include <QElapsedTimer>
 #include <QPointF>
+#include <QFontMetrics>
 #include <QWidget>
 #include <cstdint>
 #include <limits>
@@ -121,6 +122,9 @@ public:
     QWidget* canvas() const;
     /// The data area of a plot in canvas() coordinates, for its current size.
     QRect plotRect(Plot plot) const;
+    /// The vertical axis title that fits `available` pixels in `fm`: "moment (N·mm)", else
+    /// "M (N·mm)", else the unit alone.
+    static QString axisTitle(Plot plot, MomentUnit unit, const QFontMetrics& fm, int available);
     /// Canvas x coordinate <-> time (s) for the current view.
     double timeAtX(double x) const;
     double xAtTime(double t) const;
