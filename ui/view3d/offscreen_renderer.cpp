@@ -16,13 +16,7 @@ namespace ctr::ui::detail {
 
 OffscreenRenderer::OffscreenRenderer(SceneData& scene, bool onScreen)
     : m_scene(scene), m_actors(std::make_unique<SceneActors>(scene, onScreen)) {
-    m_window->SetOwnContext(false);
-    m_window->SetFrameBlitModeToBlitToCurrent();
-    m_window->SetMultiSamples(0);
-    m_window->SetForceMaximumHardwareLineWidth(1);
-    m_window->SetReadyForRendering(false);
-    m_window->SetIsDirect(true);
-    m_window->SetSupportsOpenGL(1);
+    configureVtkWindow(m_window);
     m_window->AddObserver(vtkCommand::WindowMakeCurrentEvent, this,
                           &OffscreenRenderer::onWindowEvent);
     m_window->AddObserver(vtkCommand::WindowIsCurrentEvent, this,
@@ -135,18 +129,7 @@ const QImage& OffscreenRenderer::renderFrame(const QSize& size, int dpi) {
 }
 
 void OffscreenRenderer::onWindowEvent(vtkObject*, unsigned long event, void* data) {
-    switch (event) {
-        case vtkCommand::WindowMakeCurrentEvent:
-            if (m_context && QOpenGLContext::currentContext() != m_context.get())
-                m_context->makeCurrent(m_surface.get());
-            break;
-        case vtkCommand::WindowIsCurrentEvent:
-            *static_cast<bool*>(data) =
-                m_context && QOpenGLContext::currentContext() == m_context.get();
-            break;
-        default:
-            break;
-    }
+    answerContextEvent(event, data, m_context.get(), m_surface.get());
 }
 
 }  // namespace ctr::ui::detail

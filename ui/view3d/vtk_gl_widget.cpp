@@ -43,21 +43,39 @@ void renderWindowNow(vtkGenericOpenGLRenderWindow* window, QOpenGLContext* conte
     f->glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
 }
 
+void configureVtkWindow(vtkGenericOpenGLRenderWindow* window) {
+    window->SetOwnContext(false);
+    window->SetFrameBlitModeToBlitToCurrent();
+    // VTK asks for 8x MSAA by default: two thirds of the frame rate under Mesa's llvmpipe.
+    window->SetMultiSamples(0);
+    // Qt's core profile contexts are forward compatible: glLineWidth > 1 is an error there, so
+    // VTK must draw wide lines itself.
+    window->SetForceMaximumHardwareLineWidth(1);
+    window->SetReadyForRendering(false);
+    window->SetIsDirect(true);
+    window->SetSupportsOpenGL(1);
+}
+
+void answerContextEvent(unsigned long event, void* callData, QOpenGLContext* context,
+                        QSurface* surface) {
+    switch (event) {
+        case vtkCommand::WindowMakeCurrentEvent:
+            if (context && QOpenGLContext::currentContext() != context) context->makeCurrent(surface);
+            break;
+        case vtkCommand::WindowIsCurrentEvent:
+            *static_cast<bool*>(callData) = context && QOpenGLContext::currentContext() == context;
+            break;
+        default:
+            break;
+    }
+}
+
 VtkGlWidget::VtkGlWidget(SceneData& scene, QWidget* parent)
     : QOpenGLWidget(parent), m_scene(scene), m_actors(std::make_unique<SceneActors>(scene, true)) {
     setFormat(BackboneView::surfaceFormat());
     setFocusPolicy(Qt::StrongFocus);
 
-    m_window->SetOwnContext(false);
-    m_window->SetFrameBlitModeToBlitToCurrent();
-    // VTK asks for 8x MSAA by default: two thirds of the frame rate under Mesa's llvmpipe.
-    m_window->SetMultiSamples(0);
-    // Qt's core profile contexts are forward compatible: glLineWidth > 1 is an error there, so
-    // VTK must draw wide lines itself.
-    m_window->SetForceMaximumHardwareLineWidth(1);
-    m_window->SetReadyForRendering(false);
-    m_window->SetIsDirect(true);
-    m_window->SetSupportsOpenGL(1);
+    configureVtkWindow(m_window);
     m_window->AddObserver(vtkCommand::WindowMakeCurrentEvent, this, &VtkGlWidget::onWindowEvent);
     m_window->AddObserver(vtkCommand::WindowIsCurrentEvent, this, &VtkGlWidget::onWindowEvent);
     m_actors->addTo(m_window);
@@ -137,18 +155,7 @@ void VtkGlWidget::paintGL() {
 
 void VtkGlWidget::onWindowEvent(vtkObject*, unsigned long event, void* callData) {
     QOpenGLContext* ctx = context();
-    switch (event) {
-        case vtkCommand::WindowMakeCurrentEvent:
-            // The context on its own surface, never QOpenGLWidget::makeCurrent(): that rebinds
-            // the widget's framebuffer in the middle of VTK's passes (black image, GL 0x506).
-            if (ctx && QOpenGLContext::currentContext() != ctx) ctx->makeCurrent(ctx->surface());
-            break;
-        case vtkCommand::WindowIsCurrentEvent:
-            *static_cast<bool*>(callData) = ctx && QOpenGLContext::currentContext() == ctx;
-            break;
-        default:
-            break;
-    }
+    answerContextEvent(event, callData, ctx, ctx ? ctx->surface() : nullptr);
 }
 
 void VtkGlWidget::onInteractorRender(vtkObject*, unsigned long, void*) {

@@ -14,6 +14,7 @@
 #include <memory>
 
 class QOpenGLContext;
+class QSurface;
 class vtkObject;
 
 namespace ctr::ui::detail {
@@ -25,6 +26,17 @@ class SceneData;
 /// steps 5 and 6. Then sets alpha to 1 over `deviceSize`, so that the result is opaque.
 void renderWindowNow(vtkGenericOpenGLRenderWindow* window, QOpenGLContext* context,
                      const QSize& deviceSize);
+
+/// Settings every VTK window of ours needs (VTK-IN-QT6.md steps 2-3): Qt owns the context, VTK
+/// blits into the framebuffer bound when it renders, no MSAA, wide lines drawn by VTK, and no
+/// rendering until renderWindowNow() says so.
+void configureVtkWindow(vtkGenericOpenGLRenderWindow* window);
+
+/// Answers VTK's WindowMakeCurrentEvent / WindowIsCurrentEvent for a window rendering in
+/// `context` on `surface`. Never QOpenGLWidget::makeCurrent(): that rebinds the widget's
+/// framebuffer in the middle of VTK's passes (black image, GL 0x506).
+void answerContextEvent(unsigned long event, void* callData, QOpenGLContext* context,
+                        QSurface* surface);
 
 class VtkGlWidget : public QOpenGLWidget {
     Q_OBJECT
