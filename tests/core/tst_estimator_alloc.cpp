@@ -9,24 +9,10 @@
 
 #include "ctr/butterworth.h"
 #include "ctr/estimator.h"
+#include "counting_new.h"
 #include "test_robots.h"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-// Replaceable global allocation functions ([new.delete]): every operator new in the process
-// passes here, including std::vector's and std::string's.
-void* operator new(std::size_t size) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(size ? size : 1)) return p;
-    throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using ctr::test::g_allocations;
 
 using namespace ctr;
 
