@@ -75,6 +75,12 @@ devices::SimulatorSettings fastSimulator(std::int64_t samples, bool noise) {
     return s;
 }
 
+/// Attaches the source, then starts the worker and the source (in that order: no sample is
+/// pushed before the worker listens).
+bool attachAndStart(EstimatorWorker& w, devices::Device& source) {
+    return w.attach(&source) && w.start() && source.start();
+}
+
 }  // namespace
 
 class TestEstimatorWorker : public QObject {
@@ -144,9 +150,7 @@ void TestEstimatorWorker::estimatesEverySampleOnceInOrder() {
         dev.script.push_back(FakeDevice::sample(k, raw));
     }
     EstimatorWorker w(robot, noSkipSettings());
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(40000), kTimeoutMs);
     const Snapshot& s = latest(w);
     QCOMPARE(s.estimates, std::int64_t(40000));
@@ -172,9 +176,7 @@ void TestEstimatorWorker::plotGapsCounted() {
     FakeDevice dev(Capability::Wrenches, 4096);
     const Wrench w_B = tipLoadWrench(robot, Vec3(0.05, 0.0, 0.0));
     for (std::int64_t k = 0; k < n; ++k) dev.script.push_back(FakeDevice::sample(k, w_B));
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, n, kTimeoutMs);
     const Snapshot& s = latest(w);
     QCOMPARE(s.estimates, n);
@@ -204,9 +206,7 @@ void TestEstimatorWorker::skipsToNewestWhenBehind() {
     WorkerSettings settings;
     settings.maxBacklog = 4;
     EstimatorWorker w(robot, settings);
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(40000), kTimeoutMs);
     const Snapshot& s = latest(w);
     QVERIFY(s.skipped > 0);
@@ -225,9 +225,7 @@ void TestEstimatorWorker::setConfigurationMovesTheEstimate() {
     WorkerSettings settings;
     settings.estimator.gravity = false;
     EstimatorWorker w(robot, settings);
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_VERIFY_WITH_TIMEOUT(latest(w).estimates > 10, kTimeoutMs);
     const Configuration home = Configuration::home(2);
     QCOMPARE(latest(w).q.alpha[1], home.alpha[1]);
@@ -258,9 +256,7 @@ void TestEstimatorWorker::sourceConfigurationOverridesSetConfiguration() {
     Configuration gui = Configuration::home(2);
     gui.alpha[1] = 0.5;
     w.setConfiguration(gui);
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.alpha[1], 0.5, kTimeoutMs);
 
     ConfigurationSample c;
@@ -287,9 +283,7 @@ void TestEstimatorWorker::nanSampleCountedFailedNextOnesFine() {
         dev.script.push_back(FakeDevice::sample(k, raw));
     }
     EstimatorWorker w(robot, noSkipSettings());  // filter on: a NaN would poison it
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(1000), kTimeoutMs);
     const Snapshot& s = latest(w);
     QCOMPARE(s.failed, std::int64_t(1));
@@ -308,9 +302,7 @@ void TestEstimatorWorker::invalidConfigurationCountedFailed() {
     Configuration bad = Configuration::home(2);
     bad.beta[0] = 0.01;  // beta > 0
     w.setConfiguration(bad);
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(100), kTimeoutMs);
     QCOMPARE(latest(w).failed, std::int64_t(100));
     QCOMPARE(latest(w).status, EstimateStatus::InvalidConfiguration);
@@ -324,9 +316,7 @@ void TestEstimatorWorker::settingsChangeApplied() {
     dev.endless = true;
     dev.endlessRaw_S = tipLoadWrench(robot, Vec3(0.03, 0.01, 0.0));
     EstimatorWorker w(robot, WorkerSettings{});
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimate.count, jointsFor(robot, home, 50), kTimeoutMs);
 
     WorkerSettings changed;
@@ -352,9 +342,7 @@ void TestEstimatorWorker::robotChangeApplied() {
     FakeDevice dev;
     dev.endless = true;
     EstimatorWorker w(test::paperTwoTubeRobot(), WorkerSettings{});
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.tubeCount, 2, kTimeoutMs);
     const Robot three = test::nitinolThreeTubeRobot();
     QVERIFY(w.setRobot(three));
@@ -387,9 +375,7 @@ void TestEstimatorWorker::tareRemovesBiasKeepsWeight() {
     WorkerSettings settings;
     settings.tareSamples = 200;
     EstimatorWorker w(robot, settings);
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_VERIFY_WITH_TIMEOUT(latest(w).estimates > 0, kTimeoutMs);
     QVERIFY((latest(w).filtered_B.force - (weight.force + bias.force)).norm() < 1e-12);
 
@@ -429,9 +415,7 @@ void TestEstimatorWorker::tareWithoutGravityRemovesEverything() {
     settings.tareSamples = 50;
     EstimatorWorker w(robot, settings);
     w.requestTare();  // before start: taken at the first samples
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
+    QVERIFY(attachAndStart(w, dev));
     QTRY_VERIFY_WITH_TIMEOUT(latest(w).samples > 100, kTimeoutMs);
     QVERIFY(latest(w).filtered_B.toVec6().norm() < 1e-12);
 }
@@ -440,9 +424,7 @@ void TestEstimatorWorker::simulatorEndToEnd() {
     const Robot robot = test::paperTwoTubeRobot(true);
     devices::SimulatorDevice sim(robot, fastSimulator(40000, false));
     EstimatorWorker w(robot, noSkipSettings());
-    QVERIFY(w.attach(&sim));
-    QVERIFY(w.start());
-    QVERIFY(sim.start());
+    QVERIFY(attachAndStart(w, sim));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(40000), kTimeoutMs);
     const Snapshot& s = latest(w);
     QCOMPARE(s.estimates, std::int64_t(40000));
@@ -465,9 +447,7 @@ void TestEstimatorWorker::snapshotEstimateMatchesCore() {
     const Robot robot = test::paperTwoTubeRobot(true);
     devices::SimulatorDevice sim(robot, fastSimulator(5000, true));  // noise: the filter works
     EstimatorWorker w(robot, noSkipSettings());
-    QVERIFY(w.attach(&sim));
-    QVERIFY(w.start());
-    QVERIFY(sim.start());
+    QVERIFY(attachAndStart(w, sim));
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimates, std::int64_t(5000), kTimeoutMs);
     const Snapshot& s = latest(w);
     QVERIFY(s.estimate.count > 0);
@@ -485,9 +465,7 @@ void TestEstimatorWorker::cosseratRunsOnTheNewestSample() {
     settings.model = EstimatorModel::Both;
     settings.cosseratIntervalMs = 5;
     EstimatorWorker w(robot, settings);
-    QVERIFY(w.attach(&sim));
-    QVERIFY(w.start());
-    QVERIFY(sim.start());
+    QVERIFY(attachAndStart(w, sim));
     QTRY_VERIFY_WITH_TIMEOUT(
         latest(w).cosserat.count > 0 && latest(w).truth.count > 0 && latest(w).estimates > 500,
         kTimeoutMs);
