@@ -179,7 +179,7 @@ void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
     // Copies (they allocate): this is the one moment the worker thread may.
     const Robot robot = robotChanged ? w.m_robot : engine->robot;
     const WorkerSettings settings = w.m_settings;
-    w.m_robotChanged = w.m_settingsChanged = false;
+    w.m_robotChanged = false;
     w.m_pending.store(false, std::memory_order_relaxed);
     lock.unlock();
     rebuild(w, robot, settings, robotChanged);
@@ -477,11 +477,15 @@ QString EstimatorWorker::validate(const WorkerSettings& s) {
     if (s.tareSamples < 1 || s.tareSamples > 10'000'000)
         return field("tareSamples",
                      QStringLiteral("must be in 1..10000000, got %1").arg(s.tareSamples));
-    if (!(std::isfinite(s.truthRateHz) && s.truthRateHz > 0))
-        return field("truthRateHz", QStringLiteral("must be > 0 Hz, got %1").arg(s.truthRateHz));
-    if (!(std::isfinite(s.cosseratIntervalMs) && s.cosseratIntervalMs > 0))
-        return field("cosseratIntervalMs",
-                     QStringLiteral("must be > 0 ms, got %1").arg(s.cosseratIntervalMs));
+    // Bounded: both become integer nanoseconds on the worker thread, and a value past int64
+    // would turn the rate limits off.
+    if (!(std::isfinite(s.truthRateHz) && s.truthRateHz >= 0.01 && s.truthRateHz <= 10000))
+        return field("truthRateHz",
+                     QStringLiteral("must be in 0.01..10000 Hz, got %1").arg(s.truthRateHz));
+    if (!(std::isfinite(s.cosseratIntervalMs) && s.cosseratIntervalMs > 0 &&
+          s.cosseratIntervalMs <= 60000))
+        return field("cosseratIntervalMs", QStringLiteral("must be in (0, 60000] ms, got %1")
+                                               .arg(s.cosseratIntervalMs));
     if (s.idleSleepUs < 1 || s.idleSleepUs > 100000)
         return field("idleSleepUs",
                      QStringLiteral("must be in 1..100000 us, got %1").arg(s.idleSleepUs));
@@ -559,7 +563,7 @@ bool EstimatorWorker::start() {
             robot = m_robot;
             settings = m_settings;
             if (m_robotChanged) m_savedTare = Wrench{};
-            m_robotChanged = m_settingsChanged = false;
+            m_robotChanged = false;
             m_pending.store(false);
         }
         loop->engine = std::make_unique<Engine>(robot, settings);
@@ -644,7 +648,6 @@ bool EstimatorWorker::setSettings(const WorkerSettings& settings) {
     }
     std::lock_guard<std::mutex> lock(m_pendingMutex);
     m_settings = settings;
-    m_settingsChanged = true;
     m_pending.store(true, std::memory_order_release);
     return true;
 }

@@ -64,14 +64,14 @@ struct WorkerSettings {
     /// The inverse Cosserat model's options (model Cosserat or Both); its gravity follows
     /// estimator.gravity so that both estimators see the same loads.
     CosseratOptions cosserat;
-    double cosseratIntervalMs = 20.0;  ///< at most one Cosserat inverse per interval, > 0
+    double cosseratIntervalMs = 20.0;  ///< at most one Cosserat inverse per interval, (0, 60000]
     bool filterOn = true;
     int filterOrder = 5;           ///< 1..8 (the paper: 5)
     double filterCutoffHz = 30.0;  ///< 0 < cutoff < sampleRateHz / 2
     double sampleRateHz = 1000.0;  ///< the source's rate: only for the filter design
     int maxBacklog = 512;          ///< >= 1 samples waiting before skipping to the newest
     int tareSamples = 500;         ///< requestTare() averages this many samples, 1..10^7
-    double truthRateHz = 60.0;     ///< Device::latestTruth() at most this often, > 0
+    double truthRateHz = 60.0;     ///< Device::latestTruth() at most this often, 0.01..10000
     int idleSleepUs = 100;         ///< 1..100000
 };
 
@@ -169,7 +169,7 @@ private:
     mutable std::mutex m_pendingMutex;
     Robot m_robot;
     WorkerSettings m_settings;
-    bool m_robotChanged = false, m_settingsChanged = false;
+    bool m_robotChanged = false;
     std::atomic<bool> m_pending{false};
 
     std::mutex m_configWriteMutex;  // TripleBuffer has one writer: serialise setConfiguration()

@@ -138,6 +138,14 @@ void TestEstimatorWorker::invalidSettingsRejected() {
     broken.tubes[0].outerDiameter = -1;
     QVERIFY(!w.setRobot(broken));
     QCOMPARE(errors.count(), 3);
+    // Values whose nanoseconds would overflow an int64 (and so switch the rate limits off).
+    WorkerSettings slowTruth;
+    slowTruth.truthRateHz = 1e-10;
+    QVERIFY(EstimatorWorker::validate(slowTruth).contains("truthRateHz"));
+    WorkerSettings rareCosserat;
+    rareCosserat.cosseratIntervalMs = 1e13;
+    QVERIFY(EstimatorWorker::validate(rareCosserat).contains("cosseratIntervalMs"));
+    QVERIFY(EstimatorWorker::validate(WorkerSettings{}).isEmpty());
 }
 
 void TestEstimatorWorker::estimatesEverySampleOnceInOrder() {
