@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
     if (parser.isSet(rate)) {
         bool ok = false;
         const double r = parser.value(rate).toDouble(&ok);
-        if (!ok || r < 1 || r > 8000) {
+        if (!ok || !(r >= 1 && r <= 8000)) {  // written so that NaN fails
             std::fprintf(stderr, "ctrsense: --rate must be a number in 1..8000 Hz, got '%s'\n",
                          qPrintable(parser.value(rate)));
             return 2;
@@ -89,8 +89,9 @@ int main(int argc, char** argv) {
     if (benchmark) {
         bool ok = false;
         seconds = parser.value(bench).toDouble(&ok);
-        if (!ok || seconds <= 0) {
-            std::fprintf(stderr, "ctrsense: --benchmark needs a positive number of seconds\n");
+        // Finite and short enough for the millisecond timers (NaN and inf fail here too).
+        if (!ok || !(seconds > 0 && seconds <= 1e6)) {
+            std::fprintf(stderr, "ctrsense: --benchmark needs a positive number of seconds (at most 1e6)\n");
             return 2;
         }
         options.restoreSettings = false;

@@ -17,6 +17,7 @@
 #include <QSettings>
 #include <QStatusBar>
 #include <QStyleFactory>
+#include <stdexcept>
 
 #include "ctr/devices/device.h"
 #include "ctr/devices/device_factory.h"
@@ -119,6 +120,8 @@ void MainWindow::buildUi() {
     m_controls = new ui::TubeControls(this);
     dock("Tubes", "dock.tubes", m_controls, Qt::RightDockWidgetArea);
     m_settingsWidget = new ui::EstimatorSettingsWidget(this);
+    // The filter cutoff must stay below the source's Nyquist frequency (--rate 50: 25 Hz).
+    m_settingsWidget->setSampleRateHz(m_options.sampleRateHz);
     dock("Estimator", "dock.estimator", m_settingsWidget, Qt::RightDockWidgetArea);
     m_editor = new ui::RobotEditor(this);
     auto* editorDock = dock("Robot", "dock.robot", m_editor, Qt::LeftDockWidgetArea);
@@ -292,8 +295,17 @@ void MainWindow::startPipeline() {
     }
     connect(m_device.get(), &devices::Device::errorOccurred, this,
             [this](const QString& e) { addMessage("source: " + e); });
-    m_worker = std::make_unique<pipeline::EstimatorWorker>(
-        m_robot, workerSettings(m_settingsWidget->settings(), m_options.sampleRateHz));
+    try {
+        m_worker = std::make_unique<pipeline::EstimatorWorker>(
+            m_robot, workerSettings(m_settingsWidget->settings(), m_options.sampleRateHz));
+    } catch (const std::invalid_argument& e) {
+        addMessage(QString("estimator: ") + e.what());
+        m_device.reset();
+        return;
+    }
+    // Settings the worker refuses later (setSettings) are reported, not silently ignored.
+    connect(m_worker.get(), &pipeline::EstimatorWorker::errorOccurred, this,
+            [this](const QString& e) { addMessage("estimator: " + e); });
     m_worker->attach(m_device.get());
     if (auto* tipMass = findChild<QDoubleSpinBox*>("simulator.tipMass"); tipMass && tipMass->value() > 0)
         QMetaObject::invokeMethod(m_device.get(), "setTipMass", Q_ARG(double, tipMass->value() * 1e-3));

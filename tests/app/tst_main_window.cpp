@@ -26,6 +26,7 @@ private slots:
     void invalidConfigurationIsRefused();
     void settingsRoundTrip();
     void failingPluginsAreReported();
+    void lowSampleRateCapsTheFilterCutoff();
 
 private:
     QTemporaryDir m_dir;
@@ -136,6 +137,18 @@ void TestMainWindow::failingPluginsAreReported() {
     QVERIFY2(reported >= 4, qPrintable(w.messages().join("\n")));
     // The good plugin still runs.
     QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 0, 20000);
+}
+
+void TestMainWindow::lowSampleRateCapsTheFilterCutoff() {
+    // --rate 50: the default 30 Hz cutoff is above Nyquist (25 Hz). The window caps it and the
+    // estimator runs, instead of its constructor rejecting the settings.
+    MainWindowOptions o = options("low_rate.ini");
+    o.restoreSettings = false;
+    o.sampleRateHz = 50;
+    MainWindow w(o);
+    QVERIFY(w.worker());
+    QVERIFY(w.estimatorSettings()->settings().filterCutoffHz < 25.0);
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 0, 30000);
 }
 
 QTEST_MAIN(TestMainWindow)

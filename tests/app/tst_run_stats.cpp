@@ -163,6 +163,10 @@ void TestRunStats::commandLineErrors_data() {
                           << "--rate must be a number in 1..8000 Hz, got '9000'";
     QTest::newRow("benchmark") << QStringList{"--benchmark", "-3"}
                                << "--benchmark needs a positive number of seconds";
+    QTest::newRow("rate NaN") << QStringList{"--rate", "nan"}
+                              << "--rate must be a number in 1..8000 Hz, got 'nan'";
+    QTest::newRow("benchmark inf") << QStringList{"--benchmark", "inf"}
+                                   << "--benchmark needs a positive number of seconds";
 }
 
 void TestRunStats::commandLineErrors() {
