@@ -116,6 +116,7 @@ private slots:
     void cursorReadoutFromMouse();
     void readoutPicksNearestSample();
     void axisTitleFitsThePlot();
+    void rangeOfAFewUlpsStillPaints();
     void timeWindowAndZoom();
     void momentUnitLabels();
     void timeGoingBackStartsNewRecord();
@@ -376,6 +377,18 @@ void TestWrenchPlot::cursorReadoutFromMouse() {
     // Leaving the plots hides the cursor.
     QTest::mouseMove(plot.canvas(), QPoint(2, 2));
     QTRY_VERIFY_WITH_TIMEOUT(!plot.cursorReadout().valid, 2000);
+}
+
+void TestWrenchPlot::rangeOfAFewUlpsStillPaints() {
+    // A fixed range one ulp wide: the tick step is below the values' rounding. Painting must
+    // finish (it used to loop for ever) and keep the range given.
+    WrenchPlot plot;
+    plot.resize(800, 500);
+    feed(plot, 0, 2000, 1000, 1000);
+    plot.setFixedRange(WrenchPlot::Plot::Forces, 1.0, std::nextafter(1.0, 2.0));
+    const QImage image = plot.canvas()->grab().toImage();
+    QVERIFY(!image.isNull());
+    QCOMPARE(plot.valueRange(WrenchPlot::Plot::Forces).hi, std::nextafter(1.0, 2.0));
 }
 
 void TestWrenchPlot::axisTitleFitsThePlot() {

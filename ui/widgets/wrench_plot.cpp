@@ -29,6 +29,19 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 /// The read-out label is text layout: a few updates a second are plenty while data streams.
 constexpr qint64 kLabelIntervalMs = 100;
 
+/// Calls f(v) for the multiples v of step in [lo, hi], at most 1001 of them. Counted, never
+/// accumulated: a step below the values' rounding (a range of a few ulps, timestamps of 1e14 s)
+/// would leave `v += step` where it was, for ever.
+template <class F>
+void forEachTick(double lo, double hi, double step, F&& f) {
+    if (!(step > 0) || !std::isfinite(lo) || !std::isfinite(hi)) return;
+    const double first = std::ceil(lo / step);
+    const double count = std::floor(hi / step) - first;
+    if (!(count >= 0)) return;
+    const int n = static_cast<int>(std::min(count, 1000.0));
+    for (int k = 0; k <= n; ++k) f((first + k) * step);
+}
+
 /// The read-out: its size never depends on the numbers in it. Every setText asks the layouts
 /// again (the plot's, the dock's, the main window's), and a rich-text label answers by laying
 /// its table out, milliseconds each time (--benchmark: 2.5-6 ms per update, 10 per second). The
@@ -599,12 +612,13 @@ void WrenchPlot::paintPlot(QPainter& p, Plot plot, const QRect& area, double t0,
     const double tStep = niceStep(t1 - t0, std::max(2.0, area.width() / (6.0 * h)));
     const double vStep = niceStep(hi - lo, std::max(2.0, area.height() / (2.2 * h)));
     p.setPen(QPen(QColor(228, 228, 228), 0));
-    for (double t = std::ceil(t0 / tStep) * tStep; t <= t1; t += tStep)
+    forEachTick(t0, t1, tStep, [&](double t) {
         p.drawLine(QPointF(X(t), area.top()), QPointF(X(t), area.bottom()));
-    for (double v = std::ceil(lo / vStep) * vStep; v <= hi; v += vStep) {
+    });
+    forEachTick(lo, hi, vStep, [&](double v) {
         const double y = area.bottom() + 1 - (v - lo) / (hi - lo) * area.height();
         p.drawLine(QPointF(area.left(), y), QPointF(area.right(), y));
-    }
+    });
 
     // Traces: raw first, filtered (bold) on top. Antialiasing stays off: the min/max columns are
     // pixel-aligned, and aliased lines are the raster engine's fast path.
@@ -664,20 +678,20 @@ void WrenchPlot::paintPlot(QPainter& p, Plot plot, const QRect& area, double t0,
     p.setPen(QPen(text, 0));
     p.drawRect(area.adjusted(0, 0, -1, -1));
     const int tDecimals = decimalsFor(tStep);
-    for (double t = std::ceil(t0 / tStep) * tStep; t <= t1; t += tStep) {
+    forEachTick(t0, t1, tStep, [&](double t) {
         const double x = X(t);
         p.drawLine(QPointF(x, area.bottom()), QPointF(x, area.bottom() + 4));
         p.drawText(QRectF(x - 4 * h, area.bottom() + 4, 8 * h, h), Qt::AlignHCenter | Qt::AlignTop,
                    QString::number(std::abs(t) < tStep * 1e-6 ? 0.0 : t, 'f', tDecimals));
-    }
+    });
     const int vDecimals = decimalsFor(vStep);
-    for (double v = std::ceil(lo / vStep) * vStep; v <= hi; v += vStep) {
+    forEachTick(lo, hi, vStep, [&](double v) {
         const double y = area.bottom() + 1 - (v - lo) / (hi - lo) * area.height();
         p.drawLine(QPointF(area.left() - 4, y), QPointF(area.left(), y));
         p.drawText(QRectF(h * 1.5, y - h / 2.0, area.left() - 6 - h * 1.5, h),
                    Qt::AlignRight | Qt::AlignVCenter,
                    QString::number(std::abs(v) < vStep * 1e-6 ? 0.0 : v, 'f', vDecimals));
-    }
+    });
     const QString axisLabel = axisTitle(plot, m_momentUnit, p.fontMetrics(), area.height());
     p.save();
     p.translate(2, area.center().y());
