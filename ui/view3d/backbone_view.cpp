@@ -72,10 +72,9 @@ struct BackboneView::Impl {
             return static_cast<double>(surface->width()) / surface->height();
         return scene.lastAspect;
     }
-    detail::VtkImageWidget* image = nullptr;  ///< the surface, when presented as an image
     void repaint() const {
-        if (image)
-            image->requestFrame();
+        if (auto* image = qobject_cast<detail::VtkImageWidget*>(surface))
+            image->requestFrame();  // the image view renders only when asked
         else if (surface)
             surface->update();
     }
@@ -102,7 +101,6 @@ BackboneView::BackboneView(Presentation presentation, QWidget* parent)
         connect(image, &detail::VtkImageWidget::contextFailed, this,
                 &BackboneView::switchToPlaceholder, Qt::QueuedConnection);
         m_impl->surface = image;
-        m_impl->image = image;
     } else {
         auto* gl = new detail::VtkGlWidget(m_impl->scene, this);
         connect(gl, &detail::VtkGlWidget::frameRendered, this, &BackboneView::frameRendered);
@@ -120,7 +118,6 @@ BackboneView::~BackboneView() {
     // GL objects first, each with its own context current, while the scene they draw exists.
     delete m_impl->surface;
     m_impl->surface = nullptr;
-    m_impl->image = nullptr;
     m_impl->offscreen.reset();
 }
 
@@ -177,7 +174,6 @@ void BackboneView::switchToPlaceholder(const QString& reason) {
         setFocusProxy(nullptr);
         delete m_impl->surface;
         m_impl->surface = nullptr;
-        m_impl->image = nullptr;
     }
     m_impl->offscreen.reset();
     auto* label = new QLabel(this);

@@ -106,12 +106,14 @@ QImage OffscreenRenderer::render(const QSize& size, int dpi) {
     return image;
 }
 
-const QImage& OffscreenRenderer::renderFrame(const QSize& size, int dpi) {
+const QImage& OffscreenRenderer::renderFrame(const QSize& size, qreal devicePixelRatio) {
     static const QImage kNone;
-    if (!renderToFramebuffer(size, dpi)) return kNone;
+    // Text keeps its size on high-DPI screens.
+    if (!renderToFramebuffer(size, std::max(1, qRound(72 * devicePixelRatio)))) return kNone;
     const int w = size.width(), h = size.height();
     if (m_frame.size() != size) m_frame = QImage(size, QImage::Format_RGB32);
-    m_frame.setDevicePixelRatio(dpi / 72.0);  // the live view's text scale is its pixel ratio
+    // The exact ratio (not dpi / 72, rounded): the view reuses and blits it 1:1.
+    m_frame.setDevicePixelRatio(devicePixelRatio);
     const std::size_t rowBytes = static_cast<std::size_t>(w) * 4;
     m_rows.resize(rowBytes * static_cast<std::size_t>(h));
     // BGRA bytes are QImage's 0xAARRGGBB on a little-endian machine (the only kind we build

@@ -35,9 +35,10 @@ public:
     /// opaque ARGB32_Premultiplied, rows top-down.
     QImage render(const QSize& size, int dpi = 0);
     /// The same for a live view, without allocating per frame: renders into an image kept here
-    /// and reused while the size stays (Format_RGB32, opaque, rows top-down, device pixel ratio
-    /// dpi / 72). Null if OpenGL fails. Valid until the next call.
-    const QImage& renderFrame(const QSize& size, int dpi);
+    /// and reused while the size stays (Format_RGB32, opaque, rows top-down, the widget's
+    /// devicePixelRatio; text at 72 * devicePixelRatio dpi). Null if OpenGL fails. Valid until
+    /// the next call.
+    const QImage& renderFrame(const QSize& size, qreal devicePixelRatio);
     /// renderFrame's last image (null before the first).
     const QImage& lastFrame() const { return m_frame; }
     /// Why the last render() or renderFrame() failed (empty after a good one).

@@ -108,13 +108,11 @@ void VtkGlWidget::initializeGL() {
     m_ready = false;
     QOpenGLContext* ctx = context();
     if (!ctx || !ctx->isValid()) {
-        m_failed = true;
         emit contextFailed(tr("Qt could not create an OpenGL context for the view."));
         return;
     }
     const QSurfaceFormat f = ctx->format();
     if (f.version() < qMakePair(3, 2)) {
-        m_failed = true;
         emit contextFailed(tr("OpenGL %1.%2 is older than the 3.2 that VTK needs.")
                                .arg(f.majorVersion())
                                .arg(f.minorVersion()));
@@ -127,7 +125,6 @@ void VtkGlWidget::initializeGL() {
         ctx, &QOpenGLContext::aboutToBeDestroyed, this, [this] { releaseGraphics(); },
         Qt::DirectConnection);
     m_window->OpenGLInitContext();
-    m_failed = false;
     m_ready = true;
 }
 

@@ -68,7 +68,6 @@ private:
     vtkNew<vtkInteractorStyleTrackballCamera> m_style;
     QMetaObject::Connection m_contextGone;
     bool m_ready = false;  ///< initializeGL succeeded for the current context
-    bool m_failed = false;
 };
 
 }  // namespace ctr::ui::detail

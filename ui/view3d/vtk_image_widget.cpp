@@ -65,7 +65,7 @@ void VtkImageWidget::paintEvent(QPaintEvent*) {
     QElapsedTimer timer;
     timer.start();
     // Text keeps its size on high-DPI screens. The image is the renderer's, reused per frame.
-    const QImage& frame = m_renderer.renderFrame(deviceSize(), qRound(72 * dpr));
+    const QImage& frame = m_renderer.renderFrame(deviceSize(), dpr);
     m_dirty = false;
     if (frame.isNull()) {
         painter.fillRect(rect(), Qt::black);
