@@ -54,6 +54,10 @@ bool TubeControls::setConfiguration(const Configuration& q) {
 }
 
 void TubeControls::setActualConfiguration(const Configuration& q) {
+    // Called every frame: only a change touches the labels (each new text relayouts the dock).
+    if (m_haveActual && q.tubeCount == m_actual.tubeCount && q.alpha == m_actual.alpha &&
+        q.beta == m_actual.beta)
+        return;
     m_actual = q;
     m_haveActual = true;
     showActual();

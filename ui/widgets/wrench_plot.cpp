@@ -437,9 +437,7 @@ double WrenchPlot::displayScale(Plot plot) const {
 }
 
 QString WrenchPlot::axisTitle(Plot plot, MomentUnit unit, const QFontMetrics& fm, int available) {
-    const QString u = plot == Plot::Forces                     ? QStringLiteral("N")
-                      : unit == MomentUnit::NewtonMillimetre ? QStringLiteral("N·mm")
-                                                               : QStringLiteral("N·m");
+    const QString u = unitText(plot, unit);
     const bool forces = plot == Plot::Forces;
     const QString full = QStringLiteral("%1 (%2)").arg(forces ? tr("force") : tr("moment"), u);
     if (fm.horizontalAdvance(full) <= available) return full;
@@ -448,10 +446,13 @@ QString WrenchPlot::axisTitle(Plot plot, MomentUnit unit, const QFontMetrics& fm
     return u;
 }
 
-QString WrenchPlot::unitText(Plot plot) const {
+QString WrenchPlot::unitText(Plot plot, MomentUnit unit) {
     if (plot == Plot::Forces) return QStringLiteral("N");
-    return m_momentUnit == MomentUnit::NewtonMillimetre ? QStringLiteral("N·mm")
-                                                        : QStringLiteral("N·m");
+    return unit == MomentUnit::NewtonMillimetre ? QStringLiteral("N·mm") : QStringLiteral("N·m");
+}
+
+QString WrenchPlot::unitText(Plot plot) const {
+    return unitText(plot, m_momentUnit);
 }
 
 // ---- decimation -------------------------------------------------------------------------------

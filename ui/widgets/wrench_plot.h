@@ -180,6 +180,7 @@ private:
 
     double displayScale(Plot plot) const;
     QString unitText(Plot plot) const;
+    static QString unitText(Plot plot, MomentUnit unit);
     void layoutPlots(const QSize& size, QRect& forces, QRect& moments) const;
     void paintCanvas(QPainter& painter, const QSize& size);
     void paintPlot(QPainter& painter, Plot plot, const QRect& area, double t0, double t1,
