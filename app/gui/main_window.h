@@ -72,9 +72,6 @@ public:
     /// Saves window geometry, layout and settings now (also done on close).
     void saveSettings();
 
-    /// The display-rate timer's interval now (FramePacer), ms.
-    int frameIntervalMs() const { return m_frameTimer.interval(); }
-
 protected:
     void closeEvent(QCloseEvent* event) override;
     bool event(QEvent* event) override;  // times every repaint of the window for the pacer

@@ -27,12 +27,10 @@ SimulatorSettings fast(std::int64_t samples, double rateHz = 1000.0) {
     return s;
 }
 
+/// A backbone with room for n points (ctr::reserveBackbone).
 Backbone reserved(int n) {
     Backbone b;
-    b.s.resize(static_cast<std::size_t>(n));
-    b.p_B.resize(static_cast<std::size_t>(n));
-    b.R_B.resize(static_cast<std::size_t>(n));
-    b.segment.resize(static_cast<std::size_t>(n));
+    reserveBackbone(b, n);
     return b;
 }
 

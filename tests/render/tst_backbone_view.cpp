@@ -80,12 +80,12 @@ double distanceToPolyline(const QPointF& p, const QVector<QPointF>& line) {
 }
 
 ctr::Snapshot makeSnapshot(const ctr::Robot& robot, const ctr::Configuration& q,
-                           const ctr::Wrench& w, int capacity) {
+                           const ctr::Wrench& w) {
     ctr::EstimatorOptions options;
     options.gravity = false;  // the pure pre-curved shape: easy to reason about in pixels
     ctr::EstimatorWorkspace ws(robot, options);
     ctr::Snapshot s;
-    s.reserve(std::max(capacity, ws.jointCapacity()));
+    s.reserve(ws.jointCapacity());
     const ctr::EstimateResult r = ctr::estimate(robot, q, w, ws);
     s.status = r.status;
     s.q = q;
@@ -145,7 +145,7 @@ void TstBackboneView::initTestCase() {
     m_robot = ctr::loadRobotFile(CTRSENSE_SOURCE_DIR "/resources/robots/robot-paper-two-tube.json");
     QCOMPARE(m_robot.tubeCount(), 2);
     m_q = ctr::Configuration::home(2);
-    m_snapshot = makeSnapshot(m_robot, m_q, ctr::Wrench{}, 0);
+    m_snapshot = makeSnapshot(m_robot, m_q, ctr::Wrench{});
     QCOMPARE(m_snapshot.status, ctr::EstimateStatus::Ok);
     QVERIFY(m_snapshot.estimate.count > 100);
 
@@ -290,7 +290,7 @@ void TstBackboneView::truthOverlayChangesPixels() {
     ctr::Wrench w;
     w.force = ctr::Vec3(-0.1, 0, 0);
     w.moment = pTip.cross(w.force);
-    const ctr::Snapshot loaded = makeSnapshot(m_robot, m_q, w, 0);
+    const ctr::Snapshot loaded = makeSnapshot(m_robot, m_q, w);
     QCOMPARE(loaded.status, ctr::EstimateStatus::Ok);
     ctr::Snapshot s = m_snapshot;
     ctr::copyBackbone(loaded.estimate, s.truth);
@@ -321,16 +321,16 @@ void TstBackboneView::overlayScreenshot() {
     q.alpha[1] = 0.8;
     q.beta[0] = -0.03;  // beta_1 <= beta_2 <= 0: the inner tube starts behind the outer one
     q.beta[1] = -0.02;
-    const ctr::Snapshot est = makeSnapshot(m_robot, q, ctr::Wrench{}, 0);
+    const ctr::Snapshot est = makeSnapshot(m_robot, q, ctr::Wrench{});
     QCOMPARE(est.status, ctr::EstimateStatus::Ok);
     ctr::Wrench w;
     w.force = ctr::Vec3(0, -0.08, 0);
     w.moment = est.estimate.p_B[est.estimate.count - 1].cross(w.force);
-    const ctr::Snapshot truth = makeSnapshot(m_robot, q, w, 0);
+    const ctr::Snapshot truth = makeSnapshot(m_robot, q, w);
     ctr::Wrench w2 = w;
     w2.force *= 0.7;
     w2.moment *= 0.7;
-    const ctr::Snapshot coss = makeSnapshot(m_robot, q, w2, 0);
+    const ctr::Snapshot coss = makeSnapshot(m_robot, q, w2);
     s.q = q;
     ctr::copyBackbone(est.estimate, s.estimate);
     ctr::copyBackbone(truth.estimate, s.truth);
