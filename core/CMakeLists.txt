@@ -27,6 +27,8 @@ add_library(ctr_core STATIC
   src/cosserat.cpp
   src/simulator.cpp
   src/snapshot.cpp
+  src/status.cpp
+  src/text.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

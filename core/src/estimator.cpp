@@ -6,20 +6,6 @@
 
 namespace ctr {
 
-const char* toString(EstimateStatus status) {
-    switch (status) {
-        case EstimateStatus::Ok:
-            return "ok";
-        case EstimateStatus::NonFiniteWrench:
-            return "base wrench is not finite (NaN or infinity)";
-        case EstimateStatus::InvalidConfiguration:
-            return "invalid tube configuration";
-        case EstimateStatus::NonFiniteResult:
-            return "estimate is not finite (absurd load?)";
-    }
-    return "unknown";
-}
-
 const char* toString(Scheme scheme) {
     switch (scheme) {
         case Scheme::Paper: return "paper";

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ctr/segments.h"
+#include "ctr/status.h"
 
 namespace ctr {
 
@@ -28,25 +29,27 @@ bool parseScheme(const std::string& name, Scheme& out);
 
 struct EstimatorOptions {
     int linksPerSegment = 50;         ///< n_j, the same for every segment; 1..kMaxLinksPerSegment
-    Scheme scheme = Scheme::Midpoint;
+    Scheme scheme = Scheme::Midpoint2;  ///< issue 8: the default (CONVENTIONS.md)
     bool gravity = true;              ///< include the tubes' own weight (needs the robot's g_W)
 };
 
 inline constexpr int kMaxLinksPerSegment = 100000;
 
-enum class EstimateStatus {
-    Ok,
-    NonFiniteWrench,       ///< the base wrench has NaN or infinity: nothing estimated
-    InvalidConfiguration,  ///< see EstimateResult::config
-    NonFiniteResult,       ///< the recursion produced NaN/inf (absurd loads); output invalid
-};
-
-const char* toString(EstimateStatus status);
-
+/// The result of one estimate. Only status Ok is a valid estimate (ctr/status.h). An estimate
+/// that leaves the model's validity envelope (CONVENTIONS.md, "Validity") keeps its backbone
+/// for diagnostics (joints > 0) but says which bound it crossed: BeyondStrain or
+/// BeyondLinkBound (strain is checked first).
 struct EstimateResult {
     EstimateStatus status = EstimateStatus::Ok;
     ConfigCheck config;  ///< the failed check when status is InvalidConfiguration
-    int joints = 0;      ///< number of valid joints written (0 unless Ok)
+    int joints = 0;      ///< number of joints written (0 for NonFinite*, InvalidConfiguration)
+    /// max over links and tubes present of eps_i / max_strain_i, eps_i = r_i |u - u*_i|;
+    /// > 1 means BeyondStrain.
+    double strainRatio = 0;
+    int strainTube = -1;    ///< 0-based tube of that maximum, -1 if none
+    double strainS = 0;     ///< m, arc length of the link where it occurs
+    double maxTurn = 0;     ///< rad, the largest turn |theta| of one link
+    double turnBound = 0;   ///< rad, the scheme's bound (turnBound(scheme))
     bool ok() const { return status == EstimateStatus::Ok; }
 };
 

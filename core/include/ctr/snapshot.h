@@ -39,7 +39,8 @@ struct Snapshot {
     std::int64_t estimates = 0;    ///< samples estimated
     std::int64_t skipped = 0;      ///< samples dropped because the worker was behind
     std::int64_t outOfOrder = 0;   ///< samples whose sequence did not follow the previous one
-    std::int64_t failed = 0;       ///< estimates that returned a non-ok status
+    std::int64_t failed = 0;       ///< samples whose status is not ok (statusCounts.notOk())
+    StatusCounts statusCounts;     ///< every sample taken and not skipped, by its status
     std::int64_t plotDropped = 0;  ///< samples the plots never got (their queue was full)
     double sampleRateHz = 0;       ///< measured over the last second
     double estimateRateHz = 0;
