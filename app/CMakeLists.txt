@@ -1,8 +1,12 @@
 # ctrsense-cli: the headless tool over ctr_core; ctr_ui paints the accuracy study's PNG charts.
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui)
+# The command-line parsing alone (ctr_core only): the tool, its tests and the fuzz targets.
+add_library(ctrsense_cli_parse STATIC cli/cli_parse.cpp)
+target_include_directories(ctrsense_cli_parse PUBLIC cli)
+target_link_libraries(ctrsense_cli_parse PUBLIC ctr::core)
+ctrsense_target_defaults(ctrsense_cli_parse)
 add_executable(ctrsense-cli cli/main.cpp cli/cli.cpp cli/cli_model.cpp)
-target_include_directories(ctrsense-cli PRIVATE cli)
-target_link_libraries(ctrsense-cli PRIVATE ctr::core ctr::ui_chart Qt6::Gui)
+target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart Qt6::Gui)
 target_compile_definitions(ctrsense-cli PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 ctrsense_target_defaults(ctrsense-cli)
 
