@@ -13,6 +13,13 @@ option(CTRSENSE_BUILD_TESTS "Build the tests (Qt Test, run by ctest)" ON)
 option(CTRSENSE_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(CTRSENSE_STRICT "Treat compiler warnings as errors" OFF)
 set(CTRSENSE_SANITIZER "" CACHE STRING "Sanitizers for every target, e.g. address,undefined or thread")
+# libFuzzer targets in tests/fuzz (clang only; see tests/fuzz/README.md). Every other target is
+# then compiled with -fsanitize=fuzzer-no-link,address,undefined unless CTRSENSE_SANITIZER says
+# otherwise; build only the fuzz targets (target fuzz_targets) in such a build.
+option(CTRSENSE_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+if(CTRSENSE_FUZZ AND NOT CTRSENSE_SANITIZER)
+  set(CTRSENSE_SANITIZER fuzzer-no-link,address,undefined)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(CtrsenseTargets)
@@ -30,4 +37,7 @@ if(CTRSENSE_BUILD_TESTS)
 endif()
 if(CTRSENSE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CTRSENSE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,0 +1,29 @@
+# libFuzzer targets (issue 8): robot JSON, CSV, the CLI's parsers, the GUI's estimator settings.
+# Configured from the top level with -DCTRSENSE_FUZZ=ON and clang (CC=clang-14 CXX=clang++-14):
+# every library is then compiled with -fsanitize=fuzzer-no-link,address,undefined (top-level
+# CMakeLists.txt) and each target below links -fsanitize=fuzzer,address,undefined. Build only
+# the target fuzz_targets in such a build. How to run them: README.md beside this file.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "CTRSENSE_FUZZ needs clang (libFuzzer): CC=clang-14 CXX=clang++-14; "
+                      "the runtime is in Debian's libclang-rt-14-dev")
+endif()
+
+add_custom_target(fuzz_targets)
+
+# ctrsense_add_fuzzer(NAME name SOURCES a.cpp ... LIBS lib ...)
+function(ctrsense_add_fuzzer)
+  cmake_parse_arguments(F "" "NAME" "SOURCES;LIBS" ${ARGN})
+  add_executable(${F_NAME} ${F_SOURCES})
+  ctrsense_target_defaults(${F_NAME})
+  target_compile_options(${F_NAME} PRIVATE -fsanitize=fuzzer,address,undefined
+                                           -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(${F_NAME} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_include_directories(${F_NAME} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${F_NAME} PRIVATE ${F_LIBS})
+  add_dependencies(fuzz_targets ${F_NAME})
+endfunction()
+
+ctrsense_add_fuzzer(NAME fuzz_robot_json SOURCES fuzz_robot_json.cpp LIBS ctr::core)
+ctrsense_add_fuzzer(NAME fuzz_csv SOURCES fuzz_csv.cpp LIBS ctr::core)
+ctrsense_add_fuzzer(NAME fuzz_cli_numbers SOURCES fuzz_cli_numbers.cpp LIBS ctrsense_cli_parse)
+ctrsense_add_fuzzer(NAME fuzz_cli_args SOURCES fuzz_cli_args.cpp LIBS ctrsense_cli_parse)
