@@ -6,6 +6,10 @@
 #include <system_error>
 
 #include <sys/stat.h>
+#ifndef _WIN32
+#include <fcntl.h>
+#include <unistd.h>
+#endif
 
 namespace ctr {
 
@@ -18,23 +22,19 @@ std::string sizeText(std::uint64_t bytes) {
     return std::to_string(bytes) + " bytes";
 }
 
-}  // namespace
-
-InputFileError::InputFileError(const std::string& path, const std::string& reason)
-    : std::runtime_error(path + ": " + reason), m_path(path), m_reason(reason) {}
-
-std::uint64_t checkInputFile(const std::string& path, std::uint64_t maxBytes) {
-    struct stat st {};
-    if (::stat(path.c_str(), &st) != 0) {
-        throw InputFileError(path, "cannot open file: " + errnoText(errno));
-    }
+/// The rules of checkInputFile on a stat result (of the path, or of the opened file).
+std::uint64_t checkStat(const std::string& path, const struct stat& st, std::uint64_t maxBytes) {
     const auto mode = st.st_mode & S_IFMT;
     if (mode != S_IFREG) {
         const char* kind = mode == S_IFDIR    ? "a directory"
                            : mode == S_IFIFO  ? "a FIFO (named pipe)"
                            : mode == S_IFCHR  ? "a character device"
+#ifdef S_IFBLK
                            : mode == S_IFBLK  ? "a block device"
+#endif
+#ifdef S_IFSOCK
                            : mode == S_IFSOCK ? "a socket"
+#endif
                                               : "not a regular file";
         throw InputFileError(path, std::string("is ") + kind + ", not a regular file");
     }
@@ -46,11 +46,69 @@ std::uint64_t checkInputFile(const std::string& path, std::uint64_t maxBytes) {
     return size;
 }
 
-std::string readInputFile(const std::string& path, std::uint64_t maxBytes) {
-    const std::uint64_t size = checkInputFile(path, maxBytes);
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
-                                                         &std::fclose);
+}  // namespace
+
+InputFileError::InputFileError(const std::string& path, const std::string& reason)
+    : std::runtime_error(path + ": " + reason), m_path(path), m_reason(reason) {}
+
+void FileCloser::operator()(std::FILE* file) const noexcept {
+    if (file) std::fclose(file);
+}
+
+std::uint64_t checkInputFile(const std::string& path, std::uint64_t maxBytes) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) {
+        throw InputFileError(path, "cannot open file: " + errnoText(errno));
+    }
+    return checkStat(path, st, maxBytes);
+}
+
+InputFilePtr openInputFile(const std::string& path, std::uint64_t maxBytes, std::uint64_t* size) {
+    // stat first: a device is refused without being opened (opening one can have effects).
+    checkInputFile(path, maxBytes);
+#ifdef _WIN32
+    InputFilePtr file(std::fopen(path.c_str(), "rb"));
     if (!file) throw InputFileError(path, "cannot open file: " + errnoText(errno));
+    struct stat st {};
+    if (::fstat(_fileno(file.get()), &st) != 0) {
+        throw InputFileError(path, "cannot open file: " + errnoText(errno));
+    }
+#else
+    // O_NONBLOCK: should a FIFO have replaced the file since the stat, the open returns at once
+    // instead of waiting for a writer; fstat below then refuses it. O_NOCTTY: a terminal put in
+    // its place does not become our controlling terminal.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0) throw InputFileError(path, "cannot open file: " + errnoText(errno));
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) {
+        const int error = errno;
+        ::close(fd);
+        throw InputFileError(path, "cannot open file: " + errnoText(error));
+    }
+    try {
+        checkStat(path, st, maxBytes);
+    } catch (...) {
+        ::close(fd);
+        throw;
+    }
+    // Regular files never block; clearing the flag keeps reads ordinary on every platform.
+    const int flags = ::fcntl(fd, F_GETFL);
+    if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+    InputFilePtr file(::fdopen(fd, "rb"));
+    if (!file) {
+        const int error = errno;
+        ::close(fd);
+        throw InputFileError(path, "cannot open file: " + errnoText(error));
+    }
+#endif
+    const std::uint64_t bytes = checkStat(path, st, maxBytes);
+    if (size) *size = bytes;
+    return file;
+}
+
+std::string readInputFile(const std::string& path, std::uint64_t maxBytes) {
+    std::uint64_t size = 0;
+    const InputFilePtr file = openInputFile(path, maxBytes, &size);
     std::string text;
     text.reserve(static_cast<std::size_t>(size));
     char buffer[65536];

@@ -33,6 +33,17 @@ std::string formatVector(const Eigen::MatrixBase<Derived>& v) {
     return text + "]";
 }
 
+/// A derived size (a bound, a strain) to `digits` significant digits.
+std::string formatSize(double value, int digits) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.*g", digits, value);
+    return text;
+}
+
+std::string withUnit(double value, const char* unit) {
+    return formatNumber(value) + (unit[0] != '\0' ? std::string(" ") + unit : std::string());
+}
+
 std::string tubeField(std::size_t index, const char* key) {
     return "tubes[" + std::to_string(index) + "]." + key;
 }
@@ -61,6 +72,27 @@ public:
         if (!(value >= 0.0)) fail(field, "must be >= 0, got " + formatNumber(value));
     }
 
+    /// lo <= value <= hi (PlausibleRange); the message gives the value and the range in `unit`.
+    void within(const std::string& field, double value, double lo, double hi,
+                const char* unit) const {
+        if (!(value >= lo && value <= hi)) {
+            fail(field, withUnit(value, unit) + " is outside the plausible range " +
+                            formatNumber(lo) + ".." + withUnit(hi, unit));
+        }
+    }
+
+    /// |v| <= max; `symbol` names the norm in the message ("|p|").
+    void normAtMost(const std::string& field, const Vec3& v, const char* symbol, double max,
+                    const char* unit) const {
+        // hypot: |(0, 0, 1e308)| is 1e308, not the overflowed inf of norm(), and |(0, 0, x)| is
+        // exactly x, so the message shows the number that was typed.
+        const double n = std::hypot(v.x(), v.y(), v.z());
+        if (!(n <= max)) {
+            fail(field, std::string(symbol) + " = " + withUnit(n, unit) +
+                            " is outside the plausible range 0.." + withUnit(max, unit));
+        }
+    }
+
     template <typename Derived>
     void finiteVector(const std::string& field, const Eigen::MatrixBase<Derived>& v) const {
         if (!v.allFinite()) fail(field, "must be finite, got " + formatVector(v));
@@ -86,7 +118,10 @@ private:
 };
 
 void checkTube(const Checker& check, std::size_t i, const Tube& tube) {
-    check.positive(tubeField(i, "outer_diameter"), tube.outerDiameter);
+    using R = PlausibleRange;
+    const std::string outer = tubeField(i, "outer_diameter");
+    check.positive(outer, tube.outerDiameter);
+    check.within(outer, tube.outerDiameter, 0.0, R::kMaxDiameter, "m");
     const std::string inner = tubeField(i, "inner_diameter");
     check.nonNegative(inner, tube.innerDiameter);
     if (!(tube.innerDiameter < tube.outerDiameter)) {
@@ -94,17 +129,49 @@ void checkTube(const Checker& check, std::size_t i, const Tube& tube) {
                               formatNumber(tube.outerDiameter) + "), got " +
                               formatNumber(tube.innerDiameter));
     }
-    check.positive(tubeField(i, "straight_length"), tube.straightLength);
-    check.positive(tubeField(i, "curved_length"), tube.curvedLength);
-    check.nonNegative(tubeField(i, "curvature"), tube.curvature);
-    check.positive(tubeField(i, "youngs_modulus"), tube.youngsModulus);
+    for (const char* key : {"straight_length", "curved_length"}) {
+        const double length = key[0] == 's' ? tube.straightLength : tube.curvedLength;
+        check.positive(tubeField(i, key), length);
+        check.within(tubeField(i, key), length, 0.0, R::kMaxLength, "m");
+    }
+    // max_strain before curvature: the curvature's bound is made of it.
+    const std::string strain = tubeField(i, "max_strain");
+    check.finite(strain, tube.maxStrain);
+    if (!(tube.maxStrain > 0.0 && tube.maxStrain <= R::kMaxStrain)) {
+        check.fail(strain, "must be in (0, " + formatNumber(R::kMaxStrain) + "], got " +
+                               formatNumber(tube.maxStrain));
+    }
+    const std::string curvature = tubeField(i, "curvature");
+    check.nonNegative(curvature, tube.curvature);
+    // The pre-curvature strain of the tube on its own, OD/2 * curvature, is what shape-setting
+    // put into it. Past twice max_strain the tube would have broken or yielded: not a real tube,
+    // most likely a curvature in 1/mm or a radius typed as a curvature.
+    const double strainLimit = R::kCurvatureStrainFactor * tube.maxStrain;
+    const double maxCurvature = strainLimit / (0.5 * tube.outerDiameter);
+    if (!(tube.curvature <= maxCurvature)) {
+        // Strains and the bound are sizes: 3-4 digits say enough (the value itself is exact).
+        check.fail(curvature, formatNumber(tube.curvature) +
+                                  " 1/m is outside the plausible range 0.." +
+                                  formatSize(maxCurvature, 4) +
+                                  " 1/m: its pre-curvature strain OD/2 * curvature = " +
+                                  formatSize(0.5 * tube.outerDiameter * tube.curvature, 3) +
+                                  " is far past what the tube's max_strain " +
+                                  formatNumber(tube.maxStrain) + " allows (at most " +
+                                  formatNumber(R::kCurvatureStrainFactor) + " * max_strain = " +
+                                  formatSize(strainLimit, 3) + ")");
+    }
+    const std::string modulus = tubeField(i, "youngs_modulus");
+    check.positive(modulus, tube.youngsModulus);
+    check.within(modulus, tube.youngsModulus, R::kMinYoungsModulus, R::kMaxYoungsModulus, "Pa");
     const std::string poisson = tubeField(i, "poisson_ratio");
     check.finite(poisson, tube.poissonRatio);
     // -1 < nu <= 0.5 is the range in which an isotropic material is stable (G > 0, K > 0).
     if (!(tube.poissonRatio > -1.0 && tube.poissonRatio <= 0.5)) {
         check.fail(poisson, "must be in (-1, 0.5], got " + formatNumber(tube.poissonRatio));
     }
-    check.nonNegative(tubeField(i, "density"), tube.density);
+    const std::string density = tubeField(i, "density");
+    check.nonNegative(density, tube.density);
+    check.within(density, tube.density, 0.0, R::kMaxDensity, "kg/m^3");
 }
 
 }  // namespace
@@ -162,12 +229,20 @@ void validateRobot(const Robot& robot, const std::string& source) {
         }
     }
 
+    using R = PlausibleRange;
     check.rotation("sensor.rotation_base_from_sensor", robot.sensor.R_BS);
-    check.finiteVector("sensor.translation_base_from_sensor", robot.sensor.p_BS);
+    const std::string sensorP = "sensor.translation_base_from_sensor";
+    check.finiteVector(sensorP, robot.sensor.p_BS);
+    check.normAtMost(sensorP, robot.sensor.p_BS, "|p|", R::kMaxDistance, "m");
     check.finiteVector("sensor.tare", robot.sensor.tare_S.toVec6());
+    check.normAtMost("sensor.tare", robot.sensor.tare_S.force, "|f|", R::kMaxTareForce, "N");
+    check.normAtMost("sensor.tare", robot.sensor.tare_S.moment, "|m|", R::kMaxTareMoment,
+                     "N m");
     check.finiteVector("base_pose.position", robot.X_WB.p);
+    check.normAtMost("base_pose.position", robot.X_WB.p, "|p|", R::kMaxDistance, "m");
     check.rotation("base_pose.rotation", robot.X_WB.R);
     check.finiteVector("gravity", robot.gravity_W);
+    check.normAtMost("gravity", robot.gravity_W, "|g|", R::kMaxGravity, "m/s^2");
 }
 
 }  // namespace ctr

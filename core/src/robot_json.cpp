@@ -1,17 +1,23 @@
 // Robot description <-> JSON (shared/spec/robot.schema.md). This file checks structure: required
-// fields, types, array shapes and unknown fields. The numeric rules live in validateRobot so
-// that a Robot built in code is held to exactly the same rules as one read from a file.
+// fields, types, array shapes, unknown and repeated fields, bytes after the document. The
+// numeric rules live in validateRobot so that a Robot built in code is held to exactly the same
+// rules as one read from a file.
 
 #include <cerrno>
+#include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <set>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "ctr/file_input.h"
 #include "ctr/robot.h"
+#include "ctr/text.h"
 
 namespace ctr {
 
@@ -24,13 +30,24 @@ using OrderedJson = nlohmann::ordered_json;
 constexpr const char* kTopFields[] = {"name", "tubes", "sensor", "base_pose", "gravity"};
 constexpr const char* kTubeFields[] = {
     "name",      "outer_diameter", "inner_diameter", "straight_length", "curved_length",
-    "curvature", "youngs_modulus", "poisson_ratio",  "density"};
+    "curvature", "youngs_modulus", "poisson_ratio",  "density",       "max_strain"};
 constexpr const char* kSensorFields[] = {"rotation_base_from_sensor",
                                          "translation_base_from_sensor", "tare"};
 constexpr const char* kBasePoseFields[] = {"position", "rotation"};
 
+/// A key from the file as it appears in a field path: as is if it is short plain text (every
+/// key of the schema is), else a quoted excerpt, so that a 100 KB key or one with an escape
+/// sequence never reaches a message whole or raw.
+std::string keyText(const std::string& key) {
+    bool plain = !key.empty() && key.size() <= kExcerptBytes;
+    for (const char c : key) {
+        plain = plain && c > ' ' && c < 0x7f && c != '\'' && c != '\\' && c != '.' && c != '[';
+    }
+    return plain ? key : quoteExcerpt(key);
+}
+
 std::string joinPath(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
+    return path.empty() ? keyText(key) : path + "." + keyText(key);
 }
 
 std::string indexPath(const std::string& path, std::size_t index) {
@@ -41,19 +58,32 @@ std::string errnoMessage(int error) {
     return std::generic_category().message(error);
 }
 
+/// Deepest nesting accepted. A robot description nests 3 levels (root, tubes, a tube; root,
+/// sensor, a rotation row); 64 leaves room and stops a 16 MiB "[[[[..." from costing gigabytes
+/// of parser state.
+constexpr int kMaxDepth = 64;
+
 /// nlohmann keeps the last of two equal keys and drops the other without a word; like an unknown
 /// field, that hides a typo (two "curvature" lines, one meant to be "curved_length"). This parser
 /// callback tracks where the parser is so that a repeated key can be reported with its path.
+/// Each object level keeps its keys in a std::set: n keys cost O(n log n) (a list searched for
+/// every key made 200k keys take 34 s).
 class DuplicateKeyGuard {
 public:
     explicit DuplicateKeyGuard(const std::string& source) : m_source(source) {}
 
-    bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
+    bool operator()(int depth, Json::parse_event_t event, Json& parsed) {
         switch (event) {
             case Json::parse_event_t::object_start:
             case Json::parse_event_t::array_start:
+                if (depth >= kMaxDepth) {
+                    throw RobotError(m_source, path(),
+                                     "nested deeper than " + std::to_string(kMaxDepth) +
+                                         " levels");
+                }
                 elementStarted();
-                m_levels.push_back({event == Json::parse_event_t::object_start, {}, 0});
+                m_levels.emplace_back();
+                m_levels.back().isObject = event == Json::parse_event_t::object_start;
                 break;
             case Json::parse_event_t::object_end:
             case Json::parse_event_t::array_end:
@@ -61,11 +91,11 @@ public:
                 break;
             case Json::parse_event_t::key: {
                 Level& level = m_levels.back();
-                const std::string key = parsed.get<std::string>();
-                bool seen = false;
-                for (const std::string& k : level.keys) seen = seen || k == key;
-                level.keys.push_back(key);
-                if (seen) throw RobotError(m_source, path(), "duplicate field");
+                level.lastKey = parsed.get<std::string>();
+                level.hasKey = true;
+                if (!level.keys.insert(level.lastKey).second) {
+                    throw RobotError(m_source, path(), "duplicate field");
+                }
                 break;
             }
             case Json::parse_event_t::value:
@@ -77,9 +107,11 @@ public:
 
 private:
     struct Level {
-        bool isObject;
-        std::vector<std::string> keys;  // in order; the last one is where the parser is
-        std::size_t count;              // arrays: elements started so far
+        bool isObject = false;
+        bool hasKey = false;
+        std::string lastKey;         // objects: where the parser is
+        std::set<std::string> keys;  // objects: every key so far
+        std::size_t count = 0;       // arrays: elements started so far
     };
 
     void elementStarted() {
@@ -89,8 +121,8 @@ private:
     std::string path() const {
         std::string text;
         for (const Level& level : m_levels) {
-            if (level.isObject && !level.keys.empty()) {
-                text = joinPath(text, level.keys.back());
+            if (level.isObject && level.hasKey) {
+                text = joinPath(text, level.lastKey);
             } else if (!level.isObject && level.count > 0) {
                 text = indexPath(text, level.count - 1);
             }
@@ -178,25 +210,86 @@ private:
     const std::string& m_source;
 };
 
-Json parseDocument(const std::string& text, const std::string& source) {
+/// nlohmann's message without its "[json.exception.parse_error.101] " id (it means nothing to a
+/// user), and with the text it quotes from the input ("last read: '...'", "parsing '...'")
+/// cut to an escaped excerpt: a 131 KB string token must not be copied into the message.
+std::string jsonMessage(const Json::exception& e) {
+    std::string message = e.what();
+    const auto end = message.find("] ");
+    if (end != std::string::npos) message.erase(0, end + 2);
+    for (const std::string_view marker : {std::string_view("; last read: '"),
+                                          std::string_view("parsing '")}) {
+        const auto at = message.find(marker);
+        if (at == std::string::npos || message.back() != '\'') continue;
+        const std::size_t from = at + marker.size();
+        if (from > message.size() - 1) continue;
+        const std::string token = message.substr(from, message.size() - 1 - from);
+        message.erase(from - 1);
+        message += quoteExcerpt(token);
+        break;
+    }
+    return message;
+}
+
+/// A syntax error of nlohmann's, before it becomes a RobotError.
+struct SyntaxError {
+    std::size_t byte;     ///< 1-based, as nlohmann counts: the byte it stopped at
+    std::string message;  ///< jsonMessage
+};
+
+/// Parses [first, last). Throws SyntaxError, or RobotError for a duplicate key, too deep a
+/// nesting or an unreadable number.
+Json parseRange(const char* first, const char* last, const std::string& source) {
     DuplicateKeyGuard guard(source);
     try {
-        return Json::parse(text, [&guard](int depth, Json::parse_event_t event, Json& parsed) {
-            return guard(depth, event, parsed);
-        });
+        return Json::parse(first, last,
+                           [&guard](int depth, Json::parse_event_t event, Json& parsed) {
+                               return guard(depth, event, parsed);
+                           });
     } catch (const Json::parse_error& e) {
-        // e.what() starts with "[json.exception.parse_error.101] "; the id means nothing to a user.
-        std::string message = e.what();
-        const auto end = message.find("] ");
-        if (end != std::string::npos) message.erase(0, end + 2);
-        throw RobotError(source, "",
-                         "invalid JSON at byte " + std::to_string(e.byte) + ": " + message);
+        throw SyntaxError{e.byte, jsonMessage(e)};
     } catch (const Json::exception& e) {
         // Not a syntax error but still unreadable, e.g. out_of_range 406 for 1e400.
-        std::string message = e.what();
-        const auto end = message.find("] ");
-        if (end != std::string::npos) message.erase(0, end + 2);
-        throw RobotError(source, "", "invalid JSON: " + message);
+        throw RobotError(source, "", "invalid JSON: " + jsonMessage(e));
+    }
+}
+
+std::string trailingBytes(std::size_t byte, std::string_view rest) {
+    return "invalid JSON at byte " + std::to_string(byte) +
+           ": unexpected bytes after the end of the JSON document: " + quoteExcerpt(rest);
+}
+
+Json parseDocument(const std::string& text, const std::string& source) {
+    // nlohmann's lexer takes a NUL byte for the end of the input (so that C strings parse), also
+    // inside a std::string (3.11.2, lexer.hpp scan()): "{...}\0garbage" would load. JSON text
+    // cannot hold a NUL (not even in a string, where control bytes must be escaped), so the text
+    // up to the first one is parsed alone and the NUL is reported where nlohmann would stop.
+    const std::size_t end = std::min(text.find('\0'), text.size());
+    const char* first = text.data();
+    try {
+        Json root = parseRange(first, first + end, source);
+        if (end < text.size()) {
+            throw RobotError(source, "", trailingBytes(end + 1, std::string_view(text).substr(end)));
+        }
+        return root;
+    } catch (const SyntaxError& e) {
+        // nlohmann reads "}}" after a complete document as "syntax error ...; expected end of
+        // input": say what it is and show those bytes.
+        if (e.byte >= 1 && e.byte <= end &&
+            e.message.find("expected end of input") != std::string::npos) {
+            throw RobotError(source, "",
+                             trailingBytes(e.byte, std::string_view(text).substr(e.byte - 1)));
+        }
+        // The prefix ended inside the document: the NUL is the error (nlohmann counts the end of
+        // the input as one byte read, so e.byte is end + 1 there).
+        if (end < text.size() && e.byte > end) {
+            throw RobotError(source, "",
+                             "invalid JSON at byte " + std::to_string(end + 1) +
+                                 ": a NUL byte (JSON text cannot hold one): " +
+                                 quoteExcerpt(std::string_view(text).substr(end)));
+        }
+        throw RobotError(source, "",
+                         "invalid JSON at byte " + std::to_string(e.byte) + ": " + e.message);
     }
 }
 
@@ -215,6 +308,10 @@ Tube readTube(const Reader& in, const Json& value, const std::string& path) {
     tube.youngsModulus = num("youngs_modulus");
     tube.poissonRatio = num("poisson_ratio");
     tube.density = num("density");
+    // Optional; absent keeps Tube's default (robot.schema.md: 0.08).
+    if (const auto it = value.find("max_strain"); it != value.end()) {
+        tube.maxStrain = in.number(*it, joinPath(path, "max_strain"));
+    }
     return tube;
 }
 
@@ -332,15 +429,14 @@ Robot parseRobotJson(const std::string& text, const std::string& source) {
 }
 
 Robot loadRobotFile(const std::string& path) {
-    FilePtr file(std::fopen(path.c_str(), "rb"), &std::fclose);
-    if (!file) throw RobotError(path, "", "cannot open file: " + errnoMessage(errno));
     std::string text;
-    char buffer[8192];
-    std::size_t n = 0;
-    while ((n = std::fread(buffer, 1, sizeof(buffer), file.get())) > 0) text.append(buffer, n);
-    // fopen succeeds on a directory on Linux; the read is what fails (EISDIR).
-    if (std::ferror(file.get()))
-        throw RobotError(path, "", "cannot read file: " + errnoMessage(errno));
+    try {
+        // A regular file of at most 16 MiB, checked before a byte is read: a FIFO would block,
+        // /dev/zero would never end, a directory is not a robot.
+        text = readInputFile(path, kMaxDescriptionBytes);
+    } catch (const InputFileError& e) {
+        throw RobotError(path, "", e.reason());
+    }
     return parseRobotJson(text, path);
 }
 
@@ -359,6 +455,7 @@ std::string robotToJson(const Robot& robot) {
         t["youngs_modulus"] = tube.youngsModulus;
         t["poisson_ratio"] = tube.poissonRatio;
         t["density"] = tube.density;
+        t["max_strain"] = tube.maxStrain;  // always written: the file says which limit applies
         tubes.push_back(std::move(t));
     }
     root["tubes"] = std::move(tubes);

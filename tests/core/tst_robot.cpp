@@ -10,11 +10,17 @@
 
 #include <cmath>
 #include <functional>
+#include <future>
 #include <limits>
 #include <string>
 #include <utility>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "ctr/robot.h"
+#include "ctr/text.h"
 
 using ctr::Mat3;
 using ctr::Robot;
@@ -125,6 +131,7 @@ QStringList differences(const Robot& a, const Robot& b) {
         cmp(t + "youngs_modulus", x.youngsModulus, y.youngsModulus);
         cmp(t + "poisson_ratio", x.poissonRatio, y.poissonRatio);
         cmp(t + "density", x.density, y.density);
+        cmp(t + "max_strain", x.maxStrain, y.maxStrain);
     }
     cmpMat(QStringLiteral("R_BS"), a.sensor.R_BS, b.sensor.R_BS);
     cmpMat(QStringLiteral("p_BS"), a.sensor.p_BS, b.sensor.p_BS);
@@ -146,10 +153,11 @@ Robot unusualRobot() {
     r.tubes[1].youngsModulus = 2.0 / 3.0 * 1e9;
     r.tubes[1].poissonRatio = 0.5;
     r.tubes[1].density = 0.0;
+    r.tubes[1].maxStrain = 0.07 / 3.0;  // 0.023333333333333334: 17 digits
     r.sensor.R_BS = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
     r.sensor.p_BS = Vec3(0.01, -0.02, 1e-300);
     r.sensor.tare_S = Wrench{Vec3(0.1, -0.2, 5e-7), Vec3(1e-3, 2e-3, -3e-3)};
-    r.X_WB.p = Vec3(1.0 / 7.0, -2.5, 1e10);
+    r.X_WB.p = Vec3(1.0 / 7.0, -2.5, 9.8765432109876e-10);  // within 10 m (issue 8)
     r.X_WB.R = Eigen::AngleAxisd(-2.0, Vec3(0, 1, 1).normalized()).toRotationMatrix();
     r.gravity_W = Vec3(0.0, -9.80665, -0.0);
     return r;
@@ -179,6 +187,24 @@ private slots:
     void toBaseHandComputed();
     void toBaseIndependentRoute_data();
     void toBaseIndependentRoute();
+
+    // Issue 8: trustworthy results under bad input.
+    void maxStrainExamples_data();
+    void maxStrainExamples();
+    void maxStrainOptional();
+    void plausibleRanges_data();
+    void plausibleRanges();
+    void plausibleBoundsAccepted_data();
+    void plausibleBoundsAccepted();
+    void trailingBytes_data();
+    void trailingBytes();
+    void messagesQuoteExcerpts_data();
+    void messagesQuoteExcerpts();
+    void manyKeys();
+    void deepNesting();
+    void inputFiles_data();
+    void inputFiles();
+    void sizeCap();
 };
 
 void TestRobot::tubeFormulas() {
@@ -357,6 +383,30 @@ void TestRobot::malformed_data() {
     QTest::newRow("tube does not fit")
         << text(withTube(ok, 0, "outer_diameter", 0.0035)) << "tubes[0].outer_diameter"
         << "does not fit";
+    // max_strain (issue 8): optional, a number in (0, 0.2].
+    QTest::newRow("max_strain zero") << text(withTube(ok, 0, "max_strain", 0))
+                                     << "tubes[0].max_strain"
+                                     << "must be in (0, 0.2], got 0";
+    QTest::newRow("max_strain negative") << text(withTube(ok, 1, "max_strain", -0.01))
+                                         << "tubes[1].max_strain"
+                                         << "must be in (0, 0.2], got -0.01";
+    QTest::newRow("max_strain above 0.2") << text(withTube(ok, 1, "max_strain", 0.2000001))
+                                          << "tubes[1].max_strain"
+                                          << "must be in (0, 0.2], got 0.2000001";
+    QTest::newRow("max_strain percent") << text(withTube(ok, 0, "max_strain", 3))
+                                        << "tubes[0].max_strain"
+                                        << "must be in (0, 0.2], got 3";
+    QTest::newRow("max_strain text") << text(withTube(ok, 0, "max_strain", "3 %"))
+                                     << "tubes[0].max_strain"
+                                     << "number expected, got string";
+    QTest::newRow("max_strain null") << text(withTube(ok, 0, "max_strain", QJsonValue::Null))
+                                     << "tubes[0].max_strain"
+                                     << "got null";
+    // 10.47 1/m on the 2.8 mm rod is a strain of 0.0147: fine at max_strain 0.03 (the file),
+    // far past a max_strain of 0.007 (2 * 0.007 = 0.014 < 0.0147).
+    QTest::newRow("curvature past max_strain")
+        << text(withTube(ok, 0, "max_strain", 0.007)) << "tubes[0].curvature"
+        << "far past what the tube's max_strain 0.007 allows";
 
     // Optional blocks.
     QTest::newRow("sensor array") << text(withTop(ok, sensor, QJsonArray{1})) << "sensor"
@@ -661,13 +711,13 @@ void TestRobot::loadErrors() {
         QVERIFY2(QString::fromStdString(e.reason()).contains("No such file"), e.what());
     }
 
-    // A directory opens but cannot be read.
+    // A directory is refused before it is opened (issue 8; it used to fail on the read).
     try {
         ctr::loadRobotFile(str(dir.path()));
         QFAIL("a directory loaded");
     } catch (const RobotError& e) {
         QCOMPARE(e.field(), std::string());
-        QVERIFY2(QString::fromStdString(e.reason()).startsWith("cannot "), e.what());
+        QCOMPARE(e.reason(), std::string("is a directory, not a regular file"));
     }
 
     // A rule broken inside a file names that file.
@@ -759,6 +809,462 @@ void TestRobot::toBaseIndependentRoute() {
              qPrintable(number((w.force - f_B).norm())));
     QVERIFY2((w.moment - m_B).cwiseAbs().maxCoeff() < 1e-12,
              qPrintable(number((w.moment - m_B).norm())));
+}
+
+
+// ---- Issue 8 ---------------------------------------------------------------------------------
+
+namespace {
+
+/// Runs `load` on its own thread and waits at most 5 s. If it has not returned by then (it
+/// blocked on the FIFO at `fifo`), the FIFO's write end is opened and closed so that the
+/// reader gets EOF and the test can end; the result is then false.
+template <class F>
+bool returnsPromptly(F load, const std::string& fifo) {
+    auto done = std::async(std::launch::async, load);
+    if (done.wait_for(std::chrono::seconds(5)) == std::future_status::ready) {
+        done.get();
+        return true;
+    }
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+    done.wait();
+    return false;
+}
+
+void writeFile(const QString& path, const QByteArray& bytes) {
+    QFile f(path);
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) qFatal("cannot write %s", qPrintable(path));
+    f.write(bytes);
+}
+
+/// The RobotError that loading `path` throws (field and reason), or "no error".
+std::pair<std::string, std::string> loadError(const std::string& path) {
+    try {
+        ctr::loadRobotFile(path);
+    } catch (const RobotError& e) {
+        return {e.field(), e.reason()};
+    }
+    return {"", "no error"};
+}
+
+bool hasControlBytes(const std::string& text) {
+    for (const char c : text) {
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return true;
+    }
+    return false;
+}
+
+}  // namespace
+
+void TestRobot::maxStrainExamples_data() {
+    QTest::addColumn<QString>("file");
+    QTest::addColumn<double>("maxStrain");  // every tube of the file
+    // Nylon (PA12) yields at about 4-5 % strain: 3 % leaves a margin. Superelastic NiTi
+    // recovers about 8 %; 6 % is the usual design limit for repeated bending.
+    QTest::newRow("paper two-tube") << "robot-paper-two-tube.json" << 0.03;
+    QTest::newRow("paper single tube") << "robot-paper-single-tube-140.json" << 0.03;
+    QTest::newRow("NiTi three-tube") << "robot-nitinol-three-tube.json" << 0.06;
+}
+
+void TestRobot::maxStrainExamples() {
+    QFETCH(QString, file);
+    QFETCH(double, maxStrain);
+    const QString path = QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/robots/") + file;
+    // Given explicitly in the file, not left to the 0.08 default.
+    QFile f(path);
+    QVERIFY(f.open(QIODevice::ReadOnly));
+    const QJsonArray tubes = QJsonDocument::fromJson(f.readAll()).object()["tubes"].toArray();
+    for (const QJsonValue& t : tubes) QVERIFY(t.toObject().contains("max_strain"));
+
+    const Robot r = ctr::loadRobotFile(str(path));
+    for (const ctr::Tube& t : r.tubes) {
+        QCOMPARE(t.maxStrain, maxStrain);
+        // The tube's own pre-curvature strain stays below its limit (at most 0.0178 here).
+        const double strain = 0.5 * t.outerDiameter * t.curvature;
+        QVERIFY2(strain < t.maxStrain, qPrintable(QString::fromStdString(t.name) + ": " +
+                                                  number(strain)));
+    }
+}
+
+void TestRobot::maxStrainOptional() {
+    // Absent: 0.08 (robot.schema.md).
+    QJsonObject root = withTube(validObject(), 0, "max_strain", QJsonValue::Undefined);
+    root = withTube(root, 1, "max_strain", 0.05);
+    const Robot r = ctr::parseRobotJson(text(root).toStdString());
+    QCOMPARE(r.tubes[0].maxStrain, 0.08);
+    QCOMPARE(r.tubes[1].maxStrain, 0.05);
+    QCOMPARE(ctr::Tube{}.maxStrain, 0.08);
+    // Always written, so that a saved file says which limit applies.
+    const std::string json = ctr::robotToJson(r);
+    QVERIFY(json.find("\"max_strain\": 0.08") != std::string::npos);
+    QVERIFY(json.find("\"max_strain\": 0.05") != std::string::npos);
+    QCOMPARE(ctr::parseRobotJson(json).tubes[0].maxStrain, 0.08);
+    // NaN and infinity in code.
+    Robot bad = r;
+    bad.tubes[1].maxStrain = std::numeric_limits<double>::quiet_NaN();
+    try {
+        ctr::validateRobot(bad, "gui");
+        QFAIL("a NaN max_strain passed");
+    } catch (const RobotError& e) {
+        QCOMPARE(e.field(), std::string("tubes[1].max_strain"));
+        QCOMPARE(e.reason(), std::string("must be finite, got nan"));
+    }
+}
+
+void TestRobot::plausibleRanges_data() {
+    QTest::addColumn<RobotEdit>("edit");
+    QTest::addColumn<QString>("field");
+    QTest::addColumn<QString>("reason");  // exact
+
+    const double huge = 1e308;
+    QTest::newRow("density 1e308")
+        << RobotEdit([=](Robot& r) { r.tubes[0].density = huge; }) << "tubes[0].density"
+        << "1e+308 kg/m^3 is outside the plausible range 0..25000 kg/m^3";
+    QTest::newRow("density just above osmium x 1.1")
+        << RobotEdit([](Robot& r) { r.tubes[1].density = 25000.5; }) << "tubes[1].density"
+        << "25000.5 kg/m^3 is outside the plausible range 0..25000 kg/m^3";
+    QTest::newRow("modulus 1e308")
+        << RobotEdit([=](Robot& r) { r.tubes[0].youngsModulus = huge; }) << "tubes[0].youngs_modulus"
+        << "1e+308 Pa is outside the plausible range 1e+05..1.5e+12 Pa";
+    QTest::newRow("modulus typed in MPa")  // NiTi's 58 GPa as 58000
+        << RobotEdit([](Robot& r) { r.tubes[1].youngsModulus = 58000; })
+        << "tubes[1].youngs_modulus"
+        << "58000 Pa is outside the plausible range 1e+05..1.5e+12 Pa";
+    QTest::newRow("modulus above diamond")
+        << RobotEdit([](Robot& r) { r.tubes[1].youngsModulus = 1.6e12; })
+        << "tubes[1].youngs_modulus"
+        << "1.6e+12 Pa is outside the plausible range 1e+05..1.5e+12 Pa";
+    QTest::newRow("outer diameter in mm as m")
+        << RobotEdit([](Robot& r) { r.tubes[1].outerDiameter = 5.1; }) << "tubes[1].outer_diameter"
+        << "5.1 m is outside the plausible range 0..0.05 m";
+    QTest::newRow("straight 1e308")
+        << RobotEdit([=](Robot& r) { r.tubes[0].straightLength = huge; })
+        << "tubes[0].straight_length"
+        << "1e+308 m is outside the plausible range 0..5 m";
+    QTest::newRow("curved 5.001 m")
+        << RobotEdit([](Robot& r) { r.tubes[1].curvedLength = 5.001; }) << "tubes[1].curved_length"
+        << "5.001 m is outside the plausible range 0..5 m";
+    // Rod: OD/2 = 1.4 mm, max_strain 0.03 -> at most 2 * 0.03 / 0.0014 = 42.857 1/m.
+    QTest::newRow("curvature 1e308")
+        << RobotEdit([=](Robot& r) { r.tubes[0].curvature = huge; }) << "tubes[0].curvature"
+        << "1e+308 1/m is outside the plausible range 0..42.86 1/m: its pre-curvature strain "
+           "OD/2 * curvature = 1.4e+305 is far past what the tube's max_strain 0.03 allows "
+           "(at most 2 * max_strain = 0.06)";
+    QTest::newRow("curvature in 1/mm as 1/m")  // 10.47 1/m written as 1 / 0.0955 mm
+        << RobotEdit([](Robot& r) { r.tubes[0].curvature = 104.7; }) << "tubes[0].curvature"
+        << "104.7 1/m is outside the plausible range 0..42.86 1/m: its pre-curvature strain "
+           "OD/2 * curvature = 0.147 is far past what the tube's max_strain 0.03 allows "
+           "(at most 2 * max_strain = 0.06)";
+    QTest::newRow("base 1e308 m away")
+        << RobotEdit([=](Robot& r) { r.X_WB.p = Vec3(huge, huge, 0); }) << "base_pose.position"
+        << "|p| = 1.4142135623730951e+308 m is outside the plausible range 0..10 m";
+    QTest::newRow("base 10.01 m away")
+        << RobotEdit([](Robot& r) { r.X_WB.p = Vec3(0, 0, -10.01); }) << "base_pose.position"
+        << "|p| = 10.01 m is outside the plausible range 0..10 m";
+    QTest::newRow("sensor 20 m away")
+        << RobotEdit([](Robot& r) { r.sensor.p_BS = Vec3(0, 0, -20); })
+        << "sensor.translation_base_from_sensor"
+        << "|p| = 20 m is outside the plausible range 0..10 m";
+    QTest::newRow("gravity 1e308")
+        << RobotEdit([=](Robot& r) { r.gravity_W = Vec3(0, 0, -huge); }) << "gravity"
+        << "|g| = 1e+308 m/s^2 is outside the plausible range 0..100 m/s^2";
+    QTest::newRow("gravity 981 (cm/s^2)")
+        << RobotEdit([](Robot& r) { r.gravity_W = Vec3(0, 0, -981); }) << "gravity"
+        << "|g| = 981 m/s^2 is outside the plausible range 0..100 m/s^2";
+    QTest::newRow("tare force")
+        << RobotEdit([](Robot& r) { r.sensor.tare_S.force = Vec3(0, 0, -1.5e5); }) << "sensor.tare"
+        << "|f| = 150000 N is outside the plausible range 0..1e+05 N";
+    QTest::newRow("tare moment")
+        << RobotEdit([](Robot& r) { r.sensor.tare_S.moment = Vec3(0, 0, 1.5e4); }) << "sensor.tare"
+        << "|m| = 15000 N m is outside the plausible range 0..10000 N m";
+}
+
+void TestRobot::plausibleRanges() {
+    QFETCH(RobotEdit, edit);
+    QFETCH(QString, field);
+    QFETCH(QString, reason);
+    Robot r = ctr::loadRobotFile(str(kPaperRobot));
+    edit(r);
+    try {
+        ctr::validateRobot(r, "gui");
+        QFAIL("an implausible value passed");
+    } catch (const RobotError& e) {
+        QCOMPARE(QString::fromStdString(e.field()), field);
+        QCOMPARE(QString::fromStdString(e.reason()), reason);
+    }
+    // The same from a file.
+    try {
+        ctr::parseRobotJson(ctr::robotToJson(r), "r.json");
+        QFAIL("an implausible value loaded");
+    } catch (const RobotError& e) {
+        QCOMPARE(QString::fromStdString(e.field()), field);
+        QCOMPARE(QString::fromStdString(e.reason()), reason);
+    }
+}
+
+void TestRobot::plausibleBoundsAccepted_data() {
+    QTest::addColumn<RobotEdit>("edit");
+    using R = ctr::PlausibleRange;
+    QTest::newRow("density 0 and 25000") << RobotEdit([](Robot& r) {
+        r.tubes[0].density = 0;
+        r.tubes[1].density = R::kMaxDensity;
+    });
+    QTest::newRow("E at both bounds") << RobotEdit([](Robot& r) {
+        r.tubes[0].youngsModulus = R::kMinYoungsModulus;
+        r.tubes[1].youngsModulus = R::kMaxYoungsModulus;
+    });
+    QTest::newRow("50 mm tube, 5 m lengths") << RobotEdit([](Robot& r) {
+        r.tubes[1].innerDiameter = 0.04;
+        r.tubes[1].outerDiameter = R::kMaxDiameter;
+        r.tubes[1].curvature = 0.0;
+        r.tubes[0].straightLength = R::kMaxLength;
+        r.tubes[0].curvedLength = R::kMaxLength;
+    });
+    QTest::newRow("curvature at 2 * max_strain") << RobotEdit([](Robot& r) {
+        ctr::Tube& t = r.tubes[0];
+        t.maxStrain = 0.2;
+        t.curvature = 2.0 * t.maxStrain / (0.5 * t.outerDiameter);  // 285.7 1/m, strain 0.4
+    });
+    QTest::newRow("distances, gravity and tare at the bounds") << RobotEdit([](Robot& r) {
+        r.X_WB.p = Vec3(0, 0, -R::kMaxDistance);
+        r.sensor.p_BS = Vec3(R::kMaxDistance, 0, 0);
+        r.gravity_W = Vec3(0, R::kMaxGravity, 0);
+        r.sensor.tare_S = Wrench{Vec3(0, 0, R::kMaxTareForce), Vec3(-R::kMaxTareMoment, 0, 0)};
+    });
+}
+
+void TestRobot::plausibleBoundsAccepted() {
+    QFETCH(RobotEdit, edit);
+    Robot r = ctr::loadRobotFile(str(kPaperRobot));
+    edit(r);
+    try {
+        ctr::validateRobot(r, "gui");
+        const Robot back = ctr::parseRobotJson(ctr::robotToJson(r), "bounds.json");
+        QVERIFY(differences(r, back).isEmpty());
+    } catch (const RobotError& e) {
+        QFAIL(e.what());
+    }
+}
+
+void TestRobot::trailingBytes_data() {
+    QTest::addColumn<QByteArray>("json");
+    QTest::addColumn<QString>("reason");  // exact; empty: the text loads
+
+    const QByteArray ok = text(validObject());
+    const QString after = QStringLiteral("invalid JSON at byte %1: unexpected bytes after the end "
+                                         "of the JSON document: %2");
+    const auto n = static_cast<int>(ok.size());
+    QTest::newRow("white space after") << ok + " \t\r\n\n" << QString();
+    // nlohmann 3.11 stops at a NUL as at the end of the input: this loaded before issue 8.
+    QTest::newRow("NUL then garbage")
+        << ok + QByteArray("\0garbage", 8) << after.arg(n + 1).arg("'\\x00garbage'");
+    QTest::newRow("lone NUL") << ok + QByteArray(1, '\0') << after.arg(n + 1).arg("'\\x00'");
+    QTest::newRow("NUL after white space")
+        << ok + QByteArray("\n\n\0{}", 5) << after.arg(n + 3).arg("'\\x00{}'");
+    QTest::newRow("}}") << ok + "}}" << after.arg(n + 1).arg("'}}'");
+    QTest::newRow("} after a space") << ok + " }\n" << after.arg(n + 2).arg("'}\\n'");
+    QTest::newRow("word") << ok + "x" << after.arg(n + 1).arg("'x'");
+    QTest::newRow("second document")
+        << ok + ok
+        << after.arg(n + 1).arg(QString::fromStdString(ctr::quoteExcerpt(ok.toStdString())));
+    // A NUL inside the document: reported where it is, whatever nlohmann makes of the cut.
+    QByteArray inObject = ok;
+    inObject.insert(1, '\0');
+    QTest::newRow("NUL after {")
+        << inObject
+        << QStringLiteral("invalid JSON at byte 2: a NUL byte (JSON text cannot hold one): ") +
+               QString::fromStdString(ctr::quoteExcerpt(inObject.mid(1).toStdString()));
+    QTest::newRow("NUL in a string")
+        << QByteArray("{\"name\": \"a\0b\", \"tubes\": []}", 28)
+        << "invalid JSON at byte 12: a NUL byte (JSON text cannot hold one): "
+           "'\\x00b\", \"tubes\": []}'";
+    // An error before the NUL is the file's first error and is reported as such.
+    QTest::newRow("error before NUL")
+        << QByteArray("{\"name\": x}\0", 12)
+        << "invalid JSON at byte 10: parse error at line 1, column 10: syntax error while "
+           "parsing value - invalid literal; last read: '\"name\": x'";
+}
+
+void TestRobot::trailingBytes() {
+    QFETCH(QByteArray, json);
+    QFETCH(QString, reason);
+    const std::string bytes(json.constData(), static_cast<std::size_t>(json.size()));
+    try {
+        const Robot r = ctr::parseRobotJson(bytes, "t.json");
+        QVERIFY2(reason.isEmpty(), "the text loaded");
+        QCOMPARE(r.tubeCount(), 2);
+    } catch (const RobotError& e) {
+        QCOMPARE(e.field(), std::string());
+        QCOMPARE(QString::fromStdString(e.reason()), reason);
+    }
+}
+
+void TestRobot::messagesQuoteExcerpts_data() {
+    QTest::addColumn<QByteArray>("json");
+    QTest::addColumn<QString>("field");   // exact
+    QTest::addColumn<QString>("reason");  // the reason starts with this
+
+    const QByteArray ok = QJsonDocument(validObject()).toJson(QJsonDocument::Compact);
+    const QByteArray a131k(131072, 'a');
+    // A 131 KB string holding a raw ESC (a syntax error: control bytes must be escaped).
+    QTest::newRow("131 KB string with ESC")
+        << QByteArray("{\"name\": \"" + a131k + "\x1b[2J\"}") << ""
+        << "invalid JSON at byte 131083: parse error at line 1, column 131083: syntax error "
+           "while parsing value - invalid string: control character U+001B (ESC) must be "
+           "escaped to \\u001B; last read: '\"aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa'"
+           "... (131081 bytes)";
+    QTest::newRow("131 KB number")
+        << QByteArray(ok).replace("1140", "1" + QByteArray(131072, '1') + "e400") << ""
+        << "invalid JSON: number overflow parsing '1111111111111111111111111111111111111111'"
+           "... (131077 bytes)";
+    // Keys escaped in the JSON, so valid JSON whose keys hold ESC and NUL.
+    QTest::newRow("key with ESC")
+        << QByteArray(ok).replace("\"curvature\":", "\"\\u001b[2Jcurvature\":1,\"curvature\":")
+        << "tubes[0].'\\x1b[2Jcurvature'"
+        << "unknown field";
+    QTest::newRow("key with NUL")
+        << QByteArray(ok).replace("\"curvature\":", "\"a\\u0000b\":1,\"curvature\":")
+        << "tubes[0].'a\\x00b'"
+        << "unknown field";
+    QTest::newRow("duplicate 131 KB key")
+        << QByteArray(ok).replace("\"curvature\":",
+                                  "\"" + a131k + "\":1,\"" + a131k + "\":2,\"curvature\":")
+        << "tubes[0].'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa'... (131072 bytes)"
+        << "duplicate field";
+}
+
+void TestRobot::messagesQuoteExcerpts() {
+    QFETCH(QByteArray, json);
+    QFETCH(QString, field);
+    QFETCH(QString, reason);
+    try {
+        ctr::parseRobotJson(json.toStdString(), "x.json");
+        QFAIL("no RobotError thrown");
+    } catch (const RobotError& e) {
+        QCOMPARE(QString::fromStdString(e.field()), field);
+        QVERIFY2(QString::fromStdString(e.reason()).startsWith(reason), e.what());
+        // Short, and no raw control byte that would reach a terminal.
+        QVERIFY2(std::string(e.what()).size() < 400, e.what());
+        QVERIFY2(!hasControlBytes(e.what()), e.what());
+    }
+}
+
+void TestRobot::manyKeys() {
+    // 200k distinct keys in one object: rejected as unknown (correctness only here; the time,
+    // once 34 s for the duplicate check, is bench/bench_parsers).
+    QJsonObject ok = validObject();
+    QByteArray keys;
+    for (int i = 0; i < 200000; ++i) keys += "\"k" + QByteArray::number(i) + "\":0,";
+    QByteArray json = QJsonDocument(ok).toJson(QJsonDocument::Compact);
+    json.replace("\"curvature\":", keys + "\"curvature\":");
+    try {
+        ctr::parseRobotJson(json.toStdString(), "keys.json");
+        QFAIL("200k unknown keys loaded");
+    } catch (const RobotError& e) {
+        QCOMPARE(e.field(), std::string("tubes[0].k0"));  // the first in key order
+        QVERIFY2(QString::fromStdString(e.reason()).startsWith("unknown field"), e.what());
+    }
+    // The same with the first key again at the end: the duplicate is found and named.
+    json.replace("\"curvature\":", "\"k0\":1,\"curvature\":");
+    try {
+        ctr::parseRobotJson(json.toStdString(), "keys.json");
+        QFAIL("a duplicate key loaded");
+    } catch (const RobotError& e) {
+        QCOMPARE(e.field(), std::string("tubes[0].k0"));
+        QCOMPARE(e.reason(), std::string("duplicate field"));
+    }
+}
+
+void TestRobot::deepNesting() {
+    // 64 levels (the root object and 63 arrays) pass the parser; the schema then refuses them.
+    const auto nested = [](int arrays) {
+        return ("{\"name\": " + QByteArray(arrays, '[') + QByteArray(arrays, ']') + "}")
+            .toStdString();
+    };
+    try {
+        ctr::parseRobotJson(nested(63), "deep.json");
+        QFAIL("loaded");
+    } catch (const RobotError& e) {
+        QCOMPARE(e.field(), std::string("name"));
+        QCOMPARE(e.reason(), std::string("string expected, got array"));
+    }
+    try {
+        ctr::parseRobotJson(nested(64), "deep.json");
+        QFAIL("loaded");
+    } catch (const RobotError& e) {
+        QVERIFY2(QString::fromStdString(e.field()).startsWith("name[0][0]"), e.what());
+        QCOMPARE(e.reason(), std::string("nested deeper than 64 levels"));
+    }
+    // 16 MiB of '[' would cost gigabytes of parser state: stopped at level 65.
+    try {
+        ctr::parseRobotJson(std::string(std::size_t{16} << 20, '['), "deep.json");
+        QFAIL("loaded");
+    } catch (const RobotError& e) {
+        QCOMPARE(e.reason(), std::string("nested deeper than 64 levels"));
+    }
+}
+
+void TestRobot::inputFiles_data() {
+    QTest::addColumn<QString>("kind");
+    QTest::addColumn<QString>("reason");  // exact
+    QTest::newRow("FIFO") << "fifo"
+                          << "is a FIFO (named pipe), not a regular file";
+    QTest::newRow("symlink to a FIFO") << "link to fifo"
+                                       << "is a FIFO (named pipe), not a regular file";
+    QTest::newRow("/dev/zero") << "/dev/zero"
+                               << "is a character device, not a regular file";
+    QTest::newRow("directory") << "directory"
+                               << "is a directory, not a regular file";
+    QTest::newRow("valid robot, NUL, garbage")
+        << "nul" << QString("invalid JSON at byte %1: unexpected bytes after the end of the JSON "
+                            "document: '\\x00garbage'")
+                        .arg(text(validObject()).size() + 1);
+}
+
+void TestRobot::inputFiles() {
+    QFETCH(QString, kind);
+    QFETCH(QString, reason);
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    const std::string fifo = str(dir.filePath("robot.fifo"));
+    QCOMPARE(::mkfifo(fifo.c_str(), 0600), 0);
+    std::string path = str(kind);
+    if (kind == "fifo") path = fifo;
+    if (kind == "directory") path = str(dir.path());
+    if (kind == "link to fifo") {
+        path = str(dir.filePath("robot.json"));
+        QCOMPARE(::symlink(fifo.c_str(), path.c_str()), 0);
+    }
+    if (kind == "nul") {
+        path = str(dir.filePath("nul.json"));
+        writeFile(QString::fromStdString(path), text(validObject()) + QByteArray("\0garbage", 8));
+    }
+    std::pair<std::string, std::string> error;
+    // Refused without blocking: a read of a FIFO would wait for a writer for ever.
+    QVERIFY2(returnsPromptly([&] { error = loadError(path); }, fifo), "the load blocked");
+    QCOMPARE(error.first, std::string());
+    QCOMPARE(QString::fromStdString(error.second), reason);
+}
+
+void TestRobot::sizeCap() {
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    const QString path = dir.filePath("big.json");
+    // A valid robot padded with spaces to exactly 16 MiB loads: the cap is inclusive.
+    QByteArray json = text(validObject());
+    json += QByteArray(static_cast<qsizetype>((16 << 20) - json.size()), ' ');
+    writeFile(path, json);
+    QCOMPARE(QFileInfo(path).size(), qint64(16 << 20));
+    QCOMPARE(ctr::loadRobotFile(str(path)).tubeCount(), 2);
+    // One byte more is refused from its size alone: the file is not even opened, so a file
+    // without read permission gives the same reason (root reads it anyway; same result).
+    QFile f(path);
+    QVERIFY(f.resize((16 << 20) + 1));
+    QVERIFY(f.setPermissions(QFileDevice::WriteOwner));
+    const auto [field, reason] = loadError(str(path));
+    QCOMPARE(field, std::string());
+    QCOMPARE(reason, std::string("16777217 bytes, more than the 16 MiB limit"));
 }
 
 QTEST_APPLESS_MAIN(TestRobot)

@@ -4,6 +4,8 @@
 /// refused at once with the reason, before a byte is read.
 
 #include <cstdint>
+#include <cstdio>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -28,7 +30,21 @@ inline constexpr std::uint64_t kMaxDescriptionBytes = 16u << 20;  // 16 MiB
 /// a device, a socket, or too large ("17825792 bytes, more than the 16 MiB limit").
 std::uint64_t checkInputFile(const std::string& path, std::uint64_t maxBytes = UINT64_MAX);
 
-/// checkInputFile, then the whole file as text. Throws InputFileError (a read error, or a file
+/// Closes a std::FILE (fclose), for InputFilePtr.
+struct FileCloser {
+    void operator()(std::FILE* file) const noexcept;
+};
+using InputFilePtr = std::unique_ptr<std::FILE, FileCloser>;
+
+/// checkInputFile, then opens the file for binary reading and checks the opened file once more
+/// (fstat), so that a FIFO or device put in its place between the check and the open is refused
+/// as well, and the open itself never waits for a FIFO's writer (it is made non-blocking; reads
+/// block as usual). Returns a non-null file; *size (if given) is its size at the open. Throws
+/// InputFileError as checkInputFile, or "cannot open file: <errno text>".
+InputFilePtr openInputFile(const std::string& path, std::uint64_t maxBytes = UINT64_MAX,
+                           std::uint64_t* size = nullptr);
+
+/// openInputFile, then the whole file as text. Throws InputFileError (a read error, or a file
 /// that grew past maxBytes while being read).
 std::string readInputFile(const std::string& path, std::uint64_t maxBytes = kMaxDescriptionBytes);
 

@@ -22,6 +22,11 @@ struct Tube {
     double youngsModulus = 0;   ///< Pa
     double poissonRatio = 0;    ///< -
     double density = 0;         ///< kg/m^3
+    /// Bending strain past which an estimate is invalid (schema field "max_strain", optional;
+    /// absent: 0.08, superelastic NiTi). The estimator compares each tube's strain
+    /// r |u - u*| with it (CONVENTIONS.md "Validity"); validateRobot also bounds the
+    /// pre-curvature by it (OD/2 * curvature <= 2 * maxStrain). Nylon about 0.03.
+    double maxStrain = 0.08;
 
     double length() const { return straightLength + curvedLength; }
     /// Second moment of area I = pi (OD^4 - ID^4) / 64, m^4.
@@ -72,15 +77,52 @@ private:
     std::string m_file, m_field, m_reason;
 };
 
-/// Checks every rule of robot.schema.md. `source` names the robot in messages (a file path).
-/// Throws RobotError naming the first violated rule.
+/// Plausible ranges (robot.schema.md: "a value outside its plausible range"): what validateRobot
+/// accepts beyond the schema's sign and finiteness rules. Wide enough for every engineering
+/// material and robot we know of, narrow enough that a typo in the exponent (1e308, a diameter
+/// in mm written as m) is caught. SI units.
+struct PlausibleRange {
+    /// 50 mm: CTR tubes are 0.3-6 mm; an endoscope-sized overtube is under 20 mm.
+    static constexpr double kMaxDiameter = 0.05;
+    /// 5 m, for each of straight_length and curved_length: surgical CTRs are under 0.5 m.
+    static constexpr double kMaxLength = 5.0;
+    /// 25000 kg/m^3: the densest element (osmium) is 22590. 0 is allowed (weightless model).
+    static constexpr double kMaxDensity = 25000.0;
+    /// 1e5 Pa: about the softest silicone elastomers (Ecoflex 00-30, 0.1 MPa); it also catches a
+    /// modulus typed in MPa (NiTi as 58000, nylon as 1700). 1.5e12 Pa: above diamond (1.05e12).
+    static constexpr double kMinYoungsModulus = 1e5;
+    static constexpr double kMaxYoungsModulus = 1.5e12;
+    /// max_strain in (0, 0.2]: superelastic NiTi recovers about 0.08, no tube material 0.2.
+    static constexpr double kMaxStrain = 0.2;
+    /// Pre-curvature strain OD/2 * curvature at most this many times max_strain: a tube set past
+    /// twice its strain limit would have broken or yielded when it was shape-set.
+    static constexpr double kCurvatureStrainFactor = 2.0;
+    /// 10 m, |base_pose.position| and |sensor.translation_base_from_sensor|: a lab, not a km.
+    static constexpr double kMaxDistance = 10.0;
+    /// 100 m/s^2 (about 10 g), |gravity|.
+    static constexpr double kMaxGravity = 100.0;
+    /// |tare force| 1e5 N and |tare moment| 1e4 N·m: several times the largest six-axis F/T
+    /// sensors' ranges (about 16 kN and 2 kN·m).
+    static constexpr double kMaxTareForce = 1e5;
+    static constexpr double kMaxTareMoment = 1e4;
+};
+
+/// Checks every rule of robot.schema.md, plausible ranges (PlausibleRange) included. `source`
+/// names the robot in messages (a file path). Throws RobotError naming the first violated
+/// rule: the field, the value and the rule or range ("tubes[0].density: 1e+308 kg/m^3 is
+/// outside the plausible range 0..25000 kg/m^3").
 void validateRobot(const Robot& robot, const std::string& source = "robot");
 
-/// Parses and validates a robot description. Unknown fields are errors.
-/// Throws RobotError if the text is not valid JSON or breaks a rule.
+/// Parses and validates a robot description. Unknown and repeated fields are errors, and so is
+/// anything but white space after the document (a NUL byte included). Throws RobotError if the
+/// text is not valid JSON ("invalid JSON at byte N: ...", N counted from 1) or breaks a rule.
+/// Text quoted from the input in a message is a short escaped excerpt (ctr::quoteExcerpt).
 Robot parseRobotJson(const std::string& text, const std::string& source = "robot");
 
-/// Reads, parses and validates a robot file. Throws RobotError (unreadable file included).
+/// Reads (ctr::readInputFile: regular files of at most 16 MiB only, checked before reading),
+/// parses and validates a robot file. Throws RobotError(path, "", reason) if the file cannot
+/// be used (missing, a directory, a FIFO, a device, too large, unreadable), else as
+/// parseRobotJson.
 Robot loadRobotFile(const std::string& path);
 
 /// Writes the robot as JSON in the schema's format (SI units); parseRobotJson reads it back.
