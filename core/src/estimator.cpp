@@ -1,6 +1,7 @@
 #include "ctr/estimator.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "ctr/detail/sincos.h"
 
@@ -23,6 +24,50 @@ bool parseScheme(const std::string& name, Scheme& out) {
         }
     }
     return false;
+}
+
+// Turn-per-link bounds (CONVENTIONS.md, "Validity"). Each scheme's stated tolerance is its
+// discretisation error at the tip (against the same scheme with 4000 links per segment) as a
+// fraction of the robot's length:
+//   paper and midpoint: 2.7 %, the paper's reported accuracy (both are first order in the
+//                       turn per link for bending out of the pre-curvature's plane);
+//   midpoint2:          0.1 % (second order in any plane).
+// Measured over the three example robots, 5..200 links per segment, tip forces 0..4 N in and
+// out of the bending plane, outer tubes at 0, 1 and 2.5 rad (5616 cases; tst_estimator
+// "turnBound" repeats a subset): the worst error is 0.73 theta (paper), 0.51 theta (midpoint)
+// and 0.25 theta^2 (midpoint2), theta the largest turn of one link (rad). The bounds solve
+// error = tolerance with those constants, rounded down: 0.037 -> 0.035, 0.053 -> 0.05,
+// 0.063 -> 0.06 rad. At the default 50 links the examples turn 0.014-0.028 rad per link.
+double turnBound(Scheme scheme) noexcept {
+    switch (scheme) {
+        case Scheme::Paper: return 0.035;
+        case Scheme::Midpoint: return 0.05;
+        case Scheme::Midpoint2: return 0.06;
+    }
+    return 0.0;
+}
+
+std::string describe(const EstimateResult& result, const Robot& robot) {
+    char text[256];
+    if (result.status == EstimateStatus::BeyondStrain && result.strainTube >= 0 &&
+        result.strainTube < robot.tubeCount()) {
+        const Tube& tube = robot.tubes[static_cast<std::size_t>(result.strainTube)];
+        std::snprintf(text, sizeof text,
+                      "%s: tube %d '%.40s': bending strain %.3g %% > max_strain %.3g %% at s = "
+                      "%.1f mm",
+                      statusWord(result.status), result.strainTube + 1, tube.name.c_str(),
+                      100.0 * result.strainRatio * tube.maxStrain, 100.0 * tube.maxStrain,
+                      1000.0 * result.strainS);
+        return text;
+    }
+    if (result.status == EstimateStatus::BeyondLinkBound) {
+        std::snprintf(text, sizeof text,
+                      "%s: a link turns %.3g rad, more than the scheme's bound %.3g rad (use more "
+                      "links)",
+                      statusWord(result.status), result.maxTurn, result.turnBound);
+        return text;
+    }
+    return std::string(statusWord(result.status)) + ": " + toString(result.status);
 }
 
 EstimatorWorkspace::EstimatorWorkspace(const Robot& robot, const EstimatorOptions& options)
@@ -106,14 +151,51 @@ inline void expAndHalfStep(const double th[3], double q[3][3], double v[3]) noex
     quaternionMatrix(full, q);
 }
 
+/// What the validity envelope needs of one segment (CONVENTIONS.md, "Validity"): for each tube
+/// present, its pre-curvature u*_i here (0 on a straight part; x, y in the untwisted link frame
+/// that Algorithm 1 carries) and c_i = (r_i / max_strain_i)^2, so that the strain ratio of a
+/// link of bending curvature u is sqrt(c_i |u - u*_i|^2).
+struct SegmentEnvelope {
+    int count = 0;
+    int tube[kMaxTubes] = {};
+    double ux[kMaxTubes] = {}, uy[kMaxTubes] = {}, c[kMaxTubes] = {};
+};
+
+/// The largest strain ratio^2 and turn^2 seen so far, and where.
+struct EnvelopeTrack {
+    double strain2 = 0;
+    int strainTube = -1;
+    int strainJoint = 0;
+    double turn2 = 0;
+};
+
+/// Strain and turn of one link: u = theta_xy / l is the link's bending curvature.
+inline void trackLink(const SegmentEnvelope& env, double invL, double thx, double thy, double thz,
+                      int joint, EnvelopeTrack& t) noexcept {
+    const double turn2 = thx * thx + thy * thy + thz * thz;
+    t.turn2 = turn2 > t.turn2 ? turn2 : t.turn2;
+    const double ux = thx * invL, uy = thy * invL;
+    for (int i = 0; i < env.count; ++i) {
+        const double dx = ux - env.ux[i], dy = uy - env.uy[i];
+        const double r2 = env.c[i] * (dx * dx + dy * dy);
+        if (r2 > t.strain2) {
+            t.strain2 = r2;
+            t.strainTube = env.tube[i];
+            t.strainJoint = joint;
+        }
+    }
+}
+
 template <Scheme kScheme>
-inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c, Backbone& b,
-                        int& j, int segIndex) noexcept {
+inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, const SegmentEnvelope& env,
+                        ChainState& c, Backbone& b, int& j, int segIndex,
+                        EnvelopeTrack& track) noexcept {
     const double l = sg.length() / n;
     // Virtual joint springs xi = EI / l, GJ / l (the paper's eq. 3 writes EI: a typo).
     const double invXiB = l / sg.EI, invXiT = l / sg.GJ;
     const double ulx = sg.u.x() * l, uly = sg.u.y() * l, ulz = sg.u.z() * l;  // eq. 4
     const double ml = sg.massPerLength * l;                                   // eq. 8
+    const double invL = 1.0 / l;
     const double w[3] = {ml * g_B.x(), ml * g_B.y(), ml * g_B.z()};
     double(&r)[3][3] = c.r;
     double* const mJ = c.mJ;
@@ -147,6 +229,7 @@ inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c
             for (int i = 0; i < 3; ++i) mC[i] = H[0][i] * mMid[0] + H[1][i] * mMid[1] + H[2][i] * mMid[2];
             const double th[3] = {mC[0] * invXiB + ulx, mC[1] * invXiB + uly, mC[2] * invXiT + ulz};
             expAndHalfStep(th, q, v);
+            trackLink(env, invL, th[0], th[1], th[2], j + 1, track);
         } else {
         // Steps 2-4 in the joint frame: after turning by theta_z the frame's y axis sees
         // cos(tz) mJy - sin(tz) mJx; after theta_y its x axis sees cos(ty) mx1 - sin(ty) mJz.
@@ -158,6 +241,7 @@ inline void walkSegment(const Segment& sg, int n, const Vec3& g_B, ChainState& c
         const double mx1 = cz * mJ[0] + sz * mJ[1];  // x after the z turn
         const double tx = (cy * mx1 - sy * mJ[2]) * invXiB + ulx;
         sinCos(tx, sx, cx);
+        trackLink(env, invL, tx, ty, tz, j + 1, track);
         // Q = Rot_z(tz) Rot_y(ty) Rot_x(tx).
         const double czsy = cz * sy, szsy = sz * sy;
         q[0][0] = cz * cy, q[0][1] = czsy * sx - sz * cx, q[0][2] = czsy * cx + sz * sx;
@@ -228,6 +312,7 @@ EstimateResult estimate(const Robot& robot, const Configuration& q, const Wrench
 
     ChainState c{{0, 0, 0}, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {f0.x(), f0.y(), f0.z()},
                  {m0.x(), m0.y(), m0.z()}};  // R_0 = I, so mJ_0 = m0
+    EnvelopeTrack track;
     int j = 0;
     b.s[0] = 0.0;
     b.p_B[0].setZero();
@@ -235,19 +320,50 @@ EstimateResult estimate(const Robot& robot, const Configuration& q, const Wrench
     b.segment[0] = 0;
     for (int seg = 0; seg < ws.segments.count; ++seg) {
         const Segment& sg = ws.segments.items[seg];
+        SegmentEnvelope env;
+        for (int i = 0; i < robot.tubeCount(); ++i) {
+            if (!(sg.present & (1u << i))) continue;
+            const Tube& tube = robot.tubes[static_cast<std::size_t>(i)];
+            const double k = (sg.curved & (1u << i)) ? tube.curvature : 0.0;
+            const double a = q.alpha[static_cast<std::size_t>(i)];
+            const double rOverEps = 0.5 * tube.outerDiameter / tube.maxStrain;
+            env.tube[env.count] = i;
+            env.ux[env.count] = -k * std::sin(a);  // u*_i, CONVENTIONS.md
+            env.uy[env.count] = k * std::cos(a);
+            env.c[env.count] = rOverEps * rOverEps;
+            ++env.count;
+        }
         switch (opt.scheme) {
-            case Scheme::Paper: walkSegment<Scheme::Paper>(sg, n, g_B, c, b, j, seg); break;
-            case Scheme::Midpoint: walkSegment<Scheme::Midpoint>(sg, n, g_B, c, b, j, seg); break;
-            case Scheme::Midpoint2: walkSegment<Scheme::Midpoint2>(sg, n, g_B, c, b, j, seg); break;
+            case Scheme::Paper:
+                walkSegment<Scheme::Paper>(sg, n, g_B, env, c, b, j, seg, track);
+                break;
+            case Scheme::Midpoint:
+                walkSegment<Scheme::Midpoint>(sg, n, g_B, env, c, b, j, seg, track);
+                break;
+            case Scheme::Midpoint2:
+                walkSegment<Scheme::Midpoint2>(sg, n, g_B, env, c, b, j, seg, track);
+                break;
         }
     }
     b.count = j + 1;
-    if (!b.p_B[j].allFinite() || !b.R_B[j].allFinite()) {
+    result.strainRatio = std::sqrt(track.strain2);
+    result.strainTube = track.strainTube;
+    result.strainS = b.s[track.strainJoint];
+    result.maxTurn = std::sqrt(track.turn2);
+    result.turnBound = turnBound(opt.scheme);
+    if (!b.p_B[j].allFinite() || !b.R_B[j].allFinite() || !std::isfinite(track.turn2) ||
+        !std::isfinite(track.strain2)) {
         b.count = 0;
         result.status = EstimateStatus::NonFiniteResult;
         return result;
     }
     result.joints = b.count;
+    // The envelope (CONVENTIONS.md, "Validity"): strain first, it is the physical bound.
+    if (result.strainRatio > 1.0) {
+        result.status = EstimateStatus::BeyondStrain;
+    } else if (result.maxTurn > result.turnBound) {
+        result.status = EstimateStatus::BeyondLinkBound;
+    }
     return result;
 }
 

@@ -181,6 +181,12 @@ private slots:
     void convergenceOrderInThreeDimensions();
     void midpoint2MatchesAnalyticCases();
     void schemeNames();
+    void strainMatchesHandComputedBending();
+    void strainOfTwoUnloadedTubesMatchesHandComputed();
+    void largeLoadIsBeyondStrain();
+    void turnBound_data();
+    void turnBound();
+    void turnBoundFlagsCoarseLinks();
 };
 
 void TestEstimator::unloadedSingleTubeMatchesArc() {
@@ -218,7 +224,7 @@ void TestEstimator::paperSchemeIsTheDiscreteChain() {
     const Robot r = test::singleTubeRobot(t);
     for (int n : {10, 50, 137}) {
         EstimatorWorkspace ws(r, options(n, Scheme::Paper));
-        QVERIFY(estimate(r, Configuration::home(1), Wrench{}, ws).ok());
+        QVERIFY(estimate(r, Configuration::home(1), Wrench{}, ws).joints > 0);  // computed: coarse links may be flagged (issue 8)
         const double l = t.curvedLength / n, th = t.curvature * l;
         for (int k = 0; k <= n; ++k) {
             // sum_{i=1..k} sin(i th) = sin(k th/2) sin((k+1) th/2) / sin(th/2), same with cos.
@@ -284,7 +290,7 @@ void TestEstimator::convergenceOrder() {
     double previous = 0;
     for (int n : {25, 50, 100, 200, 400}) {
         EstimatorWorkspace ws(r, options(n, scheme));
-        QVERIFY(estimate(r, Configuration::home(1), w, ws).ok());
+        QVERIFY(estimate(r, Configuration::home(1), w, ws).joints > 0);  // computed: coarse links may be flagged (issue 8)
         const double e = (ws.backbone.tip_B().p - exactTip()).norm();
         if (previous > 0) {
             const double observed = std::log2(previous / e);
@@ -453,7 +459,7 @@ void TestEstimator::matchesDirectTranscription() {
     const Wrench w = randomWrench(rng, 0.1, 0.01);
     const EstimatorOptions o = options(20, scheme, true);
     EstimatorWorkspace ws(r, o);
-    QVERIFY(estimate(r, q, w, ws).ok());
+    QVERIFY(estimate(r, q, w, ws).joints > 0);  // computed: coarse links may be flagged (issue 8)
     const Direct d = directTranscription(r, q, w, o);
     QCOMPARE(ws.backbone.count, static_cast<int>(d.p.size()));
     double ep = 0, eR = 0;
@@ -472,7 +478,7 @@ void TestEstimator::arcLengthsAndSegments() {
     EstimatorWorkspace ws(r, options(7, Scheme::Midpoint, true));
     Wrench w;
     w.force = Vec3(0.01, 0, 0);
-    QVERIFY(estimate(r, q, w, ws).ok());
+    QVERIFY(estimate(r, q, w, ws).joints > 0);  // computed: coarse links may be flagged (issue 8)
     const Backbone& b = ws.backbone;
     QCOMPARE(b.count, ws.segments.count * 7 + 1);
     QCOMPARE(b.s[0], 0.0);
@@ -556,11 +562,12 @@ void TestEstimator::nonFiniteInputGivesStatus() {
     huge.moment = Vec3(1e308, 1e308, 1e308);
     huge.force = Vec3(1e308, -1e308, 1e308);
     const EstimateResult res = estimate(r, Configuration::home(2), huge, ws);
-    if (res.ok()) {
-        for (int i = 0; i < ws.backbone.count; ++i) QVERIFY(ws.backbone.p_B[i].allFinite());
-    } else {
-        QCOMPARE(res.status, EstimateStatus::NonFiniteResult);
+    // Issue 8: never ok. Either the recursion overflowed (no backbone) or the envelope says so.
+    QVERIFY(!res.ok());
+    if (res.status == EstimateStatus::NonFiniteResult) {
         QCOMPARE(ws.backbone.count, 0);
+    } else {
+        QCOMPARE(res.status, EstimateStatus::BeyondStrain);
     }
 }
 
@@ -627,7 +634,7 @@ void TestEstimator::convergenceOrderInThreeDimensions() {
     std::vector<Vec3> tips;
     for (int n : {25, 50, 100, 200, 400}) {
         EstimatorWorkspace ws(r, options(n, scheme, true));
-        QVERIFY(estimate(r, q, w, ws).ok());
+        QVERIFY(estimate(r, q, w, ws).joints > 0);  // computed: coarse links may be flagged (issue 8)
         tips.push_back(ws.backbone.tip_B().p);
     }
     for (size_t i = 1; i + 1 < tips.size(); ++i) {
@@ -678,6 +685,173 @@ void TestEstimator::schemeNames() {
     Scheme parsed = Scheme::Midpoint;
     QVERIFY(!parseScheme("rk4", parsed));
     QCOMPARE(parsed, Scheme::Midpoint);
+}
+
+
+// Issue 8: the validity envelope (CONVENTIONS.md, "Validity").
+
+void TestEstimator::strainMatchesHandComputedBending() {
+    // A straight rod under a pure base moment M about y bends at u = M / EI everywhere, so its
+    // strain is eps = r M / EI (r = OD / 2), whatever the scheme and the link count.
+    const Robot r = straightRod();
+    const Tube& t = r.tubes[0];
+    const double EI = t.bendingStiffness();
+    for (Scheme scheme : {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2}) {
+        EstimatorWorkspace ws(r, options(1000, scheme));
+        for (double fraction : {0.25, 0.5, 0.99, 1.01, 1.5}) {
+            const double M = fraction * t.maxStrain * EI / (0.5 * t.outerDiameter);
+            Wrench w;
+            w.moment = Vec3(0, M, 0);
+            const EstimateResult res = estimate(r, Configuration::home(1), w, ws);
+            QVERIFY2(std::abs(res.strainRatio - fraction) < 1e-9 * fraction,
+                     qPrintable(QString("%1: ratio %2, expected %3")
+                                    .arg(toString(scheme)).arg(res.strainRatio).arg(fraction)));
+            QCOMPARE(res.strainTube, 0);
+            // Bigger moments turn more per link; at 1000 links the turn bound is far away.
+            QVERIFY(res.maxTurn < res.turnBound);
+            QCOMPARE(res.status, fraction < 1 ? EstimateStatus::Ok : EstimateStatus::BeyondStrain);
+            QVERIFY(res.joints > 0);  // the shape stays for diagnostics, flagged
+        }
+    }
+}
+
+void TestEstimator::strainOfTwoUnloadedTubesMatchesHandComputed() {
+    // Unloaded, no gravity: each segment bends at the combined pre-curvature u_j (eq. 6), so
+    // tube i strains eps_i = r_i |u_j - u*_i|. By hand, for the two-tube example at alpha = 0
+    // (both bend toward +x, u* along +y) and at alpha_2 = pi (opposed).
+    const Robot r = test::paperTwoTubeRobot(false);
+    const Tube& t1 = r.tubes[0];
+    const Tube& t2 = r.tubes[1];
+    const double EI1 = t1.bendingStiffness(), EI2 = t2.bendingStiffness();
+    const double r1 = 0.5 * t1.outerDiameter, r2 = 0.5 * t2.outerDiameter;
+    for (double alpha2 : {0.0, kPi}) {
+        const double k2 = t2.curvature * std::cos(alpha2);  // u*_2 along y
+        // Segments (beta = 0): [0, Ls2) straight both; [Ls2, L2) tube 1 straight, tube 2
+        // curved; [L2, Ls1) tube 1 straight alone; [Ls1, L1) tube 1 curved alone. At beta = 0
+        // the inner rod's curved part starts at 178.8 mm, past the outer tube's end (209.3 mm)?
+        // No: 178.8 < 209.3, so [Ls1, L2) has both curved. Break points in order:
+        const double Ls1 = t1.straightLength, Ls2 = t2.straightLength, L2 = t2.length();
+        QVERIFY(Ls2 < Ls1 && Ls1 < L2);
+        double expected = 0;
+        // [Ls2, Ls1): tube 2 curved, tube 1 straight.
+        {
+            const double u = EI2 * k2 / (EI1 + EI2);
+            expected = std::max({expected, r1 * std::abs(u) / t1.maxStrain,
+                                 r2 * std::abs(u - k2) / t2.maxStrain});
+        }
+        // [Ls1, L2): both curved.
+        {
+            const double u = (EI1 * t1.curvature + EI2 * k2) / (EI1 + EI2);
+            expected = std::max({expected, r1 * std::abs(u - t1.curvature) / t1.maxStrain,
+                                 r2 * std::abs(u - k2) / t2.maxStrain});
+        }
+        // [L2, L1): tube 1 alone and curved: no strain.
+        Configuration q = Configuration::home(2);
+        q.alpha[1] = alpha2;
+        for (Scheme scheme : {Scheme::Paper, Scheme::Midpoint2}) {
+            EstimatorWorkspace ws(r, options(50, scheme));
+            const EstimateResult res = estimate(r, q, Wrench{}, ws);
+            QVERIFY2(std::abs(res.strainRatio - expected) < 1e-9,
+                     qPrintable(QString("alpha_2 %1 %2: %3 vs %4")
+                                    .arg(alpha2).arg(toString(scheme))
+                                    .arg(res.strainRatio, 0, 'g', 12).arg(expected, 0, 'g', 12)));
+            QVERIFY(res.ok());
+        }
+    }
+}
+
+void TestEstimator::largeLoadIsBeyondStrain() {
+    // The issue's example: estimate --config 0,0,0,0 --wrench 1000,0,0,0,0,0 gave a tip 170 mm
+    // from the Cosserat answer with status ok.
+    const Robot r = test::paperTwoTubeRobot(true);
+    EstimatorWorkspace ws(r, EstimatorOptions{});
+    Wrench w;
+    w.force = Vec3(1000, 0, 0);
+    const EstimateResult res = estimate(r, Configuration::home(2), w, ws);
+    qInfo("1000 N: strain ratio %g, turn %g rad", res.strainRatio, res.maxTurn);
+    QCOMPARE(res.status, EstimateStatus::BeyondStrain);
+    QVERIFY(res.strainRatio > 5);  // 9.0: the rod curls up within the first links
+    const std::string text = describe(res, r);
+    QVERIFY2(text.find("beyond_strain") == 0 && text.find("max_strain") != std::string::npos,
+             text.c_str());
+    // The paper's loads (25 g at the tip) stay well inside.
+    w.force = Vec3(0, 0, -0.025 * 9.81);
+    w.moment = Vec3(0.3, 0, 0).cross(w.force);
+    QVERIFY(estimate(r, Configuration::home(2), w, ws).ok());
+}
+
+void TestEstimator::turnBound_data() {
+    QTest::addColumn<Scheme>("scheme");
+    QTest::addColumn<double>("tolerance");  // of the robot's length, as estimator.cpp states
+    QTest::newRow("paper") << Scheme::Paper << 0.027;
+    QTest::newRow("midpoint") << Scheme::Midpoint << 0.027;
+    QTest::newRow("midpoint2") << Scheme::Midpoint2 << 0.001;
+}
+
+void TestEstimator::turnBound() {
+    // Every case whose largest link turn lies within the bound has a discretisation error within
+    // the scheme's stated tolerance (against 4000 links per segment), and some cases do lie
+    // beyond it and are flagged.
+    QFETCH(Scheme, scheme);
+    QFETCH(double, tolerance);
+    int inside = 0, beyond = 0;
+    double worst = 0;
+    for (const Robot& r : {test::paperTwoTubeRobot(true), test::nitinolThreeTubeRobot()}) {
+        double L = 0;
+        for (const Tube& t : r.tubes) L = std::max(L, t.length());
+        EstimatorWorkspace ref(r, options(4000, scheme, true));
+        for (int n : {5, 10, 20, 50, 100}) {
+            EstimatorWorkspace ws(r, options(n, scheme, true));
+            for (double F : {0.0, 0.25, 1.0}) {
+                for (const Vec3& dir : {Vec3(-1, 0, 0), Vec3(0, 1, 0)}) {
+                    Configuration q = Configuration::home(r.tubeCount());
+                    q.alpha[1] = 1.0;
+                    estimate(r, q, Wrench{}, ref);
+                    Wrench w;
+                    w.force = F * dir;
+                    w.moment = ref.backbone.tip_B().p.cross(w.force);
+                    const EstimateResult rr = estimate(r, q, w, ref);
+                    QVERIFY(rr.joints > 0);
+                    const EstimateResult res = estimate(r, q, w, ws);
+                    QVERIFY(res.joints > 0);
+                    if (res.strainRatio > 1) continue;  // the other bound
+                    const double err = (ws.backbone.tip_B().p - ref.backbone.tip_B().p).norm() / L;
+                    if (res.maxTurn <= res.turnBound) {
+                        ++inside;
+                        worst = std::max(worst, err);
+                        QVERIFY(res.ok());
+                        QVERIFY2(err <= tolerance,
+                                 qPrintable(QString("n %1 F %2: turn %3 within the bound %4 but "
+                                                    "error %5 of the length")
+                                                .arg(n).arg(F).arg(res.maxTurn)
+                                                .arg(res.turnBound).arg(err)));
+                    } else {
+                        ++beyond;
+                        QCOMPARE(res.status, EstimateStatus::BeyondLinkBound);
+                    }
+                }
+            }
+        }
+    }
+    qInfo("%s: %d cases inside the bound (worst error %.3g %% of the length), %d beyond",
+          toString(scheme), inside, 100 * worst, beyond);
+    QVERIFY(inside >= 10);
+    QVERIFY(beyond >= 4);
+}
+
+void TestEstimator::turnBoundFlagsCoarseLinks() {
+    // Five links per segment on the two-tube example turn ~0.28 rad per link in the curved
+    // part: beyond every scheme's bound; 50 links are inside.
+    const Robot r = test::paperTwoTubeRobot(false);
+    for (Scheme scheme : {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2}) {
+        EstimatorWorkspace coarse(r, options(5, scheme));
+        const EstimateResult res = estimate(r, Configuration::home(2), Wrench{}, coarse);
+        QCOMPARE(res.status, EstimateStatus::BeyondLinkBound);
+        QVERIFY(res.maxTurn > ctr::turnBound(scheme));
+        QVERIFY(describe(res, r).find("beyond_link_bound") == 0);
+        EstimatorWorkspace fine(r, options(50, scheme));
+        QVERIFY(estimate(r, Configuration::home(2), Wrench{}, fine).ok());
+    }
 }
 
 QTEST_APPLESS_MAIN(TestEstimator)

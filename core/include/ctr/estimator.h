@@ -35,6 +35,11 @@ struct EstimatorOptions {
 
 inline constexpr int kMaxLinksPerSegment = 100000;
 
+/// The largest turn |theta| (rad) one link may make under `scheme` before the scheme's
+/// discretisation error exceeds its stated tolerance (see estimator.cpp, "Turn-per-link
+/// bounds", for the tolerances and the measurement behind each bound).
+double turnBound(Scheme scheme) noexcept;
+
 /// The result of one estimate. Only status Ok is a valid estimate (ctr/status.h). An estimate
 /// that leaves the model's validity envelope (CONVENTIONS.md, "Validity") keeps its backbone
 /// for diagnostics (joints > 0) but says which bound it crossed: BeyondStrain or
@@ -92,6 +97,10 @@ EstimateResult estimate(const Robot& robot, const Configuration& q, const Wrench
 /// Same, from a raw sensor reading: applies robot.sensor (rotation, translation, tare) first.
 EstimateResult estimateFromSensor(const Robot& robot, const Configuration& q,
                                   const Wrench& raw_S, EstimatorWorkspace& ws) noexcept;
+
+/// A message for a result that is not ok: the status and, for the envelope, the figures
+/// ("tube 1 'inner rod': bending strain 4.21 % > max_strain 3 % at s = 120.3 mm").
+std::string describe(const EstimateResult& result, const Robot& robot);
 
 /// Joint i of the backbone in the world frame: X_WB * pose_B(i).
 inline Pose worldPose(const Robot& robot, const Backbone& b, int i) {
