@@ -1,7 +1,17 @@
 #pragma once
 /// Small CSV reader/writer for the stream and shape files of CONVENTIONS.md ("Files").
 /// Numeric cells only; an empty cell reads as NaN (a missing marker is never a zero).
+///
+/// The rules, the same for parseCsv, readCsvFile and CsvReader: an optional UTF-8 byte order
+/// mark before the header; LF or CRLF line ends; blank lines (spaces and tabs only) skipped but
+/// counted, so line numbers are the ones an editor shows; the first non-blank line is the
+/// header (names trimmed, none empty, none twice); every other non-blank line has one cell per
+/// column, a cell is trimmed and is a finite decimal number ("+1" and "-0" included, "nan",
+/// "inf", hex and units refused) or empty (NaN). Messages quote a short escaped excerpt of the
+/// offending text (ctr::quoteExcerpt), never a whole cell nor raw control bytes.
 
+#include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -13,6 +23,10 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+/// Longest line CsvReader (and so readCsvFile) accepts, in bytes without the line end: a
+/// stream is read in bounded memory. A wrench row is about 100 bytes.
+inline constexpr std::size_t kMaxCsvLineBytes = std::size_t{1} << 20;  // 1 MiB
+
 struct CsvTable {
     std::vector<std::string> header;
     std::vector<std::vector<double>> rows;  ///< every row has header.size() cells
@@ -21,9 +35,48 @@ struct CsvTable {
     int column(const std::string& name, const std::string& source = "csv") const;
 };
 
-/// Reads a CSV file with a header row. Throws CsvError naming the file, line and reason for an
-/// unreadable file, a row with the wrong number of cells or a cell that is not a number.
+/// Reads a whole CSV file with a header row (through CsvReader: regular files only, lines of at
+/// most kMaxCsvLineBytes). Throws CsvError naming the file, line and reason for an unusable or
+/// unreadable file (missing, a directory, a FIFO, a device), a row with the wrong number of
+/// cells or a cell that is not a number.
 CsvTable readCsvFile(const std::string& path);
+/// The same rules on text in memory (no line-length limit: the text is already there).
+/// Throws CsvError "<source>:<line>: <reason>".
 CsvTable parseCsv(const std::string& text, const std::string& source = "csv");
+
+/// Streams a CSV file row by row in bounded memory (a 64 KiB read buffer plus the longest
+/// line), for inputs too large to hold: `estimate --wrench-csv` over 10 M rows.
+/// Not copyable; movable.
+class CsvReader {
+public:
+    /// Opens `path` and reads the header. path "-" is standard input only if allowStdin (then
+    /// source() is "standard input"); otherwise the file must be a regular file
+    /// (ctr::openInputFile: a FIFO, device or directory is refused at once, never read; there is
+    /// no size cap). Throws CsvError "<path>: <reason>" (unusable file, empty file) or
+    /// "<path>:<line>: <reason>" (a bad header).
+    explicit CsvReader(const std::string& path, bool allowStdin = false);
+    ~CsvReader();
+    CsvReader(CsvReader&&) noexcept;
+    CsvReader& operator=(CsvReader&&) noexcept;
+    CsvReader(const CsvReader&) = delete;
+    CsvReader& operator=(const CsvReader&) = delete;
+
+    const std::vector<std::string>& header() const;
+    /// Index of a column by name. Throws CsvError "<source>: no column 'name'".
+    int column(const std::string& name) const;
+    /// Reads the next data row into `row` (resized to header().size() once; no allocation per
+    /// row after the first). False at end of file. Throws CsvError "<file>:<line>: <reason>"
+    /// for a bad row, a line longer than kMaxCsvLineBytes or a read error.
+    bool next(std::vector<double>& row);
+    /// The line number (1-based, as an editor shows it) of the last row next() returned; of
+    /// the header before the first row.
+    std::size_t line() const;
+    /// The name messages give the input: the path, or "standard input".
+    const std::string& source() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+};
 
 }  // namespace ctr
