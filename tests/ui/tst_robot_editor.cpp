@@ -46,6 +46,7 @@ QString difference(const Robot& a, const Robot& b, double rel = 1e-12) {
             {"youngs_modulus", {x.youngsModulus, y.youngsModulus}},
             {"poisson_ratio", {x.poissonRatio, y.poissonRatio}},
             {"density", {x.density, y.density}},
+            {"max_strain", {x.maxStrain, y.maxStrain}},
         };
         for (const auto& [field, v] : fields) {
             if (!near(v.first, v.second, rel))
@@ -104,6 +105,9 @@ private slots:
     void saveAndLoad();
     void loadErrorNamesFileAndField();
     void addAndRemoveTubes();
+    void maxStrainColumn();
+    void maxStrainInvalid_data();
+    void maxStrainInvalid();
     void renders();
 };
 
@@ -199,6 +203,10 @@ void TestRobotEditor::invalidEntryNamesField_data() {
                                                  "\"abc\" is not a number"};
     QTest::newRow("zero E") << 1 << RobotEditor::Youngs << "0"
                             << QStringList{"E (GPa)", "youngs_modulus"};
+    QTest::newRow("max strain 25 %") << 0 << RobotEditor::MaxStrain << "25"
+                                     << QStringList{"tube 1", "max strain (%)",
+                                                    "tubes[0].max_strain", "(0, 0.2]",
+                                                    "0.01 = 1 %"};
 }
 
 void TestRobotEditor::invalidEntryNamesField() {
@@ -309,6 +317,83 @@ void TestRobotEditor::addAndRemoveTubes() {
     empty.removeTube();
     QVERIFY(!empty.validate(&error));
     QVERIFY(error.contains("tubes"));
+}
+
+void TestRobotEditor::maxStrainColumn() {
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    RobotEditor e;
+    QVERIFY(e.loadFile(QStringLiteral(CTRSENSE_SOURCE_DIR
+                                      "/resources/robots/robot-paper-two-tube.json")));
+    QCOMPARE(e.table()->horizontalHeaderItem(RobotEditor::MaxStrain)->text(),
+             QStringLiteral("max strain (%)"));
+    // The nylon example's 0.03 reads 3 %; a robot built in code has the 0.08 default.
+    QCOMPARE(cellText(e, 0, RobotEditor::MaxStrain), QStringLiteral("3"));
+    QCOMPARE(cellText(e, 1, RobotEditor::MaxStrain), QStringLiteral("3"));
+    QCOMPARE(e.robot().tubes[1].maxStrain, 0.03);  // untouched: the exact value
+    RobotEditor code;
+    code.setRobot(ctr::test::nitinolThreeTubeRobot());
+    QCOMPARE(cellText(code, 2, RobotEditor::MaxStrain), QStringLiteral("8"));
+
+    // Edited in %, written back as the fraction the JSON file would hold (2.5 % -> 0.025).
+    setCell(e, 0, RobotEditor::MaxStrain, "2.5");
+    setCell(e, 1, RobotEditor::MaxStrain, " 4 ");
+    QCOMPARE(e.robot().tubes[0].maxStrain, 0.025);
+    QCOMPARE(e.robot().tubes[1].maxStrain, 0.04);
+    QString error;
+    QVERIFY2(e.validate(&error), qPrintable(error));
+    QSignalSpy spy(&e, &RobotEditor::robotChanged);
+    QVERIFY(e.apply());
+    QCOMPARE(spy.count(), 1);
+    QCOMPARE(spy.at(0).at(0).value<Robot>().tubes[0].maxStrain, 0.025);
+
+    // Saved and loaded with the robot.
+    const QString path = dir.filePath("strain.json");
+    QVERIFY2(e.saveFile(path, &error), qPrintable(error));
+    const Robot saved = ctr::loadRobotFile(path.toStdString());
+    QCOMPARE(saved.tubes[0].maxStrain, 0.025);
+    QCOMPARE(saved.tubes[1].maxStrain, 0.04);
+    RobotEditor reader;
+    QVERIFY(reader.loadFile(path, &error));
+    QCOMPARE(cellText(reader, 0, RobotEditor::MaxStrain), QStringLiteral("2.5"));
+
+    // An added tube keeps its neighbour's limit; the first tube of an empty table gets NiTi's.
+    e.addTube();
+    QCOMPARE(e.robot().tubes[2].maxStrain, 0.04);
+    RobotEditor empty;
+    empty.addTube();
+    QCOMPARE(empty.robot().tubes[0].maxStrain, 0.06);
+}
+
+void TestRobotEditor::maxStrainInvalid_data() {
+    QTest::addColumn<QString>("text");
+    QTest::addColumn<int>("column");  // the cell marked
+    QTest::addColumn<QStringList>("mustContain");
+    QTest::newRow("0 %") << "0" << int(RobotEditor::MaxStrain)
+                         << QStringList{"max strain (%)", "max_strain", "got 0"};
+    QTest::newRow("not a number") << "3%" << int(RobotEditor::MaxStrain)
+                                  << QStringList{"max strain (%)", "\"3%\" is not a number"};
+    // 0.5 % on the 2.8 mm rod at 10.47 1/m: its strain 0.0147 is past 2 * 0.005 = 0.01. The
+    // curvature is what is implausible for that limit, so its cell is marked.
+    QTest::newRow("curvature past 0.5 %")
+        << "0.5" << int(RobotEditor::Curvature)
+        << QStringList{"curvature (1/m)", "tubes[0].curvature", "far past what the tube's max_strain 0.005 allows"};
+}
+
+void TestRobotEditor::maxStrainInvalid() {
+    QFETCH(QString, text);
+    QFETCH(int, column);
+    QFETCH(QStringList, mustContain);
+    RobotEditor e;
+    e.setRobot(ctr::test::paperTwoTubeRobot());
+    setCell(e, 0, RobotEditor::MaxStrain, text);
+    QString error;
+    QVERIFY(!e.validate(&error));
+    for (const QString& s : mustContain) QVERIFY2(error.contains(s), qPrintable(error));
+    QCOMPARE(e.table()->item(0, column)->background().color(), QColor(255, 205, 205));
+    QSignalSpy spy(&e, &RobotEditor::robotChanged);
+    QVERIFY(!e.apply());
+    QCOMPARE(spy.count(), 0);
 }
 
 void TestRobotEditor::renders() {

@@ -41,6 +41,7 @@ const ColumnInfo kColumns[RobotEditor::ColumnCount] = {
     {"E (GPa)", 9, "youngs_modulus", "Pa"},
     {"Poisson ν", 0, "poisson_ratio", ""},
     {"density (kg/m³)", 0, "density", "kg/m^3"},
+    {"max strain (%)", -2, "max_strain", ""},
 };
 
 /// 12 significant digits: shows 2.8 for 0.0028 m * 1000 (2.8000000000000003) while keeping
@@ -111,6 +112,9 @@ RobotEditor::RobotEditor(QWidget* parent) : QWidget(parent) {
     m_table->horizontalHeaderItem(OuterDiameter)->setToolTip(tr("Outer diameter"));
     m_table->horizontalHeaderItem(InnerDiameter)->setToolTip(tr("Inner diameter, 0 for a rod"));
     m_table->horizontalHeaderItem(Youngs)->setToolTip(tr("Young's modulus"));
+    m_table->horizontalHeaderItem(MaxStrain)
+        ->setToolTip(tr("Bending strain past which an estimate is invalid "
+                        "(nylon about 3 %, superelastic NiTi 6-8 %)"));
     connect(m_table, &QTableWidget::itemChanged, this, [this](QTableWidgetItem* item) {
         if (m_filling) return;
         if (item->column() == Curvature) updateRadius(item->row());
@@ -189,6 +193,7 @@ void RobotEditor::setTube(int row, const Tube& tube) {
     setNumber(row, Youngs, tube.youngsModulus);
     setNumber(row, Poisson, tube.poissonRatio);
     setNumber(row, Density, tube.density);
+    setNumber(row, MaxStrain, tube.maxStrain);
     auto* radius = new QTableWidgetItem;
     radius->setFlags(Qt::ItemIsEnabled | Qt::ItemIsSelectable);
     radius->setForeground(palette().color(QPalette::Disabled, QPalette::Text));
@@ -241,6 +246,7 @@ Robot RobotEditor::robot() const {
         t.youngsModulus = number(row, Youngs);
         t.poissonRatio = number(row, Poisson);
         t.density = number(row, Density);
+        t.maxStrain = number(row, MaxStrain);
         r.tubes.push_back(t);
     }
     return r;
@@ -307,6 +313,8 @@ bool RobotEditor::validate(QString* error) {
             // The core reports in SI; the table shows mm and GPa, so say which unit it means.
             if (column >= 0 && kColumns[column].siUnit[0] != '\0')
                 message += tr(" (values in %1)").arg(QString::fromLatin1(kColumns[column].siUnit));
+            // The table shows max strain in %, the core a fraction.
+            if (column == MaxStrain) message += tr(" (values as fractions: 0.01 = 1 %)");
             return fail(message, row, column);
         }
         return fail(tr("%1: %2").arg(field, reason), -1, -1);
@@ -376,6 +384,7 @@ void RobotEditor::addTube() {
         t.youngsModulus = 58e9;
         t.poissonRatio = 0.33;
         t.density = 6450;
+        t.maxStrain = 0.06;
     }
     t.name = tr("tube %1").arg(n + 1).toStdString();
     m_table->setRowCount(n + 1);

@@ -1,6 +1,6 @@
 #pragma once
 /// Editor for the robot's tubes: a table in the units an operator reads off a drawing (mm, GPa,
-/// 1/m), checked by ctr::validateRobot, opened from and saved to the robot JSON files
+/// 1/m, %), checked by ctr::validateRobot, opened from and saved to the robot JSON files
 /// (shared/spec/robot.schema.md). What the table does not show (sensor calibration, base pose,
 /// gravity) is kept from the robot last set or loaded.
 
@@ -34,6 +34,7 @@ public:
         Youngs,         ///< GPa
         Poisson,        ///< -
         Density,        ///< kg/m^3
+        MaxStrain,      ///< %, of the schema's max_strain (a fraction): 3 for 0.03
         ColumnCount
     };
 
