@@ -1,5 +1,6 @@
 find_package(benchmark REQUIRED)
-foreach(b estimate cosserat)
+# bench_parsers (issue 8): robot JSON and CSV on hostile input, CsvReader throughput and memory.
+foreach(b estimate cosserat parsers)
   add_executable(bench_${b} bench_${b}.cpp)
   target_link_libraries(bench_${b} PRIVATE ctr::core benchmark::benchmark)
   target_include_directories(bench_${b} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
