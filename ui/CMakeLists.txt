@@ -1,14 +1,30 @@
 # ui/: Qt 6 drawing and widgets over ctr_core.
+#   ctr_ui_common  Qt-free logic the others share: axis ticks, status texts, the estimator
+#                  settings value (common/; no Qt, so tests and fuzz targets need no GUI)
 #   ctr_ui_chart   QPainter XY charts (Qt Gui only; the CLI's PNG reports use it)
 #   ctr_ui_view3d  the VTK 3D backbone view in our own QOpenGLWidget (view3d/)
 #   ctr_ui_widgets wrench plots, tube controls, robot editor, estimator settings (widgets/)
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets)
 
+add_library(ctr_ui_common STATIC
+  common/ticks.h
+  common/ticks.cpp
+  common/status_text.h
+  common/status_text.cpp
+  common/estimator_settings.h
+)
+add_library(ctr::ui_common ALIAS ctr_ui_common)
+target_include_directories(ctr_ui_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ctr_ui_common PUBLIC ctr::core)
+ctrsense_target_defaults(ctr_ui_common)
+
 add_library(ctr_ui_chart STATIC chart/chart_painter.cpp)
 add_library(ctr::ui_chart ALIAS ctr_ui_chart)
 target_include_directories(ctr_ui_chart PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ctr_ui_chart PUBLIC ctr::core Qt6::Gui)
+target_link_libraries(ctr_ui_chart PUBLIC ctr::core ctr::ui_common Qt6::Gui)
 ctrsense_target_defaults(ctr_ui_chart)
 
 add_subdirectory(view3d)
 add_subdirectory(widgets)
+# The 3D view's text lines come from common/status_text.h (the status bar uses it too).
+target_link_libraries(ctr_ui_view3d PRIVATE ctr::ui_common)

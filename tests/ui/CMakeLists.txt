@@ -2,3 +2,7 @@
 foreach(unit wrench_plot tube_controls robot_editor estimator_settings)
   ctrsense_add_test(NAME tst_${unit} SOURCES tst_${unit}.cpp LIBS ctr::ui_widgets LABELS ui)
 endforeach()
+# The Qt-free logic the ui libraries share (ctr::ui_common): ticks, status texts.
+foreach(unit ticks status_text)
+  ctrsense_add_test(NAME tst_${unit} SOURCES tst_${unit}.cpp LIBS ctr::ui_common LABELS ui)
+endforeach()

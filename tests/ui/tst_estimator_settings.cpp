@@ -59,12 +59,18 @@ void TestEstimatorSettings::defaults() {
     QVERIFY(s == EstimatorSettings{});
     QCOMPARE(s.estimator.linksPerSegment, 50);
     QCOMPARE(s.filterOrder, 5);  // the paper's filter
+    // Issue 8: midpoint2 is the default scheme (second order in any plane); paper stays
+    // selectable.
+    QCOMPARE(s.estimator.scheme, Scheme::Midpoint2);
     auto* scheme = w.findChild<QComboBox*>("schemeCombo");
     QCOMPARE(scheme->count(), 3);
     // The names are ctr::toString's, so they read like the CLI's --scheme values.
     QCOMPARE(scheme->itemText(0), QString::fromLatin1(ctr::toString(Scheme::Paper)));
     QCOMPARE(scheme->itemText(1), QStringLiteral("midpoint"));
     QCOMPARE(scheme->itemText(2), QStringLiteral("midpoint2"));
+    QCOMPARE(scheme->currentIndex(), 2);
+    scheme->setCurrentIndex(0);
+    QCOMPARE(w.settings().estimator.scheme, Scheme::Paper);
     QVERIFY(w.findChild<QDoubleSpinBox*>("cutoffSpin")->suffix().contains(QStringLiteral("Hz")));
 }
 

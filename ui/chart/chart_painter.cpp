@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+
+#include "common/ticks.h"
 
 namespace ctr::ui {
 
@@ -19,79 +22,55 @@ QColor seriesColor(int index) {
 
 namespace {
 
-struct Range {
-    double lo = std::numeric_limits<double>::infinity();
-    double hi = -std::numeric_limits<double>::infinity();
-    bool valid() const { return lo <= hi; }
-};
-
 bool usable(double v, bool log) { return std::isfinite(v) && (!log || v > 0); }
 
-Range dataRange(const Chart& c, bool xAxis) {
-    Range r;
-    const bool log = xAxis ? c.xAxis.log : c.yAxis.log;
+/// The smallest and largest usable value on one axis (data units), of points usable on both;
+/// NaN, NaN when there is none.
+std::pair<double, double> dataRange(const Chart& c, bool xAxis) {
+    double lo = std::numeric_limits<double>::infinity();
+    double hi = -std::numeric_limits<double>::infinity();
     for (const ChartSeries& s : c.series) {
         const int n = static_cast<int>(std::min(s.x.size(), s.y.size()));
         for (int i = 0; i < n; ++i) {
             if (!usable(s.x[i], c.xAxis.log) || !usable(s.y[i], c.yAxis.log)) continue;
             const double v = xAxis ? s.x[i] : s.y[i];
-            r.lo = std::min(r.lo, log ? std::log10(v) : v);
-            r.hi = std::max(r.hi, log ? std::log10(v) : v);
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
         }
     }
-    return r;
+    if (!(lo <= hi)) return {std::numeric_limits<double>::quiet_NaN(),
+                             std::numeric_limits<double>::quiet_NaN()};
+    return {lo, hi};
 }
 
-/// The axis range in plot units (log10 for a log axis) and its ticks.
-struct Scale {
-    double lo = 0, hi = 1;
-    bool log = false;
-    QVector<double> ticks;  ///< in plot units
-    double toPlot(double v) const { return log ? std::log10(v) : v; }
-};
-
-Scale makeScale(const ChartAxis& axis, Range data) {
-    Scale s;
-    s.log = axis.log;
+/// The axis in plot units (log10 for a log axis) with its ticks (common/ticks.h: counted, at
+/// most kMaxTicks, whatever the limits). An explicit limit that the axis cannot show (0 or
+/// less on a log axis, NaN, infinity) gives way to the data's (issue 8: a log axis with an
+/// explicit minimum of 0 used to step its ticks from log10(0) = -inf for ever).
+AxisTicks makeScale(const ChartAxis& axis, std::pair<double, double> data) {
+    auto [lo, hi] = data;
     if (axis.min != 0 || axis.max != 0) {
-        data.lo = s.log ? std::log10(axis.min) : axis.min;
-        data.hi = s.log ? std::log10(axis.max) : axis.max;
-    } else if (!data.valid()) {
-        data.lo = 0;
-        data.hi = 1;
+        if (usable(axis.min, axis.log)) lo = axis.min;
+        if (usable(axis.max, axis.log)) hi = axis.max;
     }
-    if (data.hi - data.lo < 1e-12) {
-        data.lo -= s.log ? 0.5 : (std::abs(data.lo) * 0.1 + 1e-9);
-        data.hi += s.log ? 0.5 : (std::abs(data.hi) * 0.1 + 1e-9);
-    }
-    if (s.log) {
-        s.lo = std::floor(data.lo);
-        s.hi = std::ceil(data.hi);
-        for (double d = s.lo; d <= s.hi + 1e-9; d += 1) s.ticks.push_back(d);
-    } else {
-        // "Nice" step: 1, 2 or 5 times a power of ten, 4 to 10 ticks.
-        const double span = data.hi - data.lo;
-        const double raw = span / 6;
-        const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-        double step = mag;
-        for (double m : {1.0, 2.0, 5.0, 10.0}) {
-            step = m * mag;
-            if (span / step <= 8) break;
-        }
-        s.lo = std::floor(data.lo / step) * step;
-        s.hi = std::ceil(data.hi / step) * step;
-        for (double v = s.lo; v <= s.hi + step * 1e-9; v += step) s.ticks.push_back(v);
-    }
-    return s;
+    // "Nice" steps: 1, 2 or 5 times a power of ten, at most 8 of them (4 to 10 ticks).
+    return axis.log ? logAxis(lo, hi, 8) : linearAxis(lo, hi, 8);
 }
 
-QString tickLabel(double v, bool log) {
-    if (log) return QString("1e%1").arg(static_cast<int>(std::lround(v)));
-    if (std::abs(v) < 1e-12) return "0";
-    return QString::number(v, 'g', 4);
+double toPlot(const AxisTicks& a, double v) { return a.log ? std::log10(v) : v; }
+
+QString tickLabel(const AxisTicks& a, double v) {
+    if (a.log) return QString("1e%1").arg(static_cast<int>(std::lround(v)));
+    if (std::abs(v) < a.step * 1e-6) return "0";
+    // Enough digits that neighbouring ticks differ (a narrow range far from 0).
+    return QString::number(v, 'g', tickSignificantDigits(a.lo, a.hi, a.step));
 }
 
 }  // namespace
+
+AxisTicks chartAxis(const Chart& c, bool xAxis) {
+    return makeScale(xAxis ? c.xAxis : c.yAxis, dataRange(c, xAxis));
+}
 
 void paintChart(QPainter& p, const QRectF& area, const Chart& c) {
     p.save();
@@ -105,8 +84,8 @@ void paintChart(QPainter& p, const QRectF& area, const Chart& c) {
     const QRectF plot(area.left() + 4.5 * line, area.top() + 2.0 * line, area.width() - 6.0 * line,
                       area.height() - 5.0 * line);
 
-    const Scale sx = makeScale(c.xAxis, dataRange(c, true));
-    const Scale sy = makeScale(c.yAxis, dataRange(c, false));
+    const AxisTicks sx = chartAxis(c, true);
+    const AxisTicks sy = chartAxis(c, false);
     auto X = [&](double v) { return plot.left() + (v - sx.lo) / (sx.hi - sx.lo) * plot.width(); };
     auto Y = [&](double v) { return plot.bottom() - (v - sy.lo) / (sy.hi - sy.lo) * plot.height(); };
 
@@ -117,12 +96,12 @@ void paintChart(QPainter& p, const QRectF& area, const Chart& c) {
     p.setPen(QPen(Qt::black, 1));
     p.drawRect(plot);
     for (double t : sx.ticks) {
-        const QString s = tickLabel(t, sx.log);
+        const QString s = tickLabel(sx, t);
         p.drawText(QRectF(X(t) - 3 * line, plot.bottom() + 0.2 * line, 6 * line, line),
                    Qt::AlignHCenter | Qt::AlignTop, s);
     }
     for (double t : sy.ticks) {
-        const QString s = tickLabel(t, sy.log);
+        const QString s = tickLabel(sy, t);
         p.drawText(QRectF(area.left(), Y(t) - 0.5 * line, 4.2 * line, line),
                    Qt::AlignRight | Qt::AlignVCenter, s);
     }
@@ -155,7 +134,7 @@ void paintChart(QPainter& p, const QRectF& area, const Chart& c) {
                 open = false;
                 continue;
             }
-            const QPointF pt(X(sx.toPlot(s.x[i])), Y(sy.toPlot(s.y[i])));
+            const QPointF pt(X(toPlot(sx, s.x[i])), Y(toPlot(sy, s.y[i])));
             if (open) path.lineTo(pt); else path.moveTo(pt);
             open = true;
             any = true;

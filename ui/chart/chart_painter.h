@@ -8,6 +8,8 @@
 #include <QString>
 #include <QVector>
 
+#include "common/ticks.h"
+
 class QPainter;
 
 namespace ctr::ui {
@@ -23,7 +25,9 @@ struct ChartSeries {
 struct ChartAxis {
     QString label;     ///< with its unit, e.g. "tip error (mm)"
     bool log = false;  ///< log10 scale
-    double min = 0, max = 0;  ///< both 0: fit the data (with a margin)
+    /// Both 0: fit the data. Otherwise each limit that the axis can show is used (finite, and
+    /// > 0 on a log axis); one that it cannot (0 on a log axis, NaN, infinity) is the data's.
+    double min = 0, max = 0;
 };
 
 enum class LegendCorner { TopRight, TopLeft, BottomRight, BottomLeft };
@@ -38,6 +42,10 @@ struct Chart {
 /// Paints the chart into `area` (device coordinates). Never throws; an empty chart shows its
 /// axes and "no data".
 void paintChart(QPainter& painter, const QRectF& area, const Chart& chart);
+
+/// The range and ticks paintChart uses for the x axis (xAxis true) or the y axis, in plot units
+/// (log10 of the values on a log axis): counted ticks, at most kMaxTicks, for any limits.
+AxisTicks chartAxis(const Chart& chart, bool xAxis);
 
 /// A colour per index, distinguishable on white (Tableau 10).
 QColor seriesColor(int index);

@@ -12,6 +12,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+
+#include "common/status_text.h"
 
 namespace ctr::ui::detail {
 
@@ -327,14 +330,16 @@ void SceneData::buildGrid() {
 
 void SceneData::update(const Snapshot& s) {
     // The tubes follow Algorithm 1's estimate; a Cosserat-only pipeline draws them along the
-    // Cosserat estimate instead.
+    // Cosserat estimate instead. Only an ok estimate is one (ctr/status.h): a non-ok sample's
+    // backbone, should a snapshot carry one, is never drawn as the robot.
     const Backbone* shape = nullptr;
-    const char* shapeName = "Algorithm 1";
-    if (s.estimate.count >= 2) {
+    DrawnShape drawn = DrawnShape::None;
+    if (s.status == EstimateStatus::Ok && s.estimate.count >= 2) {
         shape = &s.estimate;
+        drawn = DrawnShape::Algorithm1;
     } else if (s.model != EstimatorModel::Algorithm1 && s.cosserat.count >= 2) {
-        shape = &s.cosserat;
-        shapeName = "Cosserat";
+        shape = &s.cosserat;  // published only when its solve converged
+        drawn = DrawnShape::Cosserat;
     }
 
     m_shapeCount = 0;
@@ -355,7 +360,10 @@ void SceneData::update(const Snapshot& s) {
         // A non-finite estimate is reported by its status; drawing it would wreck the camera's
         // clipping range.
         m_shapeCount = finite ? n : 0;
-        if (!finite) shape = nullptr;
+        if (!finite) {
+            shape = nullptr;
+            drawn = DrawnShape::None;
+        }
     }
 
     // Tube i occupies arc lengths [max(0, beta_i), min(beta_i + L_i, s_tip)] (CONVENTIONS.md).
@@ -460,22 +468,16 @@ void SceneData::update(const Snapshot& s) {
     markerPoly->Modified();
     markerErrors.commit();
 
+    Vec3 tip_mm = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     if (shape && n >= 1) {
         const Pose tip = worldPose(m_robot, *shape, n - 1);
         setMatrix(tipMatrix, tip.R, tip.p);
-        const Vec3 mm = tip.p / kMm;
-        hud = QString::asprintf("tip  x %.1f  y %.1f  z %.1f mm   %s   t %.3f s", mm.x(), mm.y(),
-                                mm.z(), shapeName, s.t)
-                  .toStdString();
-    } else {
-        hud = QString::asprintf("no shape   t %.3f s", s.t).toStdString();
+        tip_mm = tip.p / kMm;
     }
-    if (s.status != EstimateStatus::Ok)
-        status = std::string("Algorithm 1: ") + toString(s.status);
-    else if (!shape)
-        status = "no estimate in this snapshot";
-    else
-        status.clear();
+    // The read-out and the warning (common/status_text.h): no tip beside an invalid estimate.
+    SceneText text = sceneText(s.status, drawn, tip_mm, s.t);
+    hud = std::move(text.readout);
+    status = std::move(text.warning);
 
     if (fitPending && hasShape()) {
         applyPreset(preset, lastAspect);

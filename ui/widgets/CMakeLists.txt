@@ -16,6 +16,6 @@ add_library(ctr_ui_widgets STATIC
 add_library(ctr::ui_widgets ALIAS ctr_ui_widgets)
 # Includes read "widgets/wrench_plot.h", like "chart/chart_painter.h".
 target_include_directories(ctr_ui_widgets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(ctr_ui_widgets PUBLIC ctr::core ctr::ui_chart Qt6::Widgets)
+target_link_libraries(ctr_ui_widgets PUBLIC ctr::core ctr::ui_common ctr::ui_chart Qt6::Widgets)
 set_target_properties(ctr_ui_widgets PROPERTIES AUTOMOC ON)
 ctrsense_target_defaults(ctr_ui_widgets)

@@ -37,7 +37,9 @@ EstimatorSettingsWidget::EstimatorSettingsWidget(QWidget* parent) : QWidget(pare
     } schemes[] = {
         {Scheme::Paper, "The paper's Algorithm 1: turn, then step (first order in the link)"},
         {Scheme::Midpoint, "Step along the half-turned axis (second order in the pre-curvature)"},
-        {Scheme::Midpoint2, "Midpoint moment and one rotation per link (about twice the cost)"},
+        {Scheme::Midpoint2,
+         "The default: midpoint moment and one rotation per link (second order in any plane, "
+         "about 1.5 x the cost)"},
     };
     for (const auto& s : schemes) {
         m_scheme->addItem(QString::fromLatin1(toString(s.scheme)),
@@ -113,7 +115,7 @@ void EstimatorSettingsWidget::setSettings(const EstimatorSettings& s) {
 EstimatorSettings EstimatorSettingsWidget::settings() const {
     EstimatorSettings s;
     s.model = static_cast<EstimatorModel>(m_model->currentData().toInt());
-    Scheme scheme = Scheme::Midpoint;
+    Scheme scheme = s.estimator.scheme;  // the default, midpoint2, for an unknown name
     if (parseScheme(m_scheme->currentData().toString().toStdString(), scheme))
         s.estimator.scheme = scheme;
     s.estimator.linksPerSegment = m_links->value();

@@ -1,13 +1,13 @@
 #pragma once
-/// Estimator and filter settings: Algorithm 1's scheme and links per segment, which model runs
-/// (Algorithm 1, the inverse Cosserat model or both), the wrench low-pass filter, and a button
-/// that asks for a sensor tare.
+/// Estimator and filter settings: Algorithm 1's scheme (midpoint2 by default, paper selectable)
+/// and links per segment, which model runs (Algorithm 1, the inverse Cosserat model or both),
+/// the wrench low-pass filter, and a button that asks for a sensor tare. The value it edits,
+/// EstimatorSettings, with its defaults and ranges, is in common/estimator_settings.h.
 
 #include <QMetaType>
 #include <QWidget>
 
-#include "ctr/estimator.h"
-#include "ctr/snapshot.h"
+#include "common/estimator_settings.h"  // the value edited, EstimatorSettings
 
 class QCheckBox;
 class QComboBox;
@@ -17,33 +17,16 @@ class QSpinBox;
 
 namespace ctr::ui {
 
-/// Everything the widget edits, as one value (passed whole over queued signals).
-struct EstimatorSettings {
-    ctr::EstimatorOptions estimator;  ///< scheme, links per segment, gravity
-    ctr::EstimatorModel model = ctr::EstimatorModel::Algorithm1;
-    bool filterOn = true;
-    int filterOrder = 5;           ///< 1..8; the paper used 5
-    double filterCutoffHz = 30.0;  ///< Hz, must stay below half the sample rate
-
-    bool operator==(const EstimatorSettings& o) const {
-        return estimator.linksPerSegment == o.estimator.linksPerSegment &&
-               estimator.scheme == o.estimator.scheme && estimator.gravity == o.estimator.gravity &&
-               model == o.model && filterOn == o.filterOn && filterOrder == o.filterOrder &&
-               filterCutoffHz == o.filterCutoffHz;
-    }
-    bool operator!=(const EstimatorSettings& o) const { return !(*this == o); }
-};
-
 class EstimatorSettingsWidget : public QWidget {
     Q_OBJECT
 
 public:
-    static constexpr int kMinLinks = 1;
-    static constexpr int kMaxLinks = 1000;
-    static constexpr int kMinOrder = 1;  ///< ctr::ButterworthDesign's range
-    static constexpr int kMaxOrder = 8;
-    static constexpr double kMinCutoffHz = 0.1;
-    static constexpr double kDefaultMaxCutoffHz = 4000.0;  ///< below Nyquist at 8 kHz
+    static constexpr int kMinLinks = EstimatorSettings::kMinLinks;
+    static constexpr int kMaxLinks = EstimatorSettings::kMaxLinks;
+    static constexpr int kMinOrder = EstimatorSettings::kMinOrder;
+    static constexpr int kMaxOrder = EstimatorSettings::kMaxOrder;
+    static constexpr double kMinCutoffHz = EstimatorSettings::kMinCutoffHz;
+    static constexpr double kDefaultMaxCutoffHz = EstimatorSettings::kMaxCutoffHz;
 
     explicit EstimatorSettingsWidget(QWidget* parent = nullptr);
 

@@ -18,6 +18,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/ticks.h"  // niceStep, forEachTick, tickDecimals: counted ticks (issue 8)
+
 namespace ctr::ui {
 
 namespace {
@@ -28,19 +30,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
 /// The read-out label is text layout: a few updates a second are plenty while data streams.
 constexpr qint64 kLabelIntervalMs = 100;
-
-/// Calls f(v) for the multiples v of step in [lo, hi], at most 1001 of them. Counted, never
-/// accumulated: a step below the values' rounding (a range of a few ulps, timestamps of 1e14 s)
-/// would leave `v += step` where it was, for ever.
-template <class F>
-void forEachTick(double lo, double hi, double step, F&& f) {
-    if (!(step > 0) || !std::isfinite(lo) || !std::isfinite(hi)) return;
-    const double first = std::ceil(lo / step);
-    const double count = std::floor(hi / step) - first;
-    if (!(count >= 0)) return;
-    const int n = static_cast<int>(std::min(count, 1000.0));
-    for (int k = 0; k <= n; ++k) f((first + k) * step);
-}
 
 /// The read-out: its size never depends on the numbers in it. Every setText asks the layouts
 /// again (the plot's, the dock's, the main window's), and a rich-text label answers by laying
@@ -90,21 +79,6 @@ QColor rawColor(int axis) {
 
 double componentOf(const Wrench& w, int channel) {
     return channel < 3 ? w.force[channel] : w.moment[channel - 3];
-}
-
-/// 1, 2 or 5 times a power of ten, so that `span` holds about `ticks` steps.
-double niceStep(double span, double ticks) {
-    if (!(span > 0) || !std::isfinite(span)) return 1.0;
-    const double raw = span / std::max(1.0, ticks);
-    const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-    for (double m : {1.0, 2.0, 5.0}) {
-        if (m * mag >= raw) return m * mag;
-    }
-    return 10.0 * mag;
-}
-
-int decimalsFor(double step) {
-    return std::clamp(static_cast<int>(-std::floor(std::log10(step) + 1e-9)), 0, 6);
 }
 
 }  // namespace
@@ -678,14 +652,14 @@ void WrenchPlot::paintPlot(QPainter& p, Plot plot, const QRect& area, double t0,
     const QColor text = palette().color(QPalette::WindowText);
     p.setPen(QPen(text, 0));
     p.drawRect(area.adjusted(0, 0, -1, -1));
-    const int tDecimals = decimalsFor(tStep);
+    const int tDecimals = tickDecimals(tStep);
     forEachTick(t0, t1, tStep, [&](double t) {
         const double x = X(t);
         p.drawLine(QPointF(x, area.bottom()), QPointF(x, area.bottom() + 4));
         p.drawText(QRectF(x - 4 * h, area.bottom() + 4, 8 * h, h), Qt::AlignHCenter | Qt::AlignTop,
                    QString::number(std::abs(t) < tStep * 1e-6 ? 0.0 : t, 'f', tDecimals));
     });
-    const int vDecimals = decimalsFor(vStep);
+    const int vDecimals = tickDecimals(vStep);
     forEachTick(lo, hi, vStep, [&](double v) {
         const double y = area.bottom() + 1 - (v - lo) / (hi - lo) * area.height();
         p.drawLine(QPointF(area.left() - 4, y), QPointF(area.left(), y));
