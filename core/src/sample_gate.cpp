@@ -67,9 +67,9 @@ EstimateStatus SampleGate::check(const Wrench& raw_S) noexcept {
         for (std::size_t i = 0; i < 6; ++i) m_ring[i * w + static_cast<std::size_t>(m_next)] = x[i];
         m_next = m_next + 1 == m_options.window ? 0 : m_next + 1;
         if (m_filled < m_options.window) ++m_filled;
-        if (++m_sinceUpdate >= m_options.updateEvery && m_filled >= m_options.minimumHistory) {
-            update();
-        }
+        // While the window fills (the stream's start) the bound follows every sample, so that a
+        // spike among the first samples is judged too; then every updateEvery samples.
+        if (++m_sinceUpdate >= m_options.updateEvery || m_filled < m_options.window) update();
     }
     return outlier ? EstimateStatus::Outlier : EstimateStatus::Ok;
 }
@@ -78,7 +78,9 @@ void SampleGate::update() noexcept {
     m_sinceUpdate = 0;
     const std::size_t w = static_cast<std::size_t>(m_options.window);
     const auto n = static_cast<std::ptrdiff_t>(m_filled);
-    const auto mid = n / 2;
+    // The lower median for an even count: with two samples, one of them a spike, the bound is
+    // centred on the other one.
+    const auto mid = (n - 1) / 2;
     for (std::size_t i = 0; i < 6; ++i) {
         const double* axis = m_ring.data() + i * w;
         double* s = m_scratch.data();
@@ -87,7 +89,8 @@ void SampleGate::update() noexcept {
         const double median = s[mid];
         for (std::ptrdiff_t k = 0; k < n; ++k) s[k] = std::abs(s[k] - median);
         std::nth_element(s, s + mid, s + n);
-        const double mad = s[mid];
+        // Fewer than three samples have no meaningful spread: the floor alone bounds them.
+        const double mad = n >= 3 ? s[mid] : 0.0;
         const double floor = i < 3 ? m_options.floorForce : m_options.floorMoment;
         m_median[i] = median;
         m_bound[i] = m_options.k * kMadToSigma * mad + floor;
@@ -108,20 +111,27 @@ EstimateStatus GatedFilter::process(const Wrench& reading, const Wrench& input,
     if (status == EstimateStatus::Ok) {
         m_held = input;
         m_haveHeld = true;
-        filtered = m_filter ? Wrench::fromVec6(m_filter->process(input.toVec6())) : input;
+        // Until the gate has judged minimumHistory samples the filter is not started: a spike
+        // among the very first samples must not become its initial state. Those few samples
+        // (1 ms at 8 kHz) go out unfiltered.
+        const bool run = m_filter && (m_filterStarted || m_gate.armed());
+        if (run) m_filterStarted = true;
+        filtered = run ? Wrench::fromVec6(m_filter->process(input.toVec6())) : input;
         return status;
     }
     if (!m_haveHeld) {
         filtered = input;
         return status;
     }
-    filtered = m_filter ? Wrench::fromVec6(m_filter->process(m_held.toVec6())) : m_held;
+    filtered = m_filter && m_filterStarted ? Wrench::fromVec6(m_filter->process(m_held.toVec6()))
+                                           : m_held;
     return status;
 }
 
 void GatedFilter::resetFilter() noexcept {
     if (m_filter) m_filter->reset();
     m_haveHeld = false;
+    m_filterStarted = false;
 }
 
 void GatedFilter::reset() noexcept {

@@ -44,6 +44,8 @@ private slots:
     void rampIsNotAnOutlier();
     void gatedFilterHoldsTheLastAcceptedSample();
     void spikeInFilteredStreamLeavesLaterTipsUnchanged();
+    void spikeAmongTheFirstSamplesIsCaught_data();
+    void spikeAmongTheFirstSamplesIsCaught();
 };
 
 void TestSampleGate::optionsAreChecked() {
@@ -64,7 +66,9 @@ void TestSampleGate::optionsAreChecked() {
 }
 
 void TestSampleGate::fullScaleSaturates() {
-    SampleGate gate(FullScale{40, 2});
+    OutlierGateOptions fullScaleOnly;
+    fullScaleOnly.enabled = false;  // these jumps would be outliers too
+    SampleGate gate(FullScale{40, 2}, fullScaleOnly);
     QCOMPARE(gate.check(wrench(39.999)), EstimateStatus::Ok);
     QCOMPARE(gate.check(wrench(40)), EstimateStatus::Saturated);
     QCOMPARE(gate.check(wrench(0, -40.5)), EstimateStatus::Saturated);
@@ -209,6 +213,36 @@ void TestSampleGate::spikeInFilteredStreamLeavesLaterTipsUnchanged() {
     }
     qInfo("largest tip difference from 200 samples after the spike on: %.3g mm", 1e3 * worstAfter);
     QVERIFY(worstAfter < 1e-5);
+}
+
+void TestSampleGate::spikeAmongTheFirstSamplesIsCaught_data() {
+    QTest::addColumn<int>("index");
+    for (int i : {1, 2, 3, 7, 8, 40}) QTest::addRow("sample %d", i) << i;
+}
+
+void TestSampleGate::spikeAmongTheFirstSamplesIsCaught() {
+    // The stream had its spike near the start (996 later tips wrong of 1000): the gate
+    // judges from the second sample on, and the filter starts only once the gate is armed.
+    QFETCH(int, index);
+    const Robot robot = test::paperTwoTubeRobot(true);
+    EstimatorWorkspace wsA(robot, EstimatorOptions{}), wsB(robot, EstimatorOptions{});
+    const ButterworthDesign design(5, 30, 1000);
+    GatedFilter clean(SampleGate{}, design), spiked(SampleGate{}, design);
+    double worst = 0;
+    for (int i = 0; i < 600; ++i) {
+        const Wrench w = smooth(i * 1e-3);
+        Wrench spikeW = w;
+        if (i == index) spikeW.force.x() = 1e308;
+        Wrench fa, fb;
+        clean.process(w, w, fa);
+        const EstimateStatus sb = spiked.process(spikeW, spikeW, fb);
+        QCOMPARE(sb, i == index ? EstimateStatus::Outlier : EstimateStatus::Ok);
+        if (sb != EstimateStatus::Ok || i < index + 200) continue;
+        QVERIFY(estimate(robot, Configuration::home(2), fa, wsA).ok());
+        QVERIFY(estimate(robot, Configuration::home(2), fb, wsB).ok());
+        worst = std::max(worst, (wsA.backbone.tip_B().p - wsB.backbone.tip_B().p).norm());
+    }
+    QVERIFY2(worst < 1e-5, qPrintable(QString::number(worst)));
 }
 
 QTEST_APPLESS_MAIN(TestSampleGate)

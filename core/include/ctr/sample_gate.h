@@ -19,8 +19,10 @@
 ///    larger than the bound is accepted once it fills half the window (64 samples: 8 ms at
 ///    8 kHz) instead of being refused for ever; a lone spike is always refused.
 /// The median and MAD are recomputed every `updateEvery` samples (cost ~0.2 us a sample at
-/// the defaults; bench_estimate) and the robust bound applies once `minimumHistory` samples
-/// are in the window. Never allocates after construction, never throws from check().
+/// the defaults; bench_estimate), and after every sample while the window fills, so that the
+/// bound applies from the second sample of a stream on (with fewer than three samples the
+/// floor alone, around the lower median). Never allocates after construction, never throws
+/// from check().
 
 #include <array>
 #include <cstdint>
@@ -48,7 +50,8 @@ struct OutlierGateOptions {
     bool enabled = true;        ///< the robust bound (the full-scale check is always on)
     int window = 128;           ///< samples per axis in the running window, 16..4096
     int updateEvery = 16;       ///< median and MAD recomputed every this many samples, 1..window
-    int minimumHistory = 32;    ///< samples in the window before the robust bound applies
+    /// Samples judged before the gate counts as armed (GatedFilter starts the filter then).
+    int minimumHistory = 8;
     double k = 10.0;            ///< multiple of 1.4826 MAD, > 0
     double floorForce = 1.0;    ///< N, the bound's absolute floor for forces, > 0
     double floorMoment = 0.1;   ///< N·m, for moments, > 0
@@ -69,9 +72,11 @@ public:
     const FullScale& fullScale() const { return m_fullScale; }
     const OutlierGateOptions& options() const { return m_options; }
     /// The current robust bound of axis i (0..5: fx fy fz mx my mz) around `median(i)`;
-    /// infinite until minimumHistory samples are in.
+    /// infinite before the first sample.
     double bound(int axis) const { return m_bound[static_cast<std::size_t>(axis)]; }
     double median(int axis) const { return m_median[static_cast<std::size_t>(axis)]; }
+    /// At least minimumHistory samples judged since construction or reset().
+    bool armed() const { return m_filled >= m_options.minimumHistory; }
 
 private:
     void update() noexcept;
@@ -112,6 +117,7 @@ private:
     std::optional<WrenchFilter> m_filter;
     Wrench m_held;
     bool m_haveHeld = false;
+    bool m_filterStarted = false;
 };
 
 /// Throws std::invalid_argument if a FullScale value is not > 0 (NaN included).
