@@ -4,13 +4,18 @@
 // segment); inverse solve >= 2,000 solves/s. items_per_second is solves per second.
 // "Warm, tracking" moves the outer tube by `mdeg` millidegrees and the load by 1 % per solve,
 // as a stream of samples would; "warm, same" repeats one input (one integration confirms it).
-// Counters: its = Newton iterations and ints = integrations per solve; tipErr_m = tip distance
-// from an adaptive solution at tolerances 1e-12 (accuracy at that step count).
+// Counters: its = Newton iterations and ints = integrations per solve (the resolution check's
+// plain integration with halved steps included); tipErr_m = tip distance from an adaptive
+// solution at tolerances 1e-12 (accuracy at that step count); res_m = the solver's own
+// resolution estimate (CosseratSolution::resolution). The warm and inverse rows run with the
+// solution checks (issue 8: resolution and conditioning, the defaults) and without them
+// (last argument 0), so that their cost stays visible.
 // Run: build/h-coss/bench/bench_cosserat --benchmark_repetitions=5
 // --benchmark_report_aggregates_only
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "ctr/cosserat.h"
@@ -39,10 +44,14 @@ TipLoad baseLoad() {
     return load;
 }
 
-CosseratOptions options(int steps, bool adaptive = false) {
+CosseratOptions options(int steps, bool adaptive = false, bool checks = true) {
     CosseratOptions o;
     o.stepsPerSegment = steps > 0 ? steps : 50;  // 0 in the argument lists: adaptive rows
     o.integrator = adaptive ? Integrator::Rk45 : Integrator::Rk4;
+    if (!checks) {
+        o.resolutionTolerance = std::numeric_limits<double>::infinity();
+        o.singularTolerance = 0;
+    }
     return o;
 }
 
@@ -80,6 +89,7 @@ void BM_ForwardCold(benchmark::State& state) {
         benchmark::DoNotOptimize(tip);
     }
     report(state, its, ints, (tip - referenceTip(q, load)).norm());
+    state.counters["res_m"] = ws.solution.resolution;
 }
 BENCHMARK(BM_ForwardCold)
     ->Args({20, 0})
@@ -89,10 +99,11 @@ BENCHMARK(BM_ForwardCold)
     ->Unit(benchmark::kMicrosecond);
 
 // args: steps per segment, millidegrees of outer-tube rotation per solve (0: same input),
-// adaptive
+// adaptive, checks (0: no resolution and conditioning checks)
 void BM_ForwardWarm(benchmark::State& state) {
     const Robot& r = twoTube();
-    CosseratWorkspace ws(r, options(static_cast<int>(state.range(0)), state.range(2) != 0));
+    CosseratWorkspace ws(r, options(static_cast<int>(state.range(0)), state.range(2) != 0,
+                                    state.range(3) != 0));
     Configuration q = baseConfiguration();
     TipLoad load = baseLoad();
     const double step = static_cast<double>(state.range(1)) * 1e-3 * kPi / 180;
@@ -112,12 +123,15 @@ void BM_ForwardWarm(benchmark::State& state) {
     report(state, its, ints, -1);
 }
 BENCHMARK(BM_ForwardWarm)
-    ->Args({50, 0, 0})
-    ->Args({50, 100, 0})
-    ->Args({50, 1000, 0})
-    ->Args({20, 1000, 0})
-    ->Args({100, 1000, 0})
-    ->Args({0, 1000, 1})
+    ->Args({50, 0, 0, 1})
+    ->Args({50, 0, 0, 0})
+    ->Args({50, 100, 0, 1})
+    ->Args({50, 1000, 0, 1})
+    ->Args({50, 1000, 0, 0})
+    ->Args({20, 1000, 0, 1})
+    ->Args({100, 1000, 0, 1})
+    ->Args({0, 1000, 1, 1})
+    ->Args({0, 1000, 1, 0})
     ->Unit(benchmark::kMicrosecond);
 
 /// Base wrenches of a tracking sequence (forward solves), for the inverse benchmarks.
@@ -141,10 +155,11 @@ const Sequence& sequence(double stepRad) {
     return s;
 }
 
-// args: steps per segment, millidegrees per solve (0: same input), cold (1: clear warm start)
+// args: steps per segment, millidegrees per solve (0: same input), cold (1: clear warm start),
+// checks (0: no resolution and conditioning checks)
 void BM_Inverse(benchmark::State& state) {
     const Robot& r = twoTube();
-    CosseratWorkspace ws(r, options(static_cast<int>(state.range(0))));
+    CosseratWorkspace ws(r, options(static_cast<int>(state.range(0)), false, state.range(3) != 0));
     const long mdeg = state.range(1);
     const bool cold = state.range(2) != 0;
     const Sequence& seq = sequence(static_cast<double>(mdeg > 0 ? mdeg : 1000) * 1e-3 * kPi / 180);
@@ -163,11 +178,13 @@ void BM_Inverse(benchmark::State& state) {
     report(state, its, ints, -1);
 }
 BENCHMARK(BM_Inverse)
-    ->Args({50, 0, 1})
-    ->Args({50, 1000, 1})
-    ->Args({50, 0, 0})
-    ->Args({50, 100, 0})
-    ->Args({50, 1000, 0})
+    ->Args({50, 0, 1, 1})
+    ->Args({50, 1000, 1, 1})
+    ->Args({50, 0, 0, 1})
+    ->Args({50, 0, 0, 0})
+    ->Args({50, 100, 0, 1})
+    ->Args({50, 1000, 0, 1})
+    ->Args({50, 1000, 0, 0})
     ->Unit(benchmark::kMicrosecond);
 
 // One integration with its variational equations (the unit of work of a Newton iteration).

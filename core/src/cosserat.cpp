@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -118,6 +119,14 @@ const char* toString(CosseratStatus status) {
             return "converged";
         case CosseratStatus::NotConverged:
             return "shooting did not converge";
+        case CosseratStatus::Unresolved:
+            return "converged, but the tip moves more than resolutionTolerance when the steps "
+                   "are halved";
+        case CosseratStatus::NearSingular:
+            return "converged, but the shooting Jacobian is near-singular (snapping, several "
+                   "equilibria)";
+        case CosseratStatus::TimedOut:
+            return "stopped at the deadline";
         case CosseratStatus::InvalidConfiguration:
             return "invalid tube configuration";
         case CosseratStatus::NonFiniteInput:
@@ -130,6 +139,29 @@ const char* toString(CosseratStatus status) {
             return "integration is not finite (absurd load?)";
     }
     return "unknown";
+}
+
+EstimateStatus toEstimateStatus(CosseratStatus status) noexcept {
+    switch (status) {
+        case CosseratStatus::Converged:
+            return EstimateStatus::Ok;
+        case CosseratStatus::NotConverged:
+        case CosseratStatus::TooManySteps:
+        case CosseratStatus::TimedOut:
+            return EstimateStatus::NotConverged;
+        case CosseratStatus::Unresolved:
+            return EstimateStatus::Unresolved;
+        case CosseratStatus::NearSingular:
+            return EstimateStatus::NearSingular;
+        case CosseratStatus::InvalidConfiguration:
+        case CosseratStatus::InvalidLoad:  // the load does not fit the robot
+            return EstimateStatus::InvalidConfiguration;
+        case CosseratStatus::NonFiniteInput:
+            return EstimateStatus::NonFiniteWrench;
+        case CosseratStatus::NonFiniteResult:
+            return EstimateStatus::NonFiniteResult;
+    }
+    return EstimateStatus::NotConverged;
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -163,6 +195,12 @@ void checkOptions(const CosseratOptions& o) {
         throw Error("maxPointForces",
                     "must be in 0..1000, got " + std::to_string(o.maxPointForces));
     positiveFinite("mzWeight", o.mzWeight);
+    if (!(o.resolutionTolerance > 0.0))  // +infinity: check off
+        throw Error("resolutionTolerance",
+                    "must be > 0 (infinity: no check), got " + std::to_string(o.resolutionTolerance));
+    if (!(o.singularTolerance >= 0.0 && std::isfinite(o.singularTolerance)))
+        throw Error("singularTolerance", "must be finite and >= 0 (0: no check), got " +
+                                             std::to_string(o.singularTolerance));
 }
 
 }  // namespace
@@ -504,8 +542,13 @@ struct Integration {
     CosseratScratch& S;
     CosseratSolution& sol;
     int nodes = 0;  // nodes written
+    // The resolution check: every step split into `refine` steps, and neither nodes nor the
+    // tubes' end torsions written (the solution's stay those of the reported mesh).
+    int refine = 1;
+    bool recordNodes = true;
 
     void record(int j, double s, int seg, const double* y, int tubesHere) {
+        if (!recordNodes) return;
         sol.s[j] = s;
         sol.p_B[j] = Eigen::Map<const Vec3>(y + kP);
         sol.R_B[j] = Eigen::Map<const Mat3>(y + kR);
@@ -526,7 +569,7 @@ struct Integration {
     /// At an interval's end: note the torsion of the tubes that end there, apply point forces.
     void endInterval(const Interval& iv, double* y) {
         const SegCoeff& c = S.coeff[iv.seg];
-        for (int i = iv.tubesAfter; i < c.tubes; ++i) {
+        for (int i = iv.tubesAfter; recordNodes && i < c.tubes; ++i) {
             S.endUz[i] = y[L.uz() + i];
             for (int k = 0; k < L.K; ++k) S.endDuz[i][k] = y[L.tan(6 + L.nf + i, k)];
         }
@@ -554,7 +597,7 @@ struct Integration {
     CosseratStatus fixed(double* y) {
         int j = 0;
         record(0, 0.0, 0, y, S.coeff[0].tubes);
-        const int steps = o.stepsPerSegment;
+        const int steps = o.stepsPerSegment * refine;
         for (int v = 0; v < S.intervalCount; ++v) {
             const Interval& iv = S.intervals[v];
             const SegCoeff& c = S.coeff[iv.seg];
@@ -685,10 +728,12 @@ struct Integration {
             const Interval& iv = S.intervals[v];
             const SegCoeff& c = S.coeff[iv.seg];
             for (; j < S.meshIntervalEnd[v];) {
-                const double h = S.meshS[j + 1] - S.meshS[j];
-                rhs(c, L, y, k1);
-                dpStep(c, y, k1, h, y5, nullptr, nullptr);
-                std::copy(y5, y5 + L.size, y);
+                const double h = (S.meshS[j + 1] - S.meshS[j]) / refine;
+                for (int sub = 0; sub < refine; ++sub) {
+                    rhs(c, L, y, k1);
+                    dpStep(c, y, k1, h, y5, nullptr, nullptr);
+                    std::copy(y5, y5 + L.size, y);
+                }
                 ++j;
                 record(j, S.meshS[j], iv.seg, y, c.tubes);
             }
@@ -699,11 +744,19 @@ struct Integration {
     }
 };
 
+using Clock = std::chrono::steady_clock;
+
+bool pastDeadline(const CosseratOptions& o) {
+    return o.deadline != Clock::time_point::max() && Clock::now() >= o.deadline;
+}
+
 /// Integrates from the unknowns x to the tip; writes the nodes into sol and the residual r (and
-/// Jacobian J if wantJ). Returns Converged on success (the word for "ok" here).
+/// Jacobian J if wantJ). Returns Converged on success (the word for "ok" here), TimedOut without
+/// integrating once the deadline has passed.
 CosseratStatus evaluate(const Problem& P, const double* x, Mesh mesh, bool wantJ,
                         const CosseratOptions& o, CosseratScratch& S, CosseratSolution& sol,
                         VecR& r, MatJ& J) {
+    if (pastDeadline(o)) return CosseratStatus::TimedOut;
     const Layout L = makeLayout(P.L.nf, wantJ ? P.L.K : 0);
     double* y = S.b(S.Y);
     initialState(P, L, x, y);
@@ -728,6 +781,29 @@ CosseratStatus evaluate(const Problem& P, const double* x, Mesh mesh, bool wantJ
     residual(P, L, x, y, S, wantJ, r, J);
     if (!r.allFinite() || (wantJ && !J.allFinite())) return CosseratStatus::NonFiniteResult;
     sol.count = integ.nodes;
+    return CosseratStatus::Converged;
+}
+
+/// The resolution check's integration: from the unknowns x with every step of the last mesh
+/// (RK4's fixed one, or RK45's adapted one) split in two, without variational equations and
+/// without touching the solution's nodes. Writes the tip position into tip_B.
+CosseratStatus refinedTip(const Problem& P, const double* x, const CosseratOptions& o,
+                          CosseratScratch& S, CosseratSolution& sol, Vec3& tip_B) {
+    if (pastDeadline(o)) return CosseratStatus::TimedOut;
+    const Layout L = makeLayout(P.L.nf, 0);
+    double* y = S.b(S.Y);
+    initialState(P, L, x, y);
+    Integration integ{P, L, o, S, sol};
+    integ.refine = 2;
+    integ.recordNodes = false;
+    if (o.integrator == Integrator::Rk45)
+        integ.replay(y);
+    else
+        integ.fixed(y);
+    ++sol.integrations;
+    for (int i = 0; i < L.size; ++i)
+        if (!std::isfinite(y[i])) return CosseratStatus::NonFiniteResult;
+    tip_B = Eigen::Map<const Vec3>(y + kP);
     return CosseratStatus::Converged;
 }
 
@@ -843,7 +919,39 @@ CosseratStatus prepare(const Robot& robot, const Configuration& q,
 struct Outcome {
     CosseratStatus status = CosseratStatus::NotConverged;
     double residual = std::numeric_limits<double>::infinity();
+    double conditioning = std::numeric_limits<double>::quiet_NaN();  // at a converged x
 };
+
+/// Smallest singular value of the dimensionless shooting Jacobian (CosseratOptions::
+/// singularTolerance). The rows are moments scaled by L / EI_0 (bending angles) already; the
+/// unknowns are scaled the same way, a base moment m as m L / EI_0 and a base torsion u_iz as
+/// its torsional moment G_i J_i u_iz L / EI_0. So a straight unloaded tube has singular values
+/// 1 whatever the tubes' stiffnesses (scaling a torsion by L alone would make a thin inner
+/// tube's row small and the Jacobian look singular where nothing is). JacobiSVD on the
+/// fixed-capacity matrix: no allocation, and at most 10 x 10.
+double conditioning(const Problem& P, const MatJ& J) {
+    if (P.L.K == 0) return std::numeric_limits<double>::quiet_NaN();
+    MatJ Js = J;
+    const double toMoment = P.stiffnessRef / P.lengthRef;  // d x / d (scaled x) = EI_0 / L
+    for (int k = 0; k < P.L.K; ++k) {
+        int tube = -1;  // the tube whose torsion unknown k is, or -1 for a moment
+        switch (P.kind) {
+            case Kind::Forward:
+                tube = k - 2;
+                break;
+            case Kind::InverseMz:
+                tube = k + 1;
+                break;
+            case Kind::InverseLs:
+                tube = k;
+                break;
+        }
+        Js.col(k) *= tube < 0 ? toMoment : toMoment / P.GJ[tube];
+    }
+    const Eigen::JacobiSVD<MatJ> svd(Js);
+    const auto& sv = svd.singularValues();
+    return sv(sv.size() - 1);
+}
 
 /// Newton (square) or Gauss-Newton (least squares) from x; iterations counts accepted steps
 /// (added to the caller's count; at most options.maxIterations of them in this run).
@@ -896,6 +1004,7 @@ Outcome newton(const Problem& P, VecX& x, CosseratWorkspace& ws, int& iterations
             }
             out.status = CosseratStatus::Converged;
             out.residual = rn;
+            out.conditioning = conditioning(P, J);
             return out;
         }
         if (K == 0 || iterations - iterationsBefore >= o.maxIterations) break;
@@ -906,7 +1015,7 @@ Outcome newton(const Problem& P, VecX& x, CosseratWorkspace& ws, int& iterations
             xt = x + t * dx;
             st = evaluate(P, xt.data(), mesh, true, o, S, sol, rt, Jt);
             atX = false;
-            if (st == CosseratStatus::TooManySteps) {
+            if (st == CosseratStatus::TooManySteps || st == CosseratStatus::TimedOut) {
                 out.status = st;
                 return out;
             }
@@ -950,12 +1059,13 @@ void fillSolution(const Problem& P, const Configuration& q, int tubes, CosseratS
     }
 }
 
-using Clock = std::chrono::steady_clock;
-
 void finish(CosseratSolution& sol, CosseratStatus status, Clock::time_point start) {
     sol.status = status;
     sol.converged = status == CosseratStatus::Converged;
-    if (status != CosseratStatus::Converged && status != CosseratStatus::NotConverged)
+    // The nodes stay for diagnostics when there is a shape to look at (the best iterate, or a
+    // converged but unresolved or near-singular solution); callers check converged.
+    if (status != CosseratStatus::Converged && status != CosseratStatus::NotConverged &&
+        status != CosseratStatus::Unresolved && status != CosseratStatus::NearSingular)
         sol.count = 0;
     sol.timeMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -967,6 +1077,8 @@ void resetSolution(CosseratSolution& sol) {
     sol.iterations = 0;
     sol.integrations = 0;
     sol.count = 0;
+    sol.resolution = std::numeric_limits<double>::quiet_NaN();
+    sol.conditioning = std::numeric_limits<double>::quiet_NaN();
     sol.config = {};
     sol.tubesInFront = 0;
     sol.base_B = {};
@@ -1010,7 +1122,7 @@ Outcome continuation(const Problem& full, CosseratWorkspace& ws, VecX& x, int& i
         int it = 0;
         const Outcome o = newton(P, xt, ws, it);
         iterations += it;
-        if (o.status == CosseratStatus::TooManySteps) {
+        if (o.status == CosseratStatus::TooManySteps || o.status == CosseratStatus::TimedOut) {
             out = o;
             break;
         }
@@ -1051,6 +1163,7 @@ CosseratStatus solveWithRetry(const Problem& P, bool haveWarm, const VecX& warm,
     CosseratSolution& sol = ws.solution;
     auto done = [&](const Outcome& o) {
         sol.residual = o.residual;
+        sol.conditioning = o.conditioning;
         return o.status;
     };
     auto retry = [](CosseratStatus st) {
@@ -1071,6 +1184,34 @@ CosseratStatus solveWithRetry(const Problem& P, bool haveWarm, const VecX& warm,
     out = continuation(P, ws, x, it);
     sol.iterations = it;
     return done(out);
+}
+
+/// A converged solution (nodes in ws.solution at x, conditioning set) checked as the header
+/// says: NearSingular below singularTolerance, else Unresolved if the tip moves more than
+/// resolutionTolerance when the steps are halved, else Converged. The resolution is measured
+/// whatever the conditioning, for diagnostics.
+CosseratStatus assess(const Problem& P, const VecX& x, CosseratWorkspace& ws) {
+    CosseratSolution& sol = ws.solution;
+    const CosseratOptions& o = ws.options();
+    if (std::isfinite(o.resolutionTolerance) && sol.count > 0) {
+        Vec3 fine = Vec3::Zero();
+        const CosseratStatus st =
+            refinedTip(P, x.data(), o, CosseratAccess::scratch(ws), sol, fine);
+        if (st == CosseratStatus::TimedOut) return st;
+        sol.resolution = st == CosseratStatus::Converged
+                             ? (fine - sol.p_B[sol.count - 1]).norm()
+                             : std::numeric_limits<double>::infinity();
+    }
+    if (sol.conditioning < o.singularTolerance) return CosseratStatus::NearSingular;
+    if (sol.resolution > o.resolutionTolerance) return CosseratStatus::Unresolved;
+    return CosseratStatus::Converged;
+}
+
+/// Whether a solve's unknowns make the next warm start: a resolved solution, near-singular or
+/// not (tracking along a branch up to its fold is what the robot does); never an unresolved one
+/// (an artefact of the mesh would capture the next solves).
+bool keepsWarmStart(CosseratStatus st) {
+    return st == CosseratStatus::Converged || st == CosseratStatus::NearSingular;
 }
 
 }  // namespace
@@ -1122,8 +1263,9 @@ const CosseratSolution& solveForward(const Robot& robot, const Configuration& q,
 
     VecX x;
     st = solveWithRetry(P, haveWarm, warm, cold, ws, x);
+    if (st == CosseratStatus::Converged) st = assess(P, x, ws);
     CosseratScratch& Sm = CosseratAccess::scratch(ws);
-    if (st == CosseratStatus::Converged) {
+    if (keepsWarmStart(st)) {
         for (int k = 0; k < nf + 2; ++k) Sm.forwardX[k] = x(k);
         Sm.forwardN = nf;
     }
@@ -1164,7 +1306,8 @@ const CosseratSolution& solveInverse(const Robot& robot, const Configuration& q,
         for (int k = 0; k < K; ++k) warm(k) = S.inverseX[k];
     VecX x;
     st = solveWithRetry(P, haveWarm, warm, cold, ws, x);
-    if (st == CosseratStatus::Converged) {
+    if (st == CosseratStatus::Converged) st = assess(P, x, ws);
+    if (keepsWarmStart(st)) {
         for (int k = 0; k < K; ++k) S.inverseX[k] = x(k);
         S.inverseN = nf;
         S.inverseMode = mode;
@@ -1206,6 +1349,7 @@ int resampleCentreline(const CosseratSolution& sol, double spacing, Backbone& ou
     out.count = 0;
     if (sol.count < 1 || !(spacing > 0.0) || !std::isfinite(spacing)) return 0;
     const double sTip = sol.s[sol.count - 1];
+    if (!(sTip / spacing < 1073741824.0)) return 0;  // 2^30 samples: the int count would overflow
     // Samples at k spacing below the tip, then the tip itself (unless a grid point is within
     // 1 nm of it: a sliver sample would only repeat the tip).
     const int grid = static_cast<int>(std::floor(sTip / spacing * (1.0 + 1e-12)));

@@ -10,10 +10,14 @@
 
 #include <Eigen/Geometry>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "ctr/cosserat.h"
 #include "ctr/estimator.h"
@@ -176,6 +180,16 @@ private slots:
     void resampleAtFixedSpacing();
     void setupErrorsThrow();
     void solveErrorsGiveStatus();
+    // Issue 8: converged is not enough.
+    void largeLoadIsUnresolvedAtLowSteps();
+    void normalLoadsStayConverged_data();
+    void normalLoadsStayConverged();
+    void resolutionEstimateMatchesFinerSolution_data();
+    void resolutionEstimateMatchesFinerSolution();
+    void branchPointIsNearSingular();
+    void foldIsNearSingular();
+    void deadlineStopsTheSolve();
+    void statusesMapToEstimateStatuses();
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -496,7 +510,18 @@ void TestCosserat::torsionFreeTipWeighsMeasuredMz() {
         o.mzWeight = weight;
         CosseratWorkspace iws(r, o);
         const CosseratSolution& inv = solveInverse(r, q, noisy, iws);
-        QVERIFY(inv.converged);
+        // Issue 8: the smaller the weight, the less the least-squares problem is determined
+        // (the end conditions pin the total torque only weakly): its dimensionless Jacobian's
+        // smallest singular value is 1.1, 0.14, 0.021 and 0.0088 for these weights, so at 0.001
+        // the solution is reported NearSingular (singularTolerance 0.01). Its nodes remain.
+        qInfo("weight %g: conditioning %.3g", weight, inv.conditioning);
+        if (weight >= 0.01) {
+            QVERIFY2(inv.converged, toString(inv.status));
+        } else {
+            QCOMPARE(inv.status, CosseratStatus::NearSingular);
+            QVERIFY(inv.conditioning < o.singularTolerance && inv.conditioning > 1e-3);
+            QVERIFY(inv.count > 0);
+        }
         const double dev = maxNodeDistance(fwd, inv);
         qInfo("m_z off by 1 N·mm: MeasuredMz %.3f mm; TorsionFreeTip, weight %g: %.3f mm",
               measured * 1e3, weight, dev * 1e3);
@@ -758,11 +783,12 @@ void TestCosserat::warmStart() {
     load.force_B = Vec3(0.05, 0.02, 0);
     CosseratWorkspace ws(r, options(50, true));
     const int cold = solveForward(r, q, load, ws).iterations;
-    // The same input again: the warm start is the solution, one integration confirms it.
+    // The same input again: the warm start is the solution, one integration confirms it and
+    // one more (plain, steps halved) checks its resolution (issue 8).
     const CosseratSolution& again = solveForward(r, q, load, ws);
     QVERIFY(again.converged);
     QCOMPARE(again.iterations, 0);
-    QCOMPARE(again.integrations, 1);
+    QCOMPARE(again.integrations, 2);
     // A small change of the configuration (1 deg): fewer iterations than cold.
     q.alpha[1] += kPi / 180;
     const CosseratSolution& next = solveForward(r, q, load, ws);
@@ -881,6 +907,18 @@ void TestCosserat::setupErrorsThrow() {
     o = {};
     o.mzWeight = -1;
     QVERIFY(throwsField(o, "mzWeight"));
+    o = {};
+    o.resolutionTolerance = 0;
+    QVERIFY(throwsField(o, "resolutionTolerance"));
+    o.resolutionTolerance = std::nan("");
+    QVERIFY(throwsField(o, "resolutionTolerance"));
+    o = {};
+    o.singularTolerance = -1;
+    QVERIFY(throwsField(o, "singularTolerance"));
+    o = {};
+    o.resolutionTolerance = std::numeric_limits<double>::infinity();  // the check off
+    o.singularTolerance = 0;
+    QVERIFY(!throwsField(o, "resolutionTolerance") && !throwsField(o, "singularTolerance"));
     Robot bad = r;
     bad.tubes[0].outerDiameter = -1;
     QVERIFY_THROWS_EXCEPTION(RobotError, CosseratWorkspace(bad, CosseratOptions{}));
@@ -914,6 +952,306 @@ void TestCosserat::solveErrorsGiveStatus() {
     const Robot one = test::singleTubeRobot(test::paperInnerRod());
     QCOMPARE(solveForward(one, Configuration::home(1), TipLoad{}, ws).status,
              CosseratStatus::InvalidConfiguration);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Issue 8 ("Trustworthy results under bad input"): a solution is reported converged only when it
+// is also resolved and well conditioned.
+
+void TestCosserat::largeLoadIsUnresolvedAtLowSteps() {
+    // The issue's case: estimate --wrench 1000,0,0,0,0,0 --model cosserat on the two-tube
+    // robot, an absurd 1000 N on a nylon robot. At the default 50 steps Newton "converges" to
+    // a shape whose tip moves 6.3 mm when the steps are halved; the tip changes with the step
+    // count (-144.6 mm at 50, -150.5 at 100, -150.68 at 200 steps). Measured resolution: 6.3e-3,
+    // 1.3e-3, 5.4e-5 m at 50, 100, 200 steps; 7.3e-7 m at 500, where it is Converged and
+    // within 1e-6 m of the 5000-step solution.
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = Configuration::home(2);
+    Wrench w;
+    w.force = Vec3(1000, 0, 0);
+    Vec3 tip500 = Vec3::Zero();
+    for (int steps : {50, 100, 200, 500, 5000}) {
+        CosseratWorkspace ws(r, options(steps, true));
+        const CosseratSolution& sol = solveInverse(r, q, w, ws);
+        qInfo("1000 N, %d steps: %s, resolution %.2e m, conditioning %.3g, tip x %.3f mm", steps,
+              toString(sol.status), sol.resolution, sol.conditioning, sol.tipPose_B.p.x() * 1e3);
+        if (steps <= 200) {
+            QCOMPARE(sol.status, CosseratStatus::Unresolved);
+            QVERIFY(!sol.converged);
+            QVERIFY(sol.resolution > 5 * ws.options().resolutionTolerance);
+            QVERIFY(sol.residual < ws.options().residualTolerance);  // Newton did converge
+            QVERIFY(sol.count > 0);  // the shape is there to look at, flagged
+            QCOMPARE(toEstimateStatus(sol.status), EstimateStatus::Unresolved);
+        } else {
+            QVERIFY2(sol.converged, toString(sol.status));
+            QVERIFY(sol.resolution < 1e-6);
+            if (steps == 500) tip500 = sol.tipPose_B.p;
+            else QVERIFY((sol.tipPose_B.p - tip500).norm() < 1e-5);
+        }
+    }
+    // Forward, 1000 N at the tip: at 100 and 200 steps a converged, unresolved solution (tip
+    // moves 5.9 and 0.19 mm when the steps are halved). (At 500 steps and more the solutions
+    // are resolved but not unique, the rod coiled differently at each step count: distinct
+    // equilibria of the model with well-conditioned Jacobians, far beyond the tubes' strain
+    // limit; neither check is meant to catch that.)
+    for (int steps : {100, 200}) {
+        CosseratWorkspace ws(r, options(steps, true));
+        TipLoad load;
+        load.force_B = w.force;
+        const CosseratSolution& sol = solveForward(r, q, load, ws);
+        qInfo("forward 1000 N, %d steps: %s, resolution %.2e m", steps, toString(sol.status),
+              sol.resolution);
+        QCOMPARE(sol.status, CosseratStatus::Unresolved);
+        QVERIFY(sol.resolution > 1e-4);
+    }
+}
+
+void TestCosserat::normalLoadsStayConverged_data() {
+    QTest::addColumn<int>("robot");  // 1: the 140 mm single tube, 2: paper two-tube, 3: NiTi
+    QTest::addColumn<double>("relativeDeg");
+    QTest::addColumn<double>("grams");
+    QTest::addColumn<Integrator>("integrator");
+    QTest::newRow("two-tube, 90 deg, 25 g") << 2 << 90.0 << 25.0 << Integrator::Rk4;
+    QTest::newRow("two-tube, 150 deg, 50 g") << 2 << 150.0 << 50.0 << Integrator::Rk4;
+    QTest::newRow("two-tube, 90 deg, 50 g, RK45") << 2 << 90.0 << 50.0 << Integrator::Rk45;
+    QTest::newRow("NiTi three-tube, 120 deg, 50 g") << 3 << 120.0 << 50.0 << Integrator::Rk4;
+    QTest::newRow("single tube, 50 g") << 1 << 0.0 << 50.0 << Integrator::Rk4;
+}
+
+void TestCosserat::normalLoadsStayConverged() {
+    // Example robots with a tip weight and their own weight at the default 50 steps: Converged,
+    // the tip exactly where it is without the checks (they only look), resolution far below
+    // its tolerance (over the example robots, every rotation, 0..50 g, at most 8e-9 m: header)
+    // and conditioning far above its threshold (>= 0.036 away from a bifurcation).
+    QFETCH(int, robot);
+    QFETCH(double, relativeDeg);
+    QFETCH(double, grams);
+    QFETCH(Integrator, integrator);
+    const Robot r = robot == 1   ? loadRobotFile(CTRSENSE_SOURCE_DIR
+                                                 "/resources/robots/robot-paper-single-tube-140.json")
+                    : robot == 2 ? test::paperTwoTubeRobot(true)
+                                 : test::nitinolThreeTubeRobot();
+    Configuration q = Configuration::home(r.tubeCount());
+    for (int i = 1; i < r.tubeCount(); ++i) {
+        q.alpha[i] = i * relativeDeg * kPi / 180;
+        q.beta[i] = -0.01;
+    }
+    q.beta[0] = r.tubeCount() > 1 ? -0.015 : 0.0;
+    TipLoad load;
+    load.force_B = Vec3(0, 0.6, -0.8) * grams * 1e-3 * 9.81;
+    CosseratOptions o = options(50, true);
+    o.integrator = integrator;
+    CosseratOptions off = o;
+    off.resolutionTolerance = std::numeric_limits<double>::infinity();
+    off.singularTolerance = 0;
+    CosseratWorkspace ws(r, o), plain(r, off);
+    const CosseratSolution& sol = solveForward(r, q, load, ws);
+    const CosseratSolution& ref = solveForward(r, q, load, plain);
+    qInfo("resolution %.2e m, conditioning %.3f", sol.resolution, sol.conditioning);
+    QVERIFY2(sol.converged, toString(sol.status));
+    QCOMPARE(toEstimateStatus(sol.status), EstimateStatus::Ok);
+    QVERIFY(ref.converged && std::isnan(ref.resolution));
+    QCOMPARE(sol.tipPose_B.p, ref.tipPose_B.p);  // bit for bit
+    QCOMPARE(sol.iterations, ref.iterations);
+    QCOMPARE(sol.integrations, ref.integrations + 1);  // the check's one plain integration
+    QVERIFY(sol.resolution < 1e-8);
+    QVERIFY(sol.conditioning > 0.03);
+    // The inverse from its base wrench too.
+    CosseratWorkspace iws(r, o);
+    const CosseratSolution& inv = solveInverse(r, q, sol.base_B, iws);
+    QVERIFY2(inv.converged, toString(inv.status));
+    QVERIFY(inv.resolution < 1e-8);
+    QVERIFY(!(inv.conditioning < 0.03));  // NaN for one tube: no unknowns
+    // Below 10 steps the same loads are unresolved: the tip error grows as steps^-4.
+    if (integrator == Integrator::Rk4 && robot != 3) {
+        CosseratWorkspace coarse(r, options(3, true));
+        const CosseratSolution& c = solveForward(r, q, load, coarse);
+        qInfo("3 steps: %s, resolution %.2e m", toString(c.status), c.resolution);
+        QCOMPARE(c.status, CosseratStatus::Unresolved);
+    }
+}
+
+void TestCosserat::resolutionEstimateMatchesFinerSolution_data() {
+    QTest::addColumn<int>("robot");  // 2: paper two-tube, 3: NiTi three-tube
+    QTest::addColumn<double>("relativeDeg");
+    QTest::addColumn<bool>("inverse");
+    QTest::addColumn<double>("low");  // accepted ratio resolution / true tip error
+    QTest::addColumn<double>("high");
+    // The estimate integrates from the coarse solution's unknowns: for the inverse (only the
+    // torsions unknown) it is 15/16 of the true error (measured 0.82 .. 1.08 over the example
+    // robots); for the forward solve the finer solution's base moments move too, which the
+    // estimate leaves out: measured 0.21 .. 2.6, the stated factor is 5.
+    QTest::newRow("two-tube, 90 deg, forward") << 2 << 90.0 << false << 0.2 << 5.0;
+    QTest::newRow("two-tube, 225 deg, forward") << 2 << 225.0 << false << 0.2 << 5.0;
+    QTest::newRow("NiTi, 45 deg, forward") << 3 << 45.0 << false << 0.2 << 5.0;
+    QTest::newRow("two-tube, 90 deg, inverse") << 2 << 90.0 << true << 0.8 << 1.25;
+    QTest::newRow("NiTi, 45 deg, inverse") << 3 << 45.0 << true << 0.8 << 1.25;
+}
+
+void TestCosserat::resolutionEstimateMatchesFinerSolution() {
+    QFETCH(int, robot);
+    QFETCH(double, relativeDeg);
+    QFETCH(bool, inverse);
+    QFETCH(double, low);
+    QFETCH(double, high);
+    const Robot r = robot == 2 ? test::paperTwoTubeRobot(true) : test::nitinolThreeTubeRobot();
+    Configuration q = Configuration::home(r.tubeCount());
+    for (int i = 1; i < r.tubeCount(); ++i) {
+        q.alpha[i] = i * relativeDeg * kPi / 180;
+        q.beta[i] = -0.01;
+    }
+    q.beta[0] = -0.015;
+    TipLoad load;
+    load.force_B = Vec3(0.6, 0.8, 0) * 0.025 * 9.81;
+    for (int steps : {5, 10, 20}) {
+        CosseratWorkspace coarse(r, options(steps, true)), fine(r, options(10 * steps, true));
+        const CosseratSolution* a = &solveForward(r, q, load, coarse);
+        const CosseratSolution* b = &solveForward(r, q, load, fine);
+        QVERIFY(a->converged && b->converged);
+        if (inverse) {
+            const Wrench w = a->base_B;
+            a = &solveInverse(r, q, w, coarse);
+            b = &solveInverse(r, q, w, fine);
+            QVERIFY(a->converged && b->converged);
+        }
+        const double actual = (a->tipPose_B.p - b->tipPose_B.p).norm();
+        const double ratio = a->resolution / actual;
+        qInfo("%d steps: resolution %.3e m, tip - tip(10x finer) %.3e m, ratio %.3f", steps,
+              a->resolution, actual, ratio);
+        QVERIFY2(ratio > low && ratio < high, qPrintable(QString::number(ratio)));
+    }
+}
+
+void TestCosserat::branchPointIsNearSingular() {
+    // A real bifurcation: the two-tube robot retracted 30/20 mm, tubes at 180 deg, pointing up
+    // and pushed along its axis by its own weight and a tip weight. Up to about 9.5 g the
+    // symmetric, untwisted equilibrium is the robot's; there it branches (a pitchfork: two
+    // twisted equilibria appear, the symmetric one becomes unstable: the robot snaps to one
+    // side). The shooting Jacobian's smallest singular value falls linearly to zero at the
+    // branch point (0.135 unloaded, 0.065 at 5 g, 0.0075 at 9 g, 0.0068 at 10 g).
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = config(r, {0, kPi}, {-0.03, -0.02});
+    CosseratWorkspace ws(r, options(50, true));
+    auto solveAt = [&](double grams) -> const CosseratSolution& {
+        TipLoad load;
+        load.force_B = Vec3(0, 0, -grams * 1e-3 * 9.81);
+        return solveForward(r, q, load, ws);
+    };
+    double minCond = 1, atGrams = 0;
+    for (double g = 8.0; g <= 11.0 + 1e-9; g += 0.1) {
+        const CosseratSolution& sol = solveAt(g);
+        QVERIFY(sol.residual < 1e-10);  // Newton converged each time
+        if (sol.conditioning < minCond) {
+            minCond = sol.conditioning;
+            atGrams = g;
+        }
+        // Never Converged when the singular value is below the threshold, and vice versa.
+        QCOMPARE(sol.status == CosseratStatus::NearSingular, sol.conditioning < 1e-2);
+        QVERIFY(sol.status == CosseratStatus::NearSingular || sol.converged);
+    }
+    qInfo("smallest singular value %.2e at %.1f g", minCond, atGrams);
+    QVERIFY(minCond < 1e-3);
+    QVERIFY(atGrams > 9.0 && atGrams < 10.0);
+    const CosseratSolution& at = solveAt(atGrams);
+    QCOMPARE(at.status, CosseratStatus::NearSingular);
+    QVERIFY(!at.converged && at.count > 0);
+    QCOMPARE(toEstimateStatus(at.status), EstimateStatus::NearSingular);
+    QVERIFY(at.resolution < 1e-8);  // resolved: the status is about the equilibrium, not the mesh
+    // Away from it: converged.
+    QVERIFY(solveAt(5.0).converged && ws.solution.conditioning > 0.05);
+    QVERIFY(solveAt(15.0).converged && ws.solution.conditioning > 0.05);
+}
+
+void TestCosserat::foldIsNearSingular() {
+    // A snap (a fold): the same robot with 20 g at the tip, the outer tube turned from 186 deg
+    // toward 189 deg in 0.01 deg steps, each solve warm started from the last (as a stream of
+    // samples does). The branch ends at a fold near 188.81 deg, where the robot snaps to the
+    // mirrored equilibrium (tip y from +47 mm to -94 mm). The singular value falls as the
+    // square root of the distance to the fold (0.11 at 186, 0.025 at 188.7 deg), so the last
+    // solves before the snap are NearSingular; those 0.5 deg and more before it are Converged.
+    const Robot r = test::paperTwoTubeRobot(true);
+    TipLoad load;
+    load.force_B = Vec3(0, 0, -0.020 * 9.81);
+    CosseratWorkspace ws(r, options(50, true));
+    double snapDeg = 0, lastBeforeSnap = 1;
+    int nearSingular = 0;
+    std::vector<std::pair<double, bool>> history;  // angle, converged
+    double previousY = 0;
+    for (int k = 0; k <= 300; ++k) {
+        const double deg = 186.0 + 0.01 * k;
+        const CosseratSolution& sol =
+            solveForward(r, config(r, {0, deg * kPi / 180}, {-0.03, -0.02}), load, ws);
+        QVERIFY(sol.residual < 1e-10);
+        const double y = sol.tipPose_B.p.y();
+        if (k > 0 && previousY > 0 && y < 0) {
+            snapDeg = deg;
+            break;
+        }
+        previousY = y;
+        lastBeforeSnap = sol.conditioning;
+        if (sol.status == CosseratStatus::NearSingular) ++nearSingular;
+        history.emplace_back(deg, sol.converged);
+    }
+    qInfo("snap at %.2f deg; %d solves NearSingular before it, the last at conditioning %.2e",
+          snapDeg, nearSingular, lastBeforeSnap);
+    QVERIFY(snapDeg > 188.5 && snapDeg < 189.0);
+    QVERIFY(nearSingular >= 1);
+    QVERIFY(lastBeforeSnap < 1e-2);
+    for (const auto& [deg, converged] : history)
+        if (deg < snapDeg - 0.5) QVERIFY(converged);
+}
+
+void TestCosserat::deadlineStopsTheSolve() {
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = config(r, {0, kPi / 2});
+    TipLoad load;
+    load.force_B = Vec3(0.05, 0, 0);
+    // A deadline already passed: no integration at all, no shape.
+    CosseratOptions o = options(50, true);
+    o.deadline = std::chrono::steady_clock::now();
+    CosseratWorkspace ws(r, o);
+    const CosseratSolution& sol = solveForward(r, q, load, ws);
+    QCOMPARE(sol.status, CosseratStatus::TimedOut);
+    QVERIFY(!sol.converged && sol.count == 0);
+    QCOMPARE(sol.integrations, 0);
+    QCOMPARE(toEstimateStatus(sol.status), EstimateStatus::NotConverged);
+    QCOMPARE(solveInverse(r, q, Wrench{}, ws).status, CosseratStatus::TimedOut);
+    // Lifted: the same workspace solves.
+    ws.setDeadline(std::chrono::steady_clock::time_point::max());
+    QVERIFY(solveForward(r, q, load, ws).converged);
+    // A heavy solve (1000 N, 2000 steps: about 200 integrations and 1 s cold) with 5 ms left
+    // stops within one integration of the deadline (one takes ~4 ms; 200 ms allows for a
+    // loaded machine).
+    CosseratWorkspace heavy(r, options(2000, true));
+    load.force_B = Vec3(1000, 0, 0);
+    heavy.setDeadline(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
+    const CosseratSolution& h = solveForward(r, Configuration::home(2), load, heavy);
+    qInfo("heavy solve stopped after %.1f ms, %d integrations", h.timeMs, h.integrations);
+    QCOMPARE(h.status, CosseratStatus::TimedOut);
+    QVERIFY(h.timeMs < 200);
+}
+
+void TestCosserat::statusesMapToEstimateStatuses() {
+    // One mapping for the CLI and the GUI (cosserat.h).
+    const std::pair<CosseratStatus, EstimateStatus> map[] = {
+        {CosseratStatus::Converged, EstimateStatus::Ok},
+        {CosseratStatus::NotConverged, EstimateStatus::NotConverged},
+        {CosseratStatus::TooManySteps, EstimateStatus::NotConverged},
+        {CosseratStatus::TimedOut, EstimateStatus::NotConverged},
+        {CosseratStatus::Unresolved, EstimateStatus::Unresolved},
+        {CosseratStatus::NearSingular, EstimateStatus::NearSingular},
+        {CosseratStatus::InvalidConfiguration, EstimateStatus::InvalidConfiguration},
+        {CosseratStatus::InvalidLoad, EstimateStatus::InvalidConfiguration},
+        {CosseratStatus::NonFiniteInput, EstimateStatus::NonFiniteWrench},
+        {CosseratStatus::NonFiniteResult, EstimateStatus::NonFiniteResult},
+    };
+    for (const auto& [c, e] : map) {
+        QCOMPARE(toEstimateStatus(c), e);
+        QVERIFY(QString(toString(c)) != "unknown");
+    }
+    QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::Unresolved))), "unresolved");
+    QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::NearSingular))),
+             "near_singular");
 }
 
 QTEST_APPLESS_MAIN(TestCosserat)

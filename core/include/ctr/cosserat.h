@@ -45,8 +45,21 @@
 /// converges quadratically; steps are backtracked until the residual decreases. RK45 adapts its
 /// mesh at the start of a solve and keeps it while Newton iterates (a residual that jumps with
 /// the mesh would stall Newton), re-adapting once at the solution if it moved far.
+///
+/// Converged is not enough (issue 8): under large loads the discrete shooting problem has
+/// solutions that are artefacts of the mesh, and where the Jacobian is near-singular (snapping,
+/// several equilibria) a converged solution need not be the robot's. So a converged solution is
+/// checked twice before it is reported Converged:
+///  - resolution: one more plain integration (no variational equations) from the converged
+///    unknowns with every step halved; if the tip moves more than
+///    CosseratOptions::resolutionTolerance the status is Unresolved;
+///  - conditioning: the smallest singular value of the dimensionless shooting Jacobian at the
+///    solution (CosseratSolution::conditioning); below CosseratOptions::singularTolerance the
+///    status is NearSingular.
+/// Both are reported in the solution whatever the status, so callers can show them.
 
 #include <array>
+#include <chrono>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -57,6 +70,7 @@
 
 #include "ctr/estimator.h"
 #include "ctr/segments.h"
+#include "ctr/status.h"
 
 namespace ctr {
 
@@ -108,6 +122,43 @@ struct CosseratOptions {
     InverseTorsion inverseTorsion = InverseTorsion::MeasuredMz;
     double mzWeight = 1.0;  ///< TorsionFreeTip: weight of the m_z row, > 0
     bool warmStart = true;  ///< start from the last converged solution
+    /// Resolution check, m. A converged solution is integrated once more from its unknowns with
+    /// every step halved (RK4: 2 stepsPerSegment steps per interval; RK45: each step of the
+    /// adapted mesh split in two), without the variational equations; the tip's displacement
+    /// is CosseratSolution::resolution. Above this tolerance the status is Unresolved.
+    /// It estimates the tip's discretisation error: for RK4 in its asymptotic range (error as
+    /// steps^-4) the halved-step tip moves by 15/16 of the reported tip's error from the same
+    /// unknowns. The solution of the finer boundary value problem has its unknowns corrected
+    /// as well, which the estimate leaves out: against a 10x finer solution the estimate is
+    /// 0.94 of the true tip error for the inverse solve and 0.2 .. 2.6 of it for the forward
+    /// solve (example robots, 5 .. 50 steps; tst_cosserat). Default 1e-5 m, the 0.01 mm
+    /// accuracy required of the model (tst_cosserat's reference cases): at the default 50
+    /// steps the example robots (two-tube nylon, three-tube NiTi, the 140 mm single tube),
+    /// every rotation, retracted up to 50 mm, 0 .. 50 g at the tip, gravity on, measure at most
+    /// 8e-9 m (RK4) and 3e-11 m (RK45), over 1000 times below. The check costs one plain
+    /// integration with twice the steps, 0.7 of a forward Newton iteration's integration (with
+    /// its variational equations) on the two-tube robot, 1.1 of an inverse one: +21 % on a
+    /// tracked forward solve, +34 % on a tracked inverse (bench_cosserat). Infinity turns the
+    /// check off and saves it.
+    double resolutionTolerance = 1e-5;
+    /// Near-singular shooting Jacobian. The Jacobian is made dimensionless (its rows are
+    /// moments scaled to bending angles, L / EI_0; the unknowns are scaled the same way: a base
+    /// moment m as m L / EI_0, a base torsion u_iz as G_i J_i u_iz L / EI_0, so that a straight
+    /// unloaded tube has singular values 1) and its smallest singular value is
+    /// CosseratSolution::conditioning. Below this threshold the status is NearSingular: the
+    /// solution sits at or next to a fold (snapping) or a branch point (buckling), where a
+    /// tiny change of load, configuration or measurement moves it far or onto another
+    /// equilibrium. Default 1e-2: the example robots over the range above measure >= 0.036,
+    /// except at a real bifurcation (the two-tube robot at 180 deg, pushed along its axis by
+    /// gravity and a tip weight, branches at 9.5 g: 0.007 at 10 g). The singular value falls
+    /// linearly into a branch point (the two-tube robot is flagged from 8.8 to 10.2 g) and as
+    /// the square root of the distance into a fold (the same robot with 20 g, turned toward
+    /// its snap at 188.8 deg, is flagged for the last 0.02 deg). 0 turns the check off.
+    double singularTolerance = 1e-2;
+    /// A solve stops with TimedOut once std::chrono::steady_clock passes this time (checked
+    /// before every integration, so it stops within one integration). Default: never. Can be
+    /// changed on a workspace (CosseratWorkspace::setDeadline) without resizing it.
+    std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
 
 inline constexpr int kMaxCosseratSteps = 100000;
@@ -126,8 +177,16 @@ struct TipLoad {
 };
 
 enum class CosseratStatus {
-    Converged,
+    Converged,             ///< converged, resolved and well conditioned: a valid solution
     NotConverged,          ///< iterations exhausted or no descent: the shape is not a solution
+    /// Converged, but the tip moves more than CosseratOptions::resolutionTolerance when the
+    /// steps are halved: the shape is a solution of the discretisation, not of the model.
+    Unresolved,
+    /// Converged, but the shooting Jacobian at the solution is near-singular (smallest singular
+    /// value below CosseratOptions::singularTolerance): snapping or several equilibria, the
+    /// solution may not be the robot's.
+    NearSingular,
+    TimedOut,              ///< CosseratOptions::deadline passed before the solve finished
     InvalidConfiguration,  ///< see CosseratSolution::config
     NonFiniteInput,        ///< a load or wrench has NaN or infinity
     InvalidLoad,           ///< a point force outside (0, s_tip] or more than maxPointForces
@@ -137,15 +196,30 @@ enum class CosseratStatus {
 
 const char* toString(CosseratStatus status);
 
+/// The per-sample status (ctr/status.h) of a Cosserat solve, one mapping for the CLI and the
+/// GUI: Converged -> Ok; NotConverged, TooManySteps, TimedOut -> NotConverged; Unresolved ->
+/// Unresolved; NearSingular -> NearSingular; InvalidConfiguration -> InvalidConfiguration;
+/// NonFiniteInput -> NonFiniteWrench; InvalidLoad (a point force off the robot or too many:
+/// the load does not fit the robot) -> InvalidConfiguration; NonFiniteResult -> NonFiniteResult.
+EstimateStatus toEstimateStatus(CosseratStatus status) noexcept;
+
 /// Result of a solve: the innermost tube's centreline at every integration node, base frame.
 /// Arrays are sized once to the workspace's node capacity; the first `count` are valid.
 struct CosseratSolution {
     CosseratStatus status = CosseratStatus::NotConverged;
-    bool converged = false;  ///< status == Converged; never true for an unconverged solution
+    /// status == Converged; never true for an unconverged, unresolved or near-singular solution
+    bool converged = false;
     /// Scaled residual norm of the boundary conditions: moment mismatches (N·m) times L / EI_0,
     /// i.e. the bending angle (rad) such a moment error would cause over the robot's length.
     /// TorsionFreeTip: includes the weighted m_z misfit, which need not vanish.
     double residual = std::numeric_limits<double>::infinity();
+    /// m: how far the tip moves when the steps are halved (CosseratOptions::resolutionTolerance);
+    /// NaN if the check did not run (not converged, or the check is off).
+    double resolution = std::numeric_limits<double>::quiet_NaN();
+    /// Smallest singular value of the dimensionless shooting Jacobian at the solution
+    /// (CosseratOptions::singularTolerance); NaN if not converged or there are no unknowns
+    /// (inverse, MeasuredMz, one tube).
+    double conditioning = std::numeric_limits<double>::quiet_NaN();
     int iterations = 0;    ///< accepted Newton steps
     int integrations = 0;  ///< ODE integrations (Newton's with their variational equations)
     double timeMs = 0;     ///< wall time of the solve
@@ -200,6 +274,10 @@ public:
     int nodeCapacity() const { return m_capacity; }
     /// Forget the warm starts: the next solves start cold.
     void clearWarmStart();
+    /// Sets options().deadline for the next solves (the only option that can change).
+    void setDeadline(std::chrono::steady_clock::time_point deadline) {
+        m_options.deadline = deadline;
+    }
 
     SegmentList segments;       ///< segments of the last solve
     CosseratSolution solution;  ///< result of the last solve, base frame
@@ -232,7 +310,8 @@ const CosseratSolution& solveInverse(const Robot& robot, const Configuration& q,
 /// 2 spacing, ..., and the tip) into `out` (base frame): positions by cubic Hermite
 /// interpolation of the nodes' positions and tangents R e_z (error O(h^4) in the node spacing
 /// h), frames by geodesic interpolation. Grows out's arrays only if they are too small. Returns
-/// the number of samples, 0 if the solution is empty or spacing <= 0.
+/// the number of samples, 0 if the solution is empty, spacing <= 0 or not finite, or the
+/// samples would number more than 2^30 (a caller bounds the count first: cli simulate).
 int resampleCentreline(const CosseratSolution& solution, double spacing, Backbone& out);
 
 /// The forward shooting residual r(x) (scaled like CosseratSolution::residual) and its Jacobian
