@@ -9,11 +9,13 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <system_error>
 
 #include "ctr/butterworth.h"
 #include "ctr/csv.h"
 #include "ctr/robot.h"
+#include "ctr/sample_gate.h"
 #include "ctr/text.h"
 
 // The project version lives in the top-level CMakeLists.txt; the tool's target does not pass it
@@ -34,67 +36,141 @@ std::string oneLine(std::string text) {
     return text;
 }
 
-/// The line number of data row `row` (0-based) of a CSV file, counted the way ctr::parseCsv
-/// counts (blank lines skipped, the first non-blank line is the header), so that an error names
-/// the line an editor shows. Returns 0 if the file cannot be read again.
-std::size_t csvDataLine(const std::string& path, std::size_t row) {
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
-                                                         &std::fclose);
-    if (!file) return 0;
-    std::string text;
-    char buffer[8192];
-    std::size_t n = 0;
-    while ((n = std::fread(buffer, 1, sizeof(buffer), file.get())) > 0) text.append(buffer, n);
-    std::string_view rest = text;
-    constexpr std::string_view kBom = "\xEF\xBB\xBF";
-    if (rest.substr(0, kBom.size()) == kBom) rest.remove_prefix(kBom.size());
-    std::size_t lineNumber = 0;
-    std::size_t nonBlank = 0;
-    while (!rest.empty()) {
-        const std::size_t newline = rest.find('\n');
-        std::string_view line = rest.substr(0, newline);
-        rest = newline == std::string_view::npos ? std::string_view() : rest.substr(newline + 1);
-        ++lineNumber;
-        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-        if (trim(line).empty()) continue;
-        if (nonBlank++ == row + 1) return lineNumber;  // row 0 is the line after the header
+/// Buffered output to a file, for streams of any length: 1 MiB chunks, every write checked, so
+/// a full disk is an error naming the file (never a silently short file).
+class OutputFile {
+public:
+    explicit OutputFile(const std::string& path)
+        : m_path(path), m_file(std::fopen(path.c_str(), "wb"), &std::fclose) {
+        if (!m_file) fail(errno);
+        m_buffer.reserve(kChunk + 4096);
     }
-    return 0;
-}
+    std::string& buffer() { return m_buffer; }
+    /// Writes the buffer out once it holds a chunk.
+    void maybeFlush() {
+        if (m_buffer.size() >= kChunk) flush();
+    }
+    void close() {
+        flush();
+        // fclose flushes the C library's own buffer: a full disk may only show up here.
+        if (std::fclose(m_file.release()) != 0) fail(errno);
+    }
 
-/// A stream file: its time column (strictly increasing, checked) and the table.
-struct TimedTable {
-    CsvTable table;
-    std::vector<double> t;
+private:
+    static constexpr std::size_t kChunk = std::size_t{1} << 20;
+    void flush() {
+        if (!m_buffer.empty() &&
+            std::fwrite(m_buffer.data(), 1, m_buffer.size(), m_file.get()) != m_buffer.size()) {
+            fail(errno);
+        }
+        m_buffer.clear();
+    }
+    [[noreturn]] void fail(int error) const {
+        throw std::runtime_error(m_path + ": cannot write file: " +
+                                 std::generic_category().message(error));
+    }
+    std::string m_path;
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> m_file;
+    std::string m_buffer;
 };
 
-/// Reads a stream CSV, takes its `t` column and checks that it is finite and strictly
-/// increasing. Throws ctr::CsvError naming the file (and the line) otherwise.
-TimedTable readTimedCsv(const std::string& path, const char* what) {
-    TimedTable out;
-    out.table = readCsvFile(path);
-    const int tCol = out.table.column("t", path);
-    if (out.table.rows.empty()) throw CsvError(path + ": no data rows in the " + what + " file");
-    out.t.reserve(out.table.rows.size());
-    for (std::size_t i = 0; i < out.table.rows.size(); ++i) {
-        const double t = out.table.rows[i][static_cast<std::size_t>(tCol)];
-        const auto fail = [&](const std::string& reason) {
-            const std::size_t line = csvDataLine(path, i);
-            const std::string where =
-                line ? std::to_string(line) : "data row " + std::to_string(i + 1);
-            throw CsvError(path + ":" + where + ": " + reason);
-        };
-        if (!std::isfinite(t)) fail("t is missing (empty cell)");
-        if (!out.t.empty() && !(t > out.t.back())) {
-            fail("t must be strictly increasing, got " + formatShort(t) + " s after " +
-                 formatShort(out.t.back()) + " s");
+/// A stream file read row by row, with its time column checked: finite and strictly increasing.
+class TimedStream {
+public:
+    TimedStream(const std::string& path, const char* what)
+        : m_reader(path), m_what(what), m_tCol(static_cast<std::size_t>(m_reader.column("t"))) {}
+    CsvReader& reader() { return m_reader; }
+    /// The next row, or false at the end. Throws CsvError naming the line for a bad t.
+    bool next(std::vector<double>& row) {
+        if (!m_reader.next(row)) {
+            if (m_rows == 0)
+                throw CsvError(m_reader.source() + ": no data rows in the " + m_what + " file");
+            return false;
         }
-        out.t.push_back(t);
+        const double t = row[m_tCol];
+        const std::string where = m_reader.source() + ":" + std::to_string(m_reader.line()) + ": ";
+        if (!std::isfinite(t)) throw CsvError(where + "t is missing (empty cell)");
+        if (m_rows > 0 && !(t > m_lastT)) {
+            throw CsvError(where + "t must be strictly increasing, got " + formatShort(t) +
+                           " s after " + formatShort(m_lastT) + " s");
+        }
+        m_lastT = t;
+        ++m_rows;
+        return true;
     }
-    return out;
-}
+    double t(const std::vector<double>& row) const { return row[m_tCol]; }
 
-/// The options of "estimate": name and whether it takes a value.
+private:
+    CsvReader m_reader;
+    std::string m_what;
+    std::size_t m_tCol;
+    double m_lastT = 0;
+    std::size_t m_rows = 0;
+};
+
+/// Rows used to measure the wrench stream's sample rate (median step) for the filter design,
+/// read ahead before the first estimate: the whole stream need not be held.
+constexpr std::size_t kRateRows = 10001;
+
+/// The configuration stream under a zero-order hold: the row in force at time t is the last
+/// with t_config <= t (the first row before that). Reads ahead one row.
+class HeldConfiguration {
+public:
+    HeldConfiguration(const std::string& path, const Robot& robot)
+        : m_stream(path, "configuration"), m_tubes(robot.tubeCount()) {
+        const CsvReader& r = m_stream.reader();
+        // A file written for a robot with other tubes must not be silently cut down.
+        for (const std::string& name : r.header()) {
+            for (const char* prefix : {"alpha_", "beta_"}) {
+                const std::string_view p(prefix);
+                if (name.size() <= p.size() || name.compare(0, p.size(), p) != 0) continue;
+                int k = 0;
+                const char* first = name.data() + p.size();
+                const char* last = name.data() + name.size();
+                const auto [ptr, ec] = std::from_chars(first, last, k);
+                if (ec != std::errc() || ptr != last || k < 1 || k > m_tubes) {
+                    throw CsvError(r.source() + ": has a column " + quoted(name) +
+                                   " but the robot has " + std::to_string(m_tubes) +
+                                   (m_tubes == 1 ? " tube" : " tubes"));
+                }
+            }
+        }
+        for (int i = 0; i < m_tubes; ++i) {
+            const std::string k = std::to_string(i + 1);
+            m_alpha[static_cast<std::size_t>(i)] = static_cast<std::size_t>(r.column("alpha_" + k));
+            m_beta[static_cast<std::size_t>(i)] = static_cast<std::size_t>(r.column("beta_" + k));
+        }
+        m_stream.next(m_row);  // throws if there is no row at all
+        take();
+        m_haveNext = m_stream.next(m_nextRow);
+    }
+    /// The configuration in force at t (t non-decreasing from call to call).
+    const Configuration& at(double t) {
+        while (m_haveNext && m_stream.t(m_nextRow) <= t) {
+            std::swap(m_row, m_nextRow);
+            take();
+            m_haveNext = m_stream.next(m_nextRow);
+        }
+        return m_q;
+    }
+
+private:
+    void take() {
+        m_q.tubeCount = m_tubes;
+        for (std::size_t i = 0; i < static_cast<std::size_t>(m_tubes); ++i) {
+            // Empty cells read as NaN: the estimator reports those samples, it does not stop.
+            m_q.alpha[i] = m_row[m_alpha[i]];
+            m_q.beta[i] = m_row[m_beta[i]];
+        }
+    }
+    TimedStream m_stream;
+    int m_tubes;
+    std::array<std::size_t, kMaxTubes> m_alpha{}, m_beta{};
+    std::vector<double> m_row, m_nextRow;
+    bool m_haveNext = false;
+    Configuration m_q;
+};
+
 EstimatorWorkspace makeWorkspace(const Robot& robot, const EstimatorOptions& options) {
     try {
         return EstimatorWorkspace(robot, options);
@@ -123,83 +199,47 @@ int runSingle(const EstimateArgs& args, std::ostream& out) {
                                       ? estimateFromSensor(robot, q, w, ws)
                                       : estimate(robot, q, w, ws);
     if (!result.ok())
-        throw std::runtime_error(std::string("estimate failed: ") + toString(result.status));
+        throw std::runtime_error("estimate not valid: " + describe(result, robot));
 
     const std::string text = shapeCsv(robot, ws.backbone, args.frame);
     writeText(text, args.outPath, out);
     return kExitOk;
 }
 
-/// One row of the tips file, filled inside the timed loop (no allocation there).
-struct TipSample {
-    Pose X;  ///< tip pose in the output frame
-    EstimateStatus status = EstimateStatus::Ok;
-    ConfigCheck config;         ///< the failed check when status is InvalidConfiguration
-    bool notConverged = false;  ///< cosserat model: the inverse solve did not converge
-    std::size_t configRow = 0;  ///< the configuration row held for this sample
-};
-
 int runStream(const EstimateArgs& args, std::ostream& out) {
     const Robot robot = loadRobotFile(args.robotPath);
-    const int tubes = robot.tubeCount();
-
     const std::string& wrenchPath = *args.wrenchCsv;
-    const TimedTable wrenchFile = readTimedCsv(wrenchPath, "wrench");
+    TimedStream wrenches(wrenchPath, "wrench");
     std::array<std::size_t, 6> wCol{};
     {
         const std::array<const char*, 6> names{"fx", "fy", "fz", "mx", "my", "mz"};
         for (std::size_t k = 0; k < 6; ++k)
-            wCol[k] = static_cast<std::size_t>(wrenchFile.table.column(names[k], wrenchPath));
+            wCol[k] = static_cast<std::size_t>(wrenches.reader().column(names[k]));
     }
-    const std::size_t n = wrenchFile.t.size();
-    std::vector<Wrench> wrenches(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::vector<double>& row = wrenchFile.table.rows[i];
-        wrenches[i].force = Vec3(row[wCol[0]], row[wCol[1]], row[wCol[2]]);
-        wrenches[i].moment = Vec3(row[wCol[3]], row[wCol[4]], row[wCol[5]]);
-    }
+    HeldConfiguration configs(*args.configCsv, robot);
 
-    const std::string& configPath = *args.configCsv;
-    const TimedTable configFile = readTimedCsv(configPath, "configuration");
-    const std::string extra = "alpha_" + std::to_string(tubes + 1);
-    for (const std::string& name : configFile.table.header) {
-        // A file written for a robot with more tubes must not be silently cut down.
-        if (name == extra) {
-            throw CsvError(configPath + ": has a column '" + extra + "' but the robot has " +
-                           std::to_string(tubes) + " tubes");
-        }
+    // Read ahead for the sample rate (the filter's design needs it before the first sample).
+    std::vector<std::vector<double>> ahead;
+    {
+        std::vector<double> row;
+        while (ahead.size() < kRateRows && wrenches.next(row)) ahead.push_back(row);
     }
-    std::vector<std::size_t> aCol(static_cast<std::size_t>(tubes));
-    std::vector<std::size_t> bCol(static_cast<std::size_t>(tubes));
-    for (int i = 0; i < tubes; ++i) {
-        const std::string k = std::to_string(i + 1);
-        aCol[static_cast<std::size_t>(i)] =
-            static_cast<std::size_t>(configFile.table.column("alpha_" + k, configPath));
-        bCol[static_cast<std::size_t>(i)] =
-            static_cast<std::size_t>(configFile.table.column("beta_" + k, configPath));
-    }
-    std::vector<Configuration> configs(configFile.t.size());
-    for (std::size_t r = 0; r < configs.size(); ++r) {
-        const std::vector<double>& row = configFile.table.rows[r];
-        configs[r].tubeCount = tubes;
-        for (std::size_t i = 0; i < static_cast<std::size_t>(tubes); ++i) {
-            // Empty cells read as NaN: the estimator reports those samples, it does not stop.
-            configs[r].alpha[i] = row[aCol[i]];
-            configs[r].beta[i] = row[bCol[i]];
-        }
-    }
-
-    std::optional<WrenchFilter> filter;
+    std::optional<ButterworthDesign> design;
     if (args.filter) {
-        if (n < 2) throw UsageError("--filter needs at least two wrench samples (sample rate)");
-        const double fs = 1.0 / medianStep(wrenchFile.t);
+        if (ahead.size() < 2)
+            throw UsageError("--filter needs at least two wrench samples (sample rate)");
+        std::vector<double> t(ahead.size());
+        for (std::size_t i = 0; i < ahead.size(); ++i) t[i] = wrenches.t(ahead[i]);
+        const double fs = 1.0 / medianStep(t);
         try {
-            filter.emplace(ButterworthDesign(args.filter->order, args.filter->cutoffHz, fs));
+            design.emplace(args.filter->order, args.filter->cutoffHz, fs);
         } catch (const std::invalid_argument& e) {
             throw UsageError(std::string("--filter: ") + e.what() + " (" + wrenchPath +
-                             " is sampled at " + formatShort(fs) + " Hz, its median step)");
+                             " is sampled at " + formatShort(fs) + " Hz, the median step of " +
+                             "its first " + std::to_string(t.size()) + " rows)");
         }
     }
+    GatedFilter gated(SampleGate(args.fullScale), design);
 
     EstimatorWorkspace ws = makeWorkspace(robot, args.estimator);
     std::optional<CosseratWorkspace> cosserat;
@@ -208,102 +248,103 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
         co.gravity = args.estimator.gravity;
         cosserat.emplace(robot, co);
     }
-    std::vector<TipSample> tips(n);
     const bool sensorFrame = args.wrenchFrame == WrenchFrame::Sensor;
     const bool worldFrame = args.frame == OutputFrame::World;
-    const std::vector<double>& tConfig = configFile.t;
 
-    // The timed loop: everything it touches is sized above, so it neither allocates nor throws.
-#ifdef EIGEN_RUNTIME_NO_MALLOC
-    // Asserts in debug builds if Eigen allocates (Algorithm 1 only: the Cosserat solver's
-    // cold-start fallbacks may size scratch space).
-    if (!cosserat) Eigen::internal::set_is_malloc_allowed(false);
-#endif
-    const auto start = std::chrono::steady_clock::now();
-    std::size_t held = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        held = heldRow(tConfig, wrenchFile.t[i], held);
-        Wrench w = wrenches[i];
-        // A NaN sample would poison the IIR state for good: it is left out of the filter (the
-        // filter holds its state), reported, and the samples after it are filtered normally.
-        if (filter && w.allFinite()) w = Wrench::fromVec6(filter->process(w.toVec6()));
-        TipSample& tip = tips[i];
-        if (cosserat) {
-            // Warm started from the previous sample: consecutive samples are close.
-            const CosseratSolution& sol = solveInverse(
-                robot, configs[held], sensorFrame ? robot.sensor.toBase(w) : w, *cosserat);
-            tip.status = sol.converged ? EstimateStatus::Ok
-                         : sol.status == CosseratStatus::InvalidConfiguration
-                             ? EstimateStatus::InvalidConfiguration
-                         : sol.status == CosseratStatus::NonFiniteInput
-                             ? EstimateStatus::NonFiniteWrench
-                             : EstimateStatus::NonFiniteResult;
-            tip.notConverged = !sol.converged && tip.status == EstimateStatus::NonFiniteResult;
-            tip.config = sol.config;
-            tip.configRow = held;
-            if (sol.converged)
-                tip.X = worldFrame ? robot.X_WB.compose(sol.tipPose_B) : sol.tipPose_B;
-            continue;
-        }
-        const EstimateResult r = sensorFrame ? estimateFromSensor(robot, configs[held], w, ws)
-                                             : estimate(robot, configs[held], w, ws);
-        tip.status = r.status;
-        tip.config = r.config;
-        tip.configRow = held;
-        if (r.ok()) {
-            const int last = ws.backbone.count - 1;
-            tip.X = worldFrame ? worldPose(robot, ws.backbone, last) : ws.backbone.pose_B(last);
-        }
-    }
-    const auto stop = std::chrono::steady_clock::now();
-#ifdef EIGEN_RUNTIME_NO_MALLOC
-    Eigen::internal::set_is_malloc_allowed(true);
-#endif
-
-    std::string text;
-    text.reserve(n * 320 + 64);
+    OutputFile file(*args.outPath);
+    std::string& text = file.buffer();
     text += "t,";
     text += kPoseHeader;
     text += ",status\n";
-    std::array<std::size_t, 4> failedBy{};
-    std::size_t failed = 0;
-    std::size_t firstFailed = n;
-    for (std::size_t i = 0; i < n; ++i) {
-        const TipSample& tip = tips[i];
-        appendNumber(text, wrenchFile.t[i]);
-        if (tip.status == EstimateStatus::Ok) {
-            appendPose(text, tip.X.p, tip.X.R);
+
+    StatusCounts counts;
+    std::size_t n = 0;
+    std::size_t firstBad = 0;
+    double firstBadT = 0;
+    std::string firstBadWhy;
+    // Everything below is sized before the loop: per sample it neither allocates (the output
+    // buffer is reserved to a chunk and flushed) nor reads more than one row ahead.
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<double> row;
+    std::size_t aheadIndex = 0;
+    while (true) {
+        if (aheadIndex < ahead.size()) {
+            row.swap(ahead[aheadIndex++]);
+            if (aheadIndex == ahead.size()) decltype(ahead)().swap(ahead);
+        } else if (!wrenches.next(row)) {
+            break;
+        }
+        const double t = wrenches.t(row);
+        const Configuration& q = configs.at(t);
+        Wrench raw;
+        raw.force = Vec3(row[wCol[0]], row[wCol[1]], row[wCol[2]]);
+        raw.moment = Vec3(row[wCol[3]], row[wCol[4]], row[wCol[5]]);
+        // The gate judges the stream's own values (the sensor's full scale applies to raw
+        // readings); calibration comes before the filter, as on the estimator thread.
+        const Wrench input = sensorFrame ? robot.sensor.toBase(raw) : raw;
+        Wrench w_B;
+        EstimateStatus status = gated.process(raw, input, w_B);
+        bool haveTip = false;
+        Pose X;
+        EstimateResult result;
+        if (status == EstimateStatus::Ok && cosserat) {
+            // Warm started from the previous sample: consecutive samples are close.
+            const CosseratSolution& sol = solveInverse(robot, q, w_B, *cosserat);
+            status = toEstimateStatus(sol.status);
+            result.config = sol.config;
+            if (status == EstimateStatus::Ok) {
+                haveTip = true;
+                X = worldFrame ? robot.X_WB.compose(sol.tipPose_B) : sol.tipPose_B;
+            }
+        } else if (status == EstimateStatus::Ok) {
+            result = estimate(robot, q, w_B, ws);
+            status = result.status;
+            if (result.ok()) {
+                haveTip = true;
+                const int last = ws.backbone.count - 1;
+                X = worldFrame ? worldPose(robot, ws.backbone, last) : ws.backbone.pose_B(last);
+            }
+        }
+        counts.add(status);
+        if (status != EstimateStatus::Ok && counts.notOk() == 1) {
+            firstBad = n;
+            firstBadT = t;
+            firstBadWhy = status == EstimateStatus::InvalidConfiguration
+                              ? describe(result.config, robot, q)
+                          : status == EstimateStatus::BeyondStrain ||
+                                  status == EstimateStatus::BeyondLinkBound
+                              ? describe(result, robot)
+                              : std::string(toString(status));
+        }
+        appendNumber(text, t);
+        if (haveTip) {
+            appendPose(text, X.p, X.R);
         } else {
-            text += ",,,,,,,,,,,,";  // 12 empty cells: a failed sample has no pose, never zeros
-            ++failed;
-            ++failedBy[static_cast<std::size_t>(tip.status)];
-            if (firstFailed == n) firstFailed = i;
+            text += ",,,,,,,,,,,,";  // 12 empty cells: no valid pose, never zeros
         }
         text += ',';
-        text += tip.notConverged ? "not_converged" : statusWord(tip.status);
+        text += statusWord(status);
         text += '\n';
+        file.maybeFlush();
+        ++n;
     }
-    writeText(text, args.outPath, out);
+    file.close();
+    const auto stop = std::chrono::steady_clock::now();
+    (void)firstBad;
 
-    std::string summary = std::to_string(failed) + " of " + std::to_string(n) + " samples failed";
-    if (failed) {
+    std::string summary = std::to_string(counts.notOk()) + " of " + std::to_string(n) +
+                          " samples not ok";
+    if (counts.notOk()) {
         summary += " (";
         bool first = true;
-        for (EstimateStatus s :
-             {EstimateStatus::NonFiniteWrench, EstimateStatus::InvalidConfiguration,
-              EstimateStatus::NonFiniteResult}) {
-            const std::size_t count = failedBy[static_cast<std::size_t>(s)];
-            if (!count) continue;
+        for (int i = 1; i < kEstimateStatusCount; ++i) {
+            const auto s = static_cast<EstimateStatus>(i);
+            if (!counts[s]) continue;
             if (!first) summary += ", ";
-            summary += std::to_string(count) + " " + statusWord(s);
+            summary += std::to_string(counts[s]) + " " + statusWord(s);
             first = false;
         }
-        const TipSample& tip = tips[firstFailed];
-        const std::string why = tip.status == EstimateStatus::InvalidConfiguration
-                                    ? describe(tip.config, robot, configs[tip.configRow])
-                                    : std::string(toString(tip.status));
-        summary +=
-            "); first at t = " + formatShort(wrenchFile.t[firstFailed]) + " s: " + oneLine(why);
+        summary += "); first at t = " + formatShort(firstBadT) + " s: " + oneLine(firstBadWhy);
     }
     const double seconds = std::chrono::duration<double>(stop - start).count();
     const double rate = seconds > 0 ? static_cast<double>(n) / seconds : 0.0;
@@ -311,7 +352,6 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
     std::snprintf(rateLine, sizeof rateLine, "%zu samples in %.6g s: %.0f samples/s", n, seconds,
                   rate);
     out << summary << '\n' << rateLine << '\n';
-    out.flush();
     return kExitOk;
 }
 
@@ -411,14 +451,6 @@ std::string shapeCsv(const Robot& robot, const Backbone& b, OutputFrame frame) {
     return text;
 }
 
-std::size_t heldRow(const std::vector<double>& tConfig, double t, std::size_t hint) noexcept {
-    if (tConfig.empty()) return 0;
-    std::size_t i = hint < tConfig.size() ? hint : 0;
-    if (tConfig[i] > t) i = 0;  // time went back: search again from the start
-    while (i + 1 < tConfig.size() && tConfig[i + 1] <= t) ++i;
-    return i;
-}
-
 double medianStep(const std::vector<double>& t) {
     if (t.size() < 2) throw std::invalid_argument("medianStep: needs at least two times");
     std::vector<double> dt(t.size() - 1);
@@ -464,8 +496,17 @@ std::string estimateUsage() {
            "                        [--filter order,cutoff_hz] [options] --out tips.csv\n"
            "\n"
            "One estimate writes the shape CSV (s,x,y,z,r11..r33, one row per joint, SI) to\n"
-           "stdout or --out. A stream writes tips.csv (t,x,y,z,r11..r33,status, one row per\n"
-           "wrench sample) and prints the failed-sample count and the samples/s.\n"
+           "stdout or --out; an estimate outside the model's validity (a tube's strain past\n"
+           "its max_strain, a link turning past the scheme's bound) is an error (exit 1).\n"
+           "A stream writes tips.csv (t,x,y,z,r11..r33,status, one row per wrench sample;\n"
+           "no pose unless the status is ok) and prints the count of samples per status\n"
+           "that is not ok and the samples/s (the whole run, reading and writing included).\n"
+           "Before the filter every sample passes a gate: non_finite, saturated (past\n"
+           "--full-scale) and outlier (past 10 x 1.4826 x the running median absolute\n"
+           "deviation + 1 N or 0.1 N·m, over the last 128 samples) are counted, not\n"
+           "estimated, and the filter holds the last good sample in their place.\n"
+           "Statuses: ok non_finite invalid_configuration outlier saturated beyond_strain\n"
+           "beyond_link_bound not_converged unresolved near_singular non_finite_result.\n"
            "\n"
            "Inputs:\n"
            "  --robot FILE          robot description (JSON)\n"
@@ -477,14 +518,16 @@ std::string estimateUsage() {
            "                        sample uses the last row with t_config <= t (the first row\n"
            "                        before that)\n"
            "  --filter ORDER,HZ     Butterworth low-pass (causal) on the wrench stream; the\n"
-           "                        sample rate is 1 / median step of the wrench t\n"
+           "                        sample rate is 1 / median step of the first 10001 rows' t\n"
+           "  --full-scale F,M      the sensor's range per axis (N, N·m; e.g. 40,2): samples\n"
+           "                        at or past it are 'saturated' (default: unknown)\n"
            "\n"
            "Options:\n"
            "  --links N             links per segment, 1..100000 (default 50)\n"
            "  --model M             algorithm1 (the paper's, default) or cosserat (the\n"
            "                        Rucker model's inverse problem: slower, exact within the\n"
            "                        model; its shape CSV is the centreline every 1 mm)\n"
-           "  --scheme S            paper, midpoint or midpoint2 (default midpoint)\n"
+           "  --scheme S            paper, midpoint or midpoint2 (default midpoint2)\n"
            "  --no-gravity          ignore the tubes' weight (default: the robot's gravity)\n"
            "  --frame F             output in base or world frame (default base)\n"
            "  --wrench-frame F      the wrench is in the base frame, or a raw sensor reading\n"
@@ -500,7 +543,19 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     try {
         std::vector<std::string> args;
         for (int i = 1; i < argc; ++i) args.emplace_back(argv[i] ? argv[i] : "");
-        return dispatch(args, out);
+        const int code = dispatch(args, out);
+        // Output to standard output (help, shapes, summaries) may fail only when flushed: a
+        // full disk or a closed pipe. Then the run failed, whatever it computed.
+        errno = 0;
+        out.flush();
+        if (!out) {
+            const int error = errno;
+            report(err, ("cannot write to standard output" +
+                         (error ? ": " + std::generic_category().message(error) : std::string()))
+                            .c_str());
+            return kExitRuntime;
+        }
+        return code;
     } catch (const UsageError& e) {
         report(err, e.what());
         return kExitUsage;

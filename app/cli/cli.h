@@ -14,6 +14,7 @@
 #include "ctr/cosserat.h"
 #include "ctr/snapshot.h"
 #include "ctr/estimator.h"
+#include "ctr/sample_gate.h"
 #include "ctr/types.h"
 
 namespace ctr::cli {
@@ -66,6 +67,10 @@ struct FilterSpec {
 /// Throws UsageError unless the text is "order,cutoff" with order in 1..8 and cutoff > 0 Hz.
 FilterSpec parseFilter(std::string_view text);
 
+/// "--full-scale F,M": the sensor's range per axis, force (N) and moment (N·m, units accepted).
+/// Throws UsageError unless both are finite and > 0.
+FullScale parseFullScale(std::string_view text);
+
 /// Throws UsageError unless the text is "paper", "midpoint" or "midpoint2".
 Scheme parseScheme(std::string_view text);
 
@@ -83,6 +88,7 @@ struct EstimateArgs {
     std::optional<std::string> wrenchCsv;
     std::optional<std::string> configCsv;
     std::optional<FilterSpec> filter;
+    FullScale fullScale;  ///< --full-scale: the sensor's range; samples at or past it are saturated
     // Both.
     EstimatorOptions estimator;  ///< --links, --scheme, --no-gravity
     EstimatorModel model = EstimatorModel::Algorithm1;  ///< --model
@@ -98,11 +104,6 @@ struct EstimateArgs {
 /// Throws UsageError for an unknown or repeated option, a missing value, a flag given a value,
 /// a stray argument, a bad value or a mix of single-estimate and stream options.
 EstimateArgs parseEstimateArgs(const std::vector<std::string>& args);
-
-/// Index of the configuration row in force at time t: the last row with tConfig <= t (zero-order
-/// hold), or 0 when t lies before the first row. `tConfig` is strictly increasing and not empty.
-/// `hint` is the previous answer (rows are searched forward from it; pass 0 to start).
-std::size_t heldRow(const std::vector<double>& tConfig, double t, std::size_t hint) noexcept;
 
 /// Median of the steps t[i+1] - t[i] (mean of the two middle ones for an even count), s.
 /// Throws std::invalid_argument for fewer than two times.

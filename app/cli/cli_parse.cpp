@@ -84,7 +84,8 @@ struct OptionSpec {
     bool takesValue;
 };
 
-constexpr std::array<OptionSpec, 15> kEstimateOptions{{
+constexpr std::array<OptionSpec, 16> kEstimateOptions{{
+    {"--full-scale", true},
     {"--model", true},
     {"--help", false},
     {"--robot", true},
@@ -228,8 +229,23 @@ FilterSpec parseFilter(std::string_view text) {
     return f;
 }
 
+FullScale parseFullScale(std::string_view text) {
+    const std::vector<std::string_view> items = splitList(text);
+    if (items.size() != 2) {
+        throw UsageError("--full-scale: expected force,moment (e.g. 40,2 for 40 N and 2 N·m), got " +
+                         std::to_string(items.size()) + " values");
+    }
+    FullScale fs;
+    fs.force = parseQuantity(items[0], Quantity::Force, "--full-scale: force");
+    fs.moment = parseQuantity(items[1], Quantity::Moment, "--full-scale: moment");
+    if (!(fs.force > 0)) throw UsageError("--full-scale: force must be > 0 N, got " + formatShort(fs.force));
+    if (!(fs.moment > 0))
+        throw UsageError("--full-scale: moment must be > 0 N·m, got " + formatShort(fs.moment));
+    return fs;
+}
+
 Scheme parseScheme(std::string_view text) {
-    Scheme scheme = Scheme::Midpoint;
+    Scheme scheme = Scheme::Midpoint2;
     if (!ctr::parseScheme(std::string(text), scheme))
         throw UsageError("--scheme: expected paper, midpoint or midpoint2, got " + quoted(text));
     return scheme;
@@ -284,6 +300,8 @@ EstimateArgs parseEstimateArgs(const std::vector<std::string>& args) {
             out.configCsv = value;
         } else if (name == "--filter") {
             out.filter = parseFilter(value);
+        } else if (name == "--full-scale") {
+            out.fullScale = parseFullScale(value);
         } else if (name == "--links") {
             out.estimator.linksPerSegment = parseInt(value, 1, kMaxLinksPerSegment, "--links");
         } else if (name == "--scheme") {
@@ -346,6 +364,8 @@ EstimateArgs parseEstimateArgs(const std::vector<std::string>& args) {
         if (!out.configText) throw UsageError("missing --config a1,b1,...,aN,bN");
         if (!out.wrenchText) throw UsageError("missing --wrench fx,fy,fz,mx,my,mz");
         if (out.filter) throw UsageError("--filter applies to a stream (--wrench-csv) only");
+        if (out.fullScale.known())
+            throw UsageError("--full-scale applies to a stream (--wrench-csv) only");
     }
     return out;
 }

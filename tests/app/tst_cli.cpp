@@ -22,6 +22,7 @@
 #include "ctr/estimator.h"
 #include "cli_process.h"
 #include "ctr/robot.h"
+#include "ctr/sample_gate.h"
 
 using namespace ctr;
 using ctr::test::CliResult;
@@ -252,46 +253,38 @@ double medianStep(std::vector<double> t) {
     return dt.size() % 2 ? dt[m] : 0.5 * (dt[m - 1] + dt[m]);
 }
 
-const char* statusWord(EstimateStatus s) {
-    switch (s) {
-        case EstimateStatus::Ok:
-            return "ok";
-        case EstimateStatus::NonFiniteWrench:
-            return "nonfinite_wrench";
-        case EstimateStatus::InvalidConfiguration:
-            return "invalid_configuration";
-        case EstimateStatus::NonFiniteResult:
-            return "nonfinite_result";
-    }
-    return "?";
-}
-
 struct StreamCase {
     EstimatorOptions options;
     int filterOrder = 0;  ///< 0: no filter
     double cutoffHz = 0;
     bool world = false;
     bool sensor = false;
+    FullScale fullScale;
 };
 
-/// Per-sample reference: zero-order-hold configuration, the library's filter (non-finite
-/// samples left out of it, as the tool documents), estimate or estimateFromSensor.
+/// Per-sample reference: zero-order-hold configuration, the library's gate and filter (a sample
+/// that does not pass is replaced in the filter by the last one that did, as the tool
+/// documents), the sensor calibration before the filter, estimate in the base frame.
 struct ExpectedTip {
     EstimateStatus status;
     Pose X;
 };
 std::vector<ExpectedTip> expectedTips(const Robot& robot, const Stream& s, const StreamCase& c) {
     EstimatorWorkspace ws(robot, c.options);
-    std::optional<WrenchFilter> filter;
-    if (c.filterOrder)
-        filter.emplace(ButterworthDesign(c.filterOrder, c.cutoffHz, 1.0 / medianStep(s.t)));
+    std::optional<ButterworthDesign> design;
+    if (c.filterOrder) design.emplace(c.filterOrder, c.cutoffHz, 1.0 / medianStep(s.t));
+    GatedFilter gated(SampleGate(c.fullScale), design);
     std::vector<ExpectedTip> tips;
     for (std::size_t i = 0; i < s.t.size(); ++i) {
         const Configuration& q = s.q[heldRow(s.tConfig, s.t[i])];
-        Wrench w = s.w[i];
-        if (filter && w.allFinite()) w = Wrench::fromVec6(filter->process(w.toVec6()));
-        const EstimateResult r =
-            c.sensor ? estimateFromSensor(robot, q, w, ws) : estimate(robot, q, w, ws);
+        const Wrench input = c.sensor ? robot.sensor.toBase(s.w[i]) : s.w[i];
+        Wrench w;
+        const EstimateStatus gate = gated.process(s.w[i], input, w);
+        if (gate != EstimateStatus::Ok) {
+            tips.push_back({gate, {}});
+            continue;
+        }
+        const EstimateResult r = estimate(robot, q, w, ws);
         ExpectedTip tip{r.status, {}};
         if (r.ok()) {
             const int last = ws.backbone.count - 1;
@@ -358,6 +351,15 @@ private slots:
     void streamReportsFailedSamples();
     void errors_data();
     void errors();
+    // Issue 8.
+    void streamSpikesAreOutliers();
+    void streamFullScaleSaturates();
+    void singleEstimateOutsideTheEnvelopeFails();
+    void writeFailuresExit1();
+    void configColumnsForTubesTheRobotLacks_data();
+    void configColumnsForTubesTheRobotLacks();
+    void nonRegularFilesAreRefused();
+    void longStreamIsStreamed();
 
 private:
     QString path(const char* name) const { return m_dir.filePath(QLatin1String(name)); }
@@ -435,20 +437,21 @@ void TestCli::estimateMatchesLibrary_data() {
     const QString three = resourceRobot("robot-nitinol-three-tube.json");
     const QString w2 = "0.05,-0.02,0.01,0.004,0.006,-0.0005";
     QTest::newRow("two tubes, defaults")
-        << two << "0.3,-0.02,-0.4,-0.01" << w2 << QStringList{} << 50 << "midpoint" << true;
-    QTest::newRow("two tubes, paper scheme, 20 links")
-        << two << "0.3,-0.02,-0.4,-0.01" << w2 << QStringList{"--scheme", "paper", "--links", "20"}
-        << 20 << "paper" << true;
+        << two << "0.3,-0.02,-0.4,-0.01" << w2 << QStringList{} << 50 << "midpoint2" << true;
+    // Fewer links turn past the paper scheme's bound (issue 8): 60 and 37 are inside it.
+    QTest::newRow("two tubes, paper scheme, 60 links")
+        << two << "0.3,-0.02,-0.4,-0.01" << w2 << QStringList{"--scheme", "paper", "--links", "60"}
+        << 60 << "paper" << true;
     QTest::newRow("two tubes, no gravity, explicit midpoint")
         << two << "1.5,-0.05,0,-0.03"
         << "0,0,0,0,0,0" << QStringList{"--no-gravity", "--scheme", "midpoint", "--frame", "base"}
         << 50 << "midpoint" << false;
     QTest::newRow("three tubes") << three << "0.1,-0.04,0.5,-0.03,-1,-0.01"
                                  << "0.02,0.01,-0.01,0.001,-0.002,0.0001" << QStringList{} << 50
-                                 << "midpoint" << true;
-    QTest::newRow("three tubes, 7 links, paper")
+                                 << "midpoint2" << true;
+    QTest::newRow("three tubes, 37 links, paper")
         << three << "0,-0.1,3.1,-0.05,-2,-0.02"
-        << "-0.01,0,0.02,0,0.0005,0" << QStringList{"--links", "7", "--scheme", "paper"} << 7
+        << "-0.01,0,0.02,0,0.0005,0" << QStringList{"--links", "37", "--scheme", "paper"} << 37
         << "paper" << true;
     QTest::newRow("three tubes, midpoint2")
         << three << "0.1,-0.04,0.5,-0.03,-1,-0.01"
@@ -645,7 +648,7 @@ void TestCli::stream() {
 
     const QList<QByteArray> lines = r.out.trimmed().split('\n');
     QCOMPARE(lines.size(), 2);
-    QCOMPARE(lines[0], QByteArray("0 of 2000 samples failed"));
+    QCOMPARE(lines[0], QByteArray("0 of 2000 samples not ok"));
     const QRegularExpressionMatch m = kRateLine.match(QString::fromLatin1(lines[1]));
     QVERIFY2(m.hasMatch(), lines[1].constData());
     QCOMPARE(m.captured(1), QStringLiteral("2000"));
@@ -653,7 +656,7 @@ void TestCli::stream() {
 
     const Robot robot = loadRobotFile(robotPath.toStdString());
     StreamCase c;
-    c.options.scheme = paper ? Scheme::Paper : Scheme::Midpoint;
+    c.options.scheme = paper ? Scheme::Paper : Scheme::Midpoint2;  // midpoint2: the default
     c.options.gravity = gravity;
     c.filterOrder = filterOrder;
     c.cutoffHz = cutoffHz;
@@ -697,13 +700,13 @@ void TestCli::streamReportsFailedSamples() {
     QVERIFY2(r.exitCode == 0, r.err.constData());
     const QList<QByteArray> lines = r.out.trimmed().split('\n');
     QCOMPARE(lines.size(), 2);
-    QVERIFY2(lines[0].startsWith("102 of 2000 samples failed (2 nonfinite_wrench, "
+    QVERIFY2(lines[0].startsWith("102 of 2000 samples not ok (2 non_finite, "
                                  "100 invalid_configuration); first at t = 0.5 s"),
              lines[0].constData());
     QVERIFY(kRateLine.match(QString::fromLatin1(lines[1])).hasMatch());
 
     // Every row is still written, failed ones with their status, and the rest matches the
-    // reference (whose filter also skips the NaN samples).
+    // reference (whose filter also holds the last good sample in place of the NaN ones).
     StreamCase c;
     c.filterOrder = 5;
     c.cutoffHz = 30;
@@ -832,6 +835,207 @@ void TestCli::errors() {
     QVERIFY2(r.err.startsWith("ctrsense-cli: "), r.err.constData());
     QVERIFY2(r.err.endsWith('\n') && r.err.count('\n') == 1, r.err.constData());
     QVERIFY2(r.err.contains(word.toUtf8()), r.err.constData());
+}
+
+void TestCli::streamSpikesAreOutliers() {
+    // The issue's case: one sample with fx = 1e308 (here two: near the start and in the middle)
+    // in a filtered stream made every later tip wrong by 240-300 mm, all "ok". Now both are
+    // outliers, and 200 samples after each every tip is within 0.01 mm of the clean run's.
+    const Stream clean = makeStream(2000);
+    Stream spiked = clean;
+    spiked.w[3].force.x() = 1e308;
+    spiked.w[1000].force.x() = 1e308;
+    const QString cw = path("spike_clean_w.csv"), cc = path("spike_clean_c.csv");
+    const QString sw = path("spike_w.csv"), sc = path("spike_c.csv");
+    QVERIFY(writeStream(clean, cw, cc));
+    QVERIFY(writeStream(spiked, sw, sc));
+    const QString ct = path("spike_clean_tips.csv"), st = path("spike_tips.csv");
+    const CliResult a = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", cw,
+                                "--config-csv", cc, "--filter", "5,30", "--out", ct});
+    const CliResult b = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", sw,
+                                "--config-csv", sc, "--filter", "5,30", "--out", st});
+    QVERIFY2(a.exitCode == 0 && b.exitCode == 0, (a.err + b.err).constData());
+    QVERIFY2(b.out.startsWith("2 of 2000 samples not ok (2 outlier); first at t = 0.003 s"),
+             b.out.constData());
+    const CsvText ta = splitCsv(readFile(ct)), tb = splitCsv(readFile(st));
+    QCOMPARE(ta.rows.size(), 2000);
+    QCOMPARE(tb.rows.size(), 2000);
+    QCOMPARE(tb.rows[3][13], QByteArray("outlier"));
+    QCOMPARE(tb.rows[1000][13], QByteArray("outlier"));
+    double worst = 0;
+    for (int i = 0; i < 2000; ++i) {
+        if (!((i >= 203 && i < 1000) || i >= 1200)) continue;
+        QCOMPARE(tb.rows[i][13], QByteArray("ok"));
+        const Vec3 pa(ta.rows[i][1].toDouble(), ta.rows[i][2].toDouble(), ta.rows[i][3].toDouble());
+        const Vec3 pb(tb.rows[i][1].toDouble(), tb.rows[i][2].toDouble(), tb.rows[i][3].toDouble());
+        worst = std::max(worst, (pa - pb).norm());
+    }
+    qInfo("largest tip difference 200 samples after the spikes: %.3g mm", 1e3 * worst);
+    QVERIFY(worst < 1e-5);
+}
+
+void TestCli::streamFullScaleSaturates() {
+    // --full-scale 0.04,1: |fx| reaches 0.05 N in the generated stream, so some samples are
+    // saturated: exactly those the library's gate flags, counted in the summary.
+    const Stream s = makeStream(2000);
+    const QString wPath = path("fs_w.csv"), cPath = path("fs_c.csv"), tips = path("fs_tips.csv");
+    QVERIFY(writeStream(s, wPath, cPath));
+    const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", wPath,
+                                "--config-csv", cPath, "--full-scale", "0.04N,1000Nmm", "--out",
+                                tips});
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    const Robot robot = loadRobotFile(m_twoTube.toStdString());
+    StreamCase c;
+    c.fullScale = FullScale{0.04, 1.0};
+    const std::vector<ExpectedTip> expected = expectedTips(robot, s, c);
+    int saturated = 0;
+    for (const ExpectedTip& e : expected) saturated += e.status == EstimateStatus::Saturated;
+    QVERIFY(saturated > 100);
+    QVERIFY2(r.out.startsWith(QByteArray::number(saturated) + " of 2000 samples not ok (" +
+                              QByteArray::number(saturated) + " saturated)"),
+             r.out.constData());
+    const QString diff = compareTips(readFile(tips), s, expected);
+    QVERIFY2(diff.isEmpty(), qPrintable(diff));
+    // Bad values are usage errors.
+    for (const char* bad : {"0,1", "1", "1,-2", "nan,1", "1N,1N"}) {
+        const CliResult e = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", wPath,
+                                    "--config-csv", cPath, "--full-scale", bad, "--out", tips});
+        QCOMPARE(e.exitCode, 2);
+        QVERIFY2(e.err.contains("--full-scale"), e.err.constData());
+    }
+}
+
+void TestCli::singleEstimateOutsideTheEnvelopeFails() {
+    // The issue's example: 1000 N on the two-tube robot gave a tip 170 mm from the Cosserat
+    // answer, exit 0. Now: exit 1, no shape, the strain named.
+    const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--config", "0,0,0,0",
+                                "--wrench", "1000,0,0,0,0,0"});
+    QCOMPARE(r.exitCode, 1);
+    QVERIFY(r.out.isEmpty());
+    QVERIFY2(r.err.contains("beyond_strain") && r.err.contains("max_strain 3 %"),
+             r.err.constData());
+    // Five links per segment turn beyond the scheme's bound.
+    const CliResult coarse = runCli({"estimate", "--robot", m_twoTube, "--config", "0,0,0,0",
+                                     "--wrench", "0,0,0,0,0,0", "--links", "5"});
+    QCOMPARE(coarse.exitCode, 1);
+    QVERIFY2(coarse.err.contains("beyond_link_bound"), coarse.err.constData());
+}
+
+void TestCli::writeFailuresExit1() {
+    // A full disk, on standard output and on --out: exit 1 with the reason.
+    QProcess p;
+    p.setStandardOutputFile(QStringLiteral("/dev/full"));
+    p.start(QStringLiteral(CTRSENSE_CLI),
+            {"estimate", "--robot", m_twoTube, "--config", "0,0,0,0", "--wrench", "0,0,0,0,0,0"});
+    QVERIFY(p.waitForFinished(30000));
+    QCOMPARE(p.exitCode(), 1);
+    QVERIFY2(p.readAllStandardError().contains("standard output"), "stderr");
+    QProcess help;
+    help.setStandardOutputFile(QStringLiteral("/dev/full"));
+    help.start(QStringLiteral(CTRSENSE_CLI), {"--help"});
+    QVERIFY(help.waitForFinished(30000));
+    QCOMPARE(help.exitCode(), 1);
+    QVERIFY(help.readAllStandardError().contains("No space left on device"));
+
+    const Stream s = makeStream(100);
+    const QString wPath = path("full_w.csv"), cPath = path("full_c.csv");
+    QVERIFY(writeStream(s, wPath, cPath));
+    const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", wPath,
+                                "--config-csv", cPath, "--out", "/dev/full"});
+    QCOMPARE(r.exitCode, 1);
+    QVERIFY2(r.err.contains("/dev/full: cannot write file: No space left on device"),
+             r.err.constData());
+}
+
+void TestCli::configColumnsForTubesTheRobotLacks_data() {
+    QTest::addColumn<QByteArray>("header");
+    QTest::newRow("beta_3") << QByteArray("t,alpha_1,beta_1,alpha_2,beta_2,beta_3");
+    QTest::newRow("alpha_3") << QByteArray("t,alpha_1,beta_1,alpha_2,beta_2,alpha_3");
+    QTest::newRow("alpha_0") << QByteArray("t,alpha_0,alpha_1,beta_1,alpha_2,beta_2");
+    QTest::newRow("beta_12") << QByteArray("t,alpha_1,beta_1,alpha_2,beta_2,beta_12");
+}
+
+void TestCli::configColumnsForTubesTheRobotLacks() {
+    QFETCH(QByteArray, header);
+    const int cells = static_cast<int>(header.count(',')) + 1;
+    QByteArray row = "0";
+    for (int i = 1; i < cells; ++i) row += ",0";
+    const QString cPath = path("extra_c.csv"), wPath = path("extra_w.csv");
+    QVERIFY(writeFile(cPath, header + "\n" + row + "\n"));
+    QVERIFY(writeFile(wPath, "t,fx,fy,fz,mx,my,mz\n0,0,0,0,0,0,0\n"));
+    const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", wPath,
+                                "--config-csv", cPath, "--out", path("extra_tips.csv")});
+    QCOMPARE(r.exitCode, 1);
+    const QByteArray name = header.mid(header.lastIndexOf(',') + 1);
+    const QByteArray first = header.contains("alpha_0") ? QByteArray("alpha_0") : name;
+    QVERIFY2(r.err.contains("'" + first + "' but the robot has 2 tubes"), r.err.constData());
+}
+
+void TestCli::nonRegularFilesAreRefused() {
+    // A FIFO, /dev/zero and a directory: refused at once with the reason (a FIFO never blocks).
+    const QString fifo = path("robot.fifo");
+    QFile::remove(fifo);
+    QCOMPARE(QProcess::execute(QStringLiteral("mkfifo"), {fifo}), 0);
+    const QString w = path("w_reg.csv"), c = path("c_reg.csv");
+    QVERIFY(writeStream(makeStream(10), w, c));
+    struct Case {
+        QStringList args;
+        const char* reason;
+    };
+    const Case cases[] = {
+        {{"estimate", "--robot", fifo, "--config", "0,0,0,0", "--wrench", "0,0,0,0,0,0"}, "FIFO"},
+        {{"estimate", "--robot", "/dev/zero", "--config", "0,0,0,0", "--wrench", "0,0,0,0,0,0"},
+         "character device"},
+        {{"estimate", "--robot", m_dir.path(), "--config", "0,0,0,0", "--wrench", "0,0,0,0,0,0"},
+         "directory"},
+        {{"estimate", "--robot", m_twoTube, "--wrench-csv", fifo, "--config-csv", c, "--out",
+          path("t.csv")},
+         "FIFO"},
+        {{"estimate", "--robot", m_twoTube, "--wrench-csv", w, "--config-csv", "/dev/zero",
+          "--out", path("t.csv")},
+         "character device"},
+    };
+    for (const Case& k : cases) {
+        const CliResult r = runCli(k.args);
+        QVERIFY(r.ranNormally());
+        QCOMPARE(r.exitCode, 1);
+        QVERIFY2(r.err.contains(k.reason), r.err.constData());
+    }
+}
+
+void TestCli::longStreamIsStreamed() {
+    // 200 000 rows: the tips file has every row, in order, and the tool reports them all.
+    // (Peak memory for 10 M rows is measured by bench/bench_cli_stream.sh, not here.)
+    const QString wPath = path("long_w.csv"), cPath = path("long_c.csv"), tips = path("long.csv");
+    {
+        QFile f(wPath);
+        QVERIFY(f.open(QIODevice::WriteOnly));
+        f.write("t,fx,fy,fz,mx,my,mz\n");
+        QByteArray chunk;
+        for (int i = 0; i < 200000; ++i) {
+            chunk += QByteArray::number(i * 1e-4, 'g', 17) + ",0.01,0,-0.2,0,0.003,0\n";
+            if (chunk.size() > (1 << 20)) {
+                f.write(chunk);
+                chunk.clear();
+            }
+        }
+        f.write(chunk);
+    }
+    QVERIFY(writeFile(cPath, "t,alpha_1,beta_1,alpha_2,beta_2\n0,0,0,1,0\n"));
+    const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", wPath,
+                                "--config-csv", cPath, "--filter", "5,30", "--out", tips});
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    QVERIFY2(r.out.startsWith("0 of 200000 samples not ok"), r.out.constData());
+    QFile f(tips);
+    QVERIFY(f.open(QIODevice::ReadOnly));
+    int rows = 0;
+    QByteArray last;
+    while (!f.atEnd()) {
+        last = f.readLine();
+        ++rows;
+    }
+    QCOMPARE(rows, 200001);
+    QVERIFY(last.startsWith("19.9999"));
 }
 
 QTEST_GUILESS_MAIN(TestCli)
