@@ -217,15 +217,19 @@ std::string jsonMessage(const Json::exception& e) {
     std::string message = e.what();
     const auto end = message.find("] ");
     if (end != std::string::npos) message.erase(0, end + 2);
+    // The quoted token ends the message, or comes before nlohmann's "; expected ':'" suffix.
     for (const std::string_view marker : {std::string_view("; last read: '"),
                                           std::string_view("parsing '")}) {
         const auto at = message.find(marker);
-        if (at == std::string::npos || message.back() != '\'') continue;
+        if (at == std::string::npos) continue;
         const std::size_t from = at + marker.size();
-        if (from > message.size() - 1) continue;
-        const std::string token = message.substr(from, message.size() - 1 - from);
-        message.erase(from - 1);
-        message += quoteExcerpt(token);
+        std::size_t to = message.rfind("'; expected ");
+        if (to == std::string::npos || to < from) {
+            if (message.size() <= from || message.back() != '\'') continue;
+            to = message.size() - 1;
+        }
+        const std::string token = message.substr(from, to - from);
+        message.replace(from - 1, to + 2 - from, quoteExcerpt(token));
         break;
     }
     return message;

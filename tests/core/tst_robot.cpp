@@ -1118,6 +1118,18 @@ void TestRobot::messagesQuoteExcerpts_data() {
         << QByteArray(ok).replace("1140", "1" + QByteArray(131072, '1') + "e400") << ""
         << "invalid JSON: number overflow parsing '1111111111111111111111111111111111111111'"
            "... (131077 bytes)";
+    // The token nlohmann quotes before its "; expected ..." suffix.
+    QTest::newRow("131 KB bad key")
+        << QByteArray("{\"" + a131k + "\x01\": 1}") << ""
+        << "invalid JSON at byte 131075: parse error at line 1, column 131075: syntax error "
+           "while parsing object key - invalid string: control character U+0001 (SOH) must be "
+           "escaped to \\u0001; last read: '\"aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa'... "
+           "(131081 bytes); expected string literal";
+    QTest::newRow("ESC where ':' belongs")
+        << QByteArray("{\"name\" \x1b[2J: 1}") << ""
+        << "invalid JSON at byte 9: parse error at line 1, column 9: syntax error while "
+           "parsing object separator - invalid literal; last read: '\"name\" <U+001B>'; "
+           "expected ':'";
     // Keys escaped in the JSON, so valid JSON whose keys hold ESC and NUL.
     QTest::newRow("key with ESC")
         << QByteArray(ok).replace("\"curvature\":", "\"\\u001b[2Jcurvature\":1,\"curvature\":")

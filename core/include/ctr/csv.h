@@ -46,7 +46,7 @@ CsvTable parseCsv(const std::string& text, const std::string& source = "csv");
 
 /// Streams a CSV file row by row in bounded memory (a 64 KiB read buffer plus the longest
 /// line), for inputs too large to hold: `estimate --wrench-csv` over 10 M rows.
-/// Not copyable; movable.
+/// Not copyable; movable (a moved-from reader may only be destroyed or assigned to).
 class CsvReader {
 public:
     /// Opens `path` and reads the header. path "-" is standard input only if allowStdin (then
