@@ -5,6 +5,7 @@
 #include <QPainter>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "cli.h"
 #include "ctr/csv.h"
 #include "ctr/estimator.h"
+#include "ctr/status.h"
 
 namespace ctr::cli {
 
@@ -87,6 +89,67 @@ double rotationAngle(const Mat3& Ra, const Mat3& Rb) {
     return std::acos(c);
 }
 
+// Bounds of the work one command line can ask for (issue 8). Each is far above what the
+// model needs and far below what would exhaust memory or time.
+
+/// simulate: RK4 steps per integration, --steps times the robot's most segments (2 per tube,
+/// straight and curved part). The workspace keeps a node (284 bytes) per step, so this is
+/// 57 MB; one Newton integration at it takes about 0.5 s. The model is resolved to 1e-8 m at
+/// 50 steps per segment (cosserat.h), the issue's largest useful count was 5000 (20000 here).
+constexpr long long kMaxSimulateSteps = 200000;
+/// simulate: rows of the shape CSV (tip length / --spacing): 10^6 rows are ~150 MB of text.
+constexpr double kMaxShapeRows = 1e6;
+/// --timeout: at most 10^6 s (11.6 days), so that the deadline stays far inside steady_clock.
+constexpr double kMaxTimeoutSeconds = 1e6;
+constexpr double kDefaultTimeoutSeconds = 60;
+/// accuracy-study: at most this many cases (each one truth solve at 200 steps, one inverse and
+/// 3 x links estimates: ~20 ms) and distinct --links values.
+constexpr std::size_t kMaxStudyCases = 1000;
+constexpr std::size_t kMaxStudyLinkCounts = 20;
+
+/// "--timeout S": seconds, a plain number or with an "s" suffix, in (0, kMaxTimeoutSeconds].
+/// Throws UsageError naming the option otherwise.
+double parseSeconds(std::string_view text, const std::string& what) {
+    std::string_view number = text;
+    if (!number.empty() && number.back() == 's') number.remove_suffix(1);
+    double v = 0;
+    const auto [end, ec] = std::from_chars(number.data(), number.data() + number.size(), v);
+    if (number.empty() || ec != std::errc() || end != number.data() + number.size())
+        throw UsageError(what + ": expected a number of seconds, got '" + std::string(text) + "'");
+    if (!(std::isfinite(v) && v > 0 && v <= kMaxTimeoutSeconds))
+        throw UsageError(what + ": must be > 0 and at most " + formatShort(kMaxTimeoutSeconds) +
+                         " s, got " + std::string(text));
+    return v;
+}
+
+std::chrono::steady_clock::time_point deadlineAfter(std::chrono::steady_clock::time_point start,
+                                                    double seconds) {
+    return start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(seconds));
+}
+
+/// The status word and what it means for a solution that is not a valid shape, for messages:
+/// "unresolved: the tip moves 6.3 mm when the steps are halved (tolerance 0.01 mm)".
+std::string describeSolution(const CosseratSolution& sol, const CosseratOptions& o) {
+    std::string text = statusWord(toEstimateStatus(sol.status));
+    switch (sol.status) {
+        case CosseratStatus::Unresolved:
+            return text + ": the Cosserat solution converged, but its tip moves " +
+                   formatShort(sol.resolution * 1e3) + " mm when the steps are halved (tolerance " +
+                   formatShort(o.resolutionTolerance * 1e3) + " mm)";
+        case CosseratStatus::NearSingular:
+            return text + ": the Cosserat solution converged, but its shooting Jacobian is " +
+                   "near-singular (smallest singular value " + formatShort(sol.conditioning) +
+                   ", threshold " + formatShort(o.singularTolerance) +
+                   "): snapping or several equilibria, it may not be the robot's shape";
+        case CosseratStatus::NotConverged:
+            return text + ": " + toString(sol.status) + " (residual " +
+                   formatShort(sol.residual) + ")";
+        default:
+            return text + ": " + toString(sol.status);
+    }
+}
+
 /// A Qt GUI application for painting text into images without a display: the offscreen
 /// platform unless the caller chose one.
 QGuiApplication& guiForPainting() {
@@ -108,9 +171,7 @@ Backbone solveCosseratInverse(const Robot& robot, const Configuration& q, const 
     CosseratWorkspace ws(robot, o);
     const CosseratSolution& sol = solveInverse(robot, q, w_B, ws);
     if (!sol.converged)
-        throw std::runtime_error(std::string("cosserat inverse solve failed: ") +
-                                 toString(sol.status) + " (residual " +
-                                 formatShort(sol.residual) + ")");
+        throw std::runtime_error("cosserat inverse solve failed: " + describeSolution(sol, o));
     Backbone b;
     resampleCentreline(sol, 0.001, b);
     return b;
@@ -126,25 +187,36 @@ std::string simulateUsage() {
            "  ctrsense-cli simulate --robot FILE --config a1,b1,...,aN,bN\n"
            "                        [--tip-force fx,fy,fz] [--tip-moment mx,my,mz] [--no-gravity]\n"
            "                        [--spacing 1mm] [--steps N] [--frame base|world] [--out FILE]\n"
+           "                        [--timeout S]\n"
            "\n"
            "Solves the Cosserat-rod model (Rucker et al. 2010) for known loads at the innermost\n"
            "tube's tip (base frame, N and N·m) plus the tubes' weight, and writes the innermost\n"
            "tube's centreline as shape CSV (s,x,y,z,r11..r33, every --spacing, default 1 mm).\n"
            "Then one JSON line: base_force, base_moment (the resultant of all external loads in B,\n"
-           "about B's origin), converged, residual, iterations, time_ms, tip_position, status.\n"
-           "With --out the CSV goes to the file and stdout has the JSON line alone. A solve that\n"
-           "does not converge writes no CSV, prints the JSON line and exits with 1.\n"
-           "  --steps N   RK4 steps per segment (default 50)\n";
+           "about B's origin), converged, residual, resolution (m: how far the tip moves when the\n"
+           "steps are halved), conditioning (smallest singular value of the shooting Jacobian),\n"
+           "iterations, time_ms, tip_position, status (ok, not_converged, unresolved,\n"
+           "near_singular, non_finite_result). With --out the CSV goes to the file and stdout has\n"
+           "the JSON line alone. A solution that is not ok (not converged, unresolved: its tip\n"
+           "moves more than 0.01 mm when the steps are halved, or near-singular: snapping or\n"
+           "several equilibria) writes no CSV, prints the JSON line, says why on stderr and exits\n"
+           "with 1.\n"
+           "  --steps N     RK4 steps per segment (default 50); N times the robot's segments (2 per\n"
+           "                tube) at most 200000\n"
+           "  --spacing D   at most 10^6 rows: the tip length / D\n"
+           "  --timeout S   time budget in seconds (default 60): past it the solve stops, exit 1\n";
 }
 
 }  // namespace
 
 int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
+    const auto start = std::chrono::steady_clock::now();
     const Options o = toMap(parseOptions(
         args,
         {{"--help", false}, {"-h", false}, {"--robot", true}, {"--config", true},
          {"--tip-force", true}, {"--tip-moment", true}, {"--no-gravity", false},
-         {"--spacing", true}, {"--steps", true}, {"--frame", true}, {"--out", true}},
+         {"--spacing", true}, {"--steps", true}, {"--frame", true}, {"--out", true},
+         {"--timeout", true}},
         "simulate"));
     if (o.count("--help") || o.count("-h")) {
         out << simulateUsage();
@@ -168,8 +240,11 @@ int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
         else if (o.at("--frame") != "base")
             throw UsageError("--frame: expected base or world, got '" + o.at("--frame") + "'");
     }
+    const double timeout = o.count("--timeout") ? parseSeconds(o.at("--timeout"), "--timeout")
+                                                : kDefaultTimeoutSeconds;
     CosseratOptions co;
     co.gravity = !o.count("--no-gravity");
+    co.maxPointForces = 0;  // simulate has none: the workspace keeps nodes for the segments only
     if (o.count("--steps"))
         co.stepsPerSegment = parseInt(o.at("--steps"), 1, kMaxCosseratSteps, "--steps");
 
@@ -177,22 +252,50 @@ int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
     const Configuration q = parseConfiguration(o.at("--config"), robot.tubeCount());
     const ConfigCheck check = checkConfiguration(robot, q);
     if (!check.ok()) throw UsageError("--config: " + describe(check, robot, q));
+    // The work the command line asks for, bounded before anything is allocated.
+    const long long segments = 2LL * robot.tubeCount();
+    const long long steps = co.stepsPerSegment * segments;
+    if (steps > kMaxSimulateSteps)
+        throw UsageError("--steps " + std::to_string(co.stepsPerSegment) + " x " +
+                         std::to_string(segments) + " segments (2 per tube) = " +
+                         std::to_string(steps) + " steps per integration, more than " +
+                         std::to_string(kMaxSimulateSteps) + "; use --steps " +
+                         std::to_string(kMaxSimulateSteps / segments) + " or less");
+    const double tipLength = q.beta[0] + robot.tubes[0].length();  // s of the innermost tip
+    if (tipLength / spacing > kMaxShapeRows)
+        throw UsageError("--spacing " + formatShort(spacing) + " m: the " +
+                         formatShort(tipLength) + " m robot would give " +
+                         formatShort(std::floor(tipLength / spacing) + 2) + " rows, more than " +
+                         formatShort(kMaxShapeRows) + "; use --spacing " +
+                         formatShort(tipLength / kMaxShapeRows) + " m or more");
+    co.deadline = deadlineAfter(start, timeout);
 
     CosseratWorkspace ws(robot, co);
     const CosseratSolution& sol = solveForward(robot, q, load, ws);
+    const EstimateStatus status = toEstimateStatus(sol.status);
     const std::string json =
         std::string("{\"base_force\":") + jsonVec(sol.base_B.force) +
         ",\"base_moment\":" + jsonVec(sol.base_B.moment) +
         ",\"converged\":" + (sol.converged ? "true" : "false") +
         ",\"residual\":" + jsonNumber(sol.residual) +
+        ",\"resolution\":" + jsonNumber(sol.resolution) +
+        ",\"conditioning\":" + jsonNumber(sol.conditioning) +
         ",\"iterations\":" + std::to_string(sol.iterations) +
         ",\"time_ms\":" + jsonNumber(sol.timeMs) +
         ",\"tip_position\":" + jsonVec(sol.count ? sol.tipPose_B.p : Vec3::Constant(NAN)) +
-        ",\"status\":\"" + toString(sol.status) + "\"}\n";
+        ",\"status\":\"" + statusWord(status) + "\"}\n";
     if (!sol.converged) {
+        // No shape: the JSON line says what was found, stderr why (run() prefixes it).
         out << json;
         out.flush();
-        return kExitRuntime;
+        if (sol.status == CosseratStatus::TimedOut)
+            throw std::runtime_error("simulate: stopped after the " + formatShort(timeout) +
+                                     " s time budget (--timeout) before the solve finished; "
+                                     "no shape written");
+        throw std::runtime_error("simulate: " + describeSolution(sol, co) +
+                                 "; no shape written" +
+                                 (sol.status == CosseratStatus::Unresolved ? " (more --steps?)"
+                                                                           : ""));
     }
     Backbone b;
     resampleCentreline(sol, spacing, b);
@@ -214,6 +317,7 @@ std::string studyUsage() {
     return "Usage:\n"
            "  ctrsense-cli accuracy-study --robot FILE --out DIR [--cases FILE]\n"
            "                              [--links 5,10,20,50,100,200] [--no-gravity]\n"
+           "                              [--timeout S]\n"
            "\n"
            "For each case (a configuration and a tip load), solves the Cosserat model (the\n"
            "truth; RK4, 200 steps per segment), feeds its base wrench to Algorithm 1 with every\n"
@@ -225,7 +329,11 @@ std::string studyUsage() {
            "\n"
            "Default cases: the outermost tube turned 0, 30, ..., 180 deg against the others, each\n"
            "with no load and with 15 g and 25 g hanging at the tip. --cases FILE: CSV with header\n"
-           "alpha_1,beta_1,...,alpha_N,beta_N,fx,fy,fz (SI, tip force in the base frame).\n";
+           "alpha_1,beta_1,...,alpha_N,beta_N,fx,fy,fz (SI, tip force in the base frame), at most\n"
+           "1000 cases. --links: at most 20 distinct values, each 1..10000. A case whose truth is\n"
+           "not a valid solution (not converged, unresolved, near-singular) stops the study with\n"
+           "1; an inverse estimate that is not ok is left out and named in summary.md.\n"
+           "--timeout S: time budget in seconds (default 60); past it the study stops, exit 1.\n";
 }
 
 struct StudyCase {
@@ -258,6 +366,9 @@ std::vector<StudyCase> defaultCases(const Robot& robot, bool gravity) {
 std::vector<StudyCase> casesFromFile(const std::string& path, const Robot& robot) {
     const CsvTable t = readCsvFile(path);
     const int n = robot.tubeCount();
+    if (t.rows.size() > kMaxStudyCases)  // before any case is checked
+        throw CsvError(path + ": " + std::to_string(t.rows.size()) + " cases, more than " +
+                       std::to_string(kMaxStudyCases) + " (--cases)");
     std::vector<StudyCase> cases;
     for (std::size_t r = 0; r < t.rows.size(); ++r) {
         StudyCase c;
@@ -279,6 +390,9 @@ std::vector<StudyCase> casesFromFile(const std::string& path, const Robot& robot
         cases.push_back(c);
     }
     if (cases.empty()) throw CsvError(path + ": no cases");
+    if (cases.size() > kMaxStudyCases)
+        throw CsvError(path + ": " + std::to_string(cases.size()) + " cases, more than " +
+                       std::to_string(kMaxStudyCases) + " (--cases)");
     return cases;
 }
 
@@ -287,15 +401,26 @@ struct StudyRow {
     std::string model;  ///< "paper", "midpoint", "midpoint2", "cosserat"
     int links;          ///< 0 for cosserat
     double errorMm, errorPct, orientationDeg;
+    /// Algorithm 1's status word: at few links an estimate crosses its scheme's turn-per-link
+    /// bound (beyond_link_bound); its backbone is kept and measured all the same, since the
+    /// study is about that discretisation error.
+    std::string status = "ok";
+};
+
+/// An inverse estimate that is not ok (status word), per case.
+struct StudyMiss {
+    int caseIndex;
+    std::string status;
 };
 
 }  // namespace
 
 int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
+    const auto commandStart = std::chrono::steady_clock::now();
     const Options o = toMap(parseOptions(args,
                                          {{"--help", false}, {"-h", false}, {"--robot", true},
                                           {"--out", true}, {"--cases", true}, {"--links", true},
-                                          {"--no-gravity", false}},
+                                          {"--no-gravity", false}, {"--timeout", true}},
                                          "accuracy-study"));
     if (o.count("--help") || o.count("-h")) {
         out << studyUsage();
@@ -309,7 +434,19 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
         for (std::string_view item : splitList(o.at("--links")))
             links.push_back(parseInt(item, 1, 10000, "--links"));
         std::sort(links.begin(), links.end());
+        links.erase(std::unique(links.begin(), links.end()), links.end());
+        if (links.size() > kMaxStudyLinkCounts)
+            throw UsageError("--links: " + std::to_string(links.size()) +
+                             " distinct values, more than " + std::to_string(kMaxStudyLinkCounts));
     }
+    const double timeout = o.count("--timeout") ? parseSeconds(o.at("--timeout"), "--timeout")
+                                                : kDefaultTimeoutSeconds;
+    const auto deadline = deadlineAfter(commandStart, timeout);
+    auto stopped = [&](std::size_t done, std::size_t total) {
+        return std::runtime_error("accuracy-study: stopped after the " + formatShort(timeout) +
+                                  " s time budget (--timeout), " + std::to_string(done) + " of " +
+                                  std::to_string(total) + " cases done; nothing written");
+    };
     const bool gravity = !o.count("--no-gravity");
     const Robot robot = loadRobotFile(o.at("--robot"));
     const std::vector<StudyCase> cases =
@@ -320,22 +457,29 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
     CosseratOptions truthOptions;
     truthOptions.gravity = gravity;
     truthOptions.stepsPerSegment = 200;  // the truth: 1e-8 m of the converged model at 50
+    truthOptions.maxPointForces = 0;
+    truthOptions.deadline = deadline;
     CosseratWorkspace truthWs(robot, truthOptions);
     CosseratOptions inverseOptions;
     inverseOptions.gravity = gravity;
+    inverseOptions.deadline = deadline;
     CosseratWorkspace inverseWs(robot, inverseOptions);
+    std::vector<StudyMiss> misses;
     const Scheme schemes[] = {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2};
 
     std::vector<StudyRow> rows;
     const auto start = std::chrono::steady_clock::now();
     for (std::size_t ci = 0; ci < cases.size(); ++ci) {
+        if (std::chrono::steady_clock::now() >= deadline) throw stopped(ci, cases.size());
         const StudyCase& c = cases[ci];
         TipLoad load;
         load.force_B = c.tipForce_B;
         const CosseratSolution& truth = solveForward(robot, c.q, load, truthWs);
+        if (truth.status == CosseratStatus::TimedOut) throw stopped(ci, cases.size());
         if (!truth.converged)
-            throw std::runtime_error("case " + std::to_string(ci + 1) + ": the Cosserat model " +
-                                     "did not converge (" + toString(truth.status) + ")");
+            throw std::runtime_error("case " + std::to_string(ci + 1) + ": the Cosserat truth " +
+                                     "is not a valid solution: " +
+                                     describeSolution(truth, truthOptions));
         const Pose tipTrue = truth.tipPose_B;
         const double length = truth.s[truth.count - 1];
         const Wrench w = truth.base_B;
@@ -347,18 +491,24 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
                 eo.gravity = gravity;
                 EstimatorWorkspace ws(robot, eo);
                 const EstimateResult r = estimate(robot, c.q, w, ws);
-                if (!r.ok()) throw std::runtime_error(std::string("estimate: ") + toString(r.status));
+                if (r.joints == 0)  // no backbone at all (not a bound crossed)
+                    throw std::runtime_error("case " + std::to_string(ci + 1) +
+                                             ": estimate: " + describe(r, robot));
                 const Pose tip = ws.backbone.tip_B();
                 const double e = (tip.p - tipTrue.p).norm();
                 rows.push_back({static_cast<int>(ci), toString(scheme), n, e * 1e3,
-                                100 * e / length, rotationAngle(tip.R, tipTrue.R) * 180 / M_PI});
+                                100 * e / length, rotationAngle(tip.R, tipTrue.R) * 180 / M_PI,
+                                statusWord(r.status)});
             }
         }
         const CosseratSolution& inv = solveInverse(robot, c.q, w, inverseWs);
+        if (inv.status == CosseratStatus::TimedOut) throw stopped(ci, cases.size());
         if (inv.converged) {
             const double e = (inv.tipPose_B.p - tipTrue.p).norm();
             rows.push_back({static_cast<int>(ci), "cosserat", 0, e * 1e3, 100 * e / length,
                             rotationAngle(inv.tipPose_B.R, tipTrue.R) * 180 / M_PI});
+        } else {
+            misses.push_back({static_cast<int>(ci), statusWord(toEstimateStatus(inv.status))});
         }
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -366,13 +516,13 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
     // accuracy.csv
     std::string csv =
         "case,relative_rotation_deg,tip_load_g,model,links,tip_error_mm,tip_error_pct,"
-        "orientation_error_deg\n";
+        "orientation_error_deg,status\n";
     for (const StudyRow& r : rows) {
         const StudyCase& c = cases[static_cast<std::size_t>(r.caseIndex)];
         csv += std::to_string(r.caseIndex + 1) + "," + formatShort(c.relativeDeg) + "," +
                formatShort(c.loadGrams) + "," + r.model + "," + std::to_string(r.links) + "," +
                formatShort(r.errorMm) + "," + formatShort(r.errorPct) + "," +
-               formatShort(r.orientationDeg) + "\n";
+               formatShort(r.orientationDeg) + "," + r.status + "\n";
     }
     writeText(csv, (dir + "/accuracy.csv").toStdString(), out);
 
@@ -404,6 +554,28 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
               formatShort(sumP / count) + " | " + formatShort(mxP) + " | " +
               formatShort(sumD / count) + " | " + formatShort(mxD) + " |\n";
     }
+    {
+        StatusCounts counts;
+        long total = 0;
+        for (const StudyRow& r : rows) {
+            if (r.model == "cosserat") continue;
+            EstimateStatus st = EstimateStatus::Ok;
+            parseStatusWord(r.status, st);
+            counts.add(st);
+            ++total;
+        }
+        if (counts.notOk() > 0) {
+            md += "\n" + std::to_string(counts.notOk()) + " of " + std::to_string(total) +
+                  " Algorithm 1 estimates are not ok (column status of accuracy.csv):";
+            for (int i = 1; i < kEstimateStatusCount; ++i)
+                if (counts.counts[i] > 0)
+                    md += std::string(" ") + statusWord(static_cast<EstimateStatus>(i)) + " " +
+                          std::to_string(counts.counts[i]) + ";";
+            md.back() = '.';
+            md += " Their errors are included above: the study measures the discretisation "
+                  "error that the bounds guard against.\n";
+        }
+    }
     md += "\nAt " + std::to_string(nRef) + " links per segment, by the outermost tube's rotation "
           "against the innermost (max over the loads, mm):\n\n"
           "| relative rotation (deg) | paper | midpoint | midpoint2 | cosserat inverse |\n"
@@ -426,7 +598,14 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
         for (const char* m : {"paper", "midpoint", "midpoint2"})
             md += " | " + formatShort(maxAt(a, m, nRef));
         const double inv = maxAt(a, "cosserat", 0);
-        md += " | " + (inv >= 0 ? formatShort(inv) : std::string("not converged")) + " |\n";
+        md += " | " + (inv >= 0 ? formatShort(inv) : std::string("no valid estimate")) + " |\n";
+    }
+    if (!misses.empty()) {
+        md += "\nCosserat inverse estimates that are not ok (left out above):";
+        for (const StudyMiss& m : misses)
+            md += " case " + std::to_string(m.caseIndex + 1) + " " + m.status + ";";
+        md.back() = '.';
+        md += "\n";
     }
     md += "\n" + std::to_string(rows.size()) + " estimates in " + formatShort(seconds) + " s.\n";
     writeText(md, (dir + "/summary.md").toStdString(), out);
