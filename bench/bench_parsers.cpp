@@ -60,8 +60,12 @@ void robotKeys(benchmark::State& state, bool duplicate) {
     state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(text.size()));
 }
 
-void BM_RobotJsonUnknownKeys(benchmark::State& state) { robotKeys(state, false); }
-void BM_RobotJsonDuplicateKey(benchmark::State& state) { robotKeys(state, true); }
+void BM_RobotJsonUnknownKeys(benchmark::State& state) {
+    robotKeys(state, false);
+}
+void BM_RobotJsonDuplicateKey(benchmark::State& state) {
+    robotKeys(state, true);
+}
 BENCHMARK(BM_RobotJsonUnknownKeys)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RobotJsonDuplicateKey)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);
 
@@ -81,8 +85,12 @@ void csvHeader(benchmark::State& state, bool duplicate) {
     state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 
-void BM_CsvHeader(benchmark::State& state) { csvHeader(state, false); }
-void BM_CsvHeaderDuplicate(benchmark::State& state) { csvHeader(state, true); }
+void BM_CsvHeader(benchmark::State& state) {
+    csvHeader(state, false);
+}
+void BM_CsvHeaderDuplicate(benchmark::State& state) {
+    csvHeader(state, true);
+}
 BENCHMARK(BM_CsvHeader)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CsvHeaderDuplicate)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);
 

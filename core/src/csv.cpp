@@ -79,7 +79,8 @@ std::vector<std::string> parseHeader(std::string_view line, const LineContext& a
     while (true) {
         const std::size_t comma = line.find(',', start);
         const std::string_view name = trim(line.substr(start, comma - start));
-        if (name.empty()) at.fail("empty column name (column " + std::to_string(header.size() + 1) + ")");
+        if (name.empty())
+            at.fail("empty column name (column " + std::to_string(header.size() + 1) + ")");
         if (!seen.insert(name).second) at.fail("duplicate column " + quoteExcerpt(name));
         header.emplace_back(name);
         if (comma == std::string_view::npos) return header;
@@ -170,12 +171,12 @@ CsvTable readCsvFile(const std::string& path) {
 
 struct CsvReader::Impl {
     std::string source;
-    InputFilePtr owned;         ///< the file, unless it is standard input (never closed)
+    InputFilePtr owned;  ///< the file, unless it is standard input (never closed)
     std::FILE* file = nullptr;
     std::unique_ptr<char[]> buffer{new char[kChunkBytes]};
     std::size_t pos = 0, end = 0;
     bool eof = false;
-    std::string carry;          ///< a line split across reads; its capacity is kept
+    std::string carry;             ///< a line split across reads; its capacity is kept
     std::size_t physicalLine = 0;  ///< lines read so far, blank ones included
     std::size_t rowLine = 0;       ///< line of the last row (or of the header)
     std::vector<std::string> header;
@@ -189,9 +190,9 @@ struct CsvReader::Impl {
     }
 
     [[noreturn]] void failLong(std::size_t lineNumber) const {
-        LineContext{source, lineNumber}
-            .fail("line longer than " + std::to_string(kMaxCsvLineBytes) +
-                  " bytes (the reader's limit, which keeps its memory bounded)");
+        LineContext{source, lineNumber}.fail(
+            "line longer than " + std::to_string(kMaxCsvLineBytes) +
+            " bytes (the reader's limit, which keeps its memory bounded)");
     }
 
     /// The next physical line without its LF, or false at the end of the input. The view stays
@@ -273,7 +274,9 @@ CsvReader::~CsvReader() = default;
 CsvReader::CsvReader(CsvReader&&) noexcept = default;
 CsvReader& CsvReader::operator=(CsvReader&&) noexcept = default;
 
-const std::vector<std::string>& CsvReader::header() const { return m_impl->header; }
+const std::vector<std::string>& CsvReader::header() const {
+    return m_impl->header;
+}
 
 int CsvReader::column(const std::string& name) const {
     return findColumn(m_impl->header, name, m_impl->source);
@@ -289,8 +292,12 @@ bool CsvReader::next(std::vector<double>& row) {
     return true;
 }
 
-std::size_t CsvReader::line() const { return m_impl->rowLine; }
+std::size_t CsvReader::line() const {
+    return m_impl->rowLine;
+}
 
-const std::string& CsvReader::source() const { return m_impl->source; }
+const std::string& CsvReader::source() const {
+    return m_impl->source;
+}
 
 }  // namespace ctr

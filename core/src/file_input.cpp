@@ -15,7 +15,9 @@ namespace ctr {
 
 namespace {
 
-std::string errnoText(int error) { return std::generic_category().message(error); }
+std::string errnoText(int error) {
+    return std::generic_category().message(error);
+}
 
 std::string sizeText(std::uint64_t bytes) {
     if (bytes % (1u << 20) == 0) return std::to_string(bytes >> 20) + " MiB";
@@ -26,11 +28,11 @@ std::string sizeText(std::uint64_t bytes) {
 std::uint64_t checkStat(const std::string& path, const struct stat& st, std::uint64_t maxBytes) {
     const auto mode = st.st_mode & S_IFMT;
     if (mode != S_IFREG) {
-        const char* kind = mode == S_IFDIR    ? "a directory"
-                           : mode == S_IFIFO  ? "a FIFO (named pipe)"
-                           : mode == S_IFCHR  ? "a character device"
+        const char* kind = mode == S_IFDIR   ? "a directory"
+                           : mode == S_IFIFO ? "a FIFO (named pipe)"
+                           : mode == S_IFCHR ? "a character device"
 #ifdef S_IFBLK
-                           : mode == S_IFBLK  ? "a block device"
+                           : mode == S_IFBLK ? "a block device"
 #endif
 #ifdef S_IFSOCK
                            : mode == S_IFSOCK ? "a socket"
@@ -40,8 +42,8 @@ std::uint64_t checkStat(const std::string& path, const struct stat& st, std::uin
     }
     const auto size = static_cast<std::uint64_t>(st.st_size);
     if (size > maxBytes) {
-        throw InputFileError(path, std::to_string(size) + " bytes, more than the " +
-                                       sizeText(maxBytes) + " limit");
+        throw InputFileError(
+            path, std::to_string(size) + " bytes, more than the " + sizeText(maxBytes) + " limit");
     }
     return size;
 }
@@ -119,7 +121,8 @@ std::string readInputFile(const std::string& path, std::uint64_t maxBytes) {
         }
         text.append(buffer, n);
     }
-    if (std::ferror(file.get())) throw InputFileError(path, "cannot read file: " + errnoText(errno));
+    if (std::ferror(file.get()))
+        throw InputFileError(path, "cannot read file: " + errnoText(errno));
     return text;
 }
 

@@ -150,15 +150,14 @@ void checkTube(const Checker& check, std::size_t i, const Tube& tube) {
     const double maxCurvature = strainLimit / (0.5 * tube.outerDiameter);
     if (!(tube.curvature <= maxCurvature)) {
         // Strains and the bound are sizes: 3-4 digits say enough (the value itself is exact).
-        check.fail(curvature, formatNumber(tube.curvature) +
-                                  " 1/m is outside the plausible range 0.." +
-                                  formatSize(maxCurvature, 4) +
-                                  " 1/m: its pre-curvature strain OD/2 * curvature = " +
-                                  formatSize(0.5 * tube.outerDiameter * tube.curvature, 3) +
-                                  " is far past what the tube's max_strain " +
-                                  formatNumber(tube.maxStrain) + " allows (at most " +
-                                  formatNumber(R::kCurvatureStrainFactor) + " * max_strain = " +
-                                  formatSize(strainLimit, 3) + ")");
+        check.fail(curvature,
+                   formatNumber(tube.curvature) + " 1/m is outside the plausible range 0.." +
+                       formatSize(maxCurvature, 4) +
+                       " 1/m: its pre-curvature strain OD/2 * curvature = " +
+                       formatSize(0.5 * tube.outerDiameter * tube.curvature, 3) +
+                       " is far past what the tube's max_strain " + formatNumber(tube.maxStrain) +
+                       " allows (at most " + formatNumber(R::kCurvatureStrainFactor) +
+                       " * max_strain = " + formatSize(strainLimit, 3) + ")");
     }
     const std::string modulus = tubeField(i, "youngs_modulus");
     check.positive(modulus, tube.youngsModulus);
@@ -236,8 +235,7 @@ void validateRobot(const Robot& robot, const std::string& source) {
     check.normAtMost(sensorP, robot.sensor.p_BS, "|p|", R::kMaxDistance, "m");
     check.finiteVector("sensor.tare", robot.sensor.tare_S.toVec6());
     check.normAtMost("sensor.tare", robot.sensor.tare_S.force, "|f|", R::kMaxTareForce, "N");
-    check.normAtMost("sensor.tare", robot.sensor.tare_S.moment, "|m|", R::kMaxTareMoment,
-                     "N m");
+    check.normAtMost("sensor.tare", robot.sensor.tare_S.moment, "|m|", R::kMaxTareMoment, "N m");
     check.finiteVector("base_pose.position", robot.X_WB.p);
     check.normAtMost("base_pose.position", robot.X_WB.p, "|p|", R::kMaxDistance, "m");
     check.rotation("base_pose.rotation", robot.X_WB.R);

@@ -3,8 +3,8 @@
 // numeric rules live in validateRobot so that a Robot built in code is held to exactly the same
 // rules as one read from a file.
 
-#include <cerrno>
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <memory>
 #include <set>
@@ -30,7 +30,7 @@ using OrderedJson = nlohmann::ordered_json;
 constexpr const char* kTopFields[] = {"name", "tubes", "sensor", "base_pose", "gravity"};
 constexpr const char* kTubeFields[] = {
     "name",      "outer_diameter", "inner_diameter", "straight_length", "curved_length",
-    "curvature", "youngs_modulus", "poisson_ratio",  "density",       "max_strain"};
+    "curvature", "youngs_modulus", "poisson_ratio",  "density",         "max_strain"};
 constexpr const char* kSensorFields[] = {"rotation_base_from_sensor",
                                          "translation_base_from_sensor", "tare"};
 constexpr const char* kBasePoseFields[] = {"position", "rotation"};
@@ -78,8 +78,7 @@ public:
             case Json::parse_event_t::array_start:
                 if (depth >= kMaxDepth) {
                     throw RobotError(m_source, path(),
-                                     "nested deeper than " + std::to_string(kMaxDepth) +
-                                         " levels");
+                                     "nested deeper than " + std::to_string(kMaxDepth) + " levels");
                 }
                 elementStarted();
                 m_levels.emplace_back();
@@ -218,8 +217,8 @@ std::string jsonMessage(const Json::exception& e) {
     const auto end = message.find("] ");
     if (end != std::string::npos) message.erase(0, end + 2);
     // The quoted token ends the message, or comes before nlohmann's "; expected ':'" suffix.
-    for (const std::string_view marker : {std::string_view("; last read: '"),
-                                          std::string_view("parsing '")}) {
+    for (const std::string_view marker :
+         {std::string_view("; last read: '"), std::string_view("parsing '")}) {
         const auto at = message.find(marker);
         if (at == std::string::npos) continue;
         const std::size_t from = at + marker.size();
@@ -273,7 +272,8 @@ Json parseDocument(const std::string& text, const std::string& source) {
     try {
         Json root = parseRange(first, first + end, source);
         if (end < text.size()) {
-            throw RobotError(source, "", trailingBytes(end + 1, std::string_view(text).substr(end)));
+            throw RobotError(source, "",
+                             trailingBytes(end + 1, std::string_view(text).substr(end)));
         }
         return root;
     } catch (const SyntaxError& e) {

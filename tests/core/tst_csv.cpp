@@ -36,7 +36,8 @@ QString parseError(const QByteArray& text, const std::string& source = "csv") {
 
 void writeFile(const QString& path, const QByteArray& bytes) {
     QFile f(path);
-    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) qFatal("cannot write %s", qPrintable(path));
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate))
+        qFatal("cannot write %s", qPrintable(path));
     if (f.write(bytes) != bytes.size()) qFatal("short write to %s", qPrintable(path));
 }
 
@@ -65,7 +66,8 @@ ReadResult readAll(const std::string& path, bool allowStdin = false) {
 }
 
 /// Equal cell by cell, NaN equal to NaN and the sign of zero compared.
-bool sameRows(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
+bool sameRows(const std::vector<std::vector<double>>& a,
+              const std::vector<std::vector<double>>& b) {
     if (a.size() != b.size()) return false;
     for (std::size_t r = 0; r < a.size(); ++r) {
         if (a[r].size() != b[r].size()) return false;
@@ -316,7 +318,6 @@ void TestCsv::missingFile() {
     }
 }
 
-
 // ---- Issue 8 ---------------------------------------------------------------------------------
 
 void TestCsv::readerSameAsParse_data() {
@@ -328,7 +329,8 @@ void TestCsv::readerSameAsParse_data() {
     QTest::newRow("blank lines") << QByteArray("\nt,x\n\n1,2\n   \n\r\n3,4\n\n\t\n");
     QTest::newRow("empty cells, signs, spaces")
         << QByteArray("t,marker,x,y,z\n0,1,,0.2,\n0.1,2, ,,0.5\n,3,-0,+1, 7 \n");
-    QTest::newRow("17 digits") << QByteArray("x\n0.30000000000000004\n-1e-300\n1.7976931348623157e308\n");
+    QTest::newRow("17 digits") << QByteArray(
+        "x\n0.30000000000000004\n-1e-300\n1.7976931348623157e308\n");
     QTest::newRow("header only") << QByteArray("t,fx,fy,fz,mx,my,mz\n");
     QTest::newRow("lone CR at end") << QByteArray("t,x\n1,2\n\r");
     // Lines that straddle the reader's 64 KiB chunks, a CRLF split between two of them.
@@ -390,13 +392,17 @@ void TestCsv::readerErrors_data() {
     QTest::addColumn<QString>("message");  // after "<path>"
     QTest::newRow("empty file") << QByteArray("") << ": no header row (the file is empty)";
     QTest::newRow("blank file") << QByteArray("\n \r\n\t") << ": no header row (the file is empty)";
-    QTest::newRow("empty name") << QByteArray("\nt,,x\n1,2,3\n") << ":2: empty column name (column 2)";
+    QTest::newRow("empty name") << QByteArray("\nt,,x\n1,2,3\n")
+                                << ":2: empty column name (column 2)";
     QTest::newRow("duplicate name") << QByteArray("t,x,x\n") << ":1: duplicate column 'x'";
-    QTest::newRow("too few") << QByteArray("t,x,y\n1,2,3\n\n4,5\n") << ":4: expected 3 cells, got 2";
-    QTest::newRow("too many, bad cell") << QByteArray("t,x\n1,abc,3\n") << ":2: expected 2 cells, got 3";
+    QTest::newRow("too few") << QByteArray("t,x,y\n1,2,3\n\n4,5\n")
+                             << ":4: expected 3 cells, got 2";
+    QTest::newRow("too many, bad cell")
+        << QByteArray("t,x\n1,abc,3\n") << ":2: expected 2 cells, got 3";
     QTest::newRow("nan") << QByteArray("t,fx\r\n0,1\r\n0.1,nan\r\n")
                          << ":3: column 'fx' (2): not a number: 'nan'";
-    QTest::newRow("inf") << QByteArray("t,fx\n0,-inf\n") << ":2: column 'fx' (2): not a number: '-inf'";
+    QTest::newRow("inf") << QByteArray("t,fx\n0,-inf\n")
+                         << ":2: column 'fx' (2): not a number: '-inf'";
     QTest::newRow("overflow") << QByteArray("t,fx\n1e400,0\n")
                               << ":2: column 't' (1): number out of range: '1e400'";
     QTest::newRow("after good rows")
@@ -431,8 +437,9 @@ void TestCsv::readerLongLines() {
     QVERIFY(read.rows == (std::vector<std::vector<double>>{{7}, {8}}));
     QCOMPARE(read.lines, (std::vector<std::size_t>{2, 3}));
     // One byte more is an error naming the line, with or without a line end after it.
-    const QString tooLong = path + ":3: line longer than 1048576 bytes (the reader's limit, "
-                                   "which keeps its memory bounded)";
+    const QString tooLong = path +
+                            ":3: line longer than 1048576 bytes (the reader's limit, "
+                            "which keeps its memory bounded)";
     writeFile(path, "t\n1\n" + QByteArray(kMax, ' ') + "7\n8\n");
     QCOMPARE(readAll(path.toStdString()).error, tooLong);
     writeFile(path, "t\n1\n" + QByteArray(kMax + 1, '9'));
@@ -441,8 +448,9 @@ void TestCsv::readerLongLines() {
     // the message comes as soon as the limit is passed.
     writeFile(path, "t\n" + QByteArray(64 << 20, '1'));
     QCOMPARE(readAll(path.toStdString()).error,
-             path + ":2: line longer than 1048576 bytes (the reader's limit, which keeps its "
-                    "memory bounded)");
+             path +
+                 ":2: line longer than 1048576 bytes (the reader's limit, which keeps its "
+                 "memory bounded)");
     // parseCsv holds the text already and has no such limit.
     QCOMPARE(ctr::parseCsv("t\n" + std::string(ctr::kMaxCsvLineBytes + 1, ' ') + "7\n").rows[0][0],
              7.0);
@@ -507,8 +515,8 @@ void TestCsv::readerManyRows() {
         std::fputs("t,fx,fy,fz,mx,my,mz\n", f);
         for (int i = 0; i < kRows; ++i) {
             // Values exact in binary (multiples of 1/1024 and small integers).
-            std::fprintf(f, "%d.%03d,%d,-%d,0.5,,%.10g,%d\r\n", i / 1000, i % 1000, i % 97,
-                         i % 13, (i % 1024) / 1024.0, i);
+            std::fprintf(f, "%d.%03d,%d,-%d,0.5,,%.10g,%d\r\n", i / 1000, i % 1000, i % 97, i % 13,
+                         (i % 1024) / 1024.0, i);
         }
         QCOMPARE(std::fclose(f), 0);
     }
@@ -563,7 +571,8 @@ void TestCsv::inputFiles() {
     // Both routes, each refused at once: a FIFO read would wait for a writer, /dev/zero never
     // ends. allowStdin changes nothing for a path other than "-".
     QString reader, table;
-    QVERIFY2(returnsPromptly([&] { reader = readAll(path, true).error; }, fifo), "CsvReader blocked");
+    QVERIFY2(returnsPromptly([&] { reader = readAll(path, true).error; }, fifo),
+             "CsvReader blocked");
     QVERIFY2(returnsPromptly(
                  [&] {
                      try {
@@ -621,8 +630,8 @@ void TestCsv::excerpts_data() {
     QTest::newRow("ESC and NUL in a cell")
         << QByteArray("t,fx\n0,1\x1b[2J\0x\n", 16)
         << "csv:2: column 'fx' (2): not a number: '1\\x1b[2J\\x00x'";
-    QTest::newRow("ESC in a column name")
-        << QByteArray("t,f\x1b[31mx\n0,a\n") << "csv:2: column 'f\\x1b[31mx' (2): not a number: 'a'";
+    QTest::newRow("ESC in a column name") << QByteArray("t,f\x1b[31mx\n0,a\n")
+                                          << "csv:2: column 'f\\x1b[31mx' (2): not a number: 'a'";
     QTest::newRow("duplicate 131 KB name")
         << "t," + QByteArray(131072, 'n') + ",x," + QByteArray(131072, 'n') + "\n"
         << "csv:1: duplicate column 'nnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnn'... (131072 bytes)";
@@ -662,7 +671,8 @@ void TestCsv::manyColumns() {
     QCOMPARE(t.header.back(), std::string("c199999"));
     QCOMPARE(t.column("c123456"), 123456);
     // One more at the end, equal to one in the middle: found and named.
-    QCOMPARE(parseError(header + ",c100000\n"), QStringLiteral("csv:1: duplicate column 'c100000'"));
+    QCOMPARE(parseError(header + ",c100000\n"),
+             QStringLiteral("csv:1: duplicate column 'c100000'"));
 }
 
 QTEST_APPLESS_MAIN(TestCsv)

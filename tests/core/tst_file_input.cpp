@@ -24,7 +24,8 @@ namespace {
 
 void writeFile(const QString& path, const QByteArray& bytes) {
     QFile f(path);
-    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) qFatal("cannot write %s", qPrintable(path));
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate))
+        qFatal("cannot write %s", qPrintable(path));
     f.write(bytes);
 }
 
@@ -93,15 +94,18 @@ void TestFileInput::regularFile() {
 void TestFileInput::refused_data() {
     QTest::addColumn<QString>("kind");
     QTest::addColumn<std::string>("reason");
-    QTest::newRow("missing") << "missing" << std::string("cannot open file: No such file or directory");
+    QTest::newRow("missing") << "missing"
+                             << std::string("cannot open file: No such file or directory");
     QTest::newRow("dangling symlink")
         << "dangling" << std::string("cannot open file: No such file or directory");
     QTest::newRow("directory") << "directory" << std::string("is a directory, not a regular file");
     QTest::newRow("FIFO") << "fifo" << std::string("is a FIFO (named pipe), not a regular file");
     QTest::newRow("symlink to a FIFO")
         << "fifo link" << std::string("is a FIFO (named pipe), not a regular file");
-    QTest::newRow("/dev/zero") << "/dev/zero" << std::string("is a character device, not a regular file");
-    QTest::newRow("/dev/null") << "/dev/null" << std::string("is a character device, not a regular file");
+    QTest::newRow("/dev/zero") << "/dev/zero"
+                               << std::string("is a character device, not a regular file");
+    QTest::newRow("/dev/null") << "/dev/null"
+                               << std::string("is a character device, not a regular file");
     QTest::newRow("socket") << "socket" << std::string("is a socket, not a regular file");
 }
 
@@ -149,12 +153,12 @@ void TestFileInput::sizeCap_data() {
     QTest::addColumn<std::string>("reason");
     constexpr qint64 kMiB = 1 << 20;
     QTest::newRow("16 MiB") << 16 * kMiB << 16 * kMiB << std::string("ok");
-    QTest::newRow("16 MiB + 1")
-        << 16 * kMiB + 1 << 16 * kMiB << std::string("16777217 bytes, more than the 16 MiB limit");
-    QTest::newRow("17 MiB")
-        << 17 * kMiB << 16 * kMiB << std::string("17825792 bytes, more than the 16 MiB limit");
-    QTest::newRow("11 of 10 bytes") << qint64(11) << qint64(10)
-                                    << std::string("11 bytes, more than the 10 bytes limit");
+    QTest::newRow("16 MiB + 1") << 16 * kMiB + 1 << 16 * kMiB
+                                << std::string("16777217 bytes, more than the 16 MiB limit");
+    QTest::newRow("17 MiB") << 17 * kMiB << 16 * kMiB
+                            << std::string("17825792 bytes, more than the 16 MiB limit");
+    QTest::newRow("11 of 10 bytes")
+        << qint64(11) << qint64(10) << std::string("11 bytes, more than the 10 bytes limit");
     QTest::newRow("10 GB, sparse") << qint64(10'000'000'000) << 16 * kMiB
                                    << std::string("10000000000 bytes, more than the 16 MiB limit");
 }
@@ -180,7 +184,8 @@ void TestFileInput::sizeCap() {
         QVERIFY(f.setPermissions(QFileDevice::WriteOwner));
         QCOMPARE(reasonOf(Route::Read, path.toStdString(), max), reason);
     } else {
-        QCOMPARE(ctr::readInputFile(path.toStdString(), max).size(), static_cast<std::size_t>(size));
+        QCOMPARE(ctr::readInputFile(path.toStdString(), max).size(),
+                 static_cast<std::size_t>(size));
     }
 }
 

@@ -384,24 +384,24 @@ void TestRobot::malformed_data() {
         << text(withTube(ok, 0, "outer_diameter", 0.0035)) << "tubes[0].outer_diameter"
         << "does not fit";
     // max_strain (issue 8): optional, a number in (0, 0.2].
-    QTest::newRow("max_strain zero") << text(withTube(ok, 0, "max_strain", 0))
-                                     << "tubes[0].max_strain"
-                                     << "must be in (0, 0.2], got 0";
-    QTest::newRow("max_strain negative") << text(withTube(ok, 1, "max_strain", -0.01))
-                                         << "tubes[1].max_strain"
-                                         << "must be in (0, 0.2], got -0.01";
-    QTest::newRow("max_strain above 0.2") << text(withTube(ok, 1, "max_strain", 0.2000001))
-                                          << "tubes[1].max_strain"
-                                          << "must be in (0, 0.2], got 0.2000001";
-    QTest::newRow("max_strain percent") << text(withTube(ok, 0, "max_strain", 3))
-                                        << "tubes[0].max_strain"
-                                        << "must be in (0, 0.2], got 3";
-    QTest::newRow("max_strain text") << text(withTube(ok, 0, "max_strain", "3 %"))
-                                     << "tubes[0].max_strain"
-                                     << "number expected, got string";
-    QTest::newRow("max_strain null") << text(withTube(ok, 0, "max_strain", QJsonValue::Null))
-                                     << "tubes[0].max_strain"
-                                     << "got null";
+    QTest::newRow("max_strain zero")
+        << text(withTube(ok, 0, "max_strain", 0)) << "tubes[0].max_strain"
+        << "must be in (0, 0.2], got 0";
+    QTest::newRow("max_strain negative")
+        << text(withTube(ok, 1, "max_strain", -0.01)) << "tubes[1].max_strain"
+        << "must be in (0, 0.2], got -0.01";
+    QTest::newRow("max_strain above 0.2")
+        << text(withTube(ok, 1, "max_strain", 0.2000001)) << "tubes[1].max_strain"
+        << "must be in (0, 0.2], got 0.2000001";
+    QTest::newRow("max_strain percent")
+        << text(withTube(ok, 0, "max_strain", 3)) << "tubes[0].max_strain"
+        << "must be in (0, 0.2], got 3";
+    QTest::newRow("max_strain text")
+        << text(withTube(ok, 0, "max_strain", "3 %")) << "tubes[0].max_strain"
+        << "number expected, got string";
+    QTest::newRow("max_strain null")
+        << text(withTube(ok, 0, "max_strain", QJsonValue::Null)) << "tubes[0].max_strain"
+        << "got null";
     // 10.47 1/m on the 2.8 mm rod is a strain of 0.0147: fine at max_strain 0.03 (the file),
     // far past a max_strain of 0.007 (2 * 0.007 = 0.014 < 0.0147).
     QTest::newRow("curvature past max_strain")
@@ -811,7 +811,6 @@ void TestRobot::toBaseIndependentRoute() {
              qPrintable(number((w.moment - m_B).norm())));
 }
 
-
 // ---- Issue 8 ---------------------------------------------------------------------------------
 
 namespace {
@@ -834,7 +833,8 @@ bool returnsPromptly(F load, const std::string& fifo) {
 
 void writeFile(const QString& path, const QByteArray& bytes) {
     QFile f(path);
-    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) qFatal("cannot write %s", qPrintable(path));
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate))
+        qFatal("cannot write %s", qPrintable(path));
     f.write(bytes);
 }
 
@@ -882,8 +882,8 @@ void TestRobot::maxStrainExamples() {
         QCOMPARE(t.maxStrain, maxStrain);
         // The tube's own pre-curvature strain stays below its limit (at most 0.0178 here).
         const double strain = 0.5 * t.outerDiameter * t.curvature;
-        QVERIFY2(strain < t.maxStrain, qPrintable(QString::fromStdString(t.name) + ": " +
-                                                  number(strain)));
+        QVERIFY2(strain < t.maxStrain,
+                 qPrintable(QString::fromStdString(t.name) + ": " + number(strain)));
     }
 }
 
@@ -924,9 +924,9 @@ void TestRobot::plausibleRanges_data() {
     QTest::newRow("density just above osmium x 1.1")
         << RobotEdit([](Robot& r) { r.tubes[1].density = 25000.5; }) << "tubes[1].density"
         << "25000.5 kg/m^3 is outside the plausible range 0..25000 kg/m^3";
-    QTest::newRow("modulus 1e308")
-        << RobotEdit([=](Robot& r) { r.tubes[0].youngsModulus = huge; }) << "tubes[0].youngs_modulus"
-        << "1e+308 Pa is outside the plausible range 1e+05..1.5e+12 Pa";
+    QTest::newRow("modulus 1e308") << RobotEdit([=](Robot& r) { r.tubes[0].youngsModulus = huge; })
+                                   << "tubes[0].youngs_modulus"
+                                   << "1e+308 Pa is outside the plausible range 1e+05..1.5e+12 Pa";
     QTest::newRow("modulus typed in MPa")  // NiTi's 58 GPa as 58000
         << RobotEdit([](Robot& r) { r.tubes[1].youngsModulus = 58000; })
         << "tubes[1].youngs_modulus"
@@ -972,12 +972,14 @@ void TestRobot::plausibleRanges_data() {
     QTest::newRow("gravity 981 (cm/s^2)")
         << RobotEdit([](Robot& r) { r.gravity_W = Vec3(0, 0, -981); }) << "gravity"
         << "|g| = 981 m/s^2 is outside the plausible range 0..100 m/s^2";
-    QTest::newRow("tare force")
-        << RobotEdit([](Robot& r) { r.sensor.tare_S.force = Vec3(0, 0, -1.5e5); }) << "sensor.tare"
-        << "|f| = 150000 N is outside the plausible range 0..1e+05 N";
-    QTest::newRow("tare moment")
-        << RobotEdit([](Robot& r) { r.sensor.tare_S.moment = Vec3(0, 0, 1.5e4); }) << "sensor.tare"
-        << "|m| = 15000 N m is outside the plausible range 0..10000 N m";
+    QTest::newRow("tare force") << RobotEdit([](Robot& r) {
+        r.sensor.tare_S.force = Vec3(0, 0, -1.5e5);
+    }) << "sensor.tare"
+                                << "|f| = 150000 N is outside the plausible range 0..1e+05 N";
+    QTest::newRow("tare moment") << RobotEdit([](Robot& r) {
+        r.sensor.tare_S.moment = Vec3(0, 0, 1.5e4);
+    }) << "sensor.tare"
+                                 << "|m| = 15000 N m is outside the plausible range 0..10000 N m";
 }
 
 void TestRobot::plausibleRanges() {
@@ -1052,8 +1054,9 @@ void TestRobot::trailingBytes_data() {
     QTest::addColumn<QString>("reason");  // exact; empty: the text loads
 
     const QByteArray ok = text(validObject());
-    const QString after = QStringLiteral("invalid JSON at byte %1: unexpected bytes after the end "
-                                         "of the JSON document: %2");
+    const QString after = QStringLiteral(
+        "invalid JSON at byte %1: unexpected bytes after the end "
+        "of the JSON document: %2");
     const auto n = static_cast<int>(ok.size());
     QTest::newRow("white space after") << ok + " \t\r\n\n" << QString();
     // nlohmann 3.11 stops at a NUL as at the end of the input: this loaded before issue 8.
@@ -1131,14 +1134,15 @@ void TestRobot::messagesQuoteExcerpts_data() {
            "parsing object separator - invalid literal; last read: '\"name\" <U+001B>'; "
            "expected ':'";
     // Keys escaped in the JSON, so valid JSON whose keys hold ESC and NUL.
-    QTest::newRow("key with ESC")
-        << QByteArray(ok).replace("\"curvature\":", "\"\\u001b[2Jcurvature\":1,\"curvature\":")
-        << "tubes[0].'\\x1b[2Jcurvature'"
-        << "unknown field";
-    QTest::newRow("key with NUL")
-        << QByteArray(ok).replace("\"curvature\":", "\"a\\u0000b\":1,\"curvature\":")
-        << "tubes[0].'a\\x00b'"
-        << "unknown field";
+    QTest::newRow("key with ESC") << QByteArray(ok).replace(
+                                         "\"curvature\":",
+                                         "\"\\u001b[2Jcurvature\":1,\"curvature\":")
+                                  << "tubes[0].'\\x1b[2Jcurvature'"
+                                  << "unknown field";
+    QTest::newRow("key with NUL") << QByteArray(ok).replace("\"curvature\":",
+                                                            "\"a\\u0000b\":1,\"curvature\":")
+                                  << "tubes[0].'a\\x00b'"
+                                  << "unknown field";
     QTest::newRow("duplicate 131 KB key")
         << QByteArray(ok).replace("\"curvature\":",
                                   "\"" + a131k + "\":1,\"" + a131k + "\":2,\"curvature\":")
@@ -1229,9 +1233,11 @@ void TestRobot::inputFiles_data() {
     QTest::newRow("directory") << "directory"
                                << "is a directory, not a regular file";
     QTest::newRow("valid robot, NUL, garbage")
-        << "nul" << QString("invalid JSON at byte %1: unexpected bytes after the end of the JSON "
-                            "document: '\\x00garbage'")
-                        .arg(text(validObject()).size() + 1);
+        << "nul"
+        << QString(
+               "invalid JSON at byte %1: unexpected bytes after the end of the JSON "
+               "document: '\\x00garbage'")
+               .arg(text(validObject()).size() + 1);
 }
 
 void TestRobot::inputFiles() {

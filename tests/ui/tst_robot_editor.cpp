@@ -203,10 +203,9 @@ void TestRobotEditor::invalidEntryNamesField_data() {
                                                  "\"abc\" is not a number"};
     QTest::newRow("zero E") << 1 << RobotEditor::Youngs << "0"
                             << QStringList{"E (GPa)", "youngs_modulus"};
-    QTest::newRow("max strain 25 %") << 0 << RobotEditor::MaxStrain << "25"
-                                     << QStringList{"tube 1", "max strain (%)",
-                                                    "tubes[0].max_strain", "(0, 0.2]",
-                                                    "0.01 = 1 %"};
+    QTest::newRow("max strain 25 %")
+        << 0 << RobotEditor::MaxStrain << "25"
+        << QStringList{"tube 1", "max strain (%)", "tubes[0].max_strain", "(0, 0.2]", "0.01 = 1 %"};
 }
 
 void TestRobotEditor::invalidEntryNamesField() {
@@ -323,8 +322,8 @@ void TestRobotEditor::maxStrainColumn() {
     QTemporaryDir dir;
     QVERIFY(dir.isValid());
     RobotEditor e;
-    QVERIFY(e.loadFile(QStringLiteral(CTRSENSE_SOURCE_DIR
-                                      "/resources/robots/robot-paper-two-tube.json")));
+    QVERIFY(e.loadFile(
+        QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/robots/robot-paper-two-tube.json")));
     QCOMPARE(e.table()->horizontalHeaderItem(RobotEditor::MaxStrain)->text(),
              QStringLiteral("max strain (%)"));
     // The nylon example's 0.03 reads 3 %; a robot built in code has the 0.08 default.
@@ -377,7 +376,8 @@ void TestRobotEditor::maxStrainInvalid_data() {
     // curvature is what is implausible for that limit, so its cell is marked.
     QTest::newRow("curvature past 0.5 %")
         << "0.5" << int(RobotEditor::Curvature)
-        << QStringList{"curvature (1/m)", "tubes[0].curvature", "far past what the tube's max_strain 0.005 allows"};
+        << QStringList{"curvature (1/m)", "tubes[0].curvature",
+                       "far past what the tube's max_strain 0.005 allows"};
 }
 
 void TestRobotEditor::maxStrainInvalid() {

@@ -112,9 +112,9 @@ RobotEditor::RobotEditor(QWidget* parent) : QWidget(parent) {
     m_table->horizontalHeaderItem(OuterDiameter)->setToolTip(tr("Outer diameter"));
     m_table->horizontalHeaderItem(InnerDiameter)->setToolTip(tr("Inner diameter, 0 for a rod"));
     m_table->horizontalHeaderItem(Youngs)->setToolTip(tr("Young's modulus"));
-    m_table->horizontalHeaderItem(MaxStrain)
-        ->setToolTip(tr("Bending strain past which an estimate is invalid "
-                        "(nylon about 3 %, superelastic NiTi 6-8 %)"));
+    m_table->horizontalHeaderItem(MaxStrain)->setToolTip(
+        tr("Bending strain past which an estimate is invalid "
+           "(nylon about 3 %, superelastic NiTi 6-8 %)"));
     connect(m_table, &QTableWidget::itemChanged, this, [this](QTableWidgetItem* item) {
         if (m_filling) return;
         if (item->column() == Curvature) updateRadius(item->row());
