@@ -1,6 +1,8 @@
 #include "ctr/snapshot.h"
 #include "estimator_worker.h"
 
+#include "ctr/sample_gate.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -75,10 +77,14 @@ QString field(const char* name, const QString& reason) {
 // Everything that depends on the robot and the settings, built together (start(), or on the
 // worker thread when either changes) and replaced as a whole.
 struct EstimatorWorker::Engine {
-    Engine(const Robot& r, const WorkerSettings& s)
-        : robot(r), settings(s), ws(robot, s.estimator) {
-        if (s.filterOn)
-            filter.emplace(ButterworthDesign(s.filterOrder, s.filterCutoffHz, s.sampleRateHz));
+    Engine(const Robot& r, const WorkerSettings& s, const FullScale& fullScale)
+        : robot(r),
+          settings(s),
+          ws(robot, s.estimator),
+          gated(SampleGate(fullScale, s.outlierGate),
+                s.filterOn ? std::optional<ButterworthDesign>(std::in_place, s.filterOrder,
+                                                              s.filterCutoffHz, s.sampleRateHz)
+                           : std::nullopt) {
         if (s.model != EstimatorModel::Algorithm1) cosserat.emplace(robot, cosseratOptionsFor(s));
         const int line = lineCapacity(robot);
         reserveBackbone(cosseratLine, line);
@@ -88,7 +94,7 @@ struct EstimatorWorker::Engine {
     Robot robot;
     WorkerSettings settings;
     EstimatorWorkspace ws;
-    std::optional<WrenchFilter> filter;
+    GatedFilter gated;  // the gate (full scale, outliers) and the filter (sample_gate.h)
     std::optional<CosseratWorkspace> cosserat;
     Backbone cosseratLine;  // the last Cosserat estimate, resampled
     int joints = 0;         // snapshot backbone capacity
@@ -99,6 +105,7 @@ struct EstimatorWorker::Loop {
     std::unique_ptr<Engine> engine;
 
     devices::Device* wrenchSource = nullptr;
+    FullScale fullScale;  // the wrench source's, taken at start()
     std::array<devices::Device*, kMaxDevices> configSources{};  // other than wrenchSource
     int configSourceCount = 0;
     std::array<devices::Device*, kMaxDevices> markerSources{};
@@ -116,6 +123,7 @@ struct EstimatorWorker::Loop {
     Vec6 tareSum = Vec6::Zero();
 
     std::int64_t samples = 0, estimates = 0, skipped = 0, outOfOrder = 0, failed = 0;
+    StatusCounts statusCounts;
     std::int64_t plotDropped = 0;
     std::int64_t lastSequence = 0;
     bool haveSequence = false;
@@ -153,9 +161,7 @@ struct EstimatorWorker::Loop {
                      bool newest) noexcept;
     void refreshTruth(std::int64_t now);
     int prepareSlot(Snapshot& o);
-    void resetFilter() noexcept {
-        if (engine->filter) engine->filter->reset();
-    }
+    void resetFilter() noexcept { engine->gated.resetFilter(); }
 };
 
 void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
@@ -188,7 +194,7 @@ void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
 void EstimatorWorker::Loop::rebuild(EstimatorWorker& w, const Robot& robot,
                                     const WorkerSettings& settings, bool robotChanged) {
     try {
-        auto next = std::make_unique<Engine>(robot, settings);
+        auto next = std::make_unique<Engine>(robot, settings, fullScale);
         const bool tubesChanged = robot.tubeCount() != engine->robot.tubeCount();
         engine = std::move(next);
         if (robotChanged) {
@@ -363,8 +369,6 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     const Configuration& q = haveSourceQ ? sourceQ : guiQ;
 
     const Wrench calibrated = e.robot.sensor.toBase(s.raw_S);
-    const bool finite = calibrated.allFinite();
-    if (finite && tareTarget > 0) accumulateTare(w, calibrated, q);
     Wrench w_B;
     w_B.force = calibrated.force - tare.force;
     w_B.moment = calibrated.moment - tare.moment;
@@ -377,19 +381,25 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     o.q = q;
     o.raw_S = s.raw_S;
     o.model = e.settings.model;
-    if (!finite) {
+    // The gate (non-finite, saturated, outlier) before anything uses the sample: a sample that
+    // does not pass is counted, never estimated, never averaged into a tare, and the filter
+    // holds the last good sample in its place (sample_gate.h).
+    const EstimateStatus gate = e.gated.process(s.raw_S, w_B, o.filtered_B);
+    if (gate != EstimateStatus::Ok) {
         ++failed;
-        o.filtered_B = w_B;
-        o.status = EstimateStatus::NonFiniteWrench;
+        statusCounts.add(gate);
+        o.status = gate;
         o.estimate.count = 0;
     } else {
-        o.filtered_B = e.filter ? Wrench::fromVec6(e.filter->process(w_B.toVec6())) : w_B;
+        if (tareTarget > 0) accumulateTare(w, calibrated, q);
         const EstimateResult r = estimate(e.robot, q, o.filtered_B, e.ws);
         o.status = r.status;
+        statusCounts.add(r.status);
         if (r.ok()) {
             ++estimates;
             copyBackbone(e.ws.backbone, o.estimate);
         } else {
+            // Outside the envelope (or invalid): never published as a shape.
             ++failed;
             o.estimate.count = 0;
         }
@@ -431,6 +441,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     o.skipped = skipped;
     o.outOfOrder = outOfOrder;
     o.failed = failed;
+    o.statusCounts = statusCounts;
     o.plotDropped = plotDropped;
     o.sampleRateHz = sampleRateHz;
     o.estimateRateHz = estimateRateHz;
@@ -489,6 +500,11 @@ QString EstimatorWorker::validate(const WorkerSettings& s) {
     if (s.idleSleepUs < 1 || s.idleSleepUs > 100000)
         return field("idleSleepUs",
                      QStringLiteral("must be in 1..100000 us, got %1").arg(s.idleSleepUs));
+    try {
+        const SampleGate probe(FullScale{}, s.outlierGate);
+    } catch (const std::invalid_argument& e) {
+        return field("outlierGate", QString::fromUtf8(e.what()));
+    }
     return {};
 }
 
@@ -526,6 +542,7 @@ void EstimatorWorker::reserveAllSlots(int joints) {
         o.estimate.count = o.cosserat.count = o.truth.count = 0;
         o.markers.count = 0;
         o.samples = o.estimates = o.skipped = o.outOfOrder = o.failed = o.plotDropped = 0;
+        o.statusCounts = StatusCounts{};
         o.sampleRateHz = o.estimateRateHz = 0;
     };
     for (int i = 0; i < 3; ++i) {
@@ -555,6 +572,8 @@ bool EstimatorWorker::start() {
         emit errorOccurred(QStringLiteral("estimator: no attached device provides wrench samples"));
         return false;
     }
+    // The sensor's range is the device's (a setting, or read from the hardware).
+    loop->fullScale = loop->wrenchSource->fullScale();
     try {
         Robot robot;
         WorkerSettings settings;
@@ -566,7 +585,7 @@ bool EstimatorWorker::start() {
             m_robotChanged = false;
             m_pending.store(false);
         }
-        loop->engine = std::make_unique<Engine>(robot, settings);
+        loop->engine = std::make_unique<Engine>(robot, settings, loop->fullScale);
         loop->tare = m_savedTare;
         reserveBackbone(loop->truth, lineCapacity(robot));
         loop->guiQ = Configuration::home(robot.tubeCount());
@@ -626,10 +645,33 @@ void EstimatorWorker::run() noexcept {
     }
 }
 
-void EstimatorWorker::setConfiguration(const Configuration& q) {
+bool EstimatorWorker::setConfiguration(const Configuration& q) {
+    const int tubes = robot().tubeCount();
+    QString error;
+    if (q.tubeCount != tubes) {
+        error = QStringLiteral("estimator: configuration refused: it has %1 tubes, the robot %2")
+                    .arg(q.tubeCount)
+                    .arg(tubes);
+    } else {
+        for (int i = 0; i < tubes && error.isEmpty(); ++i) {
+            const auto k = static_cast<std::size_t>(i);
+            if (!std::isfinite(q.alpha[k]) || !std::isfinite(q.beta[k])) {
+                error = QStringLiteral("estimator: configuration refused: tube %1 has alpha %2, "
+                                       "beta %3 (not finite)")
+                            .arg(i + 1)
+                            .arg(q.alpha[k])
+                            .arg(q.beta[k]);
+            }
+        }
+    }
+    if (!error.isEmpty()) {
+        emit errorOccurred(error);
+        return false;
+    }
     std::lock_guard<std::mutex> lock(m_configWriteMutex);
     m_guiConfiguration.back() = q;
     m_guiConfiguration.publish();
+    return true;
 }
 
 bool EstimatorWorker::setSettings(const WorkerSettings& settings) {

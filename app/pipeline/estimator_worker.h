@@ -9,10 +9,14 @@
 ///     home). A source's configuration overrides setConfiguration() for good.
 ///  2. calibration: w_B = robot.sensor.toBase(raw_S) (rotation, lever arm, the file's tare);
 ///  3. tare: w_B -= tare_B (see requestTare());
-///  4. NaN check: a non-finite sample is counted failed, published with status NonFiniteWrench
-///     and an empty estimate, and never reaches the filter (it would poison its state);
-///  5. filter (ctr::WrenchFilter, Butterworth, designed for settings.sampleRateHz) if on;
-///  6. ctr::estimate (Algorithm 1) for every sample; ctr::solveInverse (Cosserat) when the
+///  4. the gate (ctr::GatedFilter, sample_gate.h): a non-finite raw reading, one at or past
+///     the wrench device's full scale (Device::fullScale()) or one past the robust bound of the
+///     recent stream is counted failed, published with its status (NonFiniteWrench, Saturated,
+///     Outlier) and an empty estimate, left out of a tare in progress, and never reaches the
+///     filter: the filter advances with the last accepted sample held in its place;
+///  5. filter (Butterworth, designed for settings.sampleRateHz) if on;
+///  6. ctr::estimate (Algorithm 1) for every sample; an estimate outside the validity envelope
+///     (BeyondStrain, BeyondLinkBound) is published with its status and no shape; ctr::solveInverse (Cosserat) when the
 ///     model is Cosserat or Both, only on the newest sample and at most every
 ///     cosseratIntervalMs: the inverse takes ~0.2 ms and more, longer than a sample period at
 ///     8 kHz, so running it per sample would put the worker behind for good;
@@ -20,7 +24,8 @@
 ///     the newest marker frame, counters, measured rates, steady-clock times).
 /// When more than maxBacklog samples wait, all but the newest are taken and counted skipped:
 /// the display wants the present, not a late replay. Every sample taken is exactly one of
-/// estimated, skipped or failed: estimates + skipped + failed == samples.
+/// estimated, skipped or failed: estimates + skipped + failed == samples, and
+/// Snapshot::statusCounts counts every sample not skipped by its status (ctr/status.h).
 ///
 /// The loop allocates nothing (tst_estimator_worker_alloc counts every operator new and malloc
 /// while it runs), never throws and never waits for the GUI: hand-overs are a TripleBuffer
@@ -54,6 +59,7 @@
 #include "ctr/estimator.h"
 #include "ctr/lockfree.h"
 #include "ctr/robot.h"
+#include "ctr/sample_gate.h"
 #include "ctr/snapshot.h"
 
 namespace ctr::pipeline {
@@ -68,6 +74,7 @@ struct WorkerSettings {
     bool filterOn = true;
     int filterOrder = 5;           ///< 1..8 (the paper: 5)
     double filterCutoffHz = 30.0;  ///< 0 < cutoff < sampleRateHz / 2
+    OutlierGateOptions outlierGate;  ///< the robust bound of the gate (sample_gate.h)
     double sampleRateHz = 1000.0;  ///< the source's rate: only for the filter design
     int maxBacklog = 512;          ///< >= 1 samples waiting before skipping to the newest
     int tareSamples = 500;         ///< requestTare() averages this many samples, 1..10^7
@@ -108,7 +115,9 @@ public:
     bool isRunning() const noexcept { return m_thread.joinable(); }
 
     /// The configuration to estimate with while the source provides none (latest value wins).
-    void setConfiguration(const Configuration& q);
+    /// Refused (false, and errorOccurred naming the reason) if its tube count is not the
+    /// robot's or an alpha or beta is not finite; the previous one stays.
+    bool setConfiguration(const Configuration& q);
     /// Applied between two samples (the filter restarts; the tare is kept). False (and
     /// errorOccurred) if validate() rejects the settings; the old ones stay.
     bool setSettings(const WorkerSettings& settings);

@@ -83,6 +83,8 @@ void validate(const SimulatorSettings& s) {
     range("sampleRateHz", s.sampleRateHz, 1, 8000);
     range("markerRateHz", s.markerRateHz, 0, 1000);
     range("tipMassKg", s.tipMassKg, 0, 1);
+    range("fullScaleForceN", s.fullScale.force, 0.01, 1e5);
+    range("fullScaleMomentNm", s.fullScale.moment, 0.0001, 1e4);
     range("maxSamples", static_cast<double>(s.maxSamples), 0, 9.0e15);
     range("queueCapacity", static_cast<double>(s.queues.wrenches), 16, 4194304);
 }
@@ -114,7 +116,8 @@ SimulatorSettings SimulatorSettings::fromJson(const QJsonObject& json) {
         QStringLiteral("seed"),         QStringLiteral("pacing"),
         QStringLiteral("markerRateHz"), QStringLiteral("script"),
         QStringLiteral("tipMassKg"),    QStringLiteral("maxSamples"),
-        QStringLiteral("queueCapacity")};
+        QStringLiteral("queueCapacity"), QStringLiteral("fullScaleForceN"),
+        QStringLiteral("fullScaleMomentNm")};
     for (auto it = json.begin(); it != json.end(); ++it)
         if (!known.contains(it.key()))
             fail(it.key(), QStringLiteral("unknown setting (known: %1)").arg(known.join(", ")));
@@ -148,6 +151,10 @@ SimulatorSettings SimulatorSettings::fromJson(const QJsonObject& json) {
         fail(QStringLiteral("script"),
              QStringLiteral("must be \"constant\" or \"paperSweep\", got \"%1\"").arg(script));
     s.tipMassKg = number(json, QStringLiteral("tipMassKg"), s.tipMassKg, 0, 1);
+    s.fullScale.force =
+        number(json, QStringLiteral("fullScaleForceN"), s.fullScale.force, 0.01, 1e5);
+    s.fullScale.moment =
+        number(json, QStringLiteral("fullScaleMomentNm"), s.fullScale.moment, 0.0001, 1e4);
     s.maxSamples = integer(json, QStringLiteral("maxSamples"), 0, 0, 9.0e15);
     s.queues.wrenches = static_cast<std::size_t>(
         integer(json, QStringLiteral("queueCapacity"), static_cast<std::int64_t>(s.queues.wrenches),
@@ -170,6 +177,8 @@ QJsonObject SimulatorSettings::toJson() const {
                                            ? QStringLiteral("constant")
                                            : QStringLiteral("paperSweep"));
     j.insert(QStringLiteral("tipMassKg"), tipMassKg);
+    j.insert(QStringLiteral("fullScaleForceN"), fullScale.force);
+    j.insert(QStringLiteral("fullScaleMomentNm"), fullScale.moment);
     j.insert(QStringLiteral("maxSamples"), static_cast<double>(maxSamples));
     j.insert(QStringLiteral("queueCapacity"), static_cast<double>(queues.wrenches));
     return j;

@@ -103,6 +103,10 @@ private slots:
     void snapshotEstimateMatchesCore();
     void cosseratRunsOnTheNewestSample();
     void throughput();
+    // Issue 8.
+    void spikesAndSaturationAreGatedAndCounted();
+    void estimateOutsideTheEnvelopeIsNotPublished();
+    void setConfigurationRefusesBadValues();
 };
 
 void TestEstimatorWorker::startWithoutWrenchSourceFails() {
@@ -329,10 +333,10 @@ void TestEstimatorWorker::settingsChangeApplied() {
 
     WorkerSettings changed;
     changed.estimator.scheme = Scheme::Paper;
-    changed.estimator.linksPerSegment = 20;
+    changed.estimator.linksPerSegment = 40;  // fewer would turn past the paper scheme's bound
     changed.filterOn = false;
     QVERIFY(w.setSettings(changed));
-    QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimate.count, jointsFor(robot, home, 20), kTimeoutMs);
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).estimate.count, jointsFor(robot, home, 40), kTimeoutMs);
     QVERIFY(differenceFromCore(robot, latest(w), changed.estimator) <= 1e-12);
     // Unfiltered now: the estimator's input is the calibrated sample itself.
     QVERIFY((latest(w).filtered_B.toVec6() - dev.endlessRaw_S.toVec6()).norm() < 1e-15);
@@ -511,6 +515,80 @@ void TestEstimatorWorker::throughput() {
         "worker throughput: %.0f samples/s (Algorithm 1, two tubes, 50 links per segment, "
         "5th-order filter, one snapshot per sample; %.2f us per sample)",
         static_cast<double>(kSamples) / seconds, seconds / static_cast<double>(kSamples) * 1e6);
+}
+
+void TestEstimatorWorker::spikesAndSaturationAreGatedAndCounted() {
+    // A fake sensor of 10 N / 1 N·m range: one reading at 12 N and one at 1e308 (saturated),
+    // one 3 N spike (an outlier: past the 1 N floor of the recent stream), the rest constant. Both are counted
+    // by status, published with no shape, and the filter never sees them: its output stays the
+    // constant input.
+    class RangedFake : public FakeDevice {
+    public:
+        FullScale fullScale() const override { return {10.0, 1.0}; }
+    };
+    const Robot robot = test::paperTwoTubeRobot();
+    RangedFake dev;
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.02, 0.0, 0.0));
+    for (std::int64_t k = 0; k < 1000; ++k) {
+        Wrench raw = w_B;
+        if (k == 300) raw.force.z() = 12.0;
+        if (k == 600) raw.force.x() = 1e308;
+        if (k == 800) raw.moment.y() += 3.0 * 0.3;  // 0.9 N·m: past 0.1 N·m, inside 1 N·m
+        dev.script.push_back(FakeDevice::sample(k, raw));
+    }
+    EstimatorWorker w(robot, noSkipSettings());
+    QVERIFY(attachAndStart(w, dev));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(1000), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.statusCounts[EstimateStatus::Saturated], std::int64_t(2));
+    QCOMPARE(s.statusCounts[EstimateStatus::Outlier], std::int64_t(1));
+    QCOMPARE(s.statusCounts[EstimateStatus::Ok], std::int64_t(997));
+    QCOMPARE(s.failed, std::int64_t(3));
+    QCOMPARE(s.failed, s.statusCounts.notOk());
+    QCOMPARE(s.estimates, std::int64_t(997));
+    QCOMPARE(s.status, EstimateStatus::Ok);
+    QVERIFY((s.filtered_B.toVec6() - w_B.toVec6()).norm() < 1e-12);
+}
+
+void TestEstimatorWorker::estimateOutsideTheEnvelopeIsNotPublished() {
+    // 1000 N at the base (the issue's case): beyond the tubes' strain, never a shape.
+    const Robot robot = test::paperTwoTubeRobot();
+    FakeDevice dev;
+    Wrench huge;
+    huge.force = Vec3(1000, 0, 0);
+    for (std::int64_t k = 0; k < 50; ++k) dev.script.push_back(FakeDevice::sample(k, huge));
+    EstimatorWorker w(robot, noSkipSettings());
+    QVERIFY(attachAndStart(w, dev));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(50), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.status, EstimateStatus::BeyondStrain);
+    QCOMPARE(s.estimate.count, 0);
+    QCOMPARE(s.statusCounts[EstimateStatus::BeyondStrain], std::int64_t(50));
+    QCOMPARE(s.estimates, std::int64_t(0));
+}
+
+void TestEstimatorWorker::setConfigurationRefusesBadValues() {
+    const Robot robot = test::paperTwoTubeRobot();
+    EstimatorWorker w(robot, noSkipSettings());
+    QSignalSpy errors(&w, &EstimatorWorker::errorOccurred);
+    Configuration nan = Configuration::home(2);
+    nan.beta[1] = std::numeric_limits<double>::quiet_NaN();
+    QVERIFY(!w.setConfiguration(nan));
+    QCOMPARE(errors.size(), 1);
+    QVERIFY2(errors.takeFirst().at(0).toString().contains("tube 2"), "names the tube");
+    QVERIFY(!w.setConfiguration(Configuration::home(3)));
+    QVERIFY(errors.takeFirst().at(0).toString().contains("3 tubes, the robot 2"));
+    // A good one is taken, and estimates use it (not the refused ones).
+    Configuration q = Configuration::home(2);
+    q.alpha[1] = 1.0;
+    QVERIFY(w.setConfiguration(q));
+    QCOMPARE(errors.size(), 0);
+    FakeDevice dev;
+    for (std::int64_t k = 0; k < 20; ++k) dev.script.push_back(FakeDevice::sample(k, Wrench{}));
+    QVERIFY(attachAndStart(w, dev));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(20), kTimeoutMs);
+    QCOMPARE(latest(w).q.alpha[1], 1.0);
+    QVERIFY(std::isfinite(latest(w).q.beta[1]));
 }
 
 QTEST_GUILESS_MAIN(TestEstimatorWorker)

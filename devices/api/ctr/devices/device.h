@@ -25,6 +25,7 @@
 #include "ctr/devices/export.h"
 #include "ctr/estimator.h"
 #include "ctr/lockfree.h"
+#include "ctr/sample_gate.h"
 #include "ctr/samples.h"
 
 namespace ctr::devices {
@@ -90,6 +91,10 @@ public:
     /// Wrench samples per second the device is set up for, 0 if it has no wrench stream or does
     /// not know (the estimator's filter is designed for this rate).
     virtual double nominalSampleRateHz() const { return 0.0; }
+    /// The wrench sensor's measuring range per axis (N, N·m), from its settings or read from the
+    /// hardware; readings at or past it are Saturated (ctr/sample_gate.h). Unknown (infinite)
+    /// by default.
+    virtual FullScale fullScale() const { return {}; }
 
     /// The streams. Single producer (the device thread), single consumer (the estimator).
     SpscQueue<WrenchSample>& wrenches() noexcept { return m_wrenches; }

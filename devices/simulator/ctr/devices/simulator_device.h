@@ -58,6 +58,10 @@ struct SimulatorSettings {
     /// ["script"] "constant" | "paperSweep"
     SimulatorScriptKind script = SimulatorScriptKind::Constant;
     double tipMassKg = 0.0;       ///< ["tipMassKg"] 0..1, hanging at the tip (Constant)
+    /// ["fullScaleForceN"] 0.01..1e5, ["fullScaleMomentNm"] 0.0001..1e4: the simulated sensor's
+    /// range per axis (an ATI Mini40 class: 40 N, 2 N·m); readings at or past it are flagged
+    /// saturated by the estimator's gate.
+    FullScale fullScale{40.0, 2.0};
     std::int64_t maxSamples = 0;  ///< ["maxSamples"] stop producing after this many; 0: never
     QueueCapacities queues;       ///< ["queueCapacity"] wrench queue, 16..4194304
 
@@ -86,6 +90,7 @@ public:
 
     QString kind() const override { return QStringLiteral("simulator"); }
     double nominalSampleRateHz() const override { return m_settings.sampleRateHz; }
+    FullScale fullScale() const override { return m_settings.fullScale; }
 
     /// Thread-safe hand-over: the device thread switches to a constant script at q (rebuilding
     /// its RobotSimulator: a cold forward solve, a few ms on the device thread) and publishes a
