@@ -337,10 +337,13 @@ void TestSimulatorDevice::settingsFromJson() {
     QCOMPARE(defaults.realisticNoise, true);
     QCOMPARE(defaults.markerRateHz, 100.0);
     QCOMPARE(defaults.maxSamples, std::int64_t(0));
+    QCOMPARE(defaults.fullScale.force, 40.0);
+    QCOMPARE(defaults.fullScale.moment, 2.0);
     QVERIFY(defaults.robotFile.isEmpty());
     const QJsonObject j = QJsonDocument::fromJson(R"({"sampleRateHz": 8000, "pacing":
         "asFastAsPossible", "realisticNoise": false, "seed": 42, "markerRateHz": 0,
-        "script": "paperSweep", "tipMassKg": 0.015, "maxSamples": 5, "queueCapacity": 100})")
+        "script": "paperSweep", "tipMassKg": 0.015, "maxSamples": 5, "queueCapacity": 100,
+        "fullScaleForceN": 12, "fullScaleMomentNm": 0.12})")
                               .object();
     const SimulatorSettings s = SimulatorSettings::fromJson(j);
     QCOMPARE(s.sampleRateHz, 8000.0);
@@ -352,7 +355,11 @@ void TestSimulatorDevice::settingsFromJson() {
     QCOMPARE(s.tipMassKg, 0.015);
     QCOMPARE(s.maxSamples, std::int64_t(5));
     QCOMPARE(s.queues.wrenches, std::size_t(100));
+    QCOMPARE(s.fullScale.force, 12.0);
+    QCOMPARE(s.fullScale.moment, 0.12);
     SimulatorDevice d(test::paperTwoTubeRobot(), s);
+    QCOMPARE(d.fullScale().force, 12.0);  // what the estimator's gate uses
+    QCOMPARE(d.fullScale().moment, 0.12);
     QVERIFY(!d.capabilities().testFlag(Capability::Markers));  // markerRateHz 0
     QCOMPARE(d.wrenches().capacity(), std::size_t(127));
 }
@@ -387,6 +394,10 @@ void TestSimulatorDevice::settingsErrors_data() {
                                         << "maxSamples";
     QTest::newRow("tiny queue") << R"({"queueCapacity": 2})"
                                 << "queueCapacity";
+    QTest::newRow("full scale 0") << R"({"fullScaleForceN": 0})"
+                                  << "fullScaleForceN";
+    QTest::newRow("full scale huge") << R"({"fullScaleMomentNm": 1e300})"
+                                     << "fullScaleMomentNm";
     QTest::newRow("both robots") << R"({"robot": "a.json", "robotJson": "{}"})"
                                  << "robotJson";
 }
