@@ -8,6 +8,14 @@ foreach(b estimate cosserat parsers)
   ctrsense_target_defaults(bench_${b})
 endforeach()
 
+# Issue 8: the CLI's stream over 0.1 / 1 / 10 M rows as a child process: time and peak memory.
+add_executable(bench_cli_stream bench_cli_stream.cpp)
+target_link_libraries(bench_cli_stream PRIVATE benchmark::benchmark)
+target_compile_definitions(bench_cli_stream PRIVATE CTRSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(bench_cli_stream ctrsense-cli)
+ctrsense_target_defaults(bench_cli_stream)
+
 # Smoke run (label bench): the benchmarks start, load the example robots and finish. Speed is
 # read from the benchmark's own output, never asserted in a test.
 if(CTRSENSE_BUILD_TESTS)

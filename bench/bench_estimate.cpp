@@ -5,8 +5,11 @@
 
 #include <cmath>
 
+#include <random>
+
 #include "ctr/butterworth.h"
 #include "ctr/estimator.h"
+#include "ctr/sample_gate.h"
 
 namespace {
 
@@ -77,6 +80,46 @@ void BM_FilterAndEstimate(benchmark::State& state) {
     state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_FilterAndEstimate)->Unit(benchmark::kMicrosecond);
+
+// Issue 8: the same with the gate in front (GatedFilter: full scale, the robust median/MAD
+// bound, the hold), as the estimator thread and the CLI now run it.
+void BM_GateFilterAndEstimate(benchmark::State& state) {
+    const Robot& r = exampleRobot(2);
+    EstimatorWorkspace ws(r, EstimatorOptions{});
+    const Configuration q = typicalConfiguration(r);
+    GatedFilter gated(SampleGate(FullScale{40, 2}), ButterworthDesign(5, 30.0, 1000.0));
+    Vec6 raw;
+    raw << 0.05, -0.02, 0.01, 0.004, 0.006, -0.0005;
+    long i = 0;
+    Wrench filtered;
+    for (auto _ : state) {
+        raw[0] = 0.05 + 0.01 * std::sin(0.001 * static_cast<double>(++i));
+        const Wrench w = Wrench::fromVec6(raw);
+        gated.process(w, w, filtered);
+        const EstimateResult res = estimate(r, q, filtered, ws);
+        benchmark::DoNotOptimize(ws.backbone.p_B[res.joints - 1]);
+    }
+    state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_GateFilterAndEstimate)->Unit(benchmark::kMicrosecond);
+
+// The gate alone on a noisy stream (window 128, median and MAD every 16 samples).
+void BM_SampleGate(benchmark::State& state) {
+    SampleGate gate(FullScale{40, 2});
+    std::mt19937 rng(1);
+    std::normal_distribution<double> noise(0, 0.02);
+    std::vector<Wrench> stream(4096);
+    for (Wrench& w : stream) {
+        w.force = Vec3(noise(rng), noise(rng), -0.3 + noise(rng));
+        w.moment = 0.1 * Vec3(noise(rng), noise(rng), noise(rng));
+    }
+    std::size_t k = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(gate.check(stream[k]));
+        k = (k + 1) & 4095;
+    }
+}
+BENCHMARK(BM_SampleGate)->Unit(benchmark::kNanosecond);
 
 void BM_WrenchFilter(benchmark::State& state) {
     WrenchFilter filter(ButterworthDesign(static_cast<int>(state.range(0)), 30.0, 1000.0));
