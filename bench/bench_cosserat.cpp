@@ -102,8 +102,8 @@ BENCHMARK(BM_ForwardCold)
 // adaptive, checks (0: no resolution and conditioning checks)
 void BM_ForwardWarm(benchmark::State& state) {
     const Robot& r = twoTube();
-    CosseratWorkspace ws(r, options(static_cast<int>(state.range(0)), state.range(2) != 0,
-                                    state.range(3) != 0));
+    CosseratWorkspace ws(
+        r, options(static_cast<int>(state.range(0)), state.range(2) != 0, state.range(3) != 0));
     Configuration q = baseConfiguration();
     TipLoad load = baseLoad();
     const double step = static_cast<double>(state.range(1)) * 1e-3 * kPi / 180;

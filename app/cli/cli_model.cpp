@@ -20,9 +20,9 @@
 
 namespace ctr::cli {
 
-std::vector<std::pair<std::string, std::string>> parseOptions(
-    const std::vector<std::string>& args, const std::vector<OptionDef>& defs,
-    const std::string& command) {
+std::vector<std::pair<std::string, std::string>> parseOptions(const std::vector<std::string>& args,
+                                                              const std::vector<OptionDef>& defs,
+                                                              const std::string& command) {
     const std::string hint = " (see 'ctrsense-cli " + command + " --help')";
     std::vector<std::pair<std::string, std::string>> out;
     for (std::size_t i = 0; i < args.size(); ++i) {
@@ -143,8 +143,8 @@ std::string describeSolution(const CosseratSolution& sol, const CosseratOptions&
                    ", threshold " + formatShort(o.singularTolerance) +
                    "): snapping or several equilibria, it may not be the robot's shape";
         case CosseratStatus::NotConverged:
-            return text + ": " + toString(sol.status) + " (residual " +
-                   formatShort(sol.residual) + ")";
+            return text + ": " + toString(sol.status) + " (residual " + formatShort(sol.residual) +
+                   ")";
         default:
             return text + ": " + toString(sol.status);
     }
@@ -192,7 +192,8 @@ std::string simulateUsage() {
            "Solves the Cosserat-rod model (Rucker et al. 2010) for known loads at the innermost\n"
            "tube's tip (base frame, N and N·m) plus the tubes' weight, and writes the innermost\n"
            "tube's centreline as shape CSV (s,x,y,z,r11..r33, every --spacing, default 1 mm).\n"
-           "Then one JSON line: base_force, base_moment (the resultant of all external loads in B,\n"
+           "Then one JSON line: base_force, base_moment (the resultant of all external loads in "
+           "B,\n"
            "about B's origin), converged, residual, resolution (m: how far the tip moves when the\n"
            "steps are halved), conditioning (smallest singular value of the shooting Jacobian),\n"
            "iterations, time_ms, tip_position, status (ok, not_converged, unresolved,\n"
@@ -201,7 +202,8 @@ std::string simulateUsage() {
            "moves more than 0.01 mm when the steps are halved, or near-singular: snapping or\n"
            "several equilibria) writes no CSV, prints the JSON line, says why on stderr and exits\n"
            "with 1.\n"
-           "  --steps N     RK4 steps per segment (default 50); N times the robot's segments (2 per\n"
+           "  --steps N     RK4 steps per segment (default 50); N times the robot's segments (2 "
+           "per\n"
            "                tube) at most 200000\n"
            "  --spacing D   at most 10^6 rows: the tip length / D\n"
            "  --timeout S   time budget in seconds (default 60): past it the solve stops, exit 1\n";
@@ -211,13 +213,20 @@ std::string simulateUsage() {
 
 int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
     const auto start = std::chrono::steady_clock::now();
-    const Options o = toMap(parseOptions(
-        args,
-        {{"--help", false}, {"-h", false}, {"--robot", true}, {"--config", true},
-         {"--tip-force", true}, {"--tip-moment", true}, {"--no-gravity", false},
-         {"--spacing", true}, {"--steps", true}, {"--frame", true}, {"--out", true},
-         {"--timeout", true}},
-        "simulate"));
+    const Options o = toMap(parseOptions(args,
+                                         {{"--help", false},
+                                          {"-h", false},
+                                          {"--robot", true},
+                                          {"--config", true},
+                                          {"--tip-force", true},
+                                          {"--tip-moment", true},
+                                          {"--no-gravity", false},
+                                          {"--spacing", true},
+                                          {"--steps", true},
+                                          {"--frame", true},
+                                          {"--out", true},
+                                          {"--timeout", true}},
+                                         "simulate"));
     if (o.count("--help") || o.count("-h")) {
         out << simulateUsage();
         return kExitOk;
@@ -229,9 +238,9 @@ int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
         load.force_B = parseVec3(o.at("--tip-force"), Quantity::Force, "--tip-force");
     if (o.count("--tip-moment"))
         load.moment_B = parseVec3(o.at("--tip-moment"), Quantity::Moment, "--tip-moment");
-    const double spacing =
-        o.count("--spacing") ? parseQuantity(o.at("--spacing"), Quantity::Length, "--spacing")
-                             : 0.001;
+    const double spacing = o.count("--spacing")
+                               ? parseQuantity(o.at("--spacing"), Quantity::Length, "--spacing")
+                               : 0.001;
     if (!(spacing > 0)) throw UsageError("--spacing must be > 0");
     OutputFrame frame = OutputFrame::Base;
     if (o.count("--frame")) {
@@ -256,34 +265,32 @@ int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
     const long long segments = 2LL * robot.tubeCount();
     const long long steps = co.stepsPerSegment * segments;
     if (steps > kMaxSimulateSteps)
-        throw UsageError("--steps " + std::to_string(co.stepsPerSegment) + " x " +
-                         std::to_string(segments) + " segments (2 per tube) = " +
-                         std::to_string(steps) + " steps per integration, more than " +
-                         std::to_string(kMaxSimulateSteps) + "; use --steps " +
-                         std::to_string(kMaxSimulateSteps / segments) + " or less");
+        throw UsageError(
+            "--steps " + std::to_string(co.stepsPerSegment) + " x " + std::to_string(segments) +
+            " segments (2 per tube) = " + std::to_string(steps) +
+            " steps per integration, more than " + std::to_string(kMaxSimulateSteps) +
+            "; use --steps " + std::to_string(kMaxSimulateSteps / segments) + " or less");
     const double tipLength = q.beta[0] + robot.tubes[0].length();  // s of the innermost tip
     if (tipLength / spacing > kMaxShapeRows)
-        throw UsageError("--spacing " + formatShort(spacing) + " m: the " +
-                         formatShort(tipLength) + " m robot would give " +
-                         formatShort(std::floor(tipLength / spacing) + 2) + " rows, more than " +
-                         formatShort(kMaxShapeRows) + "; use --spacing " +
+        throw UsageError("--spacing " + formatShort(spacing) + " m: the " + formatShort(tipLength) +
+                         " m robot would give " + formatShort(std::floor(tipLength / spacing) + 2) +
+                         " rows, more than " + formatShort(kMaxShapeRows) + "; use --spacing " +
                          formatShort(tipLength / kMaxShapeRows) + " m or more");
     co.deadline = deadlineAfter(start, timeout);
 
     CosseratWorkspace ws(robot, co);
     const CosseratSolution& sol = solveForward(robot, q, load, ws);
     const EstimateStatus status = toEstimateStatus(sol.status);
-    const std::string json =
-        std::string("{\"base_force\":") + jsonVec(sol.base_B.force) +
-        ",\"base_moment\":" + jsonVec(sol.base_B.moment) +
-        ",\"converged\":" + (sol.converged ? "true" : "false") +
-        ",\"residual\":" + jsonNumber(sol.residual) +
-        ",\"resolution\":" + jsonNumber(sol.resolution) +
-        ",\"conditioning\":" + jsonNumber(sol.conditioning) +
-        ",\"iterations\":" + std::to_string(sol.iterations) +
-        ",\"time_ms\":" + jsonNumber(sol.timeMs) +
-        ",\"tip_position\":" + jsonVec(sol.count ? sol.tipPose_B.p : Vec3::Constant(NAN)) +
-        ",\"status\":\"" + statusWord(status) + "\"}\n";
+    const std::string json = std::string("{\"base_force\":") + jsonVec(sol.base_B.force) +
+                             ",\"base_moment\":" + jsonVec(sol.base_B.moment) +
+                             ",\"converged\":" + (sol.converged ? "true" : "false") +
+                             ",\"residual\":" + jsonNumber(sol.residual) +
+                             ",\"resolution\":" + jsonNumber(sol.resolution) +
+                             ",\"conditioning\":" + jsonNumber(sol.conditioning) +
+                             ",\"iterations\":" + std::to_string(sol.iterations) +
+                             ",\"time_ms\":" + jsonNumber(sol.timeMs) + ",\"tip_position\":" +
+                             jsonVec(sol.count ? sol.tipPose_B.p : Vec3::Constant(NAN)) +
+                             ",\"status\":\"" + statusWord(status) + "\"}\n";
     if (!sol.converged) {
         // No shape: the JSON line says what was found, stderr why (run() prefixes it).
         out << json;
@@ -292,10 +299,9 @@ int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
             throw std::runtime_error("simulate: stopped after the " + formatShort(timeout) +
                                      " s time budget (--timeout) before the solve finished; "
                                      "no shape written");
-        throw std::runtime_error("simulate: " + describeSolution(sol, co) +
-                                 "; no shape written" +
-                                 (sol.status == CosseratStatus::Unresolved ? " (more --steps?)"
-                                                                           : ""));
+        throw std::runtime_error(
+            "simulate: " + describeSolution(sol, co) + "; no shape written" +
+            (sol.status == CosseratStatus::Unresolved ? " (more --steps?)" : ""));
     }
     Backbone b;
     resampleCentreline(sol, spacing, b);
@@ -346,8 +352,7 @@ struct StudyCase {
 std::vector<StudyCase> defaultCases(const Robot& robot, bool gravity) {
     std::vector<StudyCase> cases;
     const int n = robot.tubeCount();
-    const Vec3 g_B = gravity && robot.gravity_W.norm() > 0 ? robot.gravity_B()
-                                                            : Vec3(-9.81, 0, 0);
+    const Vec3 g_B = gravity && robot.gravity_W.norm() > 0 ? robot.gravity_B() : Vec3(-9.81, 0, 0);
     for (int deg = 0; deg <= 180; deg += 30) {
         if (n == 1 && deg > 0) break;  // one tube: rotation changes nothing but the plane
         for (double grams : {0.0, 15.0, 25.0}) {
@@ -418,9 +423,14 @@ struct StudyMiss {
 int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
     const auto commandStart = std::chrono::steady_clock::now();
     const Options o = toMap(parseOptions(args,
-                                         {{"--help", false}, {"-h", false}, {"--robot", true},
-                                          {"--out", true}, {"--cases", true}, {"--links", true},
-                                          {"--no-gravity", false}, {"--timeout", true}},
+                                         {{"--help", false},
+                                          {"-h", false},
+                                          {"--robot", true},
+                                          {"--out", true},
+                                          {"--cases", true},
+                                          {"--links", true},
+                                          {"--no-gravity", false},
+                                          {"--timeout", true}},
                                          "accuracy-study"));
     if (o.count("--help") || o.count("-h")) {
         out << studyUsage();
@@ -477,9 +487,9 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
         const CosseratSolution& truth = solveForward(robot, c.q, load, truthWs);
         if (truth.status == CosseratStatus::TimedOut) throw stopped(ci, cases.size());
         if (!truth.converged)
-            throw std::runtime_error("case " + std::to_string(ci + 1) + ": the Cosserat truth " +
-                                     "is not a valid solution: " +
-                                     describeSolution(truth, truthOptions));
+            throw std::runtime_error(
+                "case " + std::to_string(ci + 1) + ": the Cosserat truth " +
+                "is not a valid solution: " + describeSolution(truth, truthOptions));
         const Pose tipTrue = truth.tipPose_B;
         const double length = truth.s[truth.count - 1];
         const Wrench w = truth.base_B;
@@ -511,7 +521,8 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
             misses.push_back({static_cast<int>(ci), statusWord(toEstimateStatus(inv.status))});
         }
     }
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     // accuracy.csv
     std::string csv =
@@ -531,13 +542,15 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
     const int nRef = std::find(links.begin(), links.end(), 50) != links.end() ? 50 : links.back();
     std::string md = "# Accuracy study: " + robot.name + "\n\n" + std::to_string(cases.size()) +
                      " cases; truth: Cosserat model (RK4, 200 steps per segment); " +
-                     (gravity ? "gravity on" : "gravity off") + ". Tip position error (mm, % of "
+                     (gravity ? "gravity on" : "gravity off") +
+                     ". Tip position error (mm, % of "
                      "length) and orientation error (deg).\n\n"
                      "| model | links | mean mm | max mm | mean % | max % | mean deg | max deg |\n"
                      "|---|---|---|---|---|---|---|---|\n";
     std::vector<std::pair<std::string, int>> groups;
     for (const StudyRow& r : rows)
-        if (std::find(groups.begin(), groups.end(), std::make_pair(r.model, r.links)) == groups.end())
+        if (std::find(groups.begin(), groups.end(), std::make_pair(r.model, r.links)) ==
+            groups.end())
             groups.emplace_back(r.model, r.links);
     for (const auto& [model, n] : groups) {
         double sum = 0, mx = 0, sumP = 0, mxP = 0, sumD = 0, mxD = 0;
@@ -572,11 +585,13 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out) {
                     md += std::string(" ") + statusWord(static_cast<EstimateStatus>(i)) + " " +
                           std::to_string(counts.counts[i]) + ";";
             md.back() = '.';
-            md += " Their errors are included above: the study measures the discretisation "
-                  "error that the bounds guard against.\n";
+            md +=
+                " Their errors are included above: the study measures the discretisation "
+                "error that the bounds guard against.\n";
         }
     }
-    md += "\nAt " + std::to_string(nRef) + " links per segment, by the outermost tube's rotation "
+    md += "\nAt " + std::to_string(nRef) +
+          " links per segment, by the outermost tube's rotation "
           "against the innermost (max over the loads, mm):\n\n"
           "| relative rotation (deg) | paper | midpoint | midpoint2 | cosserat inverse |\n"
           "|---|---|---|---|---|\n";

@@ -196,8 +196,8 @@ void checkOptions(const CosseratOptions& o) {
                     "must be in 0..1000, got " + std::to_string(o.maxPointForces));
     positiveFinite("mzWeight", o.mzWeight);
     if (!(o.resolutionTolerance > 0.0))  // +infinity: check off
-        throw Error("resolutionTolerance",
-                    "must be > 0 (infinity: no check), got " + std::to_string(o.resolutionTolerance));
+        throw Error("resolutionTolerance", "must be > 0 (infinity: no check), got " +
+                                               std::to_string(o.resolutionTolerance));
     if (!(o.singularTolerance >= 0.0 && std::isfinite(o.singularTolerance)))
         throw Error("singularTolerance", "must be finite and >= 0 (0: no check), got " +
                                              std::to_string(o.singularTolerance));
@@ -1198,9 +1198,8 @@ CosseratStatus assess(const Problem& P, const VecX& x, CosseratWorkspace& ws) {
         const CosseratStatus st =
             refinedTip(P, x.data(), o, CosseratAccess::scratch(ws), sol, fine);
         if (st == CosseratStatus::TimedOut) return st;
-        sol.resolution = st == CosseratStatus::Converged
-                             ? (fine - sol.p_B[sol.count - 1]).norm()
-                             : std::numeric_limits<double>::infinity();
+        sol.resolution = st == CosseratStatus::Converged ? (fine - sol.p_B[sol.count - 1]).norm()
+                                                         : std::numeric_limits<double>::infinity();
     }
     if (sol.conditioning < o.singularTolerance) return CosseratStatus::NearSingular;
     if (sol.resolution > o.resolutionTolerance) return CosseratStatus::Unresolved;
@@ -1210,8 +1209,9 @@ CosseratStatus assess(const Problem& P, const VecX& x, CosseratWorkspace& ws) {
 /// Whether a solve's unknowns make the next warm start: a resolved solution, near-singular or
 /// not (tracking along a branch up to its fold is what the robot does); never an unresolved one
 /// (an artefact of the mesh would capture the next solves).
-bool keepsWarmStart(CosseratStatus st) {
-    return st == CosseratStatus::Converged || st == CosseratStatus::NearSingular;
+bool keepsWarmStart(CosseratStatus st, const CosseratSolution& sol, const CosseratOptions& o) {
+    return st == CosseratStatus::Converged ||
+           (st == CosseratStatus::NearSingular && !(sol.resolution > o.resolutionTolerance));
 }
 
 }  // namespace
@@ -1265,7 +1265,7 @@ const CosseratSolution& solveForward(const Robot& robot, const Configuration& q,
     st = solveWithRetry(P, haveWarm, warm, cold, ws, x);
     if (st == CosseratStatus::Converged) st = assess(P, x, ws);
     CosseratScratch& Sm = CosseratAccess::scratch(ws);
-    if (keepsWarmStart(st)) {
+    if (keepsWarmStart(st, sol, ws.options())) {
         for (int k = 0; k < nf + 2; ++k) Sm.forwardX[k] = x(k);
         Sm.forwardN = nf;
     }
@@ -1307,7 +1307,7 @@ const CosseratSolution& solveInverse(const Robot& robot, const Configuration& q,
     VecX x;
     st = solveWithRetry(P, haveWarm, warm, cold, ws, x);
     if (st == CosseratStatus::Converged) st = assess(P, x, ws);
-    if (keepsWarmStart(st)) {
+    if (keepsWarmStart(st, sol, ws.options())) {
         for (int k = 0; k < K; ++k) S.inverseX[k] = x(k);
         S.inverseN = nf;
         S.inverseMode = mode;

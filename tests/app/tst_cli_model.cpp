@@ -1,12 +1,12 @@
 // ctrsense-cli's Cosserat commands run as processes (label app): simulate, estimate --model
 // cosserat, accuracy-study. Expected values from the tool's own JSON and from ctr_core.
 #include <QDir>
+#include <QElapsedTimer>
 #include <QFile>
 #include <QImage>
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
-#include <QElapsedTimer>
 #include <QTemporaryDir>
 #include <QtTest>
 
@@ -44,7 +44,9 @@ QList<QList<double>> csvRows(const QByteArray& text) {
     return rows;
 }
 
-QString num(double v) { return QString::number(v, 'g', 17); }
+QString num(double v) {
+    return QString::number(v, 'g', 17);
+}
 
 }  // namespace
 
@@ -86,7 +88,8 @@ void TestCliModel::simulateReportsTheBaseWrench() {
     QVERIFY((vec(j["base_moment"]) - tip.cross(F)).norm() < 1e-12);
     const QList<QList<double>> rows = csvRows(r.out);
     QVERIFY(rows.size() > 300);
-    for (int i = 1; i + 1 < rows.size(); ++i) QVERIFY(std::abs(rows[i][0] - rows[i - 1][0] - 0.001) < 1e-12);
+    for (int i = 1; i + 1 < rows.size(); ++i)
+        QVERIFY(std::abs(rows[i][0] - rows[i - 1][0] - 0.001) < 1e-12);
     const QList<double>& last = rows.last();
     QVERIFY((Vec3(last[1], last[2], last[3]) - tip).norm() < 1e-12);
 }
@@ -102,11 +105,11 @@ void TestCliModel::simulateThenCosseratEstimateRoundTrip() {
     QVERIFY2(sim.ranNormally() && sim.exitCode == 0, sim.err.constData());
     const QJsonObject j = lastJsonLine(sim.out);
     const Vec3 f = vec(j["base_force"]), m = vec(j["base_moment"]);
-    const QString wrench = QStringList{num(f.x()), num(f.y()), num(f.z()), num(m.x()), num(m.y()),
-                                       num(m.z())}
-                               .join(',');
-    const CliResult est = runCli(
-        {"estimate", "--robot", robot, "--config", config, "--wrench", wrench, "--model", "cosserat"});
+    const QString wrench =
+        QStringList{num(f.x()), num(f.y()), num(f.z()), num(m.x()), num(m.y()), num(m.z())}.join(
+            ',');
+    const CliResult est = runCli({"estimate", "--robot", robot, "--config", config, "--wrench",
+                                  wrench, "--model", "cosserat"});
     QVERIFY2(est.ranNormally() && est.exitCode == 0, est.err.constData());
     const QList<QList<double>> rows = csvRows(est.out);
     QVERIFY(!rows.isEmpty());
@@ -114,7 +117,8 @@ void TestCliModel::simulateThenCosseratEstimateRoundTrip() {
     const double e = (tip - vec(j["tip_position"])).norm();
     QVERIFY2(e < 1e-6, qPrintable(QString::number(e)));
     // Algorithm 1 on the same wrench is centimetres away at 100 deg (no torsion in it).
-    const CliResult alg1 = runCli({"estimate", "--robot", robot, "--config", config, "--wrench", wrench});
+    const CliResult alg1 =
+        runCli({"estimate", "--robot", robot, "--config", config, "--wrench", wrench});
     const QList<QList<double>> a = csvRows(alg1.out);
     QVERIFY((Vec3(a.last()[1], a.last()[2], a.last()[3]) - tip).norm() > 0.01);
 }
@@ -123,9 +127,9 @@ void TestCliModel::accuracyStudyWritesItsFiles() {
     // The paper's 1/140 mm^-1 tube: its Fig. 4 trend, and the issue's target (paper scheme tip
     // error < 2.7 % of the length at n = 50).
     QTemporaryDir dir;
-    const CliResult r = runCli({"accuracy-study", "--robot",
-                                resourceRobot("robot-paper-single-tube-140.json"), "--links",
-                                "10,50", "--out", dir.path()});
+    const CliResult r =
+        runCli({"accuracy-study", "--robot", resourceRobot("robot-paper-single-tube-140.json"),
+                "--links", "10,50", "--out", dir.path()});
     QVERIFY2(r.ranNormally() && r.exitCode == 0, r.err.constData());
     QFile csv(dir.filePath("accuracy.csv"));
     QVERIFY(csv.open(QIODevice::ReadOnly));
@@ -170,8 +174,8 @@ void TestCliModel::errors_data() {
     QTest::addColumn<int>("code");
     QTest::addColumn<QString>("words");
     const QString robot = resourceRobot("robot-paper-two-tube.json");
-    QTest::newRow("simulate without robot") << QStringList{"simulate", "--config", "0,0,0,0"} << 2
-                                            << "--robot is required";
+    QTest::newRow("simulate without robot")
+        << QStringList{"simulate", "--config", "0,0,0,0"} << 2 << "--robot is required";
     QTest::newRow("simulate tip force count")
         << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--tip-force", "1,2"}
         << 2 << "expected 3";
@@ -181,19 +185,20 @@ void TestCliModel::errors_data() {
         << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--tip", "1"} << 2
         << "unknown option '--tip'";
     QTest::newRow("estimate unknown model")
-        << QStringList{"estimate", "--robot", robot, "--config", "0,0,0,0", "--wrench",
-                       "0,0,0,0,0,0", "--model", "fem"}
+        << QStringList{"estimate", "--robot",     robot,     "--config", "0,0,0,0",
+                       "--wrench", "0,0,0,0,0,0", "--model", "fem"}
         << 2 << "expected algorithm1 or cosserat";
-    QTest::newRow("study without out") << QStringList{"accuracy-study", "--robot", robot} << 2
-                                       << "--out DIR is required";
+    QTest::newRow("study without out")
+        << QStringList{"accuracy-study", "--robot", robot} << 2 << "--out DIR is required";
     // Issue 8: every option that sets the amount of work is bounded before any work is done.
     QTest::newRow("simulate steps x segments")
         << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--steps", "100000"}
-        << 2 << "--steps 100000 x 4 segments (2 per tube) = 400000 steps per integration, more "
-                "than 200000";
+        << 2
+        << "--steps 100000 x 4 segments (2 per tube) = 400000 steps per integration, more "
+           "than 200000";
     QTest::newRow("simulate steps x segments, just over")
-        << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--steps", "50001"}
-        << 2 << "use --steps 50000 or less";
+        << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--steps", "50001"} << 2
+        << "use --steps 50000 or less";
     QTest::newRow("simulate spacing rows (issue: vector::_M_default_append)")
         << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--spacing", "1e-12"}
         << 2 << "--spacing 1e-12 m: the 0.3288 m robot would give 3.288e+11 rows, more than 1e+06";
@@ -207,18 +212,23 @@ void TestCliModel::errors_data() {
         << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--timeout", "10min"}
         << 2 << "--timeout: expected a number of seconds";
     QTest::newRow("estimate cosserat, 1000 N: unresolved")
-        << QStringList{"estimate", "--robot", robot, "--config", "0,0,0,0", "--wrench",
-                       "1000,0,0,0,0,0", "--model", "cosserat"}
+        << QStringList{"estimate", "--robot",        robot,     "--config", "0,0,0,0",
+                       "--wrench", "1000,0,0,0,0,0", "--model", "cosserat"}
         << 1 << "unresolved: the Cosserat solution converged, but its tip moves 6.3";
     QTest::newRow("study too many link counts")
-        << QStringList{"accuracy-study", "--robot", robot, "--out", "/tmp/x", "--links",
+        << QStringList{"accuracy-study",
+                       "--robot",
+                       robot,
+                       "--out",
+                       "/tmp/x",
+                       "--links",
                        "1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21"}
         << 2 << "--links: 21 distinct values, more than 20";
     QTest::newRow("study timeout not a number")
         << QStringList{"accuracy-study", "--robot", robot, "--out", "/tmp/x", "--timeout", "-1"}
         << 2 << "--timeout: must be > 0";
     QTest::newRow("study missing cases file")
-        << QStringList{"accuracy-study", "--robot", robot, "--out", "/tmp/x", "--cases",
+        << QStringList{"accuracy-study",        "--robot", robot, "--out", "/tmp/x", "--cases",
                        "/nonexistent/cases.csv"}
         << 1 << "/nonexistent/cases.csv";
 }
@@ -242,20 +252,23 @@ void TestCliModel::simulateWritesNoShapeOfAnInvalidSolution_data() {
     const QString robot = resourceRobot("robot-paper-two-tube.json");
     // 1000 N on the nylon robot at 200 steps: Newton converges (residual 6e-12) to a shape whose
     // tip moves 0.19 mm when the steps are halved (cosserat.h: resolutionTolerance 0.01 mm).
-    QTest::newRow("unresolved")
-        << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--tip-force",
-                       "1000,0,0", "--steps", "200"}
-        << "unresolved" << "tip moves 0.18";
+    QTest::newRow("unresolved") << QStringList{"simulate", "--robot", robot,
+                                               "--config", "0,0,0,0", "--tip-force",
+                                               "1000,0,0", "--steps", "200"}
+                                << "unresolved"
+                                << "tip moves 0.18";
     // The tubes at 180 deg, pushed along the axis by their weight and 9.5 g: the branch point
     // of a snap (tst_cosserat branchPointIsNearSingular), smallest singular value 3.7e-4.
     QTest::newRow("near-singular")
-        << QStringList{"simulate", "--robot", robot, "--config", "0,-0.03,180deg,-0.02",
+        << QStringList{"simulate",    "--robot",    robot, "--config", "0,-0.03,180deg,-0.02",
                        "--tip-force", "0,0,-0.0932"}
-        << "near_singular" << "smallest singular value 0.00036";
+        << "near_singular"
+        << "smallest singular value 0.00036";
     QTest::newRow("not converged")
-        << QStringList{"simulate", "--robot", robot, "--config", "0,0,0,0", "--tip-force",
-                       "1000,0,0", "--steps", "50"}
-        << "not_converged" << "shooting did not converge";
+        << QStringList{"simulate",    "--robot",  robot,     "--config", "0,0,0,0",
+                       "--tip-force", "1000,0,0", "--steps", "50"}
+        << "not_converged"
+        << "shooting did not converge";
 }
 
 void TestCliModel::simulateWritesNoShapeOfAnInvalidSolution() {
@@ -292,17 +305,18 @@ void TestCliModel::simulateStopsAtItsTimeBudget() {
     // 57 MB of nodes), says so on stderr and exits 1.
     QElapsedTimer timer;
     timer.start();
-    const CliResult r = runCli({"simulate", "--robot", resourceRobot("robot-paper-two-tube.json"),
-                                "--config", "0,0,0,0", "--tip-force", "1000,0,0", "--steps",
-                                "50000", "--timeout", "0.001"});
+    const CliResult r =
+        runCli({"simulate", "--robot", resourceRobot("robot-paper-two-tube.json"), "--config",
+                "0,0,0,0", "--tip-force", "1000,0,0", "--steps", "50000", "--timeout", "0.001"});
     const qint64 ms = timer.elapsed();
     qInfo("stopped after %lld ms", ms);
     QVERIFY(r.ranNormally());
     QCOMPARE(r.exitCode, 1);
     QVERIFY(ms < 20000);
     const QString err = QString::fromUtf8(r.err).trimmed();
-    QVERIFY2(err == "ctrsense-cli: simulate: stopped after the 0.001 s time budget (--timeout) "
-                    "before the solve finished; no shape written",
+    QVERIFY2(err ==
+                 "ctrsense-cli: simulate: stopped after the 0.001 s time budget (--timeout) "
+                 "before the solve finished; no shape written",
              qPrintable(err));
     const QJsonObject j = lastJsonLine(r.out);
     QCOMPARE(j["status"].toString(), QString("not_converged"));
@@ -315,9 +329,9 @@ void TestCliModel::simulateStopsAtItsTimeBudget() {
 
 void TestCliModel::accuracyStudyStopsAtItsTimeBudget() {
     QTemporaryDir dir;
-    const CliResult r = runCli({"accuracy-study", "--robot",
-                                resourceRobot("robot-paper-two-tube.json"), "--out", dir.path(),
-                                "--timeout", "0.001"});
+    const CliResult r =
+        runCli({"accuracy-study", "--robot", resourceRobot("robot-paper-two-tube.json"), "--out",
+                dir.path(), "--timeout", "0.001"});
     QVERIFY(r.ranNormally());
     QCOMPARE(r.exitCode, 1);
     const QString err = QString::fromUtf8(r.err).trimmed();
@@ -336,9 +350,9 @@ void TestCliModel::accuracyStudyBoundsItsCases() {
     f.write("alpha_1,beta_1,alpha_2,beta_2,fx,fy,fz\n");
     for (int i = 0; i < 1001; ++i) f.write("0,0,0,0,0,0,-0.1\n");
     f.close();
-    const CliResult r = runCli({"accuracy-study", "--robot",
-                                resourceRobot("robot-paper-two-tube.json"), "--out",
-                                dir.filePath("out"), "--cases", f.fileName()});
+    const CliResult r =
+        runCli({"accuracy-study", "--robot", resourceRobot("robot-paper-two-tube.json"), "--out",
+                dir.filePath("out"), "--cases", f.fileName()});
     QVERIFY(r.ranNormally());
     QCOMPARE(r.exitCode, 1);
     const QString err = QString::fromUtf8(r.err).trimmed();

@@ -985,8 +985,10 @@ void TestCosserat::largeLoadIsUnresolvedAtLowSteps() {
         } else {
             QVERIFY2(sol.converged, toString(sol.status));
             QVERIFY(sol.resolution < 1e-6);
-            if (steps == 500) tip500 = sol.tipPose_B.p;
-            else QVERIFY((sol.tipPose_B.p - tip500).norm() < 1e-5);
+            if (steps == 500)
+                tip500 = sol.tipPose_B.p;
+            else
+                QVERIFY((sol.tipPose_B.p - tip500).norm() < 1e-5);
         }
     }
     // Forward, 1000 N at the tip: at 100 and 200 steps a converged, unresolved solution (tip
@@ -1250,8 +1252,7 @@ void TestCosserat::statusesMapToEstimateStatuses() {
         QVERIFY(QString(toString(c)) != "unknown");
     }
     QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::Unresolved))), "unresolved");
-    QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::NearSingular))),
-             "near_singular");
+    QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::NearSingular))), "near_singular");
 }
 
 QTEST_APPLESS_MAIN(TestCosserat)

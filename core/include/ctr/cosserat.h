@@ -121,7 +121,10 @@ struct CosseratOptions {
     int maxPointForces = 8;  ///< capacity for TipLoad::pointForces
     InverseTorsion inverseTorsion = InverseTorsion::MeasuredMz;
     double mzWeight = 1.0;  ///< TorsionFreeTip: weight of the m_z row, > 0
-    bool warmStart = true;  ///< start from the last converged solution
+    /// Start from the last solution that was Converged or NearSingular (tracking a branch up to
+    /// its fold is what the robot does); an Unresolved one is not kept, a mesh artefact would
+    /// capture the next solves.
+    bool warmStart = true;
     /// Resolution check, m. A converged solution is integrated once more from its unknowns with
     /// every step halved (RK4: 2 stepsPerSegment steps per interval; RK45: each step of the
     /// adapted mesh split in two), without the variational equations; the tip's displacement
@@ -136,10 +139,10 @@ struct CosseratOptions {
     /// steps the example robots (two-tube nylon, three-tube NiTi, the 140 mm single tube),
     /// every rotation, retracted up to 50 mm, 0 .. 50 g at the tip, gravity on, measure at most
     /// 8e-9 m (RK4) and 3e-11 m (RK45), over 1000 times below. The check costs one plain
-    /// integration with twice the steps, 0.7 of a forward Newton iteration's integration (with
-    /// its variational equations) on the two-tube robot, 1.1 of an inverse one: +21 % on a
-    /// tracked forward solve, +34 % on a tracked inverse (bench_cosserat). Infinity turns the
-    /// check off and saves it.
+    /// integration with twice the steps: on the two-tube robot 0.7 of a forward Newton
+    /// integration (with its variational equations), 1.1 of an inverse one; +23 % on a tracked
+    /// forward solve, +36 % on a tracked inverse, +16 % on a tracked RK45 forward solve
+    /// (instruction counts, bench_cosserat's tracking rows). Infinity turns the check off.
     double resolutionTolerance = 1e-5;
     /// Near-singular shooting Jacobian. The Jacobian is made dimensionless (its rows are
     /// moments scaled to bending angles, L / EI_0; the unknowns are scaled the same way: a base
@@ -148,12 +151,16 @@ struct CosseratOptions {
     /// CosseratSolution::conditioning. Below this threshold the status is NearSingular: the
     /// solution sits at or next to a fold (snapping) or a branch point (buckling), where a
     /// tiny change of load, configuration or measurement moves it far or onto another
-    /// equilibrium. Default 1e-2: the example robots over the range above measure >= 0.036,
-    /// except at a real bifurcation (the two-tube robot at 180 deg, pushed along its axis by
-    /// gravity and a tip weight, branches at 9.5 g: 0.007 at 10 g). The singular value falls
-    /// linearly into a branch point (the two-tube robot is flagged from 8.8 to 10.2 g) and as
-    /// the square root of the distance into a fold (the same robot with 20 g, turned toward
-    /// its snap at 188.8 deg, is flagged for the last 0.02 deg). 0 turns the check off.
+    /// equilibrium. Default 1e-2: forward solves of the example robots over the range above
+    /// measure >= 0.038, except at a real bifurcation (the two-tube robot at 180 deg, pushed
+    /// along its axis by gravity and a tip weight, branches at 9.5 g: 0.007 at 10 g). The
+    /// singular value falls linearly into a branch point (that robot is flagged from 8.8 to
+    /// 10.2 g) and as the square root of the distance into a fold (the same robot with 20 g,
+    /// turned toward its snap at 188.8 deg, is flagged for the last 0.02 deg). The inverse
+    /// (MeasuredMz) is worse conditioned than the forward solve of the same shape: the
+    /// two-tube robot retracted 75 / 50 mm with 50 g measures 0.036 at 150 deg, where an error
+    /// of 0.01 N·mm in the measured m_z moves its tip 0.6 mm, and 0.004 at 180 deg (flagged:
+    /// 9 mm); elsewhere in the range >= 0.036. 0 turns the check off.
     double singularTolerance = 1e-2;
     /// A solve stops with TimedOut once std::chrono::steady_clock passes this time (checked
     /// before every integration, so it stops within one integration). Default: never. Can be
@@ -177,8 +184,8 @@ struct TipLoad {
 };
 
 enum class CosseratStatus {
-    Converged,             ///< converged, resolved and well conditioned: a valid solution
-    NotConverged,          ///< iterations exhausted or no descent: the shape is not a solution
+    Converged,     ///< converged, resolved and well conditioned: a valid solution
+    NotConverged,  ///< iterations exhausted or no descent: the shape is not a solution
     /// Converged, but the tip moves more than CosseratOptions::resolutionTolerance when the
     /// steps are halved: the shape is a solution of the discretisation, not of the model.
     Unresolved,
@@ -294,7 +301,8 @@ private:
 /// f0 = F, m0 = p_tip x F) and torsions for configuration q and known loads (plus own weight if
 /// options.gravity). Unknowns m_x(0), m_y(0), u_iz(0) (n(0) is the sum of the loads); Newton
 /// with the Jacobian from the variational equations and a backtracking line search, warm
-/// started from the workspace's last converged forward solution. Never throws; returns
+/// started from the workspace's last converged forward solution (options.warmStart), then
+/// checked for resolution and conditioning (the statuses above). Never throws; returns
 /// ws.solution.
 const CosseratSolution& solveForward(const Robot& robot, const Configuration& q,
                                      const TipLoad& load, CosseratWorkspace& ws) noexcept;
