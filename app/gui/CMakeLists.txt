@@ -1,11 +1,20 @@
 # ctrsense: the operator GUI.
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets)
+
+# The settings file's reader and writer (gui_settings.h): Qt Core only, no widgets, so that a
+# fuzz target can link it alone.
+add_library(ctr_gui_settings STATIC gui_settings.h gui_settings.cpp)
+add_library(ctr::gui_settings ALIAS ctr_gui_settings)
+target_include_directories(ctr_gui_settings PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ctr_gui_settings PUBLIC ctr::core ctr::ui_common Qt6::Core)
+ctrsense_target_defaults(ctr_gui_settings)
+
 add_library(ctr_gui STATIC main_window.cpp run_stats.cpp ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 add_library(ctr::gui ALIAS ctr_gui)
 set_target_properties(ctr_gui PROPERTIES AUTOMOC ON AUTORCC ON)
 target_include_directories(ctr_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_gui PUBLIC ctr::core ctr::devices ctr::pipeline ctr::ui_view3d
-                                     ctr::ui_widgets Qt6::Widgets)
+                                     ctr::ui_widgets ctr::gui_settings Qt6::Widgets)
 ctrsense_target_defaults(ctr_gui)
 
 add_executable(ctrsense main.cpp)

@@ -1,15 +1,110 @@
 // ctrsense: the operator GUI. Starts on the simulated robot (no hardware needed).
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QFile>
+#include <QFileInfo>
+#include <QImageWriter>
 #include <QTimer>
+#include <algorithm>
 #include <cstdio>
 #include <malloc.h>
-#include <algorithm>
+#include <string_view>
 #include <thread>
 
+#include "ctr/text.h"
+#include "gui_settings.h"
 #include "main_window.h"
 #include "run_stats.h"
 #include "view3d/backbone_view.h"
+
+namespace {
+
+QString quoted(const QString& text) {
+    const QByteArray bytes = text.toUtf8();
+    return QString::fromStdString(
+        ctr::quoteExcerpt(std::string_view(bytes.constData(), static_cast<std::size_t>(bytes.size()))));
+}
+
+/// Exit code 2 (usage), one line on stderr.
+int usageError(const QString& message) {
+    std::fprintf(stderr, "ctrsense: %s (see 'ctrsense --help')\n", qPrintable(message));
+    return 2;
+}
+
+/// Exit code 1 (a file or the run failed), one line on stderr.
+int runtimeError(const QString& message) {
+    std::fprintf(stderr, "ctrsense: %s\n", qPrintable(message));
+    return 1;
+}
+
+/// An option's name as typed on the command line: "--rate", "-h".
+QString dashed(const QString& name) { return (name.size() > 1 ? "--" : "-") + name; }
+
+/// Why QCommandLineParser::parse failed, in ctrsense-cli's words, naming the option: an
+/// unknown option, a value missing after the last option, a value given to a switch.
+QString usageProblem(const QCommandLineParser& parser, const QList<QCommandLineOption>& ours,
+                     const QStringList& args) {
+    if (!parser.unknownOptionNames().isEmpty()) {
+        const QString name = parser.unknownOptionNames().first();
+        // Quote it as typed (one dash or two), found among the arguments.
+        for (const QString& a : args.mid(1)) {
+            if (a == "--") break;
+            QString bare = a;
+            while (bare.startsWith('-')) bare.remove(0, 1);
+            if (a.startsWith('-') && bare.section('=', 0, 0) == name)
+                return "unknown option " + quoted(a.section('=', 0, 0));
+        }
+        return "unknown option " + quoted(dashed(name));
+    }
+    for (const QCommandLineOption& o : ours) {
+        for (const QString& name : o.names()) {
+            const bool takesValue = !o.valueName().isEmpty();
+            if (takesValue && args.size() > 1 && args.last() == dashed(name))
+                return "option " + dashed(name) + " needs a value";
+            for (const QString& a : args)
+                if (!takesValue && a.startsWith(dashed(name) + "="))
+                    return "option " + dashed(name) + " takes no value";
+        }
+    }
+    return parser.errorText();  // Qt's own sentence, naming the argument
+}
+
+/// The first option given more than once ("--rate"), empty if none: `--rate 100 --rate 200`
+/// is refused rather than one value silently winning (QCommandLineParser keeps both).
+QString repeatedOption(const QCommandLineParser& parser) {
+    QStringList seen;
+    for (const QString& name : parser.optionNames()) {
+        if (seen.contains(name)) return dashed(name);
+        seen << name;
+    }
+    return {};
+}
+
+/// Why a screenshot could not be written to `path`, checked before the window starts (empty
+/// when it can): the name must end in .png (the file is a PNG), its directory must exist and
+/// be writable, and the path must not be a directory.
+QString screenshotProblem(const QString& path) {
+    const QFileInfo file(path);
+    if (file.isDir()) return path + ": is a directory";
+    if (file.suffix().compare("png", Qt::CaseInsensitive) != 0)
+        return path + ": the screenshot is a PNG image; the name must end in .png";
+    const QFileInfo dir(file.absolutePath());
+    if (!dir.exists()) return path + ": directory " + dir.filePath() + " does not exist";
+    if (!dir.isDir()) return path + ": " + dir.filePath() + " is not a directory";
+    if (!dir.isWritable()) return path + ": directory " + dir.filePath() + " is not writable";
+    if (file.exists() && !file.isWritable()) return path + ": the file is not writable";
+    return {};
+}
+
+/// Writes `image` as PNG; empty on success, else "<path>: <reason>".
+QString saveScreenshot(const QImage& image, const QString& path) {
+    if (image.isNull()) return path + ": the window could not be grabbed";
+    QImageWriter writer(path, "png");
+    if (!writer.write(image)) return path + ": " + writer.errorString();
+    return {};
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     // Every frame, Mesa and VTK allocate and free buffers of a few MB (vertex data, software
@@ -39,9 +134,10 @@ int main(int argc, char** argv) {
 
     QCommandLineParser parser;
     parser.setApplicationDescription(
-        "Live shape estimation for concentric tube continuum robots from a base F/T sensor.");
-    parser.addHelpOption();
-    parser.addVersionOption();
+        "Live shape estimation for concentric tube continuum robots from a base F/T sensor.\n"
+        "Exit codes: 0 ok, 1 runtime error (files), 2 usage error.");
+    const QCommandLineOption help = parser.addHelpOption();
+    const QCommandLineOption version = parser.addVersionOption();
     const QCommandLineOption demo("demo", "Start on the simulated robot (the default source).");
     const QCommandLineOption robot("robot", "Robot description (JSON).", "FILE");
     const QCommandLineOption rate("rate", "Simulated sensor rate in Hz (1..8000).", "HZ");
@@ -58,19 +154,30 @@ int main(int argc, char** argv) {
         "How the 3D view reaches the screen: gl (an OpenGL widget, for hardware OpenGL), image "
         "(rendered offscreen, for software OpenGL) or auto (by the OpenGL renderer; the default).",
         "MODE", "auto");
-    parser.addOptions({demo, robot, rate, quiet, bench, settings, screenshot, presentation});
-    parser.process(app);
+    const QList<QCommandLineOption> ours = {demo,     robot,      rate,        quiet,
+                                            bench,    settings,   screenshot,  presentation};
+    parser.addOptions(ours);
+    // parse(), not process(): process() prints Qt's own message and exits 1 on a usage error;
+    // ctrsense, like ctrsense-cli, exits 2 with one line naming the option.
+    if (!parser.parse(QCoreApplication::arguments()))
+        return usageError(usageProblem(parser, ours, QCoreApplication::arguments()));
+    if (const QString twice = repeatedOption(parser); !twice.isEmpty())
+        return usageError("option " + twice + " is given twice");
+    if (!parser.positionalArguments().isEmpty())
+        return usageError("unexpected argument " + quoted(parser.positionalArguments().first()));
+    if (parser.isSet(help)) parser.showHelp(0);  // both exit
+    if (parser.isSet(version)) parser.showVersion();
+    for (const QCommandLineOption* o : {&robot, &settings, &screenshot}) {
+        if (parser.isSet(*o) && parser.value(*o).isEmpty())
+            return usageError("--" + o->names().first() + " needs a file name");
+    }
     const QString mode = parser.value(presentation).toLower();
     if (mode != "auto" && mode != "gl" && mode != "image") {
-        std::fprintf(stderr, "ctrsense: --view-presentation must be gl, image or auto, got '%s'\n",
-                     qPrintable(parser.value(presentation)));
+        std::fprintf(stderr, "ctrsense: --view-presentation must be gl, image or auto, got %s\n",
+                     qPrintable(quoted(parser.value(presentation))));
         return 2;
     }
-    // BackboneView::defaultPresentation() reads it; auto leaves the environment's choice.
-    if (mode != "auto") qputenv("CTRSENSE_3D_PRESENTATION", mode.toLatin1());
-
     ctr::gui::MainWindowOptions options;
-    options.robotPath = parser.value(robot);
     options.settingsPath = parser.value(settings);
     options.realisticNoise = !parser.isSet(quiet);
     const bool benchmark = parser.isSet(bench);
@@ -79,8 +186,8 @@ int main(int argc, char** argv) {
         bool ok = false;
         const double r = parser.value(rate).toDouble(&ok);
         if (!ok || !(r >= 1 && r <= 8000)) {  // written so that NaN fails
-            std::fprintf(stderr, "ctrsense: --rate must be a number in 1..8000 Hz, got '%s'\n",
-                         qPrintable(parser.value(rate)));
+            std::fprintf(stderr, "ctrsense: --rate must be a number in 1..8000 Hz, got %s\n",
+                         qPrintable(quoted(parser.value(rate))));
             return 2;
         }
         options.sampleRateHz = r;
@@ -97,16 +204,41 @@ int main(int argc, char** argv) {
         options.restoreSettings = false;
     }
 
+    // Files, before any window: a bad one is the user's error and exits 1 with the reason, as
+    // ctrsense-cli does (a robot that silently became the example would estimate the wrong
+    // robot).
+    const QString screenshotPath = parser.value(screenshot);
+    if (parser.isSet(screenshot)) {
+        if (const QString problem = screenshotProblem(screenshotPath); !problem.isEmpty())
+            return runtimeError(problem);
+    }
+    const QString settingsFile =
+        options.settingsPath.isEmpty() ? ctr::gui::userSettingsPath() : options.settingsPath;
+    if (const QString problem = ctr::gui::settingsFileProblem(settingsFile); !problem.isEmpty())
+        return runtimeError("settings " + problem);
+    if (parser.isSet(robot)) {
+        options.robotPath = parser.value(robot);
+        try {
+            options.robot = ctr::loadRobotFile(QFile::encodeName(options.robotPath).toStdString());
+        } catch (const std::exception& e) {  // RobotError: "<file>: <field>: <reason>"
+            return runtimeError(QString::fromLocal8Bit(e.what()));
+        }
+    }
+    // BackboneView::defaultPresentation() reads it; auto leaves the environment's choice.
+    if (mode != "auto") qputenv("CTRSENSE_3D_PRESENTATION", mode.toLatin1());
+
     ctr::gui::MainWindow window(options);
     window.show();
 
     if (parser.isSet(screenshot)) {
-        const QString path = parser.value(screenshot);
-        QTimer::singleShot(2000, &window, [&window, path] {
-            const bool ok = window.grab().save(path);
-            std::fprintf(ok ? stdout : stderr, "%s %s\n", ok ? "saved" : "cannot save",
-                         qPrintable(path));
-            QApplication::exit(ok ? 0 : 1);
+        QTimer::singleShot(2000, &window, [&window, screenshotPath] {
+            const QString problem = saveScreenshot(window.grab().toImage(), screenshotPath);
+            if (problem.isEmpty())
+                std::printf("saved %s\n", qPrintable(screenshotPath));
+            else
+                std::fprintf(stderr, "ctrsense: %s\n", qPrintable(problem));
+            std::fflush(stdout);
+            QApplication::exit(problem.isEmpty() ? 0 : 1);
         });
     }
 

@@ -22,7 +22,9 @@
 #include "ctr/devices/device.h"
 #include "ctr/devices/device_factory.h"
 #include "ctr/devices/device_registry.h"
+#include "common/status_text.h"
 #include "estimator_worker.h"
+#include "gui_settings.h"
 #include "run_stats.h"
 #include "view3d/backbone_view.h"
 #include "widgets/estimator_settings.h"
@@ -48,7 +50,6 @@ Robot bundledRobot() {
 }
 
 std::unique_ptr<QSettings> openSettings(const QString& path) {
-    if (path.isEmpty()) return std::make_unique<QSettings>();
     return std::make_unique<QSettings>(path, QSettings::IniFormat);
 }
 
@@ -68,23 +69,44 @@ pipeline::WorkerSettings workerSettings(const ui::EstimatorSettings& s, double s
 MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
     : QMainWindow(parent), m_options(options), m_registry(std::make_unique<devices::DeviceRegistry>()) {
     setWindowTitle("ctrsense");
-    m_robot = bundledRobot();
-    m_robotPath.clear();
-    QString error;
+    // The settings file, opened once (main refuses a bad one before the window exists; here it
+    // is only not used).
+    QStringList early;
+    const QString settingsPath =
+        options.settingsPath.isEmpty() ? userSettingsPath() : options.settingsPath;
+    if (const QString problem = settingsFileProblem(settingsPath); problem.isEmpty())
+        m_settings = openSettings(settingsPath);
+    else
+        early << "settings: " + problem + "; settings are neither read nor saved";
+    GuiSettings restored;
+    if (m_settings && options.restoreSettings) {
+        GuiSettingsRead read = readGuiSettings(*m_settings);
+        restored = std::move(read.settings);
+        early << read.messages;
+    }
+
+    // The robot: the one main loaded, else a file, else the bundled example (parsed only then).
     QString path = options.robotPath;
-    if (path.isEmpty() && options.restoreSettings)
-        path = openSettings(options.settingsPath)->value("robot/path").toString();
-    if (!path.isEmpty()) {
-        try {
-            m_robot = loadRobotFile(path.toStdString());
-            m_robotPath = path;
-        } catch (const RobotError& e) {
-            error = QString::fromStdString(e.what());
+    if (options.robot) {
+        m_robot = *options.robot;
+        m_robotPath = path;
+    } else {
+        if (path.isEmpty() && options.restoreSettings) path = restored.robotPath;
+        bool loaded = false;
+        if (!path.isEmpty()) {
+            try {
+                m_robot = loadRobotFile(QFile::encodeName(path).toStdString());
+                m_robotPath = path;
+                loaded = true;
+            } catch (const RobotError& e) {
+                early << "robot: " + QString::fromLocal8Bit(e.what()) + " (using the bundled example)";
+            }
         }
+        if (!loaded) m_robot = bundledRobot();
     }
     buildUi();
     buildMenus();
-    if (options.restoreSettings) restoreSettings();
+    if (options.restoreSettings) applySettings(restored);
     m_registry->scanDefaultPaths();
     for (const QString& e : m_registry->errors()) addMessage("plugin: " + e);
     if (!m_view->isPlaceholder())
@@ -93,7 +115,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
                             m_view->presentation() == ui::BackboneView::Presentation::Image
                                 ? "software: drawn offscreen and shown as an image"
                                 : "drawn in an OpenGL widget"));
-    if (!error.isEmpty()) addMessage("robot: " + error + " (using the bundled example)");
+    for (const QString& m : early) addMessage(m);
     startPipeline();
     m_frameTimer.setTimerType(Qt::PreciseTimer);
     m_frameTimer.setInterval(FramePacer::kMinIntervalMs);  // up to ~60 Hz; paced in onFrame
@@ -181,8 +203,10 @@ void MainWindow::buildUi() {
     m_rateLabel = new QLabel(this);
     m_latencyLabel = new QLabel(this);
     m_skipLabel = new QLabel(this);
+    m_skipLabel->setObjectName("status.counters");
     m_sourceLabel = new QLabel(this);
     m_statusLabel = new QLabel(this);
+    m_statusLabel->setObjectName("status.estimate");
     for (QLabel* l : {m_sourceLabel, m_rateLabel, m_latencyLabel, m_skipLabel, m_statusLabel})
         statusBar()->addPermanentWidget(l);
     resize(1400, 900);
@@ -421,12 +445,22 @@ void MainWindow::updateStatus(const Snapshot& s) {
                              .arg(fps, 0, 'f', 0));
     const double latency = m_latencies.empty() ? 0 : m_latencies.back();
     m_latencyLabel->setText(QString("latency %1 ms").arg(latency, 0, 'f', 1));
-    QString counts = QString("skipped %1 | failed %2").arg(s.skipped).arg(s.failed);
+    m_skipLabel->setText(statusCountersText(s));
+    m_statusLabel->setText(statusEstimateText(s));
+}
+
+QString statusCountersText(const Snapshot& s) {
+    QString text = QString("skipped %1 | failed %2").arg(s.skipped).arg(s.failed);
+    if (const std::string counts = ui::statusCountsText(s.statusCounts); !counts.empty())
+        text += " (" + QString::fromStdString(counts) + ")";
     // Samples the wrench plot never got (the GUI fell behind by more than its 8 s queue).
-    if (s.plotDropped > 0) counts += QString(" | plot gaps %1").arg(s.plotDropped);
-    m_skipLabel->setText(counts);
-    m_statusLabel->setText(s.status == EstimateStatus::Ok ? "estimate ok"
-                                                          : QString("estimate: ") + toString(s.status));
+    if (s.plotDropped > 0) text += QString(" | plot gaps %1").arg(s.plotDropped);
+    return text;
+}
+
+QString statusEstimateText(const Snapshot& s) {
+    if (s.status != EstimateStatus::Ok) return QString("estimate: ") + toString(s.status);
+    return s.sequence < 0 ? QString("no estimate yet") : QString("estimate ok");
 }
 
 void MainWindow::addMessage(const QString& text) {
@@ -481,46 +515,34 @@ void MainWindow::saveScreenshot() {
 }
 
 void MainWindow::saveSettings() {
-    auto s = openSettings(m_options.settingsPath);
-    s->setValue("window/geometry", saveGeometry());
-    s->setValue("window/state", saveState());
-    s->setValue("theme/dark", m_dark);
-    s->setValue("robot/path", m_robotPath);
-    const ui::EstimatorSettings es = m_settingsWidget->settings();
-    s->setValue("estimator/scheme", toString(es.estimator.scheme));
-    s->setValue("estimator/links", es.estimator.linksPerSegment);
-    s->setValue("estimator/gravity", es.estimator.gravity);
-    s->setValue("estimator/model", toString(es.model));
-    s->setValue("estimator/filterOn", es.filterOn);
-    s->setValue("estimator/filterOrder", es.filterOrder);
-    s->setValue("estimator/filterCutoffHz", es.filterCutoffHz);
+    if (!m_settings) return;  // refused at start (a FIFO, a directory, too large)
+    GuiSettings g;
+    g.geometry = saveGeometry();
+    g.state = saveState();
+    g.darkTheme = m_dark;
+    g.robotPath = m_robotPath;
+    g.estimator = m_settingsWidget->settings();
     for (QAction* a : findChildren<QAction*>())
-        if (a->objectName().startsWith("overlay/")) s->setValue(a->objectName(), a->isChecked());
-    s->sync();
+        if (a->objectName().startsWith("overlay/")) g.overlays.insert(a->objectName(), a->isChecked());
+    writeGuiSettings(*m_settings, g);
+    m_settings->sync();
+    if (m_settings->status() != QSettings::NoError)
+        addMessage("settings: cannot write " + m_settings->fileName());
 }
 
-void MainWindow::restoreSettings() {
-    auto s = openSettings(m_options.settingsPath);
-    restoreGeometry(s->value("window/geometry").toByteArray());
-    restoreState(s->value("window/state").toByteArray());
-    ui::EstimatorSettings es = m_settingsWidget->settings();
-    Scheme scheme = es.estimator.scheme;
-    if (parseScheme(s->value("estimator/scheme", toString(scheme)).toString().toStdString(), scheme))
-        es.estimator.scheme = scheme;
-    es.estimator.linksPerSegment =
-        std::clamp(s->value("estimator/links", es.estimator.linksPerSegment).toInt(), 1, 1000);
-    es.estimator.gravity = s->value("estimator/gravity", es.estimator.gravity).toBool();
-    const QString model = s->value("estimator/model", toString(es.model)).toString();
-    for (EstimatorModel m : {EstimatorModel::Algorithm1, EstimatorModel::Cosserat, EstimatorModel::Both})
-        if (model == toString(m)) es.model = m;
-    es.filterOn = s->value("estimator/filterOn", es.filterOn).toBool();
-    es.filterOrder = std::clamp(s->value("estimator/filterOrder", es.filterOrder).toInt(), 1, 8);
-    es.filterCutoffHz = s->value("estimator/filterCutoffHz", es.filterCutoffHz).toDouble();
-    m_settingsWidget->setSettings(es);
+void MainWindow::applySettings(const GuiSettings& g) {
+    // QMainWindow judges its own blobs; one it cannot use is reported, not silently dropped.
+    if (!g.geometry.isEmpty() && !restoreGeometry(g.geometry))
+        addMessage("settings: window/geometry: not a saved window geometry; ignored");
+    if (!g.state.isEmpty() && !restoreState(g.state))
+        addMessage("settings: window/state: not a saved window layout; ignored");
+    // Values outside the widget's current limits (the cutoff at a slow source's Nyquist) are
+    // capped there.
+    m_settingsWidget->setSettings(g.estimator);
     for (QAction* a : findChildren<QAction*>()) {
-        if (a->objectName().startsWith("overlay/"))
-            a->setChecked(s->value(a->objectName(), a->isChecked()).toBool());
-        if (a->objectName() == "theme/dark") a->setChecked(s->value("theme/dark", false).toBool());
+        if (auto it = g.overlays.constFind(a->objectName()); it != g.overlays.cend())
+            a->setChecked(it.value());
+        if (a->objectName() == "theme/dark") a->setChecked(g.darkTheme);
     }
 }
 

@@ -8,6 +8,7 @@
 #include <QPointer>
 #include <QTimer>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "ctr/robot.h"
@@ -17,6 +18,7 @@
 class QLabel;
 class QListWidget;
 class QAction;
+class QSettings;
 
 namespace ctr::devices {
 class Device;
@@ -36,11 +38,28 @@ struct EstimatorSettings;
 
 namespace ctr::gui {
 
+struct GuiSettings;
+
+/// The status bar's counters: "skipped 0 | failed 4 (outlier 3 · saturated 1)", then
+/// " | plot gaps N" when the plot missed samples. The failures are s.failed; the parenthesis
+/// lists the non-ok statuses that occurred, by statusWord (ui::statusCountsText).
+QString statusCountersText(const Snapshot& s);
+/// The status bar's estimate label: "estimate ok", "estimate: <toString(status)>" when the
+/// newest sample is not ok, "no estimate yet" before the first sample.
+QString statusEstimateText(const Snapshot& s);
+
 struct MainWindowOptions {
-    QString robotPath;            ///< empty: the last robot (settings) or the bundled example
+    /// A robot already loaded (main loads --robot first, to exit 1 on a bad file); robotPath
+    /// then names its file. Without one: robotPath is loaded, or, when empty, the last robot
+    /// (settings), or the bundled example; a file that fails falls back to the example, with
+    /// the reason in the Messages dock.
+    std::optional<Robot> robot;
+    QString robotPath;
     double sampleRateHz = 1000;   ///< the simulated sensor's rate
     bool realisticNoise = true;   ///< simulated sensor noise, bias and coupling
-    QString settingsPath;         ///< empty: the user's QSettings; else an INI file (tests)
+    /// empty: the user's settings file (userSettingsPath()); else this INI file. Opened once;
+    /// one that settingsFileProblem refuses is neither read nor written (a message says so).
+    QString settingsPath;
     bool restoreSettings = true;
 };
 
@@ -86,12 +105,13 @@ private:
     void updateStatus(const Snapshot& s);
     void addMessage(const QString& text);
     void applyTheme(bool dark);
-    void restoreSettings();
+    void applySettings(const GuiSettings& settings);
     void openRobot();
     void saveRobotAs();
     void saveScreenshot();
 
     MainWindowOptions m_options;
+    std::unique_ptr<QSettings> m_settings;  ///< null when the file was refused
     Robot m_robot;
     QString m_robotPath;
     std::unique_ptr<devices::DeviceRegistry> m_registry;

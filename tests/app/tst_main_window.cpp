@@ -1,14 +1,19 @@
 // The operator window on the offscreen platform (label ui): it starts on the simulated robot,
 // the controls change the configuration the estimator uses, invalid requests are refused with a
 // reason, settings round-trip, failing plugins are reported. No wall-clock assertions.
+// Issue 8: a settings value that is unparsable or out of range takes its default and is named
+// in the Messages dock; a settings file that is not a regular file is not used; the status bar
+// counts the statuses by their words.
 #include <QDoubleSpinBox>
 #include <QLabel>
 #include <QSettings>
 #include <QStatusBar>
 #include <QTemporaryDir>
 #include <QtTest>
+#include <sys/stat.h>
 
 #include "ctr/devices/device_registry.h"
+#include "gui_settings.h"
 #include "main_window.h"
 #include "view3d/backbone_view.h"
 #include "widgets/estimator_settings.h"
@@ -27,8 +32,23 @@ private slots:
     void settingsRoundTrip();
     void failingPluginsAreReported();
     void lowSampleRateCapsTheFilterCutoff();
+    void settingsReaderTakesDefaultsForBadValues_data();
+    void settingsReaderTakesDefaultsForBadValues();
+    void settingsReaderReadsGoodValues();
+    void badSettingsValueIsNamedInTheMessagesDock();
+    void unusableSettingsFileIsNotUsed();
+    void preloadedRobotIsUsed();
+    void statusBarTexts();
 
 private:
+    /// Writes `text` to a new INI file in the test's directory and returns its path.
+    QString writeIni(const QString& name, const QByteArray& text) const {
+        const QString path = m_dir.filePath(name);
+        QFile f(path);
+        if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) return {};
+        f.write(text);
+        return path;
+    }
     QTemporaryDir m_dir;
     MainWindowOptions options(const QString& ini) const {
         MainWindowOptions o;
@@ -149,6 +169,209 @@ void TestMainWindow::lowSampleRateCapsTheFilterCutoff() {
     QVERIFY(w.worker());
     QVERIFY(w.estimatorSettings()->settings().filterCutoffHz < 25.0);
     QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 0, 30000);
+}
+
+void TestMainWindow::settingsReaderTakesDefaultsForBadValues_data() {
+    QTest::addColumn<QByteArray>("ini");
+    QTest::addColumn<QString>("message");
+    // Each value takes its DEFAULT, not the nearest extreme, and the message quotes it.
+    QTest::newRow("unknown scheme")
+        << QByteArray("[estimator]\nscheme=rk4\n")
+        << "settings: estimator/scheme: 'rk4' is not paper, midpoint or midpoint2; using the "
+           "default midpoint2";
+    QTest::newRow("links 1e9")
+        << QByteArray("[estimator]\nlinks=1e9\n")
+        << "settings: estimator/links: '1e9' is not a whole number in 1..1000; using the default 50";
+    QTest::newRow("links 1000000000")
+        << QByteArray("[estimator]\nlinks=1000000000\n")
+        << "settings: estimator/links: '1000000000' is not a whole number in 1..1000; using the "
+           "default 50";
+    QTest::newRow("links 0") << QByteArray("[estimator]\nlinks=0\n")
+                             << "settings: estimator/links: '0' is not a whole number";
+    QTest::newRow("cutoff abc")
+        << QByteArray("[estimator]\nfilterCutoffHz=abc\n")
+        << "settings: estimator/filterCutoffHz: 'abc' is not a number in 0.1..4000 Hz; using the "
+           "default 30 Hz";
+    QTest::newRow("cutoff nan") << QByteArray("[estimator]\nfilterCutoffHz=nan\n")
+                                << "settings: estimator/filterCutoffHz: 'nan' is not a number";
+    QTest::newRow("cutoff 1e300") << QByteArray("[estimator]\nfilterCutoffHz=1e300\n")
+                                  << "settings: estimator/filterCutoffHz: '1e300' is not a number";
+    QTest::newRow("order 12") << QByteArray("[estimator]\nfilterOrder=12\n")
+                              << "settings: estimator/filterOrder: '12' is not a whole number in "
+                                 "1..8; using the default 5";
+    QTest::newRow("gravity maybe") << QByteArray("[estimator]\ngravity=maybe\n")
+                                   << "settings: estimator/gravity: 'maybe' is not true or false; "
+                                      "using the default true";
+    QTest::newRow("model") << QByteArray("[estimator]\nmodel=neural\n")
+                           << "settings: estimator/model: 'neural' is not algorithm1, cosserat or "
+                              "both; using the default algorithm1";
+    QTest::newRow("filter on") << QByteArray("[estimator]\nfilterOn=yes please\n")
+                               << "settings: estimator/filterOn: 'yes please' is not true or false";
+    // An unquoted comma makes a list: not a value of ours.
+    QTest::newRow("list") << QByteArray("[estimator]\nlinks=1,2\n")
+                          << "settings: estimator/links: '1,2' is not a whole number";
+    // Control bytes are escaped, long values cut (ctr::quoteExcerpt).
+    QTest::newRow("escape sequence") << QByteArray("[estimator]\nscheme=\x1b[2Jpaper\n")
+                                     << "settings: estimator/scheme: '\\x1b[2Jpaper' is not";
+    QTest::newRow("long value") << QByteArray("[estimator]\nscheme=" + QByteArray(5000, 'a') + "\n")
+                                << "settings: estimator/scheme: '" + QString(40, 'a') +
+                                       "'... (5000 bytes) is not";
+    QTest::newRow("dark theme") << QByteArray("[theme]\ndark=2\n")
+                                << "settings: theme/dark: '2' is not true or false; using the "
+                                   "default false";
+    QTest::newRow("overlay") << QByteArray("[overlay]\ntruth=perhaps\n")
+                             << "settings: overlay/truth: 'perhaps' is not true or false; using "
+                                "the default (the view's)";
+}
+
+void TestMainWindow::settingsReaderTakesDefaultsForBadValues() {
+    QFETCH(QByteArray, ini);
+    QFETCH(QString, message);
+    const QString path = writeIni(QString("bad_%1.ini").arg(QTest::currentDataTag()).replace(' ', '_'), ini);
+    QSettings file(path, QSettings::IniFormat);
+    const GuiSettingsRead read = readGuiSettings(file);
+    QCOMPARE(read.messages.size(), 1);
+    QVERIFY2(read.messages[0].startsWith(message), qPrintable(read.messages[0]));
+    // Everything is the default, the bad value included.
+    QVERIFY(read.settings.estimator == ui::EstimatorSettings{});
+    QCOMPARE(read.settings.estimator.estimator.scheme, Scheme::Midpoint2);
+    QCOMPARE(read.settings.estimator.estimator.linksPerSegment, 50);
+    QCOMPARE(read.settings.estimator.filterCutoffHz, 30.0);
+    QCOMPARE(read.settings.darkTheme, false);
+    QVERIFY(read.settings.overlays.isEmpty());
+}
+
+void TestMainWindow::settingsReaderReadsGoodValues() {
+    const QString path = writeIni("good.ini",
+                                  "[estimator]\nscheme=paper\nlinks=1000\ngravity=false\n"
+                                  "model=both\nfilterOn=0\nfilterOrder=1\nfilterCutoffHz=0.1\n"
+                                  "[theme]\ndark=TRUE\n[overlay]\ntruth=false\ntip=1\n"
+                                  "[robot]\npath=/some/robot.json\n");
+    QSettings file(path, QSettings::IniFormat);
+    const GuiSettingsRead read = readGuiSettings(file);
+    QVERIFY2(read.messages.isEmpty(), qPrintable(read.messages.join("\n")));
+    const ui::EstimatorSettings& e = read.settings.estimator;
+    QCOMPARE(e.estimator.scheme, Scheme::Paper);  // still selectable
+    QCOMPARE(e.estimator.linksPerSegment, 1000);  // the limits themselves are in range
+    QCOMPARE(e.estimator.gravity, false);
+    QCOMPARE(e.model, EstimatorModel::Both);
+    QCOMPARE(e.filterOn, false);
+    QCOMPARE(e.filterOrder, 1);
+    QCOMPARE(e.filterCutoffHz, 0.1);
+    QCOMPARE(read.settings.darkTheme, true);
+    QCOMPARE(read.settings.robotPath, QString("/some/robot.json"));
+    QCOMPARE(read.settings.overlays.size(), 2);
+    QCOMPARE(read.settings.overlays.value("overlay/truth", true), false);
+    QCOMPARE(read.settings.overlays.value("overlay/tip", false), true);
+    // Written and read back: the same value.
+    const QString copy = m_dir.filePath("good_copy.ini");
+    {
+        QSettings out(copy, QSettings::IniFormat);
+        writeGuiSettings(out, read.settings);
+    }
+    QSettings back(copy, QSettings::IniFormat);
+    const GuiSettingsRead again = readGuiSettings(back);
+    QVERIFY(again.messages.isEmpty());
+    QVERIFY(again.settings.estimator == e);
+    QCOMPARE(again.settings.overlays, read.settings.overlays);
+    QCOMPARE(again.settings.robotPath, read.settings.robotPath);
+}
+
+void TestMainWindow::badSettingsValueIsNamedInTheMessagesDock() {
+    const QString path = writeIni("bad_window.ini",
+                                  "[estimator]\nscheme=bogus\nfilterCutoffHz=abc\nlinks=1e9\n"
+                                  "filterOrder=3\n");
+    MainWindowOptions o = options("unused.ini");
+    o.settingsPath = path;
+    MainWindow w(o);
+    const ui::EstimatorSettings s = w.estimatorSettings()->settings();
+    QCOMPARE(s.estimator.scheme, Scheme::Midpoint2);
+    QCOMPARE(s.filterCutoffHz, 30.0);                 // not 0.1 or 4000
+    QCOMPARE(s.estimator.linksPerSegment, 50);        // not 1000
+    QCOMPARE(s.filterOrder, 3);                       // the good value next to them stays
+    const QString all = w.messages().join("\n");
+    for (const char* expected : {"settings: estimator/scheme: 'bogus'",
+                                 "settings: estimator/filterCutoffHz: 'abc' is not a number",
+                                 "settings: estimator/links: '1e9'"})
+        QVERIFY2(all.contains(expected), qPrintable(all));
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 0, 20000);  // and it runs
+}
+
+void TestMainWindow::unusableSettingsFileIsNotUsed() {
+    // A FIFO as the settings file: reading it would block the GUI thread. The window starts on
+    // the defaults, says why, and does not write into it.
+    const QString fifo = m_dir.filePath("settings.fifo");
+    QCOMPARE(::mkfifo(QFile::encodeName(fifo).constData(), 0600), 0);
+    MainWindowOptions o = options("unused.ini");
+    o.settingsPath = fifo;
+    MainWindow w(o);
+    QVERIFY(w.estimatorSettings()->settings() == ui::EstimatorSettings{});
+    const QString all = w.messages().join("\n");
+    QVERIFY2(all.contains("settings: " + fifo + ": is a FIFO (named pipe), not a regular file; "
+                          "settings are neither read nor saved"),
+             qPrintable(all));
+    w.saveSettings();  // must not block either
+    // Still the FIFO: saving would have replaced it with a regular file (or blocked on it).
+    struct stat st {};
+    QCOMPARE(::stat(QFile::encodeName(fifo).constData(), &st), 0);
+    QVERIFY(S_ISFIFO(st.st_mode));
+    QCOMPARE(settingsFileProblem(m_dir.filePath("does-not-exist-yet.ini")), QString());
+    QCOMPARE(settingsFileProblem(m_dir.path()), m_dir.path() + ": is a directory, not a regular file");
+}
+
+void TestMainWindow::preloadedRobotIsUsed() {
+    // main loads --robot before the window (to exit 1 on a bad file): the window takes it as
+    // it is, named by its path.
+    const QString path = CTRSENSE_SOURCE_DIR "/resources/robots/robot-nitinol-three-tube.json";
+    MainWindowOptions o = options("robot.ini");
+    o.robot = loadRobotFile(path.toStdString());
+    o.robotPath = path;
+    MainWindow w(o);
+    QCOMPARE(w.robot().tubeCount(), 3);
+    QCOMPARE(w.robot().name, o.robot->name);
+    w.saveSettings();
+    QSettings saved(m_dir.filePath("robot.ini"), QSettings::IniFormat);
+    QCOMPARE(saved.value("robot/path").toString(), path);
+    // A remembered robot that no longer loads: the bundled example, and the reason.
+    const QString gone = writeIni("gone.ini", "[robot]\npath=" + m_dir.filePath("gone.json").toUtf8() + "\n");
+    MainWindowOptions g = options("unused.ini");
+    g.settingsPath = gone;
+    MainWindow fallback(g);
+    QCOMPARE(fallback.robot().tubeCount(), 2);
+    const QString all = fallback.messages().join("\n");
+    QVERIFY2(all.contains("robot: " + m_dir.filePath("gone.json") +
+                          ": cannot open file: No such file or directory (using the bundled example)"),
+             qPrintable(all));
+}
+
+void TestMainWindow::statusBarTexts() {
+    // A hand-made snapshot: 4 failed samples of 1000, the newest an outlier.
+    Snapshot s;
+    s.sequence = 999;
+    s.skipped = 2;
+    s.failed = 4;
+    for (int i = 0; i < 996; ++i) s.statusCounts.add(EstimateStatus::Ok);
+    for (int i = 0; i < 3; ++i) s.statusCounts.add(EstimateStatus::Outlier);
+    s.statusCounts.add(EstimateStatus::Saturated);
+    s.status = EstimateStatus::Outlier;
+    QCOMPARE(statusCountersText(s), QString::fromUtf8("skipped 2 | failed 4 (outlier 3 · saturated 1)"));
+    QCOMPARE(statusEstimateText(s), QString("estimate: outlier in the wrench stream"));
+    s.plotDropped = 7;
+    QCOMPARE(statusCountersText(s),
+             QString::fromUtf8("skipped 2 | failed 4 (outlier 3 · saturated 1) | plot gaps 7"));
+    // Nothing failed: no parenthesis; the newest ok.
+    Snapshot ok;
+    ok.sequence = 10;
+    for (int i = 0; i < 11; ++i) ok.statusCounts.add(EstimateStatus::Ok);
+    QCOMPARE(statusCountersText(ok), QString("skipped 0 | failed 0"));
+    QCOMPARE(statusEstimateText(ok), QString("estimate ok"));
+    QCOMPARE(statusEstimateText(Snapshot{}), QString("no estimate yet"));
+    // The window shows them: on the simulated robot, all ok.
+    MainWindow w(options("status.ini"));
+    w.show();
+    QTRY_VERIFY_WITH_TIMEOUT(w.findChild<QLabel*>("status.estimate")->text() == "estimate ok",
+                             20000);
+    QVERIFY(w.findChild<QLabel*>("status.counters")->text().startsWith("skipped "));
 }
 
 QTEST_MAIN(TestMainWindow)

@@ -1,9 +1,14 @@
 // The measurements of `ctrsense --benchmark` (label app): percentiles by linear interpolation,
-// the JSON line carries every field the issue names, the RSS reader reads something.
+// the JSON line carries every field the issue names, the RSS reader reads something. And the
+// ctrsense executable's command line (issue 8): usage errors exit 2 naming the option, files
+// it cannot use (robot, settings, screenshot) exit 1 with the reason, like ctrsense-cli.
 #include <QJsonDocument>
 #include <QJsonObject>
+#include <QFile>
 #include <QProcess>
+#include <QTemporaryDir>
 #include <cmath>
+#include <sys/stat.h>
 #include <limits>
 #include <QThread>
 #include <QtTest>
@@ -22,7 +27,36 @@ private slots:
     void framePacer();
     void commandLineErrors_data();
     void commandLineErrors();
+    void fileErrors_data();
+    void fileErrors();
+
+private:
+    QTemporaryDir m_dir;
 };
+
+namespace {
+struct Run {
+    int exitCode = -1;
+    QString err;
+};
+/// Runs the ctrsense executable on the offscreen platform with `args`.
+Run runGui(const QStringList& args) {
+    QProcess p;
+    QProcessEnvironment env = QProcessEnvironment::systemEnvironment();
+    env.insert("QT_QPA_PLATFORM", "offscreen");
+    p.setProcessEnvironment(env);
+    p.start(CTRSENSE_GUI, args);
+    Run r;
+    if (!p.waitForFinished(60000)) {
+        p.kill();
+        p.waitForFinished();
+        return r;
+    }
+    if (p.exitStatus() == QProcess::NormalExit) r.exitCode = p.exitCode();
+    r.err = QString::fromUtf8(p.readAllStandardError());
+    return r;
+}
+}  // namespace
 
 namespace {
 /// Takes `ms` milliseconds over each posted event of type User.
@@ -167,22 +201,93 @@ void TestRunStats::commandLineErrors_data() {
                               << "--rate must be a number in 1..8000 Hz, got 'nan'";
     QTest::newRow("benchmark inf") << QStringList{"--benchmark", "inf"}
                                    << "--benchmark needs a positive number of seconds";
+    // Issue 8: like ctrsense-cli, not Qt's message with exit code 1.
+    QTest::newRow("unknown option") << QStringList{"--bogus"} << "unknown option '--bogus'";
+    QTest::newRow("unknown short option") << QStringList{"-x"} << "unknown option '-x'";
+    QTest::newRow("missing value") << QStringList{"--demo", "--rate"}
+                                   << "option --rate needs a value";
+    QTest::newRow("value of a switch") << QStringList{"--demo=yes"}
+                                       << "option --demo takes no value";
+    QTest::newRow("empty file name") << QStringList{"--robot="} << "--robot needs a file name";
+    QTest::newRow("bad value") << QStringList{"--rate", "fast"}
+                               << "--rate must be a number in 1..8000 Hz, got 'fast'";
+    QTest::newRow("argument") << QStringList{"robot.json"} << "unexpected argument 'robot.json'";
+    // One value must not silently win over the other.
+    QTest::newRow("repeated option") << QStringList{"--rate", "100", "--rate", "200"}
+                                     << "option --rate is given twice";
+    QTest::newRow("repeated option, = form") << QStringList{"--rate=100", "--demo", "--rate", "100"}
+                                             << "option --rate is given twice";
+    QTest::newRow("repeated switch") << QStringList{"--no-noise", "--no-noise"}
+                                     << "option --no-noise is given twice";
+    // Usage comes before files: a bad option with a missing robot is a usage error.
+    QTest::newRow("usage before files") << QStringList{"--robot", "/nonexistent.json", "--bogus"}
+                                        << "unknown option '--bogus'";
 }
 
 void TestRunStats::commandLineErrors() {
     // Refused before any window exists: exit code 2 and one line naming the option.
     QFETCH(QStringList, args);
     QFETCH(QString, message);
-    QProcess p;
-    QProcessEnvironment env = QProcessEnvironment::systemEnvironment();
-    env.insert("QT_QPA_PLATFORM", "offscreen");
-    p.setProcessEnvironment(env);
-    p.start(CTRSENSE_GUI, args);
-    QVERIFY(p.waitForFinished(30000));
-    QCOMPARE(p.exitStatus(), QProcess::NormalExit);
-    QCOMPARE(p.exitCode(), 2);
-    const QString err = QString::fromUtf8(p.readAllStandardError());
-    QVERIFY2(err.contains(message), qPrintable(err));
+    const Run r = runGui(args);
+    QCOMPARE(r.exitCode, 2);
+    QVERIFY2(r.err.contains("ctrsense: " + message), qPrintable(r.err));
+}
+
+void TestRunStats::fileErrors_data() {
+    QVERIFY(m_dir.isValid());
+    QTest::addColumn<QStringList>("args");
+    QTest::addColumn<QString>("message");
+    const QString settings = m_dir.filePath("run.ini");  // never the user's settings
+    const QString missing = m_dir.filePath("missing.json");
+    QTest::newRow("robot missing")
+        << QStringList{"--robot", missing, "--settings", settings}
+        << missing + ": cannot open file: No such file or directory";
+    // Not the example robot with exit 0 (as before issue 8): the field and the reason.
+    const QString bad = m_dir.filePath("bad.json");
+    QFile f(bad);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write(R"({"name": 3})");
+    f.close();
+    QTest::newRow("robot invalid") << QStringList{"--robot", bad, "--settings", settings}
+                                   << bad + ": name: ";
+    QTest::newRow("robot is a directory")
+        << QStringList{"--robot", m_dir.path(), "--settings", settings}
+        << m_dir.path() + ": is a directory, not a regular file";
+    // Settings: a regular file of at most 16 MiB. A FIFO would block the GUI thread on its
+    // first read; it is refused before.
+    const QString fifo = m_dir.filePath("settings.fifo");
+    QCOMPARE(::mkfifo(QFile::encodeName(fifo).constData(), 0600), 0);
+    QTest::newRow("settings FIFO") << QStringList{"--settings", fifo}
+                                   << "settings " + fifo + ": is a FIFO (named pipe), not a regular file";
+    QTest::newRow("settings directory") << QStringList{"--settings", m_dir.path()}
+                                        << "settings " + m_dir.path() + ": is a directory";
+    const QString big = m_dir.filePath("big.ini");
+    QFile b(big);
+    QVERIFY(b.open(QIODevice::WriteOnly));
+    QVERIFY(b.resize((16 << 20) + 1));
+    b.close();
+    QTest::newRow("settings over 16 MiB") << QStringList{"--settings", big}
+                                          << "settings " + big + ": 16777217 bytes, more than the 16 MiB limit";
+    // Screenshots: checked before the window starts, and written as PNG after 2 s.
+    QTest::newRow("screenshot directory missing")
+        << QStringList{"--screenshot", "/nonexistent-ctrsense-dir/shot.png", "--settings", settings}
+        << "/nonexistent-ctrsense-dir/shot.png: directory /nonexistent-ctrsense-dir does not exist";
+    QTest::newRow("screenshot not PNG")
+        << QStringList{"--screenshot", m_dir.filePath("shot.jpg"), "--settings", settings}
+        << m_dir.filePath("shot.jpg") + ": the screenshot is a PNG image; the name must end in .png";
+    // /proc takes no new files, even from root: the write itself fails, after the window ran.
+    QTest::newRow("screenshot unwritable")
+        << QStringList{"--screenshot", "/proc/ctrsense-shot.png", "--settings", settings}
+        << "/proc/ctrsense-shot.png: Cannot open device for writing";
+}
+
+void TestRunStats::fileErrors() {
+    // Files the app cannot use: exit code 1 and the reason, naming the file.
+    QFETCH(QStringList, args);
+    QFETCH(QString, message);
+    const Run r = runGui(args);
+    QCOMPARE(r.exitCode, 1);
+    QVERIFY2(r.err.contains("ctrsense: " + message), qPrintable(r.err));
 }
 
 // The application is the profiled one (the benchmark's), so the profiler test can use it.
