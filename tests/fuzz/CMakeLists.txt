@@ -27,3 +27,6 @@ ctrsense_add_fuzzer(NAME fuzz_robot_json SOURCES fuzz_robot_json.cpp LIBS ctr::c
 ctrsense_add_fuzzer(NAME fuzz_csv SOURCES fuzz_csv.cpp LIBS ctr::core)
 ctrsense_add_fuzzer(NAME fuzz_cli_numbers SOURCES fuzz_cli_numbers.cpp LIBS ctrsense_cli_parse)
 ctrsense_add_fuzzer(NAME fuzz_cli_args SOURCES fuzz_cli_args.cpp LIBS ctrsense_cli_parse)
+# The settings file's reader: Qt Core (QSettings) and the Qt-free settings value; Debian's Qt is
+# not instrumented, our code is.
+ctrsense_add_fuzzer(NAME fuzz_settings SOURCES fuzz_settings.cpp LIBS ctr::gui_settings)
