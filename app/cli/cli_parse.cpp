@@ -142,7 +142,13 @@ double parseQuantity(std::string_view text, Quantity quantity, const std::string
     const QuantityInfo qi = info(quantity);
     for (int i = 0; i < qi.unitCount; ++i) {
         const Unit& u = qi.units[static_cast<std::size_t>(i)];
-        if (u.name == unit) return value * u.mul / u.div;
+        if (u.name == unit) {
+            // 1e308deg or 1e306kHz are finite as written but not in SI (found by fuzz_cli).
+            const double si = value * u.mul / u.div;
+            if (!std::isfinite(si))
+                throw UsageError(what + ": number out of range in " + qi.si + ": " + quoted(cell));
+            return si;
+        }
     }
     throw UsageError(what + ": " + (isKnownUnit(unit) ? "unit " : "unknown unit ") + quoted(unit) +
                      " does not fit " + qi.noun + " (use " + unitList(qi) +

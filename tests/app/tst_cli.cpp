@@ -787,6 +787,10 @@ void TestCli::errors_data() {
     QTest::newRow("--frame foo") << ok + QStringList{"--frame", "foo"} << 2 << "--frame";
     QTest::newRow("--wrench-frame foo")
         << ok + QStringList{"--wrench-frame", "foo"} << 2 << "--wrench-frame";
+    // Issue 8 (found by fuzz_cli): finite as written, infinite in SI.
+    QTest::newRow("1e308deg") << single("1e308deg,-0.02,0,-0.01", zero) << 2 << "out of range";
+    QTest::newRow("1e306kHz filter")
+        << stream(wOk, cOk) + QStringList{"--filter", "5,1e306kHz"} << 2 << "out of range";
     QTest::newRow("NaN wrench") << single("0,-0.02,0,-0.01", "nan,0,0,0,0,0") << 2 << "finite";
     QTest::newRow("inf wrench") << single("0,-0.02,0,-0.01", "0,0,0,0,inf,0") << 2 << "finite";
     QTest::newRow("wrench count") << single("0,-0.02,0,-0.01", "0,0,0,0,0") << 2
