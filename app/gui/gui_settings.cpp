@@ -8,6 +8,7 @@
 #include <QVariant>
 #include <cmath>
 #include <string>
+#include <string_view>
 
 #include "ctr/file_input.h"
 #include "ctr/text.h"
@@ -39,12 +40,6 @@ Text textOf(const QSettings& file, const char* key) {
     return t;
 }
 
-QString quoted(const QString& text) {
-    const QByteArray bytes = text.toUtf8();
-    return QString::fromStdString(
-        quoteExcerpt(std::string_view(bytes.constData(), static_cast<std::size_t>(bytes.size()))));
-}
-
 class Reader {
 public:
     explicit Reader(const QSettings& file) : m_file(file) {}
@@ -62,7 +57,7 @@ public:
             return true;
         }
         messages << QStringLiteral("settings: %1: %2 is not %3; using the default %4")
-                        .arg(QLatin1String(key), quoted(t.text), expected, defaultText);
+                        .arg(QLatin1String(key), gui::quoteExcerpt(t.text), expected, defaultText);
         return false;
     }
 
@@ -183,6 +178,12 @@ void writeGuiSettings(QSettings& file, const GuiSettings& g) {
     file.setValue("estimator/filterCutoffHz", e.filterCutoffHz);
     for (auto it = g.overlays.cbegin(); it != g.overlays.cend(); ++it)
         file.setValue(it.key(), it.value());
+}
+
+QString quoteExcerpt(const QString& text) {
+    const QByteArray bytes = text.toUtf8();
+    return QString::fromStdString(ctr::quoteExcerpt(
+        std::string_view(bytes.constData(), static_cast<std::size_t>(bytes.size()))));
 }
 
 QString userSettingsPath() {

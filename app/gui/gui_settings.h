@@ -65,6 +65,10 @@ GuiSettingsRead readGuiSettings(QSettings& file);
 /// Writes every key of the table (the overlays in s.overlays only). Does not sync.
 void writeGuiSettings(QSettings& file, const GuiSettings& s);
 
+/// ctr::quoteExcerpt for Qt text (its UTF-8 bytes): "'abc'", control bytes escaped, at most
+/// 40 bytes shown. For messages that quote outside text (settings values, arguments).
+QString quoteExcerpt(const QString& text);
+
 /// The user's settings file: <config>/ctrsense/ctrsense.conf (INI; on Linux
 /// $XDG_CONFIG_HOME, else ~/.config), where QSettings() keeps this organisation's and
 /// application's settings. Needs the application's organisation and name set.

@@ -8,10 +8,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <malloc.h>
-#include <string_view>
 #include <thread>
 
-#include "ctr/text.h"
 #include "gui_settings.h"
 #include "main_window.h"
 #include "run_stats.h"
@@ -19,11 +17,8 @@
 
 namespace {
 
-QString quoted(const QString& text) {
-    const QByteArray bytes = text.toUtf8();
-    return QString::fromStdString(
-        ctr::quoteExcerpt(std::string_view(bytes.constData(), static_cast<std::size_t>(bytes.size()))));
-}
+/// Outside text in a message: quoted, escaped, cut (ctr::quoteExcerpt).
+using ctr::gui::quoteExcerpt;
 
 /// Exit code 2 (usage), one line on stderr.
 int usageError(const QString& message) {
@@ -52,9 +47,9 @@ QString usageProblem(const QCommandLineParser& parser, const QList<QCommandLineO
             QString bare = a;
             while (bare.startsWith('-')) bare.remove(0, 1);
             if (a.startsWith('-') && bare.section('=', 0, 0) == name)
-                return "unknown option " + quoted(a.section('=', 0, 0));
+                return "unknown option " + quoteExcerpt(a.section('=', 0, 0));
         }
-        return "unknown option " + quoted(dashed(name));
+        return "unknown option " + quoteExcerpt(dashed(name));
     }
     for (const QCommandLineOption& o : ours) {
         for (const QString& name : o.names()) {
@@ -164,7 +159,7 @@ int main(int argc, char** argv) {
     if (const QString twice = repeatedOption(parser); !twice.isEmpty())
         return usageError("option " + twice + " is given twice");
     if (!parser.positionalArguments().isEmpty())
-        return usageError("unexpected argument " + quoted(parser.positionalArguments().first()));
+        return usageError("unexpected argument " + quoteExcerpt(parser.positionalArguments().first()));
     if (parser.isSet(help)) parser.showHelp(0);  // both exit
     if (parser.isSet(version)) parser.showVersion();
     for (const QCommandLineOption* o : {&robot, &settings, &screenshot}) {
@@ -174,7 +169,7 @@ int main(int argc, char** argv) {
     const QString mode = parser.value(presentation).toLower();
     if (mode != "auto" && mode != "gl" && mode != "image") {
         std::fprintf(stderr, "ctrsense: --view-presentation must be gl, image or auto, got %s\n",
-                     qPrintable(quoted(parser.value(presentation))));
+                     qPrintable(quoteExcerpt(parser.value(presentation))));
         return 2;
     }
     ctr::gui::MainWindowOptions options;
@@ -187,7 +182,7 @@ int main(int argc, char** argv) {
         const double r = parser.value(rate).toDouble(&ok);
         if (!ok || !(r >= 1 && r <= 8000)) {  // written so that NaN fails
             std::fprintf(stderr, "ctrsense: --rate must be a number in 1..8000 Hz, got %s\n",
-                         qPrintable(quoted(parser.value(rate))));
+                         qPrintable(quoteExcerpt(parser.value(rate))));
             return 2;
         }
         options.sampleRateHz = r;
