@@ -8,8 +8,9 @@
 // plain integration with halved steps included); tipErr_m = tip distance from an adaptive
 // solution at tolerances 1e-12 (accuracy at that step count); res_m = the solver's own
 // resolution estimate (CosseratSolution::resolution). The warm and inverse rows run with the
-// solution checks (issue 8: resolution and conditioning, the defaults) and without them
-// (last argument 0), so that their cost stays visible.
+// solution checks (issue 8: resolution, conditioning and strain, the defaults; last argument
+// 1), without any (0) and without the strain check alone (2), so that their cost stays
+// visible.
 // Run: build/h-coss/bench/bench_cosserat --benchmark_repetitions=5
 // --benchmark_report_aggregates_only
 #include <benchmark/benchmark.h>
@@ -44,14 +45,16 @@ TipLoad baseLoad() {
     return load;
 }
 
-CosseratOptions options(int steps, bool adaptive = false, bool checks = true) {
+/// checks: 1 all (the defaults), 0 none, 2 all but the strain check.
+CosseratOptions options(int steps, bool adaptive = false, long checks = 1) {
     CosseratOptions o;
     o.stepsPerSegment = steps > 0 ? steps : 50;  // 0 in the argument lists: adaptive rows
     o.integrator = adaptive ? Integrator::Rk45 : Integrator::Rk4;
-    if (!checks) {
+    if (checks == 0) {
         o.resolutionTolerance = std::numeric_limits<double>::infinity();
         o.singularTolerance = 0;
     }
+    if (checks != 1) o.strainCheck = false;
     return o;
 }
 
@@ -99,11 +102,11 @@ BENCHMARK(BM_ForwardCold)
     ->Unit(benchmark::kMicrosecond);
 
 // args: steps per segment, millidegrees of outer-tube rotation per solve (0: same input),
-// adaptive, checks (0: no resolution and conditioning checks)
+// adaptive, checks (1: all, 0: no resolution, conditioning and strain checks, 2: no strain check)
 void BM_ForwardWarm(benchmark::State& state) {
     const Robot& r = twoTube();
     CosseratWorkspace ws(
-        r, options(static_cast<int>(state.range(0)), state.range(2) != 0, state.range(3) != 0));
+        r, options(static_cast<int>(state.range(0)), state.range(2) != 0, state.range(3)));
     Configuration q = baseConfiguration();
     TipLoad load = baseLoad();
     const double step = static_cast<double>(state.range(1)) * 1e-3 * kPi / 180;
@@ -124,13 +127,16 @@ void BM_ForwardWarm(benchmark::State& state) {
 }
 BENCHMARK(BM_ForwardWarm)
     ->Args({50, 0, 0, 1})
+    ->Args({50, 0, 0, 2})
     ->Args({50, 0, 0, 0})
     ->Args({50, 100, 0, 1})
     ->Args({50, 1000, 0, 1})
+    ->Args({50, 1000, 0, 2})
     ->Args({50, 1000, 0, 0})
     ->Args({20, 1000, 0, 1})
     ->Args({100, 1000, 0, 1})
     ->Args({0, 1000, 1, 1})
+    ->Args({0, 1000, 1, 2})
     ->Args({0, 1000, 1, 0})
     ->Unit(benchmark::kMicrosecond);
 
@@ -156,10 +162,10 @@ const Sequence& sequence(double stepRad) {
 }
 
 // args: steps per segment, millidegrees per solve (0: same input), cold (1: clear warm start),
-// checks (0: no resolution and conditioning checks)
+// checks (1: all, 0: no resolution, conditioning and strain checks, 2: no strain check)
 void BM_Inverse(benchmark::State& state) {
     const Robot& r = twoTube();
-    CosseratWorkspace ws(r, options(static_cast<int>(state.range(0)), false, state.range(3) != 0));
+    CosseratWorkspace ws(r, options(static_cast<int>(state.range(0)), false, state.range(3)));
     const long mdeg = state.range(1);
     const bool cold = state.range(2) != 0;
     const Sequence& seq = sequence(static_cast<double>(mdeg > 0 ? mdeg : 1000) * 1e-3 * kPi / 180);
@@ -181,9 +187,11 @@ BENCHMARK(BM_Inverse)
     ->Args({50, 0, 1, 1})
     ->Args({50, 1000, 1, 1})
     ->Args({50, 0, 0, 1})
+    ->Args({50, 0, 0, 2})
     ->Args({50, 0, 0, 0})
     ->Args({50, 100, 0, 1})
     ->Args({50, 1000, 0, 1})
+    ->Args({50, 1000, 0, 2})
     ->Args({50, 1000, 0, 0})
     ->Unit(benchmark::kMicrosecond);
 

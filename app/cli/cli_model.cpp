@@ -142,6 +142,11 @@ std::string describeSolution(const CosseratSolution& sol, const CosseratOptions&
                    "near-singular (smallest singular value " + formatShort(sol.conditioning) +
                    ", threshold " + formatShort(o.singularTolerance) +
                    "): snapping or several equilibria, it may not be the robot's shape";
+        case CosseratStatus::BeyondStrain:
+            return text + ": the Cosserat solution converged and is resolved, but tube " +
+                   std::to_string(sol.strainTube + 1) + "'s bending strain is " +
+                   formatShort(sol.strainRatio) +
+                   " times its max_strain at s = " + formatShort(sol.strainS * 1e3) + " mm";
         case CosseratStatus::NotConverged:
             return text + ": " + toString(sol.status) + " (residual " + formatShort(sol.residual) +
                    ")";
@@ -196,12 +201,13 @@ std::string simulateUsage() {
            "B,\n"
            "about B's origin), converged, residual, resolution (m: how far the tip moves when the\n"
            "steps are halved), conditioning (smallest singular value of the shooting Jacobian),\n"
-           "iterations, time_ms, tip_position, status (ok, not_converged, unresolved,\n"
-           "near_singular, non_finite_result). With --out the CSV goes to the file and stdout has\n"
-           "the JSON line alone. A solution that is not ok (not converged, unresolved: its tip\n"
-           "moves more than 0.01 mm when the steps are halved, or near-singular: snapping or\n"
-           "several equilibria) writes no CSV, prints the JSON line, says why on stderr and exits\n"
-           "with 1.\n"
+           "iterations, time_ms, tip_position, strain_ratio (the largest bending strain over\n"
+           "its tube's max_strain), status (ok, not_converged, unresolved, near_singular,\n"
+           "beyond_strain, non_finite_result). With --out the CSV goes to the file and stdout\n"
+           "has the JSON line alone. A solution that is not ok (not converged, unresolved: its\n"
+           "tip moves more than 0.01 mm when the steps are halved, near-singular: snapping or\n"
+           "several equilibria, or beyond_strain: a tube bent past its max_strain) writes no\n"
+           "CSV, prints the JSON line, says why on stderr and exits with 1.\n"
            "  --steps N     RK4 steps per segment (default 50); N times the robot's segments (2 "
            "per\n"
            "                tube) at most 200000\n"
@@ -287,6 +293,7 @@ int runSimulate(const std::vector<std::string>& args, std::ostream& out) {
                              ",\"residual\":" + jsonNumber(sol.residual) +
                              ",\"resolution\":" + jsonNumber(sol.resolution) +
                              ",\"conditioning\":" + jsonNumber(sol.conditioning) +
+                             ",\"strain_ratio\":" + jsonNumber(sol.strainRatio) +
                              ",\"iterations\":" + std::to_string(sol.iterations) +
                              ",\"time_ms\":" + jsonNumber(sol.timeMs) + ",\"tip_position\":" +
                              jsonVec(sol.count ? sol.tipPose_B.p : Vec3::Constant(NAN)) +

@@ -63,12 +63,13 @@ namespace cosserat_internal {
 
 /// Per segment: the constants of the right-hand side.
 struct SegCoeff {
-    int tubes = 0;                        // tubes present: 0 .. tubes-1 (always contiguous)
-    double invEI = 0;                     // 1 / sum E_i I_i
-    Vec3 f_B = Vec3::Zero();              // distributed force sum rho_i A_i g_B, N/m (scaled)
-    Vec3 fFull = Vec3::Zero();            // the same at full load (continuation scales f_B)
-    std::array<double, kMaxTubes> eiK{};  // E_i I_i kappa_i on a curved part, 0 on a straight one
-    std::array<double, kMaxTubes> rK{};   // eiK_i / (G_i J_i)
+    int tubes = 0;                          // tubes present: 0 .. tubes-1 (always contiguous)
+    double invEI = 0;                       // 1 / sum E_i I_i
+    Vec3 f_B = Vec3::Zero();                // distributed force sum rho_i A_i g_B, N/m (scaled)
+    Vec3 fFull = Vec3::Zero();              // the same at full load (continuation scales f_B)
+    std::array<double, kMaxTubes> eiK{};    // E_i I_i kappa_i on a curved part, 0 on a straight one
+    std::array<double, kMaxTubes> rK{};     // eiK_i / (G_i J_i)
+    std::array<double, kMaxTubes> kappa{};  // kappa_i on a curved part, 0 on a straight one
 };
 
 /// An integration interval between consecutive break points (segment ends and point forces).
@@ -125,6 +126,8 @@ const char* toString(CosseratStatus status) {
         case CosseratStatus::NearSingular:
             return "converged, but the shooting Jacobian is near-singular (snapping, several "
                    "equilibria)";
+        case CosseratStatus::BeyondStrain:
+            return "converged and resolved, but a tube's bending strain exceeds its max_strain";
         case CosseratStatus::TimedOut:
             return "stopped at the deadline";
         case CosseratStatus::InvalidConfiguration:
@@ -153,6 +156,8 @@ EstimateStatus toEstimateStatus(CosseratStatus status) noexcept {
             return EstimateStatus::Unresolved;
         case CosseratStatus::NearSingular:
             return EstimateStatus::NearSingular;
+        case CosseratStatus::BeyondStrain:
+            return EstimateStatus::BeyondStrain;
         case CosseratStatus::InvalidConfiguration:
         case CosseratStatus::InvalidLoad:  // the load does not fit the robot
             return EstimateStatus::InvalidConfiguration;
@@ -401,6 +406,7 @@ struct Problem {
     double stiffnessRef = 1;  // EI_0, N·m^2
     double mzWeight = 1;
     std::array<double, kMaxTubes> GJ{}, alpha{}, beta{};
+    std::array<double, kMaxTubes> rOverMax{};  // r_i / max_strain_i (outer radius), m
 };
 
 /// Base state y(0) and its tangents from the unknowns x (see the header's parameterisation).
@@ -840,10 +846,11 @@ CosseratStatus prepare(const Robot& robot, const Configuration& q,
         c.invEI = 1.0 / sg.EI;
         c.f_B = c.fFull = sg.massPerLength * g_B;
         weight += sg.length() * c.f_B;
-        for (int i = 0; i < kMaxTubes; ++i) c.eiK[i] = c.rK[i] = 0.0;
+        for (int i = 0; i < kMaxTubes; ++i) c.eiK[i] = c.rK[i] = c.kappa[i] = 0.0;
         for (int i = 0; i < c.tubes; ++i) {
             if (!((sg.curved >> i) & 1u)) continue;
             const Tube& t = robot.tubes[i];
+            c.kappa[i] = t.curvature;
             c.eiK[i] = t.bendingStiffness() * t.curvature;
             c.rK[i] = c.eiK[i] / t.torsionalStiffness();
         }
@@ -900,9 +907,10 @@ CosseratStatus prepare(const Robot& robot, const Configuration& q,
     P.stiffnessRef = segs.items[0].EI;
     P.scale = sTip / segs.items[0].EI;
     P.mzWeight = o.mzWeight;
-    for (int i = 0; i < kMaxTubes; ++i) P.GJ[i] = P.alpha[i] = P.beta[i] = 0.0;
+    for (int i = 0; i < kMaxTubes; ++i) P.GJ[i] = P.alpha[i] = P.beta[i] = P.rOverMax[i] = 0.0;
     for (int i = 0; i < nf; ++i) {
         P.GJ[i] = robot.tubes[i].torsionalStiffness();
+        P.rOverMax[i] = 0.5 * robot.tubes[i].outerDiameter / robot.tubes[i].maxStrain;
         P.alpha[i] = q.alpha[i];
         P.beta[i] = q.beta[i];
     }
@@ -1063,9 +1071,11 @@ void finish(CosseratSolution& sol, CosseratStatus status, Clock::time_point star
     sol.status = status;
     sol.converged = status == CosseratStatus::Converged;
     // The nodes stay for diagnostics when there is a shape to look at (the best iterate, or a
-    // converged but unresolved or near-singular solution); callers check converged.
+    // converged but unresolved, near-singular or beyond-strain solution); callers check
+    // converged.
     if (status != CosseratStatus::Converged && status != CosseratStatus::NotConverged &&
-        status != CosseratStatus::Unresolved && status != CosseratStatus::NearSingular)
+        status != CosseratStatus::Unresolved && status != CosseratStatus::NearSingular &&
+        status != CosseratStatus::BeyondStrain)
         sol.count = 0;
     sol.timeMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -1079,6 +1089,9 @@ void resetSolution(CosseratSolution& sol) {
     sol.count = 0;
     sol.resolution = std::numeric_limits<double>::quiet_NaN();
     sol.conditioning = std::numeric_limits<double>::quiet_NaN();
+    sol.strainRatio = std::numeric_limits<double>::quiet_NaN();
+    sol.strainTube = -1;
+    sol.strainS = std::numeric_limits<double>::quiet_NaN();
     sol.config = {};
     sol.tubesInFront = 0;
     sol.base_B = {};
@@ -1186,10 +1199,54 @@ CosseratStatus solveWithRetry(const Problem& P, bool haveWarm, const VecX& warm,
     return done(out);
 }
 
+/// The validity check (header): the largest eps_i / max_strain_i over the nodes and the tubes
+/// present there, eps_i = r_i |u_i,xy - u*_i,xy|. Since u_i = Rot_z(psi_i)^T u and rotations
+/// keep lengths, |u_i - u*_i| = |u_xy - Rot_z(psi_i) u*_i| with Rot_z(psi) (0, kappa) =
+/// kappa (-sin psi, cos psi), and u_xy as in rhs(). A node at a break point (the next node's
+/// step lies in another segment) is evaluated with both segments' coefficients: u jumps there
+/// with the stiffness, m and psi do not. One pass over the nodes, no allocation.
+void measureStrain(const Problem& P, const CosseratScratch& S, CosseratSolution& sol) {
+    double best = -1.0;  // of (eps_i / max_strain_i)^2
+    int bestTube = -1, bestNode = 0;
+    auto at = [&](int j, int seg) {
+        const SegCoeff& c = S.coeff[seg];
+        const Mat3& R = sol.R_B[j];
+        const Vec3& m = sol.m_B[j];
+        const auto& psi = sol.angle[j];
+        std::array<double, kMaxTubes> cs{}, sn{};
+        double bx = R.col(0).dot(m), by = R.col(1).dot(m);  // (R^T m)_xy
+        for (int i = 0; i < c.tubes; ++i) {
+            sinCosAny(psi[i], sn[i], cs[i]);
+            bx -= c.eiK[i] * sn[i];
+            by += c.eiK[i] * cs[i];
+        }
+        const double ux = bx * c.invEI, uy = by * c.invEI;
+        for (int i = 0; i < c.tubes; ++i) {
+            const double dx = ux + c.kappa[i] * sn[i], dy = uy - c.kappa[i] * cs[i];
+            const double e = (dx * dx + dy * dy) * (P.rOverMax[i] * P.rOverMax[i]);
+            if (e > best || std::isnan(e)) {  // NaN wins: it is not within bounds
+                best = e;
+                bestTube = i;
+                bestNode = j;
+            }
+        }
+    };
+    for (int j = 0; j < sol.count; ++j) {
+        const int seg = sol.segment[j];
+        at(j, seg);
+        if (j + 1 < sol.count && sol.segment[j + 1] != seg) at(j, sol.segment[j + 1]);
+    }
+    if (bestTube < 0) return;
+    sol.strainRatio = std::sqrt(best);
+    sol.strainTube = bestTube;
+    sol.strainS = sol.s[bestNode];
+}
+
 /// A converged solution (nodes in ws.solution at x, conditioning set) checked as the header
 /// says: NearSingular below singularTolerance, else Unresolved if the tip moves more than
-/// resolutionTolerance when the steps are halved, else Converged. The resolution is measured
-/// whatever the conditioning, for diagnostics.
+/// resolutionTolerance when the steps are halved, else BeyondStrain if a tube's bending strain
+/// exceeds its max_strain, else Converged. The resolution is measured whatever the
+/// conditioning, the strain whenever the solution is resolved, for diagnostics.
 CosseratStatus assess(const Problem& P, const VecX& x, CosseratWorkspace& ws) {
     CosseratSolution& sol = ws.solution;
     const CosseratOptions& o = ws.options();
@@ -1201,14 +1258,21 @@ CosseratStatus assess(const Problem& P, const VecX& x, CosseratWorkspace& ws) {
         sol.resolution = st == CosseratStatus::Converged ? (fine - sol.p_B[sol.count - 1]).norm()
                                                          : std::numeric_limits<double>::infinity();
     }
+    const bool resolved = !(sol.resolution > o.resolutionTolerance);
+    if (o.strainCheck && resolved && sol.count > 0)
+        measureStrain(P, CosseratAccess::scratch(ws), sol);
     if (sol.conditioning < o.singularTolerance) return CosseratStatus::NearSingular;
-    if (sol.resolution > o.resolutionTolerance) return CosseratStatus::Unresolved;
+    if (!resolved) return CosseratStatus::Unresolved;
+    if (sol.strainTube >= 0 && !std::isfinite(sol.strainRatio))
+        return CosseratStatus::NonFiniteResult;
+    if (sol.strainRatio > 1.0) return CosseratStatus::BeyondStrain;
     return CosseratStatus::Converged;
 }
 
 /// Whether a solve's unknowns make the next warm start: a resolved solution, near-singular or
 /// not (tracking along a branch up to its fold is what the robot does); never an unresolved one
-/// (an artefact of the mesh would capture the next solves).
+/// (an artefact of the mesh would capture the next solves), nor a beyond-strain one (outside
+/// the envelope: the next solve starts from a valid one or cold).
 bool keepsWarmStart(CosseratStatus st, const CosseratSolution& sol, const CosseratOptions& o) {
     return st == CosseratStatus::Converged ||
            (st == CosseratStatus::NearSingular && !(sol.resolution > o.resolutionTolerance));

@@ -174,8 +174,11 @@ bool RobotSimulator::solveHold(const Hold& h) {
     // The simulated robot is the physics: near a snap it still takes an equilibrium (the one the
     // solver found, resolved), so a NearSingular solution is a valid truth here; an estimator
     // must flag such a state, the simulator must not stop producing samples in it.
-    m_solvedOk = sol.converged || (sol.status == CosseratStatus::NearSingular &&
-                                   sol.resolution <= m_ws.options().resolutionTolerance);
+    // Likewise past a tube's strain limit (BeyondStrain, resolved by construction): the
+    // model's answer is still the simulated robot's; the estimators downstream flag it.
+    m_solvedOk = sol.converged || sol.status == CosseratStatus::BeyondStrain ||
+                 (sol.status == CosseratStatus::NearSingular &&
+                  sol.resolution <= m_ws.options().resolutionTolerance);
     if (m_solvedOk) {
         m_base_B = sol.base_B;
         // Markers interpolate linearly on this: chord sag (0.5 mm)^2 kappa / 8 < 1e-6 m for

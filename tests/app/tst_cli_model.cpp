@@ -264,6 +264,14 @@ void TestCliModel::simulateWritesNoShapeOfAnInvalidSolution_data() {
                        "--tip-force", "0,0,-0.0932"}
         << "near_singular"
         << "smallest singular value 0.00036";
+    // The same at 500 steps and more: resolved (the tip moves 7e-7 m when the steps are
+    // halved) and well conditioned, but the rod is bent far past its 3 % max_strain
+    // (cosserat.h: the validity check, as Algorithm 1's).
+    QTest::newRow("beyond strain")
+        << QStringList{"simulate",    "--robot",  robot,     "--config", "0,0,0,0",
+                       "--tip-force", "1000,0,0", "--steps", "500"}
+        << "beyond_strain"
+        << "bending strain is";
     QTest::newRow("not converged")
         << QStringList{"simulate",    "--robot",  robot,     "--config", "0,0,0,0",
                        "--tip-force", "1000,0,0", "--steps", "50"}

@@ -21,6 +21,7 @@
 
 #include "ctr/cosserat.h"
 #include "ctr/estimator.h"
+#include "ctr/simulator.h"
 #include "test_robots.h"
 
 // Heap allocations are counted in a window (solves must not allocate). Interposing malloc sees
@@ -190,6 +191,14 @@ private slots:
     void foldIsNearSingular();
     void deadlineStopsTheSolve();
     void statusesMapToEstimateStatuses();
+    // The validity envelope (CONVENTIONS.md "Validity"): the bending strain.
+    void strainOfPureTipMoment_data();
+    void strainOfPureTipMoment();
+    void strainAgreesWithAlgorithm1_data();
+    void strainAgreesWithAlgorithm1();
+    void largeLoadIsNeverConverged();
+    void beyondStrainIsNoWarmStart();
+    void simulatorTakesABeyondStrainTruth();
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -306,6 +315,10 @@ void TestCosserat::unloadedSingleTubeIsArc() {
     QVERIFY(sol.base_B.force.norm() < 1e-15 && sol.base_B.moment.norm() < 1e-15);
     QVERIFY(std::abs(sol.baseTorsion[0]) < 1e-12);
     QVERIFY(std::abs(sol.baseAngle[0] - alpha) < 1e-12);
+    // Unloaded: the tube takes its pre-curvature everywhere, u = u*, no bending strain.
+    qInfo("unloaded strain ratio %.3g (eps %.3g)", sol.strainRatio, sol.strainRatio * t.maxStrain);
+    QVERIFY2(sol.strainRatio * t.maxStrain < 1e-9, qPrintable(QString::number(sol.strainRatio)));
+    QCOMPARE(sol.strainTube, 0);
 }
 
 void TestCosserat::smallLoadCantilever() {
@@ -971,7 +984,9 @@ void TestCosserat::largeLoadIsUnresolvedAtLowSteps() {
     w.force = Vec3(1000, 0, 0);
     Vec3 tip500 = Vec3::Zero();
     for (int steps : {50, 100, 200, 500, 5000}) {
-        CosseratWorkspace ws(r, options(steps, true));
+        CosseratOptions o = options(steps, true);
+        o.strainCheck = false;  // the resolution alone here (largeLoadIsNeverConverged: strain)
+        CosseratWorkspace ws(r, o);
         const CosseratSolution& sol = solveInverse(r, q, w, ws);
         qInfo("1000 N, %d steps: %s, resolution %.2e m, conditioning %.3g, tip x %.3f mm", steps,
               toString(sol.status), sol.resolution, sol.conditioning, sol.tipPose_B.p.x() * 1e3);
@@ -995,7 +1010,8 @@ void TestCosserat::largeLoadIsUnresolvedAtLowSteps() {
     // moves 5.9 and 0.19 mm when the steps are halved). (At 500 steps and more the solutions
     // are resolved but not unique, the rod coiled differently at each step count: distinct
     // equilibria of the model with well-conditioned Jacobians, far beyond the tubes' strain
-    // limit; neither check is meant to catch that.)
+    // limit; neither of these checks is meant to catch that: the strain check is,
+    // largeLoadIsNeverConverged.)
     for (int steps : {100, 200}) {
         CosseratWorkspace ws(r, options(steps, true));
         TipLoad load;
@@ -1242,6 +1258,7 @@ void TestCosserat::statusesMapToEstimateStatuses() {
         {CosseratStatus::TimedOut, EstimateStatus::NotConverged},
         {CosseratStatus::Unresolved, EstimateStatus::Unresolved},
         {CosseratStatus::NearSingular, EstimateStatus::NearSingular},
+        {CosseratStatus::BeyondStrain, EstimateStatus::BeyondStrain},
         {CosseratStatus::InvalidConfiguration, EstimateStatus::InvalidConfiguration},
         {CosseratStatus::InvalidLoad, EstimateStatus::InvalidConfiguration},
         {CosseratStatus::NonFiniteInput, EstimateStatus::NonFiniteWrench},
@@ -1253,6 +1270,192 @@ void TestCosserat::statusesMapToEstimateStatuses() {
     }
     QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::Unresolved))), "unresolved");
     QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::NearSingular))), "near_singular");
+    QCOMPARE(QString(statusWord(toEstimateStatus(CosseratStatus::BeyondStrain))), "beyond_strain");
+}
+
+void TestCosserat::strainOfPureTipMoment_data() {
+    QTest::addColumn<double>("curvature");  // 1/m, on the 100 mm distal part
+    QTest::addColumn<double>("alpha");
+    QTest::addColumn<double>("ratio");  // the moment as a fraction of the strain limit's
+    QTest::newRow("straight, half the limit") << 0.0 << 0.0 << 0.5;
+    QTest::newRow("straight, 1.5 x the limit") << 0.0 << 0.0 << 1.5;
+    QTest::newRow("pre-curved, 60 deg, bending on") << 10.47 << kPi / 3 << 0.7;
+    QTest::newRow("pre-curved, 60 deg, unbending, 1.2 x") << 10.47 << kPi / 3 << -1.2;
+}
+
+void TestCosserat::strainOfPureTipMoment() {
+    // One tube under a pure tip moment M about its bending axis a = (-sin alpha, cos alpha, 0)
+    // (the axis of its pre-curvature u*, CONVENTIONS.md): the moment is constant in B and
+    // stays on a, so u = u* + M / EI a all along the tube (u* = 0 on the straight part) and
+    // the strain is the same everywhere, eps = r |u - u*| = r |M| / EI. M is chosen as
+    // ratio * max_strain EI / r: strainRatio = |ratio| by hand. max_strain 1 % keeps the
+    // bending (at most 1.5 x 7.1 1/m over 0.3 m) within what 50 steps resolve.
+    QFETCH(double, curvature);
+    QFETCH(double, alpha);
+    QFETCH(double, ratio);
+    Robot r = straightRod();
+    r.tubes[0].curvature = curvature;
+    r.tubes[0].maxStrain = 0.01;
+    const Tube& t = r.tubes[0];
+    const double EI = t.bendingStiffness(), radius = 0.5 * t.outerDiameter;
+    const Vec3 a(-std::sin(alpha), std::cos(alpha), 0);
+    TipLoad load;
+    load.moment_B = ratio * t.maxStrain * EI / radius * a;
+    CosseratWorkspace ws(r, options());
+    const CosseratSolution& sol = solveForward(r, config(r, {alpha}), load, ws);
+    const double eps = sol.strainRatio * t.maxStrain;
+    const double handEps = radius * load.moment_B.norm() / EI;
+    qInfo(
+        "M = %.4g N·m: strain %.12g %% (by hand %.12g %%, %.1e relative), ratio %.12g at "
+        "s = %.1f mm: %s",
+        load.moment_B.norm(), 100 * eps, 100 * handEps, eps / handEps - 1, sol.strainRatio,
+        sol.strainS * 1e3, toString(sol.status));
+    QVERIFY2(std::abs(eps / handEps - 1) < 1e-9, qPrintable(QString::number(eps / handEps - 1)));
+    QCOMPARE(sol.strainTube, 0);
+    QVERIFY(sol.strainS >= 0 && sol.strainS <= ws.segments.tipArcLength() + 1e-12);
+    QVERIFY(sol.resolution < 1e-7);
+    if (std::abs(ratio) < 1) {
+        QVERIFY2(sol.converged, toString(sol.status));
+        QCOMPARE(toEstimateStatus(sol.status), EstimateStatus::Ok);
+    } else {
+        // Converged and resolved, past the limit: flagged, the shape kept for diagnostics.
+        QCOMPARE(sol.status, CosseratStatus::BeyondStrain);
+        QVERIFY(!sol.converged);
+        QVERIFY(sol.residual < ws.options().residualTolerance);
+        QVERIFY(sol.count > 0);
+        QCOMPARE(toEstimateStatus(sol.status), EstimateStatus::BeyondStrain);
+        // The check can be turned off: the same shape, Converged, no strain.
+        CosseratOptions off = options();
+        off.strainCheck = false;
+        CosseratWorkspace ows(r, off);
+        const CosseratSolution& o = solveForward(r, config(r, {alpha}), load, ows);
+        QVERIFY(o.converged && std::isnan(o.strainRatio) && o.strainTube == -1);
+        QCOMPARE(o.tipPose_B.p, ws.solution.tipPose_B.p);
+    }
+}
+
+void TestCosserat::strainAgreesWithAlgorithm1_data() {
+    QTest::addColumn<double>("relativeDeg");
+    QTest::addColumn<double>("grams");
+    QTest::newRow("0 deg, 30 g") << 0.0 << 30.0;
+    QTest::newRow("180 deg, 30 g") << 180.0 << 30.0;
+    QTest::newRow("0 deg, 80 g") << 0.0 << 80.0;
+}
+
+void TestCosserat::strainAgreesWithAlgorithm1() {
+    // The same validity rule in both models (CONVENTIONS.md "Validity"): the paper's two-tube
+    // robot with its weight and a tip load in the plane of its curvature (planar, so no
+    // torsion: both models describe the same shape); Algorithm 1 estimates from the Cosserat
+    // solution's base wrench. Their largest strain ratio, tube and place agree up to the
+    // discretisations: the Cosserat model evaluates its nodes and both sides of each break
+    // point, Algorithm 1 its links (50 per segment, midpoint2), so where the maximum sits at a
+    // break point (the outer tube's curved part starting at 99.3 mm) Algorithm 1 has it one
+    // link (1.2 mm) further on. Measured 3.1e-5 .. 8.8e-4 relative; tolerance 2e-3.
+    QFETCH(double, relativeDeg);
+    QFETCH(double, grams);
+    const Robot r = test::paperTwoTubeRobot(true);
+    Configuration q = config(r, {0, relativeDeg * kPi / 180}, {-0.02, -0.01});
+    TipLoad load;
+    load.force_B = Vec3(0.6, 0, -0.8) * grams * 1e-3 * 9.81;
+    CosseratWorkspace ws(r, options(50, true));
+    const CosseratSolution& sol = solveForward(r, q, load, ws);
+    QVERIFY2(sol.converged, toString(sol.status));
+    QVERIFY(std::abs(sol.baseTorsion[0]) + std::abs(sol.baseTorsion[1]) < 1e-9);  // planar
+    EstimatorWorkspace ews(r, EstimatorOptions{});
+    const EstimateResult e = estimate(r, q, sol.base_B, ews);
+    const double rel = std::abs(sol.strainRatio / e.strainRatio - 1);
+    qInfo(
+        "strain ratio: Cosserat %.6f (tube %d, s = %.2f mm), Algorithm 1 %.6f (tube %d, "
+        "s = %.2f mm): %.2e relative",
+        sol.strainRatio, sol.strainTube + 1, sol.strainS * 1e3, e.strainRatio, e.strainTube + 1,
+        e.strainS * 1e3, rel);
+    QVERIFY(sol.strainRatio > 0.1 && sol.strainRatio < 1);  // a real load, inside the limit
+    QVERIFY2(rel < 2e-3, qPrintable(QString::number(rel)));
+    QCOMPARE(sol.strainTube, e.strainTube);
+    QVERIFY(std::abs(sol.strainS - e.strainS) < 0.0025);  // within one link
+}
+
+void TestCosserat::largeLoadIsNeverConverged() {
+    // The issue: 1000 N on the two-tube robot (estimate --wrench 1000,0,0,0,0,0 --model
+    // cosserat; simulate --tip-force 1000,0,0). Where the solutions are resolved (500 steps
+    // and more) they are distinct, well-conditioned equilibria of the model far past the
+    // tubes' strain limit: BeyondStrain. Below, Unresolved (or, forward at 50 steps, no
+    // solution). Never Converged, at any step count.
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = Configuration::home(2);
+    for (bool forward : {false, true}) {
+        for (int steps : {50, 100, 200, 500, 1000, 2000, 5000}) {
+            CosseratWorkspace ws(r, options(steps, true));
+            Wrench w;
+            w.force = Vec3(1000, 0, 0);
+            TipLoad load;
+            load.force_B = w.force;
+            const CosseratSolution& sol =
+                forward ? solveForward(r, q, load, ws) : solveInverse(r, q, w, ws);
+            qInfo(
+                "%s 1000 N, %d steps: %s, resolution %.2e m, conditioning %.3g, strain ratio "
+                "%.3g (tube %d, s = %.1f mm)",
+                forward ? "forward" : "inverse", steps, toString(sol.status), sol.resolution,
+                sol.conditioning, sol.strainRatio, sol.strainTube + 1, sol.strainS * 1e3);
+            QVERIFY(!sol.converged);
+            QVERIFY(sol.status != CosseratStatus::Converged);
+            QVERIFY(toEstimateStatus(sol.status) != EstimateStatus::Ok);
+            if (steps >= 500) {
+                QCOMPARE(sol.status, CosseratStatus::BeyondStrain);
+                QVERIFY(sol.resolution < ws.options().resolutionTolerance);
+                QVERIFY(sol.strainRatio > 10);
+                QCOMPARE(toEstimateStatus(sol.status), EstimateStatus::BeyondStrain);
+            } else {
+                QVERIFY2(sol.status == CosseratStatus::Unresolved ||
+                             (forward && sol.status == CosseratStatus::NotConverged),
+                         toString(sol.status));
+                QVERIFY(std::isnan(sol.strainRatio));  // not resolved: no strain
+            }
+        }
+    }
+}
+
+void TestCosserat::beyondStrainIsNoWarmStart() {
+    // A BeyondStrain solution, like an Unresolved one, is not kept as the next warm start: the
+    // same input again starts cold (the same Newton work), where a kept one would be confirmed
+    // by a single integration. The forward 1000 N case at 500 steps (a cold start needs the
+    // load continuation).
+    const Robot r = test::paperTwoTubeRobot(true);
+    const Configuration q = Configuration::home(2);
+    TipLoad load;
+    load.force_B = Vec3(1000, 0, 0);
+    CosseratOptions o = options(500, true);
+    CosseratWorkspace ws(r, o);
+    const CosseratSolution& first = solveForward(r, q, load, ws);
+    QCOMPARE(first.status, CosseratStatus::BeyondStrain);
+    const int its = first.iterations, ints = first.integrations;
+    QVERIFY(its > 10);
+    const CosseratSolution& again = solveForward(r, q, load, ws);
+    QCOMPARE(again.status, CosseratStatus::BeyondStrain);
+    QCOMPARE(again.iterations, its);
+    QCOMPARE(again.integrations, ints);
+    o.strainCheck = false;  // Converged: kept
+    CosseratWorkspace kept(r, o);
+    QVERIFY(solveForward(r, q, load, kept).converged);
+    QCOMPARE(solveForward(r, q, load, kept).iterations, 0);
+}
+
+void TestCosserat::simulatorTakesABeyondStrainTruth() {
+    // The simulator is the physics, not an estimator: a simulated robot bent past its strain
+    // limit is still the model's answer (simulator.cpp), so it produces samples; the estimator
+    // downstream flags them (Algorithm 1 on the sample: BeyondStrain too).
+    const Robot r = test::paperTwoTubeRobot(true);
+    SimulatorOptions o;
+    o.model.stepsPerSegment = 500;
+    RobotSimulator sim(r, SimulationScript::constant(Configuration::home(2), Vec3(1000, 0, 0)), o);
+    WrenchSample w;
+    QVERIFY(sim.nextWrench(w));
+    QCOMPARE(sim.lastStatus(), CosseratStatus::BeyondStrain);
+    EstimatorWorkspace ews(r, EstimatorOptions{});
+    const EstimateResult e = estimateFromSensor(r, Configuration::home(2), w.raw_S, ews);
+    qInfo("simulated 1000 N: Algorithm 1 %s, strain ratio %.3g", statusWord(e.status),
+          e.strainRatio);
+    QCOMPARE(e.status, EstimateStatus::BeyondStrain);
 }
 
 QTEST_APPLESS_MAIN(TestCosserat)

@@ -55,8 +55,18 @@
 ///    CosseratOptions::resolutionTolerance the status is Unresolved;
 ///  - conditioning: the smallest singular value of the dimensionless shooting Jacobian at the
 ///    solution (CosseratSolution::conditioning); below CosseratOptions::singularTolerance the
-///    status is NearSingular.
-/// Both are reported in the solution whatever the status, so callers can show them.
+///    status is NearSingular;
+///  - validity (CONVENTIONS.md "Validity", the rule Algorithm 1 applies): at every node, for
+///    every tube present there, its bending strain eps_i = r_i |u_i,xy - u*_i,xy| (r_i the
+///    outer radius, u_i = Rot_z(psi_i)^T u its bending in its own frame, u*_i its
+///    pre-curvature); if the largest eps_i / max_strain_i (CosseratSolution::strainRatio)
+///    exceeds 1 the status is BeyondStrain. Under large loads the solver finds resolved,
+///    well-conditioned equilibria far past the tubes' elastic limit (the two-tube example
+///    under 1000 N): solutions of the model, but outside the envelope where it describes the
+///    robot. Evaluated once per solve on the nodes (and on both sides of each break point,
+///    where u jumps with the stiffness), not per Newton iteration.
+/// Resolution and conditioning are reported in the solution whatever the status, so callers
+/// can show them; the strain for every resolved converged solution (NearSingular included).
 
 #include <array>
 #include <chrono>
@@ -123,7 +133,7 @@ struct CosseratOptions {
     double mzWeight = 1.0;  ///< TorsionFreeTip: weight of the m_z row, > 0
     /// Start from the last solution that was Converged or NearSingular (tracking a branch up to
     /// its fold is what the robot does); an Unresolved one is not kept, a mesh artefact would
-    /// capture the next solves.
+    /// capture the next solves, nor a BeyondStrain one (outside the envelope).
     bool warmStart = true;
     /// Resolution check, m. A converged solution is integrated once more from its unknowns with
     /// every step halved (RK4: 2 stepsPerSegment steps per interval; RK45: each step of the
@@ -162,6 +172,13 @@ struct CosseratOptions {
     /// of 0.01 N·mm in the measured m_z moves its tip 0.6 mm, and 0.004 at 180 deg (flagged:
     /// 9 mm); elsewhere in the range >= 0.036. 0 turns the check off.
     double singularTolerance = 1e-2;
+    /// The validity check (above): a resolved converged solution whose largest bending strain
+    /// exceeds its tube's max_strain is BeyondStrain. One pass over the nodes per solve (not
+    /// per Newton iteration): about 70 k instructions at 50 steps, +1.3 % on a tracked forward
+    /// solve, +1.9 % on a tracked inverse, +0.5 % on a tracked RK45 forward solve (instruction
+    /// counts, callgrind; bench_cosserat's tracking rows, last argument 2 without it). false
+    /// turns it off (strainRatio stays NaN).
+    bool strainCheck = true;
     /// A solve stops with TimedOut once std::chrono::steady_clock passes this time (checked
     /// before every integration, so it stops within one integration). Default: never. Can be
     /// changed on a workspace (CosseratWorkspace::setDeadline) without resizing it.
@@ -184,7 +201,7 @@ struct TipLoad {
 };
 
 enum class CosseratStatus {
-    Converged,     ///< converged, resolved and well conditioned: a valid solution
+    Converged,     ///< converged, resolved, well conditioned, within max_strain: a valid solution
     NotConverged,  ///< iterations exhausted or no descent: the shape is not a solution
     /// Converged, but the tip moves more than CosseratOptions::resolutionTolerance when the
     /// steps are halved: the shape is a solution of the discretisation, not of the model.
@@ -193,6 +210,11 @@ enum class CosseratStatus {
     /// value below CosseratOptions::singularTolerance): snapping or several equilibria, the
     /// solution may not be the robot's.
     NearSingular,
+    /// Converged and resolved, but a tube's bending strain exceeds its max_strain
+    /// (CosseratSolution::strainRatio > 1): outside the model's validity envelope. Decided
+    /// after NearSingular and Unresolved (a solution must be resolved before its strain means
+    /// anything).
+    BeyondStrain,
     TimedOut,              ///< CosseratOptions::deadline passed before the solve finished
     InvalidConfiguration,  ///< see CosseratSolution::config
     NonFiniteInput,        ///< a load or wrench has NaN or infinity
@@ -205,16 +227,18 @@ const char* toString(CosseratStatus status);
 
 /// The per-sample status (ctr/status.h) of a Cosserat solve, one mapping for the CLI and the
 /// GUI: Converged -> Ok; NotConverged, TooManySteps, TimedOut -> NotConverged; Unresolved ->
-/// Unresolved; NearSingular -> NearSingular; InvalidConfiguration -> InvalidConfiguration;
-/// NonFiniteInput -> NonFiniteWrench; InvalidLoad (a point force off the robot or too many:
-/// the load does not fit the robot) -> InvalidConfiguration; NonFiniteResult -> NonFiniteResult.
+/// Unresolved; NearSingular -> NearSingular; BeyondStrain -> BeyondStrain; InvalidConfiguration ->
+/// InvalidConfiguration; NonFiniteInput -> NonFiniteWrench; InvalidLoad (a point force off the
+/// robot or too many: the load does not fit the robot) -> InvalidConfiguration; NonFiniteResult ->
+/// NonFiniteResult.
 EstimateStatus toEstimateStatus(CosseratStatus status) noexcept;
 
 /// Result of a solve: the innermost tube's centreline at every integration node, base frame.
 /// Arrays are sized once to the workspace's node capacity; the first `count` are valid.
 struct CosseratSolution {
     CosseratStatus status = CosseratStatus::NotConverged;
-    /// status == Converged; never true for an unconverged, unresolved or near-singular solution
+    /// status == Converged; never true for an unconverged, unresolved, near-singular or
+    /// beyond-strain solution
     bool converged = false;
     /// Scaled residual norm of the boundary conditions: moment mismatches (N·m) times L / EI_0,
     /// i.e. the bending angle (rad) such a moment error would cause over the robot's length.
@@ -227,7 +251,13 @@ struct CosseratSolution {
     /// (CosseratOptions::singularTolerance); NaN if not converged or there are no unknowns
     /// (inverse, MeasuredMz, one tube).
     double conditioning = std::numeric_limits<double>::quiet_NaN();
-    int iterations = 0;    ///< accepted Newton steps
+    /// max over nodes and tubes present of eps_i / max_strain_i, eps_i = r_i |u_i - u*_i|
+    /// (header, "validity"); > 1 means BeyondStrain. NaN if not computed (not converged or not
+    /// resolved). As EstimateResult::strainRatio.
+    double strainRatio = std::numeric_limits<double>::quiet_NaN();
+    int strainTube = -1;  ///< 0-based tube of that maximum, -1 if not computed
+    double strainS = std::numeric_limits<double>::quiet_NaN();  ///< m, arc length of that node
+    int iterations = 0;                                         ///< accepted Newton steps
     int integrations = 0;  ///< ODE integrations (Newton's with their variational equations)
     double timeMs = 0;     ///< wall time of the solve
     ConfigCheck config;    ///< the failed check when status is InvalidConfiguration
