@@ -36,8 +36,9 @@ void makeInput(long rows, const std::string& wrench, const std::string& config) 
     std::fputs("t,fx,fy,fz,mx,my,mz\n", w);
     for (long i = 0; i < rows; ++i) {
         const double t = static_cast<double>(i) / 8000.0;
-        std::fprintf(w, "%.9g,%.6g,0.002,-0.245,0.001,%.6g,0\n", t, 0.01 * ((i % 97) - 48) / 48.0,
-                     0.003 + 1e-5 * (i % 13));
+        const double fx = 0.01 * static_cast<double>((i % 97) - 48) / 48.0;
+        const double my = 0.003 + 1e-5 * static_cast<double>(i % 13);
+        std::fprintf(w, "%.9g,%.6g,0.002,-0.245,0.001,%.6g,0\n", t, fx, my);
     }
     std::fclose(w);
     std::FILE* c = std::fopen(config.c_str(), "wb");
@@ -84,7 +85,7 @@ void BM_CliStream(benchmark::State& state) {
         state.SetIterationTime(seconds);
     }
     state.counters["peak_rss_MB"] = peakMb;
-    state.counters["samples_per_s"] = static_cast<double>(rows) / seconds;
+    state.counters["samples_per_s"] = static_cast<double>(rows) / seconds;  // whole process
     std::remove(out.c_str());
 }
 BENCHMARK(BM_CliStream)
