@@ -30,6 +30,10 @@ function(ctrsense_add_test)
   endif()
   set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
                        ENVIRONMENT "QT_QPA_PLATFORM=offscreen;${T_ENV}")
+  # Every test made here, with its labels, for the sanitizer set (tests/CMakeLists.txt): CMake
+  # 3.25 cannot read a test's labels from another folder.
+  set_property(GLOBAL APPEND PROPERTY CTRSENSE_OFFSCREEN_TESTS ${T_NAME})
+  set_property(GLOBAL PROPERTY CTRSENSE_TEST_LABELS_${T_NAME} "${T_LABELS}")
 endfunction()
 
 # ctrsense_add_render_test(NAME name SOURCES ... LIBS ... [LABELS ...])
