@@ -34,12 +34,13 @@ endforeach()
 # registry and plugins, the widgets and the main window. Not the render tests: they run under
 # Xvfb through Mesa's llvmpipe, whose JIT and threads the sanitizers cannot see into; what they
 # test beyond pixels, the main window covers offscreen. All of these pass under ASan (leak
-# checks included, no suppressions needed with Debian 12's Qt 6.4) and UBSan.
-# For now: the core and the CLI's logic tests (run as a process, the tool built with the
-# sanitizers). The worker, device and widget tests (labels app, ui, devices) join once their
-# sanitizer run time on the CI machine is measured (issue 8, still open).
-set(CTRSENSE_SANITIZER_LABELS core)
-set(CTRSENSE_SANITIZER_EXTRA tst_cli tst_cli_model)
+# checks included, no suppressions needed with Debian 12's Qt 6.4) and UBSan. Cost measured on
+# the 2-core CI machine kind, beyond the core tests alone: about 16 CPU-minutes of sanitizer
+# build (the CLI, devices, pipeline, widgets, view3d, GUI) and about 220 s of test time
+# (summed over the tests; ctest -j2 halves it).
+set(CTRSENSE_SANITIZER_LABELS core app ui devices)
+# Tests taken whatever their labels (none: the labels above hold them all).
+set(CTRSENSE_SANITIZER_EXTRA)
 # Tests left out, each with its reason (none so far).
 set(CTRSENSE_SANITIZER_EXCLUDE)
 function(ctrsense_sanitizer_set)
