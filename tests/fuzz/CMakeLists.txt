@@ -25,6 +25,9 @@ endfunction()
 
 ctrsense_add_fuzzer(NAME fuzz_robot_json SOURCES fuzz_robot_json.cpp LIBS ctr::core)
 ctrsense_add_fuzzer(NAME fuzz_csv SOURCES fuzz_csv.cpp LIBS ctr::core)
+# The same target near CsvReader's 1 MiB line limit (fuzz_csv.cpp says why it is apart).
+ctrsense_add_fuzzer(NAME fuzz_csv_long_line SOURCES fuzz_csv.cpp LIBS ctr::core)
+target_compile_definitions(fuzz_csv_long_line PRIVATE FUZZ_CSV_LONG_LINES)
 ctrsense_add_fuzzer(NAME fuzz_cli_numbers SOURCES fuzz_cli_numbers.cpp LIBS ctrsense_cli_parse)
 ctrsense_add_fuzzer(NAME fuzz_cli_args SOURCES fuzz_cli_args.cpp LIBS ctrsense_cli_parse)
 # The settings file's reader: Qt Core (QSettings) and the Qt-free settings value; Debian's Qt is

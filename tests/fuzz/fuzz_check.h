@@ -1,8 +1,11 @@
 #pragma once
 // What every fuzz target shares: a property check that reports and aborts (libFuzzer then saves
 // the input as crash-<sha1>), and the rules for the messages of our exceptions.
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <string_view>
 
 #define FUZZ_CHECK(cond, ...)                                                              \
@@ -28,6 +31,16 @@ inline bool isShortLine(std::string_view message, std::size_t maxBytes) {
         if (c < 0x20 || c == 0x7f) return false;
     }
     return true;
+}
+
+/// Where targets that read files put them: $FUZZ_SCRATCH, else /dev/shm (memory: a file
+/// truncated and rewritten on ext4 is flushed to disk at close, which made every run wait for
+/// the disk), else $TMPDIR or /tmp.
+inline std::string scratchDir() {
+    if (const char* dir = std::getenv("FUZZ_SCRATCH"); dir && *dir) return dir;
+    if (::access("/dev/shm", W_OK | X_OK) == 0) return "/dev/shm";
+    if (const char* dir = std::getenv("TMPDIR"); dir && *dir) return dir;
+    return "/tmp";
 }
 
 }  // namespace ctr_fuzz

@@ -1,11 +1,15 @@
 // Fuzz target: the CSV stream readers (core/src/csv.cpp): ctr::parseCsv on the bytes in memory
 // and ctr::CsvReader on the same bytes written to a temporary file.
-// Input: byte 0 picks a layout (byte 0 % 16), byte 1 a size, the rest is the CSV text:
-//   0..13  the text as it is
-//   14     after a blank line that puts the reader's 64 KiB read boundary at text byte
-//          byte1 + 1 (a line split across two reads)
-//   15     after kMaxCsvLineBytes - byte1 spaces on the text's first line (the reader's 1 MiB
-//          line limit: just under, at or over it); rare, as each such run moves 3 MiB
+// Input: two layout bytes, then the CSV text. fuzz_csv:
+//   byte 0 % 16 == 15: the text comes after a blank line that puts the reader's 64 KiB read
+//                      boundary at text byte (byte 1) + 1 (a line split across two reads);
+//   otherwise          the text as it is.
+// fuzz_csv_long_line (FUZZ_CSV_LONG_LINES; its own target because each run moves several MiB,
+// which would make these runs most of fuzz_csv's time): a line of kMaxCsvLineBytes - (byte 0)
+// bytes plus what the text puts on it, so the reader's 1 MiB line limit is just missed, met or
+// passed. byte 1 even: letters 'x' before the text's first line (a long first column name);
+// odd: digits '0' after its first line end (a long number in the first cell of a row). Letters
+// and digits, not spaces: trimming 1 MiB of spaces costs 50 ms under the instrumentation.
 // Properties:
 //  - the only exception that leaves either reader is ctr::CsvError, whose message is one short
 //    printable line (cells are quoted as excerpts);
@@ -22,6 +26,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <string_view>
 
 #include "ctr/csv.h"
 #include "fuzz_check.h"
@@ -71,8 +76,7 @@ void writeFile(const std::string& text) {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-    const char* tmp = std::getenv("TMPDIR");
-    std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/fuzz_csv.XXXXXX";
+    std::string pattern = ctr_fuzz::scratchDir() + "/fuzz_csv.XXXXXX";
     const int fd = ::mkstemp(pattern.data());
     FUZZ_CHECK(fd >= 0, "mkstemp %s failed", pattern.c_str());
     ::close(fd);
@@ -83,17 +87,30 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     if (size < 2) return 0;
-    const unsigned mode = data[0] % 16;
     const std::size_t n = data[1];
     std::string text;
-    if (mode == 14) {
+#ifndef FUZZ_CSV_LONG_LINES
+    if (data[0] % 16 == 15) {
         const std::size_t prefix = 65536 - 1 - n;  // a blank line of spaces, then LF
         text.assign(prefix - 1, ' ');
         text += '\n';
-    } else if (mode == 15) {
-        text.assign(ctr::kMaxCsvLineBytes - n, ' ');
     }
     text.append(reinterpret_cast<const char*>(data) + 2, size - 2);
+#else
+    const std::size_t fill = ctr::kMaxCsvLineBytes - data[0];
+    const std::string_view rest(reinterpret_cast<const char*>(data) + 2, size - 2);
+    if (n % 2 == 0) {
+        text.assign(fill, 'x');
+        text.append(rest);
+    } else {
+        const std::size_t lf = rest.find('\n');
+        const std::size_t split = lf == std::string_view::npos ? rest.size() : lf + 1;
+        text.append(rest.substr(0, split));
+        if (lf == std::string_view::npos) text += '\n';
+        text.append(fill, '0');
+        text.append(rest.substr(split));
+    }
+#endif
 
     // parseCsv, on the bytes in memory, under the file's name so that messages can be compared.
     ctr::CsvTable table;

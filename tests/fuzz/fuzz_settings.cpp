@@ -100,8 +100,7 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
     // app with one.
     static QCoreApplication* app = new QCoreApplication(*argc, *argv);
     (void)app;
-    const char* tmp = std::getenv("TMPDIR");
-    std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/fuzz_settings.XXXXXX";
+    std::string pattern = ctr_fuzz::scratchDir() + "/fuzz_settings.XXXXXX";
     FUZZ_CHECK(::mkdtemp(pattern.data()) != nullptr, "mkdtemp %s failed", pattern.c_str());
     g_dir = QString::fromStdString(pattern);
     std::atexit(removeDir);

@@ -42,13 +42,23 @@ report() {  # name, log, what
   failed+=("$1")
 }
 
+# Per-target flags. settings: Qt keeps every settings file it parsed in a cache, so nearly every
+# input allocates more than it frees and libFuzzer would run a full leak scan after each one
+# (10 times slower); leaks are still checked when the run ends (ASAN_OPTIONS detect_leaks=1).
+target_flags() {
+  case "$1" in
+    settings) echo -detect_leaks=0 ;;
+  esac
+}
+
 for name in "${targets[@]}"; do
   exe="$build/tests/fuzz/fuzz_$name"
+  read -ra extra <<<"$(target_flags "$name")"
   rm -f "$artifacts/$name"-*
   start=$SECONDS
   if [[ -d "$here/regressions/$name" ]] && compgen -G "$here/regressions/$name/*" >/dev/null; then
     log="$work/$name-regressions.log"
-    if ! "$exe" "${flags[@]}" -artifact_prefix="$artifacts/$name-" \
+    if ! "$exe" "${flags[@]}" "${extra[@]}" -artifact_prefix="$artifacts/$name-" \
         "$here"/regressions/"$name"/* >"$log" 2>&1; then
       report "$name" "$log" "a saved regression input fails again"
       continue
@@ -56,7 +66,7 @@ for name in "${targets[@]}"; do
   fi
   cp -r "$here/corpus/$name" "$work/corpus-$name"
   log="$work/$name.log"
-  if "$exe" "${flags[@]}" -max_total_time="$seconds" -artifact_prefix="$artifacts/$name-" \
+  if "$exe" "${flags[@]}" "${extra[@]}" -max_total_time="$seconds" -artifact_prefix="$artifacts/$name-" \
       "$work/corpus-$name" >"$log" 2>&1; then
     runs="$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -Eo '[0-9]+$' || true)"
     echo "fuzz: $name: ${runs:-?} runs in $((SECONDS - start)) s, no finding"
