@@ -231,7 +231,28 @@ std::string jsonMessage(const Json::exception& e) {
         message.replace(from - 1, to + 2 - from, quoteExcerpt(token));
         break;
     }
-    return message;
+    // Whatever the markers above missed (a token that itself contains "'; expected ", found by
+    // fuzz_robot_json), the message as a whole holds no raw control byte and no long stretch of
+    // the input: control bytes and DEL become \xNN (the excerpts' own escapes are printable and
+    // stay), and it is cut at 400 bytes.
+    static constexpr char kHex[] = "0123456789abcdef";
+    std::string safe;
+    safe.reserve(message.size() < 400 ? message.size() : 420);
+    for (const char ch : message) {
+        if (safe.size() >= 400) {
+            safe += "...";
+            break;
+        }
+        const auto c = static_cast<unsigned char>(ch);
+        if (c < 0x20 || c == 0x7f) {
+            safe += "\\x";
+            safe += kHex[c >> 4];
+            safe += kHex[c & 0xf];
+        } else {
+            safe += ch;
+        }
+    }
+    return safe;
 }
 
 /// A syntax error of nlohmann's, before it becomes a RobotError.
