@@ -117,17 +117,36 @@ private:
         if (!m_levels.empty() && !m_levels.back().isObject) ++m_levels.back().count;
     }
 
+    /// The path of keys and indices to where the parser is. Each key is short (keyText), but 64
+    /// levels of 40-byte excerpts would still make a 3 KB message: past kMaxPathBytes the path
+    /// keeps its first step and as many of its last steps as fit, with "..." between.
     std::string path() const {
-        std::string text;
+        std::vector<std::string> steps;  // each with its separator: "key", ".key", "[3]"
         for (const Level& level : m_levels) {
             if (level.isObject && level.hasKey) {
-                text = joinPath(text, level.lastKey);
+                steps.push_back((steps.empty() ? "" : ".") + keyText(level.lastKey));
             } else if (!level.isObject && level.count > 0) {
-                text = indexPath(text, level.count - 1);
+                steps.push_back(indexPath("", level.count - 1));
             }
         }
-        return text;
+        std::size_t total = 0;
+        for (const std::string& step : steps) total += step.size();
+        if (total <= kMaxPathBytes) {
+            std::string text;
+            for (const std::string& step : steps) text += step;
+            return text;
+        }
+        std::string tail;
+        std::size_t first = steps.size();
+        while (first > 1 && tail.size() + steps[first - 1].size() + steps[0].size() + 3 <=
+                                kMaxPathBytes) {
+            --first;
+            tail = steps[first] + tail;
+        }
+        return steps[0] + "..." + tail;
     }
+
+    static constexpr std::size_t kMaxPathBytes = 200;
 
     const std::string& m_source;
     std::vector<Level> m_levels;

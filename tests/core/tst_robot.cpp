@@ -9,6 +9,7 @@
 #include <QtTest>
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <future>
 #include <limits>
@@ -202,6 +203,7 @@ private slots:
     void messagesQuoteExcerpts();
     void manyKeys();
     void deepNesting();
+    void deepDuplicatePath();
     void inputFiles_data();
     void inputFiles();
     void sizeCap();
@@ -1189,6 +1191,43 @@ void TestRobot::manyKeys() {
     } catch (const RobotError& e) {
         QCOMPARE(e.field(), std::string("tubes[0].k0"));
         QCOMPARE(e.reason(), std::string("duplicate field"));
+    }
+}
+
+void TestRobot::deepDuplicatePath() {
+    // A duplicate key under 60 nested objects whose keys are 40 bytes each: the full path would
+    // be 2.4 KB; the message keeps the first step and the last steps, "..." between, < 400 B.
+    std::string json = "{\"name\": 1, \"x\": ";
+    std::string expectedTail;
+    for (int i = 0; i < 60; ++i) {
+        char key[41];
+        std::snprintf(key, sizeof key, "k%02d%s", i, std::string(37, 'a').c_str());
+        json += std::string("{\"") + key + "\": ";
+        expectedTail = std::string(".") + key;  // the last key of the chain
+    }
+    json += "{\"d\": 1, \"d\": 2}";
+    json += std::string(60, '}') + "}";
+    try {
+        ctr::parseRobotJson(json, "deep.json");
+        QFAIL("loaded");
+    } catch (const RobotError& e) {
+        QCOMPARE(e.reason(), std::string("duplicate field"));
+        const std::string field = e.field();
+        QVERIFY2(field.size() <= 200, field.c_str());
+        QVERIFY2(field.rfind("x...", 0) == 0, field.c_str());  // the first step, then "..."
+        // The last steps whole: the last nested key, then the duplicate itself.
+        const std::string end = expectedTail + ".d";
+        QVERIFY2(field.size() > end.size() &&
+                     field.compare(field.size() - end.size(), end.size(), end) == 0,
+                 field.c_str());
+        QVERIFY2(std::string(e.what()).size() < 400, e.what());
+    }
+    // A path that fits is given whole (the case of every real file).
+    try {
+        ctr::parseRobotJson("{\"a\": {\"b\": [0, {\"c\": 1, \"c\": 2}]}}", "x.json");
+        QFAIL("loaded");
+    } catch (const RobotError& e) {
+        QCOMPARE(e.field(), std::string("a.b[1].c"));
     }
 }
 
