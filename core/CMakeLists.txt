@@ -31,6 +31,7 @@ add_library(ctr_core STATIC
   src/text.cpp
   src/file_input.cpp
   src/sample_gate.cpp
+  src/sample_pipeline.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -9,6 +9,7 @@
 
 #include "ctr/butterworth.h"
 #include "ctr/estimator.h"
+#include "ctr/sample_pipeline.h"
 #include "counting_new.h"
 #include "test_robots.h"
 
@@ -23,6 +24,7 @@ private slots:
     void estimateAllocatesNothing_data();
     void estimateAllocatesNothing();
     void filterAllocatesNothing();
+    void samplePipelineAllocatesNothing();
 };
 
 void TestEstimatorAlloc::counterWorks() {
@@ -98,6 +100,42 @@ void TestEstimatorAlloc::filterAllocatesNothing() {
     Eigen::internal::set_is_malloc_allowed(true);
     QCOMPARE(allocations, 0L);
     QVERIFY(y.allFinite());
+}
+
+void TestEstimatorAlloc::samplePipelineAllocatesNothing() {
+    // Issue 9: the one per-sample unit (calibration, tare, gate, filter, Algorithm 1, own
+    // weight), on good and refused samples and through a tare, allocates nothing.
+    Robot r = test::paperTwoTubeRobot(true);
+    r.sensor.p_BS = Vec3(0, 0, -0.02);
+    SamplePipelineOptions o;
+    o.filter.sampleRateHz = 1000;
+    o.fullScale = FullScale{40.0, 2.0};
+    SamplePipeline pipeline(r, o);
+    Configuration q = Configuration::home(r.tubeCount());
+    Wrench raw;
+    raw.force = Vec3(0.01, 0.0, -0.2);
+    pipeline.requestTare(100);
+
+    Eigen::internal::set_is_malloc_allowed(false);
+    const long before = g_allocations.load();
+    int ok = 0, refused = 0, applied = 0;
+    for (int i = 0; i < 2000; ++i) {
+        q.alpha[1] = 0.001 * i;
+        raw.moment = Vec3(0.001 * std::sin(0.01 * i), 0.002, 0.0);
+        Wrench in = raw;
+        if (i % 100 == 50) in.force.x() = std::numeric_limits<double>::quiet_NaN();
+        if (i % 100 == 70) in.force.z() = 50.0;  // past full scale
+        const PipelineSample& s = pipeline.process(in, q);
+        ok += s.ok();
+        refused += s.conditioned.status != EstimateStatus::Ok;
+        applied += s.conditioned.tare == TareEvent::Applied;
+    }
+    const long allocations = g_allocations.load() - before;
+    Eigen::internal::set_is_malloc_allowed(true);
+    QCOMPARE(allocations, 0L);
+    QCOMPARE(refused, 40);
+    QCOMPARE(applied, 1);
+    QCOMPARE(ok, 1960);
 }
 
 QTEST_APPLESS_MAIN(TestEstimatorAlloc)
