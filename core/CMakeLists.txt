@@ -32,10 +32,14 @@ add_library(ctr_core STATIC
   src/file_input.cpp
   src/sample_gate.cpp
   src/sample_pipeline.cpp
+  src/chunk_pipeline.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ctr_core PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+# Threads: ChunkPipeline (offline streams on every core).
+find_package(Threads REQUIRED)
+target_link_libraries(ctr_core PUBLIC Eigen3::Eigen Threads::Threads
+                      PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(ctr_core PUBLIC cxx_std_17)
 if(CTR_CORE_EIGEN_NO_MALLOC)
   # PUBLIC: every translation unit that sees Eigen must agree on this macro.

@@ -13,9 +13,11 @@
 #include <system_error>
 
 #include "ctr/butterworth.h"
+#include "ctr/chunk_pipeline.h"
 #include "ctr/csv.h"
 #include "ctr/robot.h"
 #include "ctr/sample_gate.h"
+#include "ctr/sample_pipeline.h"
 #include "ctr/text.h"
 
 // The project version lives in the top-level CMakeLists.txt; the tool's target does not pass it
@@ -46,6 +48,11 @@ public:
         m_buffer.reserve(kChunk + 4096);
     }
     std::string& buffer() { return m_buffer; }
+    /// Appends text; writes the buffer out once it holds a chunk.
+    void write(std::string_view text) {
+        m_buffer.append(text);
+        maybeFlush();
+    }
     /// Writes the buffer out once it holds a chunk.
     void maybeFlush() {
         if (m_buffer.size() >= kChunk) flush();
@@ -108,9 +115,9 @@ private:
     std::size_t m_rows = 0;
 };
 
-/// Rows used to measure the wrench stream's sample rate (median step) for the filter design,
-/// read ahead before the first estimate: the whole stream need not be held.
-constexpr std::size_t kRateRows = 10001;
+/// Rows per chunk of a stream (ChunkPipeline): ~1 MB of text, a few ms of work per stage. The
+/// first chunk's times give the sample rate for the filter's design.
+constexpr std::size_t kChunkRows = 8192;
 
 /// The configuration stream under a zero-order hold: the row in force at time t is the last
 /// with t_config <= t (the first row before that). Reads ahead one row.
@@ -206,131 +213,236 @@ int runSingle(const EstimateArgs& args, std::ostream& out) {
     return kExitOk;
 }
 
+/// One chunk of a stream in flight (a ChunkPipeline slot). Buffers keep their capacity.
+struct StreamChunk {
+    struct Sample {
+        double t = 0;
+        Configuration q;
+        EstimateStatus status = EstimateStatus::Ok;  // the gate's
+        Wrench filtered_B;
+    };
+    CsvLines lines;              // read
+    std::vector<double> cells;   // parsed: rows x columns
+    std::vector<Sample> samples; // conditioned, in order
+    std::string text;            // estimated and formatted
+    StatusCounts counts;
+    bool haveBad = false;  // the chunk's first sample that is not ok
+    double badT = 0;
+    std::string badWhy;
+};
+
+/// The rate the filter is designed for: --sample-rate, checked against the stream's median
+/// step, or the median step itself.
+double filterRate(const EstimateArgs& args, const StreamChunk& first, std::size_t tCol,
+                  std::size_t columns, const std::string& wrenchPath) {
+    const std::size_t n = first.lines.size();
+    std::vector<double> t(n);
+    for (std::size_t i = 0; i < n; ++i) t[i] = first.cells[i * columns + tCol];
+    if (n < 2) {
+        if (args.sampleRateHz) return *args.sampleRateHz;
+        throw UsageError("--filter needs at least two wrench samples (sample rate)");
+    }
+    const double measured = 1.0 / medianStep(t);
+    if (!args.sampleRateHz) return measured;
+    const double given = *args.sampleRateHz;
+    if (!(std::abs(measured - given) <= kRateTolerance * given)) {
+        throw std::runtime_error("--sample-rate " + formatShort(given) + " Hz, but " + wrenchPath +
+                                 " is sampled at " + formatShort(measured) +
+                                 " Hz (the median step of its first " + std::to_string(n) +
+                                 " rows): a filter designed for the wrong rate has the wrong "
+                                 "cutoff");
+    }
+    return given;
+}
+
 int runStream(const EstimateArgs& args, std::ostream& out) {
     const Robot robot = loadRobotFile(args.robotPath);
     const std::string& wrenchPath = *args.wrenchCsv;
-    TimedStream wrenches(wrenchPath, "wrench");
+    CsvReader wrenches(wrenchPath);
+    const std::size_t columns = wrenches.header().size();
+    const auto tCol = static_cast<std::size_t>(wrenches.column("t"));
     std::array<std::size_t, 6> wCol{};
     {
         const std::array<const char*, 6> names{"fx", "fy", "fz", "mx", "my", "mz"};
         for (std::size_t k = 0; k < 6; ++k)
-            wCol[k] = static_cast<std::size_t>(wrenches.reader().column(names[k]));
+            wCol[k] = static_cast<std::size_t>(wrenches.column(names[k]));
     }
     HeldConfiguration configs(*args.configCsv, robot);
+    // Checked before any row is read: a bad --links is a usage error.
+    (void)makeWorkspace(robot, args.estimator);
 
-    // Read ahead for the sample rate (the filter's design needs it before the first sample).
-    std::vector<std::vector<double>> ahead;
-    {
-        std::vector<double> row;
-        while (ahead.size() < kRateRows && wrenches.next(row)) ahead.push_back(row);
-    }
-    std::optional<ButterworthDesign> design;
-    if (args.filter) {
-        if (ahead.size() < 2)
-            throw UsageError("--filter needs at least two wrench samples (sample rate)");
-        std::vector<double> t(ahead.size());
-        for (std::size_t i = 0; i < ahead.size(); ++i) t[i] = wrenches.t(ahead[i]);
-        const double fs = 1.0 / medianStep(t);
-        try {
-            design.emplace(args.filter->order, args.filter->cutoffHz, fs);
-        } catch (const std::invalid_argument& e) {
-            throw UsageError(std::string("--filter: ") + e.what() + " (" + wrenchPath +
-                             " is sampled at " + formatShort(fs) + " Hz, the median step of " +
-                             "its first " + std::to_string(t.size()) + " rows)");
-        }
-    }
-    GatedFilter gated(SampleGate(args.fullScale), design);
-
-    EstimatorWorkspace ws = makeWorkspace(robot, args.estimator);
-    std::optional<CosseratWorkspace> cosserat;
-    if (args.model == EstimatorModel::Cosserat) {
-        CosseratOptions co;
-        co.gravity = args.estimator.gravity;
-        cosserat.emplace(robot, co);
-    }
     const bool sensorFrame = args.wrenchFrame == WrenchFrame::Sensor;
     const bool worldFrame = args.frame == OutputFrame::World;
+    const bool cosserat = args.model == EstimatorModel::Cosserat;
+    SamplePipelineOptions options;
+    options.estimator = args.estimator;
+    options.model = args.model;
+    options.calibrate = sensorFrame;
+    options.filter.on = args.filter.has_value();
+    if (args.filter) {
+        options.filter.order = args.filter->order;
+        options.filter.cutoffHz = args.filter->cutoffHz;
+    }
+    options.fullScale = args.fullScale;
+    // Built when the first chunk's times give the sample rate.
+    std::optional<SamplePipeline> pipeline;
+
+    const int threads = args.threads.value_or(0) > 0 ? *args.threads : hardwareThreads();
+    const ChunkPipeline chunks(threads, threads + 2);
+    std::vector<StreamChunk> slots(static_cast<std::size_t>(chunks.slots()));
+    // Per thread: its own workspaces for the estimate stage.
+    std::vector<std::optional<EstimatorWorkspace>> workspaces(static_cast<std::size_t>(threads));
+    std::vector<std::optional<CosseratWorkspace>> cosseratWorkspaces(
+        static_cast<std::size_t>(threads));
 
     OutputFile file(*args.outPath);
-    std::string& text = file.buffer();
-    text += "t,";
-    text += kPoseHeader;
-    text += ",status\n";
+    file.buffer() += "t,";
+    file.buffer() += kPoseHeader;
+    file.buffer() += ",status\n";
 
     StatusCounts counts;
     std::size_t n = 0;
-    std::size_t firstBad = 0;
+    double lastT = 0;
+    bool haveBad = false;
     double firstBadT = 0;
     std::string firstBadWhy;
-    // Everything below is sized before the loop: per sample it neither allocates (the output
-    // buffer is reserved to a chunk and flushed) nor reads more than one row ahead.
     const auto start = std::chrono::steady_clock::now();
-    std::vector<double> row;
-    std::size_t aheadIndex = 0;
-    while (true) {
-        if (aheadIndex < ahead.size()) {
-            row.swap(ahead[aheadIndex++]);
-            if (aheadIndex == ahead.size()) decltype(ahead)().swap(ahead);
-        } else if (!wrenches.next(row)) {
-            break;
-        }
-        const double t = wrenches.t(row);
-        const Configuration& q = configs.at(t);
-        Wrench raw;
-        raw.force = Vec3(row[wCol[0]], row[wCol[1]], row[wCol[2]]);
-        raw.moment = Vec3(row[wCol[3]], row[wCol[4]], row[wCol[5]]);
-        // The gate judges the stream's own values (the sensor's full scale applies to raw
-        // readings); calibration comes before the filter, as on the estimator thread.
-        const Wrench input = sensorFrame ? robot.sensor.toBase(raw) : raw;
-        Wrench w_B;
-        EstimateStatus status = gated.process(raw, input, w_B);
-        bool haveTip = false;
-        Pose X;
-        EstimateResult result;
-        if (status == EstimateStatus::Ok && cosserat) {
-            // Warm started from the previous sample: consecutive samples are close.
-            const CosseratSolution& sol = solveInverse(robot, q, w_B, *cosserat);
-            status = toEstimateStatus(sol.status);
-            result.config = sol.config;
-            if (status == EstimateStatus::Ok) {
-                haveTip = true;
-                X = worldFrame ? robot.X_WB.compose(sol.tipPose_B) : sol.tipPose_B;
+
+    // Read (in order): raw lines only.
+    const ChunkPipeline::Source read = [&](std::size_t chunk, std::size_t slot, int) {
+        StreamChunk& c = slots[slot];
+        c.lines.clear();
+        const std::size_t rows = wrenches.nextLines(c.lines, kChunkRows);
+        if (rows == 0 && chunk == 0)
+            throw CsvError(wrenches.source() + ": no data rows in the wrench file");
+        return rows > 0;
+    };
+    // Parse (in parallel): the costly part of reading.
+    const auto parse = [&](std::size_t, std::size_t slot, int) {
+        StreamChunk& c = slots[slot];
+        c.cells.resize(c.lines.size() * columns);
+        for (std::size_t i = 0; i < c.lines.size(); ++i)
+            wrenches.parseLine(c.lines, i, c.cells.data() + i * columns);
+    };
+    // Condition (in order): time checks, the configuration in force, calibration, gate, filter.
+    const auto condition = [&](std::size_t chunk, std::size_t slot, int) {
+        StreamChunk& c = slots[slot];
+        if (chunk == 0) {
+            SamplePipelineOptions o = options;
+            if (o.filter.on) {
+                o.filter.sampleRateHz = filterRate(args, c, tCol, columns, wrenchPath);
+                const std::string error = SamplePipeline::validate(o);
+                if (!error.empty()) {
+                    throw UsageError("--filter: " + error + " (" + wrenchPath + " is sampled at " +
+                                     formatShort(o.filter.sampleRateHz) + " Hz)");
+                }
             }
-        } else if (status == EstimateStatus::Ok) {
-            result = estimate(robot, q, w_B, ws);
-            status = result.status;
-            if (result.ok()) {
-                haveTip = true;
-                const int last = ws.backbone.count - 1;
-                X = worldFrame ? worldPose(robot, ws.backbone, last) : ws.backbone.pose_B(last);
+            pipeline.emplace(robot, o);
+        }
+        c.samples.resize(c.lines.size());
+        for (std::size_t i = 0; i < c.lines.size(); ++i) {
+            const double* row = c.cells.data() + i * columns;
+            const double t = row[tCol];
+            const std::string where = wrenches.source() + ":" + std::to_string(c.lines.lines[i]) + ": ";
+            if (!std::isfinite(t)) throw CsvError(where + "t is missing (empty cell)");
+            if (n > 0 && !(t > lastT)) {
+                throw CsvError(where + "t must be strictly increasing, got " + formatShort(t) +
+                               " s after " + formatShort(lastT) + " s");
             }
+            lastT = t;
+            ++n;
+            StreamChunk::Sample& sample = c.samples[i];
+            sample.t = t;
+            sample.q = configs.at(t);
+            Wrench raw;
+            raw.force = Vec3(row[wCol[0]], row[wCol[1]], row[wCol[2]]);
+            raw.moment = Vec3(row[wCol[3]], row[wCol[4]], row[wCol[5]]);
+            const ConditionedSample& conditioned = pipeline->condition(raw, sample.q);
+            sample.status = conditioned.status;
+            sample.filtered_B = conditioned.filtered_B;
         }
-        counts.add(status);
-        if (status != EstimateStatus::Ok && counts.notOk() == 1) {
-            firstBad = n;
-            firstBadT = t;
-            firstBadWhy = status == EstimateStatus::InvalidConfiguration
-                              ? describe(result.config, robot, q)
-                          : status == EstimateStatus::BeyondStrain ||
-                                  status == EstimateStatus::BeyondLinkBound
-                              ? describe(result, robot)
-                              : std::string(toString(status));
+    };
+    // Estimate and format (in parallel): each thread with its own workspaces.
+    const auto estimateChunk = [&](std::size_t, std::size_t slot, int thread) {
+        StreamChunk& c = slots[slot];
+        const auto k = static_cast<std::size_t>(thread);
+        if (!workspaces[k]) workspaces[k].emplace(pipeline->makeEstimatorWorkspace());
+        EstimatorWorkspace& ws = *workspaces[k];
+        if (cosserat) {
+            if (!cosseratWorkspaces[k]) cosseratWorkspaces[k].emplace(pipeline->makeCosseratWorkspace());
+            // Warm started within a chunk, cold at its first sample: the same for any thread
+            // count.
+            cosseratWorkspaces[k]->clearWarmStart();
         }
-        appendNumber(text, t);
-        if (haveTip) {
-            appendPose(text, X.p, X.R);
-        } else {
-            text += ",,,,,,,,,,,,";  // 12 empty cells: no valid pose, never zeros
+        c.text.clear();
+        c.counts = StatusCounts{};
+        c.haveBad = false;
+        for (const StreamChunk::Sample& sample : c.samples) {
+            EstimateStatus status = sample.status;
+            bool haveTip = false;
+            Pose X;
+            EstimateResult result;
+            if (status == EstimateStatus::Ok && cosserat) {
+                const CosseratSolution& sol =
+                    pipeline->solveCosserat(sample.q, sample.filtered_B, *cosseratWorkspaces[k]);
+                status = toEstimateStatus(sol.status);
+                result.config = sol.config;
+                if (status == EstimateStatus::Ok) {
+                    haveTip = true;
+                    X = worldFrame ? robot.X_WB.compose(sol.tipPose_B) : sol.tipPose_B;
+                }
+            } else if (status == EstimateStatus::Ok) {
+                result = pipeline->estimateAlgorithm1(sample.q, sample.filtered_B, ws);
+                status = result.status;
+                if (result.ok()) {
+                    haveTip = true;
+                    const int last = ws.backbone.count - 1;
+                    X = worldFrame ? worldPose(robot, ws.backbone, last) : ws.backbone.pose_B(last);
+                }
+            }
+            c.counts.add(status);
+            if (status != EstimateStatus::Ok && !c.haveBad) {
+                c.haveBad = true;
+                c.badT = sample.t;
+                c.badWhy = status == EstimateStatus::InvalidConfiguration
+                               ? describe(result.config, robot, sample.q)
+                           : status == EstimateStatus::BeyondStrain ||
+                                   status == EstimateStatus::BeyondLinkBound
+                               ? describe(result, robot)
+                               : std::string(toString(status));
+            }
+            appendNumber(c.text, sample.t);
+            if (haveTip) {
+                appendPose(c.text, X.p, X.R);
+            } else {
+                c.text += ",,,,,,,,,,,,";  // 12 empty cells: no valid pose, never zeros
+            }
+            c.text += ',';
+            c.text += statusWord(status);
+            c.text += '\n';
         }
-        text += ',';
-        text += statusWord(status);
-        text += '\n';
-        file.maybeFlush();
-        ++n;
-    }
+    };
+    // Write (in order).
+    const auto write = [&](std::size_t, std::size_t slot, int) {
+        StreamChunk& c = slots[slot];
+        file.write(c.text);
+        for (int i = 0; i < kEstimateStatusCount; ++i) {
+            const auto st = static_cast<EstimateStatus>(i);
+            counts.add(st, c.counts[st]);
+        }
+        if (c.haveBad && !haveBad) {
+            haveBad = true;
+            firstBadT = c.badT;
+            firstBadWhy = c.badWhy;
+        }
+    };
+    using Order = ChunkPipeline::Order;
+    chunks.run(read, {{Order::Parallel, parse},
+                      {Order::Serial, condition},
+                      {Order::Parallel, estimateChunk},
+                      {Order::Serial, write}});
     file.close();
     const auto stop = std::chrono::steady_clock::now();
-    (void)firstBad;
 
     std::string summary = std::to_string(counts.notOk()) + " of " + std::to_string(n) +
                           " samples not ok";
@@ -338,10 +450,10 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
         summary += " (";
         bool first = true;
         for (int i = 1; i < kEstimateStatusCount; ++i) {
-            const auto s = static_cast<EstimateStatus>(i);
-            if (!counts[s]) continue;
+            const auto st = static_cast<EstimateStatus>(i);
+            if (!counts[st]) continue;
             if (!first) summary += ", ";
-            summary += std::to_string(counts[s]) + " " + statusWord(s);
+            summary += std::to_string(counts[st]) + " " + statusWord(st);
             first = false;
         }
         summary += "); first at t = " + formatShort(firstBadT) + " s: " + oneLine(firstBadWhy);
@@ -518,9 +630,16 @@ std::string estimateUsage() {
            "                        sample uses the last row with t_config <= t (the first row\n"
            "                        before that)\n"
            "  --filter ORDER,HZ     Butterworth low-pass (causal) on the wrench stream; the\n"
-           "                        sample rate is 1 / median step of the first 10001 rows' t\n"
+           "                        sample rate is 1 / median step of the first 8192 rows' t\n"
            "  --full-scale F,M      the sensor's range per axis (N, N·m; e.g. 40,2): samples\n"
            "                        at or past it are 'saturated' (default: unknown)\n"
+           "  --sample-rate HZ      the stream's nominal rate, for the filter (default: the\n"
+           "                        measured one); it must agree with the median step\n"
+           "                        within 1 %, else the cutoff would be wrong: an error\n"
+           "  --threads N           threads for a stream, 0 = all cores (default); the\n"
+           "                        output is the same for any N (chunks of 8192 rows are\n"
+           "                        parsed, estimated and written in parallel, filtered in\n"
+           "                        order; the Cosserat model starts cold at each chunk)\n"
            "\n"
            "Options:\n"
            "  --links N             links per segment, 1..100000 (default 50)\n"

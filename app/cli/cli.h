@@ -77,6 +77,10 @@ Scheme parseScheme(std::string_view text);
 enum class OutputFrame { Base, World };
 enum class WrenchFrame { Base, Sensor };
 
+inline constexpr int kMaxThreads = 1024;
+/// --sample-rate against the stream's median step: agreement within this fraction.
+inline constexpr double kRateTolerance = 0.01;
+
 /// Everything "ctrsense-cli estimate ..." was given, before any file is read.
 struct EstimateArgs {
     bool help = false;
@@ -89,6 +93,11 @@ struct EstimateArgs {
     std::optional<std::string> configCsv;
     std::optional<FilterSpec> filter;
     FullScale fullScale;  ///< --full-scale: the sensor's range; samples at or past it are saturated
+    /// --threads: threads for a stream, 0 (or absent) all cores (ctr::hardwareThreads()).
+    std::optional<int> threads;
+    /// --sample-rate: the stream's nominal rate, Hz, for the filter; the measured rate (median
+    /// step) must agree within kRateTolerance. Absent: the measured rate.
+    std::optional<double> sampleRateHz;
     // Both.
     EstimatorOptions estimator;  ///< --links, --scheme, --no-gravity
     EstimatorModel model = EstimatorModel::Algorithm1;  ///< --model

@@ -84,8 +84,10 @@ struct OptionSpec {
     bool takesValue;
 };
 
-constexpr std::array<OptionSpec, 16> kEstimateOptions{{
+constexpr std::array<OptionSpec, 18> kEstimateOptions{{
     {"--full-scale", true},
+    {"--threads", true},
+    {"--sample-rate", true},
     {"--model", true},
     {"--help", false},
     {"--robot", true},
@@ -308,6 +310,13 @@ EstimateArgs parseEstimateArgs(const std::vector<std::string>& args) {
             out.filter = parseFilter(value);
         } else if (name == "--full-scale") {
             out.fullScale = parseFullScale(value);
+        } else if (name == "--threads") {
+            out.threads = parseInt(value, 0, kMaxThreads, "--threads");
+        } else if (name == "--sample-rate") {
+            out.sampleRateHz = parseQuantity(value, Quantity::Frequency, "--sample-rate");
+            if (!(*out.sampleRateHz > 0))
+                throw UsageError("--sample-rate: must be > 0 Hz, got " +
+                                 formatShort(*out.sampleRateHz));
         } else if (name == "--links") {
             out.estimator.linksPerSegment = parseInt(value, 1, kMaxLinksPerSegment, "--links");
         } else if (name == "--scheme") {
@@ -372,6 +381,9 @@ EstimateArgs parseEstimateArgs(const std::vector<std::string>& args) {
         if (out.filter) throw UsageError("--filter applies to a stream (--wrench-csv) only");
         if (out.fullScale.known())
             throw UsageError("--full-scale applies to a stream (--wrench-csv) only");
+        if (out.threads) throw UsageError("--threads applies to a stream (--wrench-csv) only");
+        if (out.sampleRateHz)
+            throw UsageError("--sample-rate applies to a stream (--wrench-csv) only");
     }
     return out;
 }

@@ -292,6 +292,24 @@ bool CsvReader::next(std::vector<double>& row) {
     return true;
 }
 
+std::size_t CsvReader::nextLines(CsvLines& out, std::size_t maxRows) {
+    Impl& d = *m_impl;
+    std::size_t n = 0;
+    std::string_view line;
+    while (n < maxRows && d.readContent(line)) {
+        out.bytes.append(line);
+        out.ends.push_back(out.bytes.size());
+        out.lines.push_back(d.physicalLine);
+        d.rowLine = d.physicalLine;
+        ++n;
+    }
+    return n;
+}
+
+void CsvReader::parseLine(const CsvLines& lines, std::size_t i, double* out) const {
+    parseRow(lines.line(i), LineContext{m_impl->source, lines.lines[i]}, m_impl->header, out);
+}
+
 std::size_t CsvReader::line() const {
     return m_impl->rowLine;
 }

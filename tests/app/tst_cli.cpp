@@ -327,6 +327,15 @@ QString compareTips(const QByteArray& csv, const Stream& s, const std::vector<Ex
 const QRegularExpression kRateLine(
     QStringLiteral("^(\\d+) samples in (\\S+) s: (\\d+) samples/s$"));
 
+/// A stream of `samples` rows at 1 kHz with spikes and NaN cells now and then.
+bool writeMixedStream(int samples, const QString& w, const QString& c) {
+    Stream s = makeStream(samples);
+    for (int i = 500; i < samples; i += 3001) s.w[static_cast<std::size_t>(i)].force.x() = 1e3;
+    for (int i = 700; i < samples; i += 4999)
+        s.w[static_cast<std::size_t>(i)].moment.y() = std::numeric_limits<double>::quiet_NaN();
+    return writeStream(s, w, c);
+}
+
 }  // namespace
 
 class TestCli : public QObject {
@@ -360,6 +369,10 @@ private slots:
     void configColumnsForTubesTheRobotLacks();
     void nonRegularFilesAreRefused();
     void longStreamIsStreamed();
+    // Issue 9.
+    void threadsGiveTheSameOutput();
+    void errorsAreTheSameForAnyThreadCount();
+    void sampleRateMustMatchTheStream();
 
 private:
     QString path(const char* name) const { return m_dir.filePath(QLatin1String(name)); }
@@ -1040,6 +1053,103 @@ void TestCli::longStreamIsStreamed() {
     }
     QCOMPARE(rows, 200001);
     QVERIFY(last.startsWith("19.9999"));
+}
+
+void TestCli::threadsGiveTheSameOutput() {
+    // Issue 9: chunks parsed, estimated and written in parallel, filtered in order: for
+    // Algorithm 1 the output is byte for byte the one-thread run's, for any thread count (40k
+    // rows: five chunks of 8192, the last one partial).
+    const QString w = path("threads_w.csv"), c = path("threads_c.csv");
+    QVERIFY(writeMixedStream(40000, w, c));
+    QByteArray reference;
+    QByteArray referenceSummary;
+    for (const char* threads : {"1", "2", "3", "7", "0"}) {
+        const QString out = path("threads_tips.csv");
+        const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", w,
+                                    "--config-csv", c, "--filter", "5,30", "--scheme", "midpoint",
+                                    "--threads", threads, "--out", out});
+        QVERIFY2(r.exitCode == 0, r.err.constData());
+        const QByteArray text = readFile(out);
+        const QByteArray summary = r.out.split('\n').value(0);
+        if (reference.isEmpty()) {
+            reference = text;
+            referenceSummary = summary;
+            QCOMPARE(splitCsv(text).rows.size(), 40000);
+            // The spikes (14) and NaN cells (8) are counted, not estimated.
+            QVERIFY2(summary.startsWith("22 of 40000 samples not ok (8 non_finite, 14 outlier)"),
+                     summary.constData());
+            continue;
+        }
+        QVERIFY2(text == reference, threads);
+        QCOMPARE(summary, referenceSummary);
+    }
+    // Cosserat: warm started within a chunk, cold at each chunk's first sample, so the thread
+    // count does not change the result either (10k rows: two chunks).
+    const QString w2 = path("threads_cw.csv"), c2 = path("threads_cc.csv");
+    QVERIFY(writeMixedStream(10000, w2, c2));
+    QByteArray cosserat;
+    for (const char* threads : {"1", "2"}) {
+        const QString out = path("threads_cosserat.csv");
+        const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", w2,
+                                    "--config-csv", c2, "--filter", "5,30", "--model", "cosserat",
+                                    "--threads", threads, "--out", out});
+        QVERIFY2(r.exitCode == 0, r.err.constData());
+        if (cosserat.isEmpty())
+            cosserat = readFile(out);
+        else
+            QVERIFY(readFile(out) == cosserat);
+    }
+}
+
+void TestCli::errorsAreTheSameForAnyThreadCount() {
+    // A time going backwards in the second chunk and a bad cell in the fourth: the error of the
+    // earliest (the time, line 12000) whatever the number of threads.
+    Stream s = makeStream(30000);
+    s.t[11998] = s.t[11997];  // data row 11999 (line 12000) repeats the time before it
+    const QString w = path("bad_threads_w.csv"), c = path("bad_threads_c.csv");
+    QVERIFY(writeStream(s, w, c));
+    QByteArray text = readFile(w);
+    qsizetype at = 0;
+    for (int i = 1; i < 28001; ++i) at = text.indexOf('\n', at) + 1;  // start of line 28001
+    text.insert(at + 2, "x");
+    QVERIFY(writeFile(w, text));
+    QByteArray firstErr;
+    for (const char* threads : {"1", "2", "4"}) {
+        const CliResult r = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", w,
+                                    "--config-csv", c, "--threads", threads, "--out",
+                                    path("bad_threads_tips.csv")});
+        QCOMPARE(r.exitCode, 1);
+        QVERIFY2(r.err.contains("bad_threads_w.csv:12000: t must be strictly increasing"),
+                 r.err.constData());
+        if (firstErr.isEmpty())
+            firstErr = r.err;
+        else
+            QCOMPARE(r.err, firstErr);
+    }
+}
+
+void TestCli::sampleRateMustMatchTheStream() {
+    // The filter is designed for the stream's nominal rate: --sample-rate must agree with the
+    // median step (1 kHz here) within 1 %, else exit 1 naming both rates.
+    const QString w = path("rate_w.csv"), c = path("rate_c.csv");
+    QVERIFY(writeStream(makeStream(500), w, c));
+    const auto run = [&](const char* rate) {
+        return runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", w, "--config-csv", c,
+                       "--filter", "5,30", "--sample-rate", rate, "--out", path("rate_tips.csv")});
+    };
+    const CliResult wrong = run("8000");
+    QCOMPARE(wrong.exitCode, 1);
+    QVERIFY2(wrong.err.contains("--sample-rate 8000 Hz") && wrong.err.contains("1000 Hz"),
+             wrong.err.constData());
+    QCOMPARE(run("1000").exitCode, 0);
+    QCOMPARE(run("1005Hz").exitCode, 0);  // within 1 %
+    QCOMPARE(run("1011").exitCode, 1);
+    QCOMPARE(run("0").exitCode, 2);
+    const CliResult threads = runCli({"estimate", "--robot", m_twoTube, "--wrench-csv", w,
+                                      "--config-csv", c, "--threads", "-1", "--out",
+                                      path("rate_tips.csv")});
+    QCOMPARE(threads.exitCode, 2);
+    QVERIFY2(threads.err.contains("--threads"), threads.err.constData());
 }
 
 QTEST_GUILESS_MAIN(TestCli)

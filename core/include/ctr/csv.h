@@ -14,6 +14,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ctr {
@@ -44,6 +45,27 @@ CsvTable readCsvFile(const std::string& path);
 /// Throws CsvError "<source>:<line>: <reason>".
 CsvTable parseCsv(const std::string& text, const std::string& source = "csv");
 
+/// Raw data lines of a CSV stream, read but not parsed (CsvReader::nextLines), so that the
+/// parsing, the costly part, can run on other threads (CsvReader::parseLine). Buffers keep
+/// their capacity across clear().
+struct CsvLines {
+    std::string bytes;               ///< the lines' contents, back to back
+    std::vector<std::size_t> ends;   ///< end offset of line i in bytes (start: ends[i - 1], or 0)
+    std::vector<std::size_t> lines;  ///< line number of line i, as an editor shows it
+
+    std::size_t size() const { return ends.size(); }
+    bool empty() const { return ends.empty(); }
+    std::string_view line(std::size_t i) const {
+        const std::size_t start = i == 0 ? 0 : ends[i - 1];
+        return std::string_view(bytes).substr(start, ends[i] - start);
+    }
+    void clear() {
+        bytes.clear();
+        ends.clear();
+        lines.clear();
+    }
+};
+
 /// Streams a CSV file row by row in bounded memory (a 64 KiB read buffer plus the longest
 /// line), for inputs too large to hold: `estimate --wrench-csv` over 10 M rows.
 /// Not copyable; movable (a moved-from reader may only be destroyed or assigned to).
@@ -68,6 +90,15 @@ public:
     /// row after the first). False at end of file. Throws CsvError "<file>:<line>: <reason>"
     /// for a bad row, a line longer than kMaxCsvLineBytes or a read error.
     bool next(std::vector<double>& row);
+    /// Appends the next data lines (blank ones skipped, each without its line end) to `out`,
+    /// at most maxRows of them, without parsing them. Returns the number appended (0 at the end
+    /// of the file). Throws CsvError for a line longer than kMaxCsvLineBytes or a read error.
+    std::size_t nextLines(CsvLines& out, std::size_t maxRows);
+    /// Parses line i of `lines` (from nextLines()) into out[0 .. header().size()) by the rules
+    /// next() applies. Const and thread-safe: several threads may parse lines at once. Throws
+    /// CsvError "<file>:<line>: <reason>".
+    void parseLine(const CsvLines& lines, std::size_t i, double* out) const;
+
     /// The line number (1-based, as an editor shows it) of the last row next() returned; of
     /// the header before the first row.
     std::size_t line() const;

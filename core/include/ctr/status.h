@@ -57,6 +57,7 @@ bool parseStatusWord(std::string_view word, EstimateStatus& out) noexcept;
 struct StatusCounts {
     std::int64_t counts[kEstimateStatusCount] = {};
     void add(EstimateStatus s) noexcept { ++counts[static_cast<int>(s)]; }
+    void add(EstimateStatus s, std::int64_t n) noexcept { counts[static_cast<int>(s)] += n; }
     std::int64_t operator[](EstimateStatus s) const noexcept { return counts[static_cast<int>(s)]; }
     /// Every sample that is not ok.
     std::int64_t notOk() const noexcept {
