@@ -289,7 +289,7 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
 
     const int threads = args.threads.value_or(0) > 0 ? *args.threads : hardwareThreads();
     const ChunkPipeline chunks(threads, threads + 2);
-    std::vector<StreamChunk> slots(static_cast<std::size_t>(chunks.slots()));
+    std::vector<StreamChunk> slots(static_cast<std::size_t>(chunks.slotCount()));
     // Per thread: its own workspaces for the estimate stage.
     std::vector<std::optional<EstimatorWorkspace>> workspaces(static_cast<std::size_t>(threads));
     std::vector<std::optional<CosseratWorkspace>> cosseratWorkspaces(

@@ -51,7 +51,8 @@ struct Scheduler {
 
     Task pick() {
         for (Flight& f : flights) {
-            if (f.running || f.chunk >= failedAt) continue;
+            // Finished flights wait for the older ones before them to free their slots.
+            if (f.running || f.chunk >= failedAt || f.next == stages.size()) continue;
             const ChunkPipeline::Stage& stage = stages[f.next];
             if (stage.order == ChunkPipeline::Order::Serial && serialNext[f.next] != f.chunk)
                 continue;
@@ -107,7 +108,9 @@ struct Scheduler {
                     eof = true;
                 }
             } else {
-                Flight& f = *task.flight;  // deque: stable while only the front is erased...
+                // A deque keeps references to the other elements valid across push_back and
+                // pop_front, and a running flight is never popped.
+                Flight& f = *task.flight;
                 f.running = true;
                 const std::size_t chunk = f.chunk, stage = f.next;
                 lock.unlock();
@@ -118,10 +121,7 @@ struct Scheduler {
                     error = std::current_exception();
                 }
                 lock.lock();
-                // ... and a flight is found again by its chunk (the front may have gone).
-                Flight* self = nullptr;
-                for (Flight& g : flights)
-                    if (g.chunk == chunk) self = &g;
+                Flight* self = &f;
                 self->running = false;
                 if (error) {
                     fail(chunk, error);
@@ -143,13 +143,13 @@ struct Scheduler {
 
 }  // namespace
 
-ChunkPipeline::ChunkPipeline(int threads, int slots) : m_threads(threads), m_slots(slots) {
+ChunkPipeline::ChunkPipeline(int threads, int slotCount) : m_threads(threads), m_slots(slotCount) {
     if (threads < 1)
         throw std::invalid_argument("ChunkPipeline: threads must be >= 1, got " +
                                     std::to_string(threads));
-    if (slots < 1)
+    if (slotCount < 1)
         throw std::invalid_argument("ChunkPipeline: slots must be >= 1, got " +
-                                    std::to_string(slots));
+                                    std::to_string(slotCount));
 }
 
 std::size_t ChunkPipeline::run(const Source& source, const std::vector<Stage>& stages) const {

@@ -38,11 +38,11 @@ public:
     /// then unused). Called for one chunk at a time, in order.
     using Source = std::function<bool(std::size_t chunk, std::size_t slot, int thread)>;
 
-    /// threads >= 1 (the calling thread is one of them); slots >= 1. Throws std::invalid_argument.
-    ChunkPipeline(int threads, int slots);
+    /// threads >= 1 (the calling thread is one of them); slotCount >= 1. Throws std::invalid_argument.
+    ChunkPipeline(int threads, int slotCount);
 
     int threads() const { return m_threads; }
-    int slots() const { return m_slots; }
+    int slotCount() const { return m_slots; }
 
     /// Runs the stream to its end (or its first error, rethrown). Returns the number of chunks.
     std::size_t run(const Source& source, const std::vector<Stage>& stages) const;
