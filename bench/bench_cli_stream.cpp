@@ -2,7 +2,7 @@
 // a child process; reports its wall time, samples/s and peak resident memory (ru_maxrss of the
 // child), which must stay bounded (< 100 MB) whatever the length. The input is generated once
 // per row count into $TMPDIR (about 60 bytes a row: 10 M rows are 0.6 GB).
-// Run: build/release/bench/bench_cli_stream --benchmark_filter='/10000000'
+// Run: build/release/bench/bench_cli_stream --benchmark_filter='rows:1000000/'
 #include <benchmark/benchmark.h>
 
 #include <fcntl.h>
@@ -48,6 +48,7 @@ void makeInput(long rows, const std::string& wrench, const std::string& config) 
 
 void BM_CliStream(benchmark::State& state) {
     const long rows = state.range(0);
+    const long threads = state.range(1);  // --threads: 0 = all cores
     const std::string dir = tempDir();
     const std::string wrench = dir + "/ctrsense-bench-w-" + std::to_string(rows) + ".csv";
     const std::string config = dir + "/ctrsense-bench-c.csv";
@@ -57,6 +58,7 @@ void BM_CliStream(benchmark::State& state) {
     std::vector<std::string> args = {CTRSENSE_CLI, "estimate",    "--robot",  robot,
                                      "--wrench-csv", wrench,      "--config-csv", config,
                                      "--filter",     "5,30",      "--scheme", "midpoint",
+                                     "--threads",    std::to_string(threads),
                                      "--out",        out};
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
@@ -88,10 +90,15 @@ void BM_CliStream(benchmark::State& state) {
     state.counters["samples_per_s"] = static_cast<double>(rows) / seconds;  // whole process
     std::remove(out.c_str());
 }
+// Issue 9's target: the midpoint scheme, 50 links, a 1,000,000-row stream at >= 120,000
+// samples/s on one core (threads 1) and >= 1.7x that on two (threads 2), whole process.
 BENCHMARK(BM_CliStream)
-    ->Arg(100000)
-    ->Arg(1000000)
-    ->Arg(10000000)
+    ->ArgNames({"rows", "threads"})
+    ->Args({100000, 1})
+    ->Args({1000000, 1})
+    ->Args({1000000, 2})
+    ->Args({1000000, 0})
+    ->Args({10000000, 0})
     ->Iterations(1)
     ->UseManualTime()
     ->Unit(benchmark::kSecond);

@@ -1,5 +1,6 @@
 # devices/: sources of typed, timestamped samples as Qt plugins (depends on core only).
-#   ctr_devices             the device API (Device, DeviceFactory, DeviceRegistry); SHARED so the
+#   ctr_devices             the device API (Device, DeviceFactory, DeviceRegistry, the settings
+#                           schema, the GRBL axis map); SHARED so the
 #                           application and every plugin share one Device meta-object and one
 #                           type_info for the exceptions that cross the plugin boundary
 #   ctr_device_simulator    the simulated robot device (static; the tests link it directly)
@@ -11,10 +12,17 @@ find_package(Qt6 6.4 REQUIRED COMPONENTS Core)
 add_library(ctr_devices SHARED
   api/device.cpp
   api/device_registry.cpp
+  api/dof.cpp
+  api/grbl_axis_map.cpp
+  api/settings_schema.cpp
+  api/detail/number_text.h
   api/ctr/devices/device.h
   api/ctr/devices/device_factory.h
   api/ctr/devices/device_registry.h
+  api/ctr/devices/dof.h
   api/ctr/devices/export.h
+  api/ctr/devices/grbl_axis_map.h
+  api/ctr/devices/settings_schema.h
 )
 add_library(ctr::devices ALIAS ctr_devices)
 target_include_directories(ctr_devices PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/api)

@@ -304,9 +304,9 @@ void MainWindow::startPipeline() {
         return;
     }
     QJsonObject settings;
-    settings["robotJson"] = QString::fromStdString(robotToJson(m_robot));
-    settings["sampleRateHz"] = m_options.sampleRateHz;
-    settings["realisticNoise"] = m_options.realisticNoise;
+    settings["robot_json"] = QString::fromStdString(robotToJson(m_robot));
+    settings["rate_hz"] = m_options.sampleRateHz;
+    settings["realistic_noise"] = m_options.realisticNoise;
     settings["pacing"] = "realtime";
     try {
         m_device.reset(factory->create(settings, nullptr));

@@ -14,6 +14,7 @@
 
 #include "ctr/butterworth.h"
 #include "ctr/configuration.h"
+#include "ctr/sample_pipeline.h"
 #include "ctr/segments.h"
 
 namespace ctr::pipeline {
@@ -25,9 +26,6 @@ constexpr double kLineSpacing = 1e-3;  // m: truth and Cosserat centrelines, eve
 // never lets it get further), then 1 ms while the source is silent.
 constexpr int kIdleFastRounds = 200;
 constexpr auto kIdleSlow = std::chrono::milliseconds(1);
-// The own-weight fixed point (requestTare): the weight's lever arms move with the sag, which
-// moves with the weight; the sag is small, so each iteration gains several digits.
-constexpr int kWeightIterations = 10;
 // Rather run the Cosserat inverse on a sample that is not the newest than never, if the worker
 // stays behind: after this many intervals it runs anyway.
 constexpr std::int64_t kCosseratOverdue = 4;
@@ -46,27 +44,42 @@ int lineCapacity(const Robot& robot) {
     return static_cast<int>(std::ceil(longest / kLineSpacing)) + 3;
 }
 
-CosseratOptions cosseratOptionsFor(const WorkerSettings& s) {
-    CosseratOptions o = s.cosserat;
-    o.gravity = s.estimator.gravity;
+}  // namespace
+
+SamplePipelineOptions pipelineOptions(const WorkerSettings& s, const FullScale& fullScale,
+                                      double sampleRateHz) {
+    SamplePipelineOptions o;
+    o.estimator = s.estimator;
+    o.model = s.model;
+    o.cosserat = s.cosserat;
+    o.calibrate = true;  // devices give raw sensor readings
+    o.filter.on = s.filterOn;
+    o.filter.order = s.filterOrder;
+    o.filter.cutoffHz = s.filterCutoffHz;
+    o.filter.sampleRateHz = sampleRateHz;
+    o.gate = s.outlierGate;
+    o.fullScale = fullScale;
     return o;
 }
 
-/// Base wrench (in B, about B's origin) of the robot's own weight on a backbone: each link's
-/// weight lambda_j l g_B at its midpoint, as Algorithm 1 loads it (CONVENTIONS.md, step 1).
-Wrench weightOf(const Backbone& b, const SegmentList& segments, const Vec3& g_B) noexcept {
-    Wrench w;
-    for (int k = 0; k + 1 < b.count; ++k) {
-        const int j = b.segment[k + 1];
-        if (j < 0 || j >= segments.count) continue;
-        const double l = b.s[k + 1] - b.s[k];
-        const Vec3 weight = segments.items[j].massPerLength * l * g_B;
-        const Vec3 c = 0.5 * (b.p_B[k] + b.p_B[k + 1]);
-        w.force += weight;
-        w.moment += c.cross(weight);
-    }
-    return w;
+QString resolveSampleRate(const WorkerSettings& s, double sourceRateHz, double& rateHz) {
+    rateHz = 0;
+    if (!(std::isfinite(s.sampleRateHz) && s.sampleRateHz >= 0))
+        return QStringLiteral("WorkerSettings.sampleRateHz: must be >= 0 Hz (0: the wrench "
+                              "source's own rate), got %1")
+            .arg(s.sampleRateHz);
+    if (s.sampleRateHz > 0 && sourceRateHz > 0 &&
+        std::abs(s.sampleRateHz - sourceRateHz) > 1e-9 * sourceRateHz)
+        return QStringLiteral("WorkerSettings.sampleRateHz: the filter would be designed for "
+                              "%1 Hz but the wrench source runs at %2 Hz (its cutoff would be "
+                              "wrong by the same factor); set 0 to follow the source")
+            .arg(s.sampleRateHz)
+            .arg(sourceRateHz);
+    rateHz = s.sampleRateHz > 0 ? s.sampleRateHz : sourceRateHz;
+    return {};
 }
+
+namespace {
 
 QString field(const char* name, const QString& reason) {
     return QStringLiteral("WorkerSettings.%1: %2").arg(QString::fromLatin1(name), reason);
@@ -77,27 +90,19 @@ QString field(const char* name, const QString& reason) {
 // Everything that depends on the robot and the settings, built together (start(), or on the
 // worker thread when either changes) and replaced as a whole.
 struct EstimatorWorker::Engine {
-    Engine(const Robot& r, const WorkerSettings& s, const FullScale& fullScale)
-        : robot(r),
-          settings(s),
-          ws(robot, s.estimator),
-          gated(SampleGate(fullScale, s.outlierGate),
-                s.filterOn ? std::optional<ButterworthDesign>(std::in_place, s.filterOrder,
-                                                              s.filterCutoffHz, s.sampleRateHz)
-                           : std::nullopt) {
-        if (s.model != EstimatorModel::Algorithm1) cosserat.emplace(robot, cosseratOptionsFor(s));
-        const int line = lineCapacity(robot);
+    Engine(const Robot& r, const WorkerSettings& s, const FullScale& fullScale, double rateHz)
+        : settings(s), pipeline(r, pipelineOptions(s, fullScale, rateHz)) {
+        const int line = lineCapacity(r);
         reserveBackbone(cosseratLine, line);
-        joints = std::max(ws.jointCapacity(), line);
+        joints = std::max(pipeline.workspace().jointCapacity(), line);
     }
 
-    Robot robot;
+    const Robot& robot() const { return pipeline.robot(); }
+
     WorkerSettings settings;
-    EstimatorWorkspace ws;
-    GatedFilter gated;  // the gate (full scale, outliers) and the filter (sample_gate.h)
-    std::optional<CosseratWorkspace> cosserat;
-    Backbone cosseratLine;  // the last Cosserat estimate, resampled
-    int joints = 0;         // snapshot backbone capacity
+    SamplePipeline pipeline;  // calibration, tare, gate, filter, estimators (sample_pipeline.h)
+    Backbone cosseratLine;    // the last Cosserat estimate, resampled
+    int joints = 0;           // snapshot backbone capacity
 };
 
 // The worker thread's state. Touched by start() before the thread exists and by the thread.
@@ -105,7 +110,8 @@ struct EstimatorWorker::Loop {
     std::unique_ptr<Engine> engine;
 
     devices::Device* wrenchSource = nullptr;
-    FullScale fullScale;  // the wrench source's, taken at start()
+    FullScale fullScale;       // the wrench source's, taken at start()
+    double sourceRateHz = 0;   // the wrench source's nominal rate, taken at start()
     std::array<devices::Device*, kMaxDevices> configSources{};  // other than wrenchSource
     int configSourceCount = 0;
     std::array<devices::Device*, kMaxDevices> markerSources{};
@@ -117,10 +123,6 @@ struct EstimatorWorker::Loop {
     bool haveSourceQ = false;
     ConfigurationSample pendingConfig;  // from the wrench source, waiting for its time
     bool havePendingConfig = false;
-
-    Wrench tare;  // base frame
-    int tareTarget = 0, tareCount = 0;
-    Vec6 tareSum = Vec6::Zero();
 
     std::int64_t samples = 0, estimates = 0, skipped = 0, outOfOrder = 0, failed = 0;
     StatusCounts statusCounts;
@@ -154,27 +156,18 @@ struct EstimatorWorker::Loop {
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
     void updateConfiguration(double t) noexcept;
-    void accumulateTare(EstimatorWorker& w, const Wrench& calibrated, const Configuration& q);
-    bool ownWeight(const Configuration& q, Wrench& out) noexcept;
     void process(EstimatorWorker& w, const WrenchSample& s, bool newest);
     void runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
                      bool newest) noexcept;
     void refreshTruth(std::int64_t now);
     int prepareSlot(Snapshot& o);
-    void resetFilter() noexcept { engine->gated.resetFilter(); }
 };
 
 void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
-    if (w.m_tareCleared.load(std::memory_order_relaxed) && w.m_tareCleared.exchange(false)) {
-        tare = Wrench{};
-        tareTarget = 0;
-        resetFilter();
-    }
-    if (w.m_tareRequested.load(std::memory_order_relaxed) && w.m_tareRequested.exchange(false)) {
-        tareTarget = engine->settings.tareSamples;
-        tareCount = 0;
-        tareSum.setZero();
-    }
+    if (w.m_tareCleared.load(std::memory_order_relaxed) && w.m_tareCleared.exchange(false))
+        engine->pipeline.clearTare();
+    if (w.m_tareRequested.load(std::memory_order_relaxed) && w.m_tareRequested.exchange(false))
+        engine->pipeline.requestTare(engine->settings.tareSamples);
     if (w.m_guiConfiguration.update()) guiQ = w.m_guiConfiguration.front();
     if (!w.m_pending.load(std::memory_order_acquire)) return;
     // Never wait for the thread that holds the lock (the GUI copying new settings in): try
@@ -183,7 +176,7 @@ void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
     if (!lock.owns_lock()) return;
     const bool robotChanged = w.m_robotChanged;
     // Copies (they allocate): this is the one moment the worker thread may.
-    const Robot robot = robotChanged ? w.m_robot : engine->robot;
+    const Robot robot = robotChanged ? w.m_robot : engine->robot();
     const WorkerSettings settings = w.m_settings;
     w.m_robotChanged = false;
     w.m_pending.store(false, std::memory_order_relaxed);
@@ -194,21 +187,22 @@ void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
 void EstimatorWorker::Loop::rebuild(EstimatorWorker& w, const Robot& robot,
                                     const WorkerSettings& settings, bool robotChanged) {
     try {
-        auto next = std::make_unique<Engine>(robot, settings, fullScale);
-        const bool tubesChanged = robot.tubeCount() != engine->robot.tubeCount();
-        engine = std::move(next);
+        double rateHz = 0;
+        resolveSampleRate(settings, sourceRateHz, rateHz);  // setSettings() checked it
+        auto next = std::make_unique<Engine>(robot, settings, fullScale, rateHz);
+        const bool tubesChanged = robot.tubeCount() != engine->robot().tubeCount();
+        const bool taring = engine->pipeline.tareInProgress();
         if (robotChanged) {
-            tare = Wrench{};
-            tareTarget = 0;
+            // Another robot weighs something else: the tare is cleared.
             if (truth.s.size() < static_cast<std::size_t>(lineCapacity(robot)))
                 reserveBackbone(truth, lineCapacity(robot));
             if (tubesChanged) guiQ = Configuration::home(robot.tubeCount());
+        } else {
+            next->pipeline.setTare(engine->pipeline.tare());
         }
-        if (tareTarget > 0) {
-            tareTarget = engine->settings.tareSamples;  // start over with the new calibration
-            tareCount = 0;
-            tareSum.setZero();
-        }
+        // A tare in progress starts over with the new calibration.
+        if (taring) next->pipeline.requestTare(next->settings.tareSamples);
+        engine = std::move(next);
         cosseratStatus = CosseratStatus::NotConverged;
         lastCosseratNs = std::numeric_limits<std::int64_t>::min() / 2;
         ++cosseratVersion;
@@ -281,49 +275,14 @@ void EstimatorWorker::Loop::updateConfiguration(double t) noexcept {
     }
 }
 
-bool EstimatorWorker::Loop::ownWeight(const Configuration& q, Wrench& out) noexcept {
-    Engine& e = *engine;
-    out = Wrench{};
-    if (!e.settings.estimator.gravity) return true;
-    const Vec3 g_B = e.robot.gravity_B();
-    for (int i = 0; i < kWeightIterations; ++i) {
-        if (!estimate(e.robot, q, out, e.ws).ok()) return false;
-        const Wrench next = weightOf(e.ws.backbone, e.ws.segments, g_B);
-        const double change = (next.toVec6() - out.toVec6()).norm();
-        out = next;
-        if (change <= 1e-14 * (1.0 + out.toVec6().norm())) break;
-    }
-    return true;
-}
-
-void EstimatorWorker::Loop::accumulateTare(EstimatorWorker& w, const Wrench& calibrated,
-                                           const Configuration& q) {
-    tareSum += calibrated.toVec6();
-    if (++tareCount < tareTarget) return;
-    tareTarget = 0;
-    const Wrench mean = Wrench::fromVec6(tareSum / static_cast<double>(tareCount));
-    Wrench weight;
-    if (!ownWeight(q, weight)) {
-        // Without the weight the tare would take it out of every later estimate: keep the old
-        // tare. Rare (the configuration is invalid) and not per sample, so a signal is fine.
-        emit w.errorOccurred(
-            QStringLiteral("estimator: tare not applied: the robot's weight "
-                           "cannot be estimated at this configuration"));
-        return;
-    }
-    tare.force = mean.force - weight.force;
-    tare.moment = mean.moment - weight.moment;
-    resetFilter();  // the input steps by the change of tare: start from the new level
-}
-
 void EstimatorWorker::Loop::runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
                                         bool newest) noexcept {
     Engine& e = *engine;
-    if (!e.cosserat) return;
+    if (!e.pipeline.cosseratWorkspace()) return;
     const auto interval = static_cast<std::int64_t>(e.settings.cosseratIntervalMs * 1e6);
     const std::int64_t since = now - lastCosseratNs;
     if (since < interval || (!newest && since < kCosseratOverdue * interval)) return;
-    const CosseratSolution& sol = solveInverse(e.robot, q, w_B, *e.cosserat);
+    const CosseratSolution& sol = e.pipeline.solveCosserat(q, w_B, *e.pipeline.cosseratWorkspace());
     cosseratStatus = sol.status;
     if (sol.converged)
         resampleCentreline(sol, kLineSpacing, e.cosseratLine);  // sized for the longest line
@@ -368,11 +327,6 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     updateConfiguration(s.t);
     const Configuration& q = haveSourceQ ? sourceQ : guiQ;
 
-    const Wrench calibrated = e.robot.sensor.toBase(s.raw_S);
-    Wrench w_B;
-    w_B.force = calibrated.force - tare.force;
-    w_B.moment = calibrated.moment - tare.moment;
-
     Snapshot& o = w.m_output.back();
     const int slot = prepareSlot(o);
     o.sequence = s.sequence;
@@ -381,31 +335,31 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     o.q = q;
     o.raw_S = s.raw_S;
     o.model = e.settings.model;
-    // The gate (non-finite, saturated, outlier) before anything uses the sample: a sample that
-    // does not pass is counted, never estimated, never averaged into a tare, and the filter
-    // holds the last good sample in its place (sample_gate.h).
-    const EstimateStatus gate = e.gated.process(s.raw_S, w_B, o.filtered_B);
-    if (gate != EstimateStatus::Ok) {
-        ++failed;
-        statusCounts.add(gate);
-        o.status = gate;
-        o.estimate.count = 0;
+    // Calibration, tare, the gate (non-finite, saturated, outlier), the filter and Algorithm 1,
+    // in the one order every consumer uses (ctr/sample_pipeline.h).
+    const PipelineSample& r = e.pipeline.process(s.raw_S, q);
+    const ConditionedSample& c = r.conditioned;
+    o.filtered_B = c.filtered_B;
+    o.status = r.status;
+    statusCounts.add(r.status);
+    if (c.tare == TareEvent::Refused) {
+        // Rare (the configuration is invalid) and not per sample, so a signal is fine.
+        emit w.errorOccurred(
+            QStringLiteral("estimator: tare not applied: the robot's weight "
+                           "cannot be estimated at this configuration"));
+    }
+    if (r.ok()) {
+        ++estimates;
+        copyBackbone(e.pipeline.workspace().backbone, o.estimate);
     } else {
-        if (tareTarget > 0) accumulateTare(w, calibrated, q);
-        const EstimateResult r = estimate(e.robot, q, o.filtered_B, e.ws);
-        o.status = r.status;
-        statusCounts.add(r.status);
-        if (r.ok()) {
-            ++estimates;
-            copyBackbone(e.ws.backbone, o.estimate);
-        } else {
-            // Outside the envelope (or invalid): never published as a shape.
-            ++failed;
-            o.estimate.count = 0;
-        }
-        runCosserat(q, o.filtered_B, received, newest);
+        // Refused by the gate, or outside the envelope (or invalid): never published as a shape.
+        ++failed;
+        o.estimate.count = 0;
+    }
+    if (c.status == EstimateStatus::Ok) {
+        runCosserat(q, c.filtered_B, received, newest);
         // Full (the GUI is behind or hidden): the plot gets a gap, counted; the worker never waits.
-        if (!w.m_plotSamples.tryPush({s.t, w_B, o.filtered_B})) ++plotDropped;
+        if (!w.m_plotSamples.tryPush({s.t, c.input_B, c.filtered_B})) ++plotDropped;
     }
     refreshTruth(received);
 
@@ -461,28 +415,14 @@ EstimatorWorker::~EstimatorWorker() {
     stop();
 }
 
-QString EstimatorWorker::validate(const WorkerSettings& s) {
-    const int links = s.estimator.linksPerSegment;
-    if (links < 1 || links > kMaxLinksPerSegment)
-        return field(
-            "estimator.linksPerSegment",
-            QStringLiteral("must be in 1..%1, got %2").arg(kMaxLinksPerSegment).arg(links));
-    if (s.model != EstimatorModel::Algorithm1 && s.model != EstimatorModel::Cosserat &&
-        s.model != EstimatorModel::Both)
-        return field("model", QStringLiteral("unknown model"));
-    if (!(std::isfinite(s.sampleRateHz) && s.sampleRateHz > 0))
-        return field("sampleRateHz", QStringLiteral("must be > 0 Hz, got %1").arg(s.sampleRateHz));
-    if (s.filterOn) {
-        if (s.filterOrder < 1 || s.filterOrder > 8)
-            return field("filterOrder",
-                         QStringLiteral("must be in 1..8, got %1").arg(s.filterOrder));
-        if (!(std::isfinite(s.filterCutoffHz) && s.filterCutoffHz > 0 &&
-              s.filterCutoffHz < s.sampleRateHz / 2))
-            return field("filterCutoffHz",
-                         QStringLiteral("must be in (0, %1) Hz, below half the sample rate; got %2")
-                             .arg(s.sampleRateHz / 2)
-                             .arg(s.filterCutoffHz));
-    }
+QString EstimatorWorker::validate(const WorkerSettings& s, double sourceRateHz) {
+    // The pipeline's own rules (links, model, filter, gate) live in SamplePipeline::validate.
+    double rateHz = 0;
+    const QString rateError = resolveSampleRate(s, sourceRateHz, rateHz);
+    if (!rateError.isEmpty()) return rateError;
+    const std::string pipelineError =
+        SamplePipeline::validate(pipelineOptions(s, FullScale{}, rateHz), sourceRateHz > 0);
+    if (!pipelineError.empty()) return QString::fromStdString(pipelineError);
     if (s.maxBacklog < 1)
         return field("maxBacklog", QStringLiteral("must be >= 1, got %1").arg(s.maxBacklog));
     if (s.tareSamples < 1 || s.tareSamples > 10'000'000)
@@ -500,11 +440,6 @@ QString EstimatorWorker::validate(const WorkerSettings& s) {
     if (s.idleSleepUs < 1 || s.idleSleepUs > 100000)
         return field("idleSleepUs",
                      QStringLiteral("must be in 1..100000 us, got %1").arg(s.idleSleepUs));
-    try {
-        const SampleGate probe(FullScale{}, s.outlierGate);
-    } catch (const std::invalid_argument& e) {
-        return field("outlierGate", QString::fromUtf8(e.what()));
-    }
     return {};
 }
 
@@ -572,8 +507,9 @@ bool EstimatorWorker::start() {
         emit errorOccurred(QStringLiteral("estimator: no attached device provides wrench samples"));
         return false;
     }
-    // The sensor's range is the device's (a setting, or read from the hardware).
+    // The sensor's range and rate are the device's (settings, or read from the hardware).
     loop->fullScale = loop->wrenchSource->fullScale();
+    loop->sourceRateHz = loop->wrenchSource->nominalSampleRateHz();
     try {
         Robot robot;
         WorkerSettings settings;
@@ -585,8 +521,14 @@ bool EstimatorWorker::start() {
             m_robotChanged = false;
             m_pending.store(false);
         }
-        loop->engine = std::make_unique<Engine>(robot, settings, loop->fullScale);
-        loop->tare = m_savedTare;
+        // The filter is designed for the wrench source's own rate; a setting that disagrees is
+        // an error, never a silently wrong cutoff.
+        const QString error = validate(settings, loop->sourceRateHz);
+        if (!error.isEmpty()) throw std::invalid_argument(error.toStdString());
+        double rateHz = 0;
+        resolveSampleRate(settings, loop->sourceRateHz, rateHz);
+        loop->engine = std::make_unique<Engine>(robot, settings, loop->fullScale, rateHz);
+        loop->engine->pipeline.setTare(m_savedTare);
         reserveBackbone(loop->truth, lineCapacity(robot));
         loop->guiQ = Configuration::home(robot.tubeCount());
         m_guiConfiguration.update();
@@ -616,7 +558,7 @@ void EstimatorWorker::stop() {
     if (!m_thread.joinable()) return;
     m_stop.store(true, std::memory_order_release);
     m_thread.join();
-    m_savedTare = m_loop->tare;
+    m_savedTare = m_loop->engine->pipeline.tare();
     m_loop.reset();
     emit stateChanged(false);
 }
@@ -675,11 +617,14 @@ bool EstimatorWorker::setConfiguration(const Configuration& q) {
 }
 
 bool EstimatorWorker::setSettings(const WorkerSettings& settings) {
-    QString error = validate(settings);
+    // While running, against the wrench source's rate (start() took it); m_loop is only
+    // replaced on this thread.
+    QString error = validate(settings, m_loop ? m_loop->sourceRateHz : 0.0);
     if (error.isEmpty() && settings.model != EstimatorModel::Algorithm1) {
         try {
             // The Cosserat options are checked by the workspace that uses them.
-            const CosseratWorkspace probe(robot(), cosseratOptionsFor(settings));
+            const CosseratWorkspace probe(
+                robot(), cosseratOptionsOf(pipelineOptions(settings, FullScale{}, 0)));
         } catch (const std::exception& e) {
             error = QString::fromUtf8(e.what());
         }

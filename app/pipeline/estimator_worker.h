@@ -7,19 +7,17 @@
 ///     sample's t (from another device than the wrench source: the newest one that arrived);
 ///     while no attached device has delivered one, the last setConfiguration() value (initially
 ///     home). A source's configuration overrides setConfiguration() for good.
-///  2. calibration: w_B = robot.sensor.toBase(raw_S) (rotation, lever arm, the file's tare);
-///  3. tare: w_B -= tare_B (see requestTare());
-///  4. the gate (ctr::GatedFilter, sample_gate.h): a non-finite raw reading, one at or past
-///     the wrench device's full scale (Device::fullScale()) or one past the robust bound of the
-///     recent stream is counted failed, published with its status (NonFiniteWrench, Saturated,
-///     Outlier) and an empty estimate, left out of a tare in progress, and never reaches the
-///     filter: the filter advances with the last accepted sample held in its place;
-///  5. filter (Butterworth, designed for settings.sampleRateHz) if on;
-///  6. ctr::estimate (Algorithm 1) for every sample; an estimate outside the validity envelope
-///     (BeyondStrain, BeyondLinkBound) is published with its status and no shape; ctr::solveInverse (Cosserat) when the
-///     model is Cosserat or Both, only on the newest sample and at most every
-///     cosseratIntervalMs: the inverse takes ~0.2 ms and more, longer than a sample period at
-///     8 kHz, so running it per sample would put the worker behind for good;
+///  2-6. the one per-sample pipeline of core (ctr::SamplePipeline, sample_pipeline.h; the CLI's
+///     streams call the same unit): calibration, tare (requestTare()), the gate (a non-finite
+///     raw reading, one at or past the wrench device's full scale (Device::fullScale()) or one
+///     past the robust bound of the recent stream is counted failed, published with its status
+///     and no estimate, and never reaches the filter or a tare), the Butterworth filter
+///     (designed for the wrench device's own rate, Device::nominalSampleRateHz(); see
+///     WorkerSettings::sampleRateHz) and Algorithm 1 on every sample; an estimate outside the
+///     validity envelope (BeyondStrain, BeyondLinkBound) is published with its status and no
+///     shape. The Cosserat inverse (model Cosserat or Both) runs only on the newest sample and
+///     at most every cosseratIntervalMs: it takes ~0.2 ms and more, longer than a sample period
+///     at 8 kHz, so running it per sample would put the worker behind for good;
 ///  7. publish: the snapshot (inputs, estimates, the device's truth refreshed at truthRateHz,
 ///     the newest marker frame, counters, measured rates, steady-clock times).
 /// When more than maxBacklog samples wait, all but the newest are taken and counted skipped:
@@ -75,7 +73,11 @@ struct WorkerSettings {
     int filterOrder = 5;           ///< 1..8 (the paper: 5)
     double filterCutoffHz = 30.0;  ///< 0 < cutoff < sampleRateHz / 2
     OutlierGateOptions outlierGate;  ///< the robust bound of the gate (sample_gate.h)
-    double sampleRateHz = 1000.0;  ///< the source's rate: only for the filter design
+    /// The rate the filter is designed for: 0 (default) follows the wrench source's own rate
+    /// (Device::nominalSampleRateHz()); any other value must equal it (else start() and
+    /// setSettings() refuse, naming both rates): a cutoff designed for another rate would be
+    /// wrong by the ratio of the two. Needed only for a source that does not know its rate.
+    double sampleRateHz = 0;
     int maxBacklog = 512;          ///< >= 1 samples waiting before skipping to the newest
     int tareSamples = 500;         ///< requestTare() averages this many samples, 1..10^7
     double truthRateHz = 60.0;     ///< Device::latestTruth() at most this often, 0.01..10000
@@ -95,7 +97,9 @@ public:
     ~EstimatorWorker() override;
 
     /// Empty if the settings are usable, else a message naming the field and the reason.
-    static QString validate(const WorkerSettings& settings);
+    /// `sourceRateHz`: the wrench source's nominal rate, 0 if not known yet (then the filter's
+    /// bound by the rate is checked at start()).
+    static QString validate(const WorkerSettings& settings, double sourceRateHz = 0);
 
     /// Reads the device's queues it has capabilities for: wrenches from the first attached
     /// device that has them, configurations and markers from any, the truth from the first with

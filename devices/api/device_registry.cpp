@@ -11,12 +11,47 @@ namespace ctr::devices {
 
 DeviceFactory::SettingsError::SettingsError(const std::string& kind, std::string field,
                                             const std::string& reason)
-    : std::runtime_error(kind + " settings: " + field + ": " + reason), m_field(std::move(field)) {}
+    : std::runtime_error(kind + " settings: " + field + ": " + reason),
+      m_field(std::move(field)),
+      m_reason(reason) {}
 
 // Out of line: the key functions that give both classes one type_info, in ctr_devices, so that a
 // SettingsError thrown inside a plugin is caught by type in the application.
 DeviceFactory::SettingsError::~SettingsError() = default;
 DeviceFactory::~DeviceFactory() = default;
+
+const char* toString(Presence presence) {
+    switch (presence) {
+        case Presence::Yes:
+            return "yes";
+        case Presence::No:
+            return "no";
+        case Presence::Unknown:
+            break;
+    }
+    return "unknown";
+}
+
+SettingsSchema DeviceFactory::settingsSchema() const {
+    return SettingsSchema(kind(), {});
+}
+
+QStringList DeviceFactory::uriSchemes() const {
+    return {kind()};
+}
+
+QJsonObject DeviceFactory::defaultSettings() const {
+    return settingsSchema().defaults();
+}
+
+QJsonObject DeviceFactory::validateSettings(const QJsonObject& settings) const {
+    return settingsSchema().validate(settings);
+}
+
+Presence DeviceFactory::probe(const QJsonObject& settings) const {
+    validateSettings(settings);
+    return Presence::Unknown;
+}
 
 DeviceRegistry::DeviceRegistry() = default;
 DeviceRegistry::~DeviceRegistry() = default;

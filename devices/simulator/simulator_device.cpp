@@ -43,50 +43,14 @@ const char* kKind = "simulator";
     throw DeviceFactory::SettingsError(kKind, field.toStdString(), reason.toStdString());
 }
 
-double number(const QJsonObject& json, const QString& key, double fallback, double lo, double hi) {
-    const QJsonValue v = json.value(key);
-    if (v.isUndefined()) return fallback;
-    if (!v.isDouble()) fail(key, QStringLiteral("must be a number"));
-    const double x = v.toDouble();
-    if (!std::isfinite(x) || x < lo || x > hi)
-        fail(key, QStringLiteral("must be in %1..%2, got %3").arg(lo).arg(hi).arg(x));
-    return x;
+QString pacingName(Pacing p) {
+    return p == Pacing::Realtime ? QStringLiteral("realtime")
+                                 : QStringLiteral("as_fast_as_possible");
 }
 
-std::int64_t integer(const QJsonObject& json, const QString& key, std::int64_t fallback, double lo,
-                     double hi) {
-    const double x = number(json, key, static_cast<double>(fallback), lo, hi);
-    if (x != std::floor(x)) fail(key, QStringLiteral("must be a whole number, got %1").arg(x));
-    return static_cast<std::int64_t>(x);
-}
-
-QString text(const QJsonObject& json, const QString& key, const QString& fallback) {
-    const QJsonValue v = json.value(key);
-    if (v.isUndefined()) return fallback;
-    if (!v.isString()) fail(key, QStringLiteral("must be a string"));
-    return v.toString();
-}
-
-bool boolean(const QJsonObject& json, const QString& key, bool fallback) {
-    const QJsonValue v = json.value(key);
-    if (v.isUndefined()) return fallback;
-    if (!v.isBool()) fail(key, QStringLiteral("must be true or false"));
-    return v.toBool();
-}
-
-void validate(const SimulatorSettings& s) {
-    auto range = [](const char* field, double x, double lo, double hi) {
-        if (!(std::isfinite(x) && x >= lo && x <= hi))
-            fail(QString::fromLatin1(field),
-                 QStringLiteral("must be in %1..%2, got %3").arg(lo).arg(hi).arg(x));
-    };
-    range("sampleRateHz", s.sampleRateHz, 1, 8000);
-    range("markerRateHz", s.markerRateHz, 0, 1000);
-    range("tipMassKg", s.tipMassKg, 0, 1);
-    range("fullScaleForceN", s.fullScale.force, 0.01, 1e5);
-    range("fullScaleMomentNm", s.fullScale.moment, 0.0001, 1e4);
-    range("maxSamples", static_cast<double>(s.maxSamples), 0, 9.0e15);
-    range("queueCapacity", static_cast<double>(s.queues.wrenches), 16, 4194304);
+QString scriptName(SimulatorScriptKind k) {
+    return k == SimulatorScriptKind::Constant ? QStringLiteral("constant")
+                                              : QStringLiteral("paper_sweep");
 }
 
 bool sameConfiguration(const Configuration& a, const Configuration& b) {
@@ -109,78 +73,100 @@ Clock::duration seconds(double s) {
 
 }  // namespace
 
-SimulatorSettings SimulatorSettings::fromJson(const QJsonObject& json) {
-    static const QStringList known = {
-        QStringLiteral("robot"),        QStringLiteral("robotJson"),
-        QStringLiteral("sampleRateHz"), QStringLiteral("realisticNoise"),
-        QStringLiteral("seed"),         QStringLiteral("pacing"),
-        QStringLiteral("markerRateHz"), QStringLiteral("script"),
-        QStringLiteral("tipMassKg"),    QStringLiteral("maxSamples"),
-        QStringLiteral("queueCapacity"), QStringLiteral("fullScaleForceN"),
-        QStringLiteral("fullScaleMomentNm")};
-    for (auto it = json.begin(); it != json.end(); ++it)
-        if (!known.contains(it.key()))
-            fail(it.key(), QStringLiteral("unknown setting (known: %1)").arg(known.join(", ")));
+const SettingsSchema& simulatorSettingsSchema() {
+    using S = SettingSpec;
+    const SimulatorSettings d;  // the defaults, written once, in the struct
+    static const SettingsSchema schema(
+        QString::fromLatin1(kKind),
+        {
+            S::text(QStringLiteral("robot"), d.robotFile,
+                    QStringLiteral("robot description file (JSON); empty: the bundled two-tube "
+                                   "robot")),
+            S::text(QStringLiteral("robot_json"), d.robotJson,
+                    QStringLiteral("the robot description as JSON text, instead of a file")),
+            S::real(QStringLiteral("rate_hz"), QStringLiteral("Hz"), 1, 8000, d.sampleRateHz,
+                    QStringLiteral("wrench samples per second (simulated time)")),
+            S::boolean(QStringLiteral("realistic_noise"), d.realisticNoise,
+                       QStringLiteral("sensor noise, bias and 1 % cross-coupling; off: ideal "
+                                      "readings")),
+            S::integer(QStringLiteral("seed"), {}, 0, kMaxExactInteger, static_cast<double>(d.seed),
+                       QStringLiteral("seed of the simulated noise")),
+            S::choice(QStringLiteral("pacing"),
+                      {pacingName(Pacing::Realtime), pacingName(Pacing::AsFastAsPossible)},
+                      pacingName(d.pacing),
+                      QStringLiteral("realtime: samples when the clock reaches their time; "
+                                     "as_fast_as_possible: never drops (tests, benchmarks)")),
+            S::real(QStringLiteral("marker_rate_hz"), QStringLiteral("Hz"), 0, 1000, d.markerRateHz,
+                    QStringLiteral("marker frames per second; 0: none")),
+            S::choice(QStringLiteral("script"),
+                      {scriptName(SimulatorScriptKind::Constant),
+                       scriptName(SimulatorScriptKind::PaperSweep)},
+                      scriptName(d.script),
+                      QStringLiteral("constant: hold the commanded configuration; paper_sweep: "
+                                     "the paper's sweep until the first set-point")),
+            S::real(QStringLiteral("tip_mass_kg"), QStringLiteral("kg"), 0, 1, d.tipMassKg,
+                    QStringLiteral("mass hanging at the tip")),
+            S::real(QStringLiteral("full_scale_force_n"), QStringLiteral("N"), 0.01, 1e5,
+                    d.fullScale.force,
+                    QStringLiteral("simulated sensor's force range per axis (saturation)")),
+            S::real(QStringLiteral("full_scale_moment_nm"), QStringLiteral("N·m"), 0.0001, 1e4,
+                    d.fullScale.moment,
+                    QStringLiteral("simulated sensor's moment range per axis (saturation)")),
+            S::integer(QStringLiteral("max_samples"), QStringLiteral("samples"), 0, 9.0e15,
+                       static_cast<double>(d.maxSamples),
+                       QStringLiteral("stop producing after this many wrench samples; 0: never")),
+            S::integer(QStringLiteral("queue_capacity"), QStringLiteral("samples"), 16, 4194304,
+                       static_cast<double>(d.queues.wrenches), QStringLiteral("wrench queue size")),
+        });
+    return schema;
+}
 
+SimulatorSettings SimulatorSettings::fromJson(const QJsonObject& json) {
+    // Every range, type and default is the schema's; what is left here is the one rule that
+    // involves two settings.
+    const QJsonObject j = simulatorSettingsSchema().validate(json);
     SimulatorSettings s;
-    s.robotFile = text(json, QStringLiteral("robot"), {});
-    s.robotJson = text(json, QStringLiteral("robotJson"), {});
+    s.robotFile = j.value(QStringLiteral("robot")).toString();
+    s.robotJson = j.value(QStringLiteral("robot_json")).toString();
     if (!s.robotFile.isEmpty() && !s.robotJson.isEmpty())
-        fail(QStringLiteral("robotJson"), QStringLiteral("give either robot or robotJson"));
-    s.sampleRateHz = number(json, QStringLiteral("sampleRateHz"), s.sampleRateHz, 1, 8000);
-    s.realisticNoise = boolean(json, QStringLiteral("realisticNoise"), s.realisticNoise);
-    // JSON numbers are doubles: seeds are exact up to 2^53.
-    s.seed =
-        static_cast<std::uint64_t>(integer(json, QStringLiteral("seed"), 1, 0, 9007199254740992.0));
-    const QString pacing = text(json, QStringLiteral("pacing"), QStringLiteral("realtime"));
-    if (pacing == QLatin1String("realtime"))
-        s.pacing = Pacing::Realtime;
-    else if (pacing == QLatin1String("asFastAsPossible"))
-        s.pacing = Pacing::AsFastAsPossible;
-    else
-        fail(
-            QStringLiteral("pacing"),
-            QStringLiteral("must be \"realtime\" or \"asFastAsPossible\", got \"%1\"").arg(pacing));
-    s.markerRateHz = number(json, QStringLiteral("markerRateHz"), s.markerRateHz, 0, 1000);
-    const QString script = text(json, QStringLiteral("script"), QStringLiteral("constant"));
-    if (script == QLatin1String("constant"))
-        s.script = SimulatorScriptKind::Constant;
-    else if (script == QLatin1String("paperSweep"))
-        s.script = SimulatorScriptKind::PaperSweep;
-    else
-        fail(QStringLiteral("script"),
-             QStringLiteral("must be \"constant\" or \"paperSweep\", got \"%1\"").arg(script));
-    s.tipMassKg = number(json, QStringLiteral("tipMassKg"), s.tipMassKg, 0, 1);
-    s.fullScale.force =
-        number(json, QStringLiteral("fullScaleForceN"), s.fullScale.force, 0.01, 1e5);
-    s.fullScale.moment =
-        number(json, QStringLiteral("fullScaleMomentNm"), s.fullScale.moment, 0.0001, 1e4);
-    s.maxSamples = integer(json, QStringLiteral("maxSamples"), 0, 0, 9.0e15);
-    s.queues.wrenches = static_cast<std::size_t>(
-        integer(json, QStringLiteral("queueCapacity"), static_cast<std::int64_t>(s.queues.wrenches),
-                16, 4194304));
+        fail(QStringLiteral("robot_json"), QStringLiteral("give either robot or robot_json"));
+    s.sampleRateHz = j.value(QStringLiteral("rate_hz")).toDouble();
+    s.realisticNoise = j.value(QStringLiteral("realistic_noise")).toBool();
+    s.seed = static_cast<std::uint64_t>(j.value(QStringLiteral("seed")).toInteger());
+    s.pacing = j.value(QStringLiteral("pacing")).toString() == pacingName(Pacing::Realtime)
+                   ? Pacing::Realtime
+                   : Pacing::AsFastAsPossible;
+    s.markerRateHz = j.value(QStringLiteral("marker_rate_hz")).toDouble();
+    s.script =
+        j.value(QStringLiteral("script")).toString() == scriptName(SimulatorScriptKind::Constant)
+            ? SimulatorScriptKind::Constant
+            : SimulatorScriptKind::PaperSweep;
+    s.tipMassKg = j.value(QStringLiteral("tip_mass_kg")).toDouble();
+    s.fullScale.force = j.value(QStringLiteral("full_scale_force_n")).toDouble();
+    s.fullScale.moment = j.value(QStringLiteral("full_scale_moment_nm")).toDouble();
+    s.maxSamples = j.value(QStringLiteral("max_samples")).toInteger();
+    s.queues.wrenches =
+        static_cast<std::size_t>(j.value(QStringLiteral("queue_capacity")).toInteger());
     return s;
 }
 
 QJsonObject SimulatorSettings::toJson() const {
     QJsonObject j;
-    if (!robotFile.isEmpty()) j.insert(QStringLiteral("robot"), robotFile);
-    if (!robotJson.isEmpty()) j.insert(QStringLiteral("robotJson"), robotJson);
-    j.insert(QStringLiteral("sampleRateHz"), sampleRateHz);
-    j.insert(QStringLiteral("realisticNoise"), realisticNoise);
-    j.insert(QStringLiteral("seed"), static_cast<double>(seed));
-    j.insert(QStringLiteral("pacing"), pacing == Pacing::Realtime
-                                           ? QStringLiteral("realtime")
-                                           : QStringLiteral("asFastAsPossible"));
-    j.insert(QStringLiteral("markerRateHz"), markerRateHz);
-    j.insert(QStringLiteral("script"), script == SimulatorScriptKind::Constant
-                                           ? QStringLiteral("constant")
-                                           : QStringLiteral("paperSweep"));
-    j.insert(QStringLiteral("tipMassKg"), tipMassKg);
-    j.insert(QStringLiteral("fullScaleForceN"), fullScale.force);
-    j.insert(QStringLiteral("fullScaleMomentNm"), fullScale.moment);
-    j.insert(QStringLiteral("maxSamples"), static_cast<double>(maxSamples));
-    j.insert(QStringLiteral("queueCapacity"), static_cast<double>(queues.wrenches));
+    j.insert(QStringLiteral("robot"), robotFile);
+    j.insert(QStringLiteral("robot_json"), robotJson);
+    j.insert(QStringLiteral("rate_hz"), sampleRateHz);
+    j.insert(QStringLiteral("realistic_noise"), realisticNoise);
+    // Whole numbers as JSON integers (exact), as the schema's validate() returns them. A seed
+    // past 2^63 wraps negative and is refused by the schema's range, like one past 2^53.
+    j.insert(QStringLiteral("seed"), static_cast<qint64>(seed));
+    j.insert(QStringLiteral("pacing"), pacingName(pacing));
+    j.insert(QStringLiteral("marker_rate_hz"), markerRateHz);
+    j.insert(QStringLiteral("script"), scriptName(script));
+    j.insert(QStringLiteral("tip_mass_kg"), tipMassKg);
+    j.insert(QStringLiteral("full_scale_force_n"), fullScale.force);
+    j.insert(QStringLiteral("full_scale_moment_nm"), fullScale.moment);
+    j.insert(QStringLiteral("max_samples"), static_cast<qint64>(maxSamples));
+    j.insert(QStringLiteral("queue_capacity"), static_cast<qint64>(queues.wrenches));
     return j;
 }
 
@@ -191,12 +177,12 @@ Robot bundledRobot() {
 Robot robotFromSettings(const SimulatorSettings& settings) {
     try {
         if (!settings.robotJson.isEmpty())
-            return parseRobotJson(settings.robotJson.toStdString(), "simulator settings robotJson");
+            return parseRobotJson(settings.robotJson.toStdString(), "simulator settings robot_json");
         if (!settings.robotFile.isEmpty()) return loadRobotFile(settings.robotFile.toStdString());
         return bundledRobot();
     } catch (const RobotError& e) {
         throw DeviceFactory::SettingsError(
-            kKind, settings.robotJson.isEmpty() ? "robot" : "robotJson", e.what());
+            kKind, settings.robotJson.isEmpty() ? "robot" : "robot_json", e.what());
     }
 }
 
@@ -205,7 +191,8 @@ SimulatorDevice::SimulatorDevice(const Robot& robot, const SimulatorSettings& se
     : Device(capabilitiesFor(settings), settings.queues, parent),
       m_robot(robot),
       m_settings(settings) {
-    validate(m_settings);
+    // Settings built in code are held to the schema's ranges too (one place for them).
+    SimulatorSettings::fromJson(m_settings.toJson());
     validateRobot(m_robot, "simulator robot");
     m_options = m_settings.realisticNoise ? realisticSensorOptions() : SimulatorOptions{};
     m_options.sampleRateHz = m_settings.sampleRateHz;
@@ -424,6 +411,19 @@ void SimulatorDevice::run() {
             due = dueOf(m_k);
         }
     }
+}
+
+SettingsSchema SimulatorFactory::settingsSchema() const {
+    return simulatorSettingsSchema();
+}
+
+QStringList SimulatorFactory::uriSchemes() const {
+    return {QStringLiteral("sim"), QStringLiteral("simulator")};
+}
+
+Presence SimulatorFactory::probe(const QJsonObject& settings) const {
+    SimulatorSettings::fromJson(settings);  // throws for settings create() refuses
+    return Presence::Yes;                   // the simulator is always there
 }
 
 Device* SimulatorFactory::create(const QJsonObject& json, QObject* parent) const {

@@ -6,7 +6,7 @@ namespace ctr::devices {
 
 class SimulatorPlugin : public SimulatorFactory {
     Q_OBJECT
-    Q_PLUGIN_METADATA(IID "org.ctrsense.DeviceFactory/1" FILE "simulator.json")
+    Q_PLUGIN_METADATA(IID "org.ctrsense.DeviceFactory/2" FILE "simulator.json")
     Q_INTERFACES(ctr::devices::DeviceFactory)
 };
 

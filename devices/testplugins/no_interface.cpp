@@ -5,7 +5,7 @@
 
 class NoInterfacePlugin : public QObject {
     Q_OBJECT
-    Q_PLUGIN_METADATA(IID "org.ctrsense.DeviceFactory/1" FILE "no_interface.json")
+    Q_PLUGIN_METADATA(IID "org.ctrsense.DeviceFactory/2" FILE "no_interface.json")
 };
 
 #include "no_interface.moc"

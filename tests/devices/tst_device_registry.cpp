@@ -65,7 +65,13 @@ void TestDeviceRegistry::loadsSimulatorPlugin() {
     QVERIFY(f);
     QCOMPARE(f, info.factory);
     QCOMPARE(f->kind(), QStringLiteral("simulator"));
-    QVERIFY(f->defaultSettings().contains("sampleRateHz"));
+    QCOMPARE(f->defaultSettings().value("rate_hz").toDouble(), 1000.0);
+    // API 2: the schema, the URI schemes and probe() cross the plugin boundary.
+    QCOMPARE(f->uriSchemes(), QStringList({"sim", "simulator"}));
+    QCOMPARE(f->settingsSchema().kind(), QStringLiteral("simulator"));
+    QCOMPARE(f->settingsSchema().specs().size(), 13);
+    QCOMPARE(f->probe({}), Presence::Yes);
+    QCOMPARE(QString(toString(f->probe({}))), QStringLiteral("yes"));
     QVERIFY(!r.factory(QStringLiteral("jr3")));
 }
 
@@ -75,9 +81,9 @@ void TestDeviceRegistry::pluginMakesWorkingDevice() {
     DeviceFactory* f = r.factory(QStringLiteral("simulator"));
     QVERIFY(f);
     QJsonObject settings;
-    settings.insert("pacing", "asFastAsPossible");
-    settings.insert("maxSamples", 100);
-    settings.insert("sampleRateHz", 500);
+    settings.insert("pacing", "as_fast_as_possible");
+    settings.insert("max_samples", 100);
+    settings.insert("rate_hz", 500);
     std::unique_ptr<Device> d(f->create(settings));
     QVERIFY(d);
     QCOMPARE(d->kind(), QStringLiteral("simulator"));
@@ -101,15 +107,18 @@ void TestDeviceRegistry::pluginSettingsErrorsNameTheField_data() {
     QTest::newRow("unknown key") << R"({"sampleRate": 1000})"
                                  << "sampleRate"
                                  << "unknown setting";
-    QTest::newRow("rate too high") << R"({"sampleRateHz": 9000})"
-                                   << "sampleRateHz"
-                                   << "1..8000";
-    QTest::newRow("wrong type") << R"({"realisticNoise": "yes"})"
-                                << "realisticNoise"
-                                << "true or false";
+    QTest::newRow("old camelCase key") << R"({"sampleRateHz": 1000})"
+                                       << "sampleRateHz"
+                                       << "unknown setting (known: robot, robot_json, rate_hz,";
+    QTest::newRow("rate too high") << R"({"rate_hz": 9000})"
+                                   << "rate_hz"
+                                   << "must be in 1..8000 Hz, got 9000 Hz";
+    QTest::newRow("wrong type") << R"({"realistic_noise": "yes"})"
+                                << "realistic_noise"
+                                << "must be true or false, got 'yes'";
     QTest::newRow("pacing") << R"({"pacing": "fast"})"
                             << "pacing"
-                            << "asFastAsPossible";
+                            << "must be one of realtime, as_fast_as_possible; got 'fast'";
     QTest::newRow("robot file") << R"({"robot": "/nonexistent/robot.json"})"
                                 << "robot"
                                 << "/nonexistent/robot.json";
@@ -140,13 +149,13 @@ void TestDeviceRegistry::reportsBrokenPlugins_data() {
     QTest::addColumn<QString>("file");
     QTest::addColumn<QString>("reason");
     QTest::newRow("wrong IID") << "libctrsense_test_wrong_iid.so"
-                               << R"(wrong IID "org.ctrsense.DeviceFactory/0": built for another )"
+                               << R"(wrong IID "org.ctrsense.DeviceFactory/1": built for another )"
                                   R"(version of the device interface)";
     QTest::newRow("wrong apiVersion") << "libctrsense_test_wrong_api.so"
-                                      << "wrong apiVersion 2 (this build supports apiVersion 1)";
+                                      << "wrong apiVersion 3 (this build supports apiVersion 2)";
     QTest::newRow("no factory interface")
         << "libctrsense_test_no_interface.so"
-        << "its root object (NoInterfacePlugin) does not implement org.ctrsense.DeviceFactory/1";
+        << "its root object (NoInterfacePlugin) does not implement org.ctrsense.DeviceFactory/2";
     QTest::newRow("not a plugin") << "libctrsense_test_not_a_plugin.so"
                                   << "not a Qt plugin";
 }

@@ -340,10 +340,10 @@ void TestSimulatorDevice::settingsFromJson() {
     QCOMPARE(defaults.fullScale.force, 40.0);
     QCOMPARE(defaults.fullScale.moment, 2.0);
     QVERIFY(defaults.robotFile.isEmpty());
-    const QJsonObject j = QJsonDocument::fromJson(R"({"sampleRateHz": 8000, "pacing":
-        "asFastAsPossible", "realisticNoise": false, "seed": 42, "markerRateHz": 0,
-        "script": "paperSweep", "tipMassKg": 0.015, "maxSamples": 5, "queueCapacity": 100,
-        "fullScaleForceN": 12, "fullScaleMomentNm": 0.12})")
+    const QJsonObject j = QJsonDocument::fromJson(R"({"rate_hz": 8000, "pacing":
+        "as_fast_as_possible", "realistic_noise": false, "seed": 42, "marker_rate_hz": 0,
+        "script": "paper_sweep", "tip_mass_kg": 0.015, "max_samples": 5, "queue_capacity": 100,
+        "full_scale_force_n": 12, "full_scale_moment_nm": 0.12})")
                               .object();
     const SimulatorSettings s = SimulatorSettings::fromJson(j);
     QCOMPARE(s.sampleRateHz, 8000.0);
@@ -360,7 +360,7 @@ void TestSimulatorDevice::settingsFromJson() {
     SimulatorDevice d(test::paperTwoTubeRobot(), s);
     QCOMPARE(d.fullScale().force, 12.0);  // what the estimator's gate uses
     QCOMPARE(d.fullScale().moment, 0.12);
-    QVERIFY(!d.capabilities().testFlag(Capability::Markers));  // markerRateHz 0
+    QVERIFY(!d.capabilities().testFlag(Capability::Markers));  // marker_rate_hz 0
     QCOMPARE(d.wrenches().capacity(), std::size_t(127));
 }
 
@@ -382,24 +382,28 @@ void TestSimulatorDevice::settingsErrors_data() {
     QTest::addColumn<QString>("field");
     QTest::newRow("unknown") << R"({"rate": 1})"
                              << "rate";
-    QTest::newRow("rate 0") << R"({"sampleRateHz": 0})"
-                            << "sampleRateHz";
-    QTest::newRow("rate string") << R"({"sampleRateHz": "fast"})"
-                                 << "sampleRateHz";
-    QTest::newRow("marker rate") << R"({"markerRateHz": 5000})"
-                                 << "markerRateHz";
+    QTest::newRow("rate 0") << R"({"rate_hz": 0})"
+                            << "rate_hz";
+    QTest::newRow("rate string") << R"({"rate_hz": "fast"})"
+                                 << "rate_hz";
+    QTest::newRow("marker rate") << R"({"marker_rate_hz": 5000})"
+                                 << "marker_rate_hz";
     QTest::newRow("script") << R"({"script": "sweep"})"
                             << "script";
-    QTest::newRow("fractional samples") << R"({"maxSamples": 1.5})"
-                                        << "maxSamples";
-    QTest::newRow("tiny queue") << R"({"queueCapacity": 2})"
-                                << "queueCapacity";
-    QTest::newRow("full scale 0") << R"({"fullScaleForceN": 0})"
-                                  << "fullScaleForceN";
-    QTest::newRow("full scale huge") << R"({"fullScaleMomentNm": 1e300})"
-                                     << "fullScaleMomentNm";
-    QTest::newRow("both robots") << R"({"robot": "a.json", "robotJson": "{}"})"
-                                 << "robotJson";
+    QTest::newRow("fractional samples") << R"({"max_samples": 1.5})"
+                                        << "max_samples";
+    QTest::newRow("tiny queue") << R"({"queue_capacity": 2})"
+                                << "queue_capacity";
+    QTest::newRow("full scale 0") << R"({"full_scale_force_n": 0})"
+                                  << "full_scale_force_n";
+    QTest::newRow("full scale huge") << R"({"full_scale_moment_nm": 1e300})"
+                                     << "full_scale_moment_nm";
+    QTest::newRow("both robots") << R"({"robot": "a.json", "robot_json": "{}"})"
+                                 << "robot_json";
+    QTest::newRow("old camelCase key") << R"({"tipMassKg": 0.01})"
+                                       << "tipMassKg";
+    QTest::newRow("old camelCase choice") << R"({"pacing": "asFastAsPossible"})"
+                                          << "pacing";
 }
 
 void TestSimulatorDevice::settingsErrors() {
@@ -436,7 +440,7 @@ void TestSimulatorDevice::robotFromSettingsSources() {
         robotFromSettings(s);
         QFAIL("an invalid robot should throw");
     } catch (const DeviceFactory::SettingsError& e) {
-        QCOMPARE(e.field(), std::string("robotJson"));
+        QCOMPARE(e.field(), std::string("robot_json"));
     }
     // Through the factory: a device for the file's robot.
     QJsonObject j;

@@ -25,3 +25,12 @@ endforeach()
 if(TARGET core_tests)
   add_dependencies(core_tests tst_lockfree)
 endif()
+
+# Issue 9: the estimator thread and ctrsense-cli (run as a process) against each other: the one
+# sample pipeline, bit-identical estimates.
+ctrsense_add_test(NAME tst_pipeline_consumers SOURCES tst_pipeline_consumers.cpp fake_device.h
+                  LIBS ctr::pipeline LABELS app ENV ${_ctr_test_env})
+target_include_directories(tst_pipeline_consumers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(tst_pipeline_consumers PRIVATE
+                           CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_pipeline_consumers ctrsense-cli)

@@ -88,6 +88,7 @@ class TestEstimatorWorker : public QObject {
 private slots:
     void startWithoutWrenchSourceFails();
     void invalidSettingsRejected();
+    void filterFollowsTheSourceRate();
     void estimatesEverySampleOnceInOrder();
     void skipsToNewestWhenBehind();
     void plotGapsCounted();
@@ -125,14 +126,18 @@ void TestEstimatorWorker::startWithoutWrenchSourceFails() {
 void TestEstimatorWorker::invalidSettingsRejected() {
     WorkerSettings bad;
     bad.filterCutoffHz = 600;  // above Nyquist at 1 kHz
-    QVERIFY(EstimatorWorker::validate(bad).contains("filterCutoffHz"));
+    QVERIFY(EstimatorWorker::validate(bad, 1000.0).contains("filter.cutoffHz"));
+    // The source's rate not known yet (0: follow the source): checked when it is.
+    QVERIFY(EstimatorWorker::validate(bad).isEmpty());
+    bad.sampleRateHz = 1000;  // a rate given: checked at once
+    QVERIFY(EstimatorWorker::validate(bad).contains("filter.cutoffHz"));
     QVERIFY_THROWS_EXCEPTION(std::invalid_argument,
                              EstimatorWorker(test::paperTwoTubeRobot(), bad));
     EstimatorWorker w(test::paperTwoTubeRobot(), WorkerSettings{});
     QSignalSpy errors(&w, &EstimatorWorker::errorOccurred);
     QVERIFY(!w.setSettings(bad));
     QCOMPARE(errors.count(), 1);
-    QVERIFY(errors.at(0).at(0).toString().contains("WorkerSettings.filterCutoffHz"));
+    QVERIFY(errors.at(0).at(0).toString().contains("filter.cutoffHz"));
     QCOMPARE(w.settings().filterCutoffHz, 30.0);  // the old ones stay
     WorkerSettings links;
     links.estimator.linksPerSegment = 0;
@@ -150,6 +155,42 @@ void TestEstimatorWorker::invalidSettingsRejected() {
     rareCosserat.cosseratIntervalMs = 1e13;
     QVERIFY(EstimatorWorker::validate(rareCosserat).contains("cosseratIntervalMs"));
     QVERIFY(EstimatorWorker::validate(WorkerSettings{}).isEmpty());
+}
+
+void TestEstimatorWorker::filterFollowsTheSourceRate() {
+    // Issue 9: the filter is designed for the wrench source's own rate (the fake: 1 kHz). A
+    // setting that disagrees is refused at start, naming both rates; 0 follows the source.
+    const Robot robot = test::paperTwoTubeRobot();
+    WorkerSettings wrongRate;
+    wrongRate.sampleRateHz = 8000;
+    {
+        EstimatorWorker w(robot, wrongRate);
+        test::FakeDevice source;
+        QSignalSpy errors(&w, &EstimatorWorker::errorOccurred);
+        QVERIFY(w.attach(&source));
+        QVERIFY(!w.start());
+        QCOMPARE(errors.count(), 1);
+        const QString message = errors.at(0).at(0).toString();
+        QVERIFY2(message.contains("8000 Hz") && message.contains("1000 Hz"), qPrintable(message));
+    }
+    {
+        // 0 (the default): runs; a cutoff above the source's Nyquist is refused while running.
+        EstimatorWorker w(robot, WorkerSettings{});
+        test::FakeDevice source;
+        source.endless = true;
+        QSignalSpy errors(&w, &EstimatorWorker::errorOccurred);
+        QVERIFY(attachAndStart(w, source));
+        WorkerSettings high;
+        high.filterCutoffHz = 600;
+        QVERIFY(!w.setSettings(high));
+        QCOMPARE(errors.count(), 1);
+        QVERIFY2(errors.at(0).at(0).toString().contains("filter.cutoffHz"),
+                 qPrintable(errors.at(0).at(0).toString()));
+        WorkerSettings low;
+        low.filterCutoffHz = 400;  // below 500 Hz: fine at 1 kHz
+        QVERIFY(w.setSettings(low));
+        w.stop();
+    }
 }
 
 void TestEstimatorWorker::estimatesEverySampleOnceInOrder() {

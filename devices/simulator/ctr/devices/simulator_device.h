@@ -3,12 +3,13 @@
 /// source): ctr::RobotSimulator (core/simulator.h, the Cosserat forward model with sensor and
 /// tracker errors) run on the device's thread.
 ///
-/// Streams: wrench samples (sensor frame) at sampleRateHz, stamped with simulated time
-/// t = k / sampleRateHz and sequence k; a configuration sample whenever the commanded
-/// configuration changes (at start, after setConfigurationSetpoint(), and at each new step of a
-/// scripted sweep), stamped with the time of the first wrench sample it applies to and pushed
-/// before that sample; marker frames at markerRateHz (world frame); the true centreline
-/// resampled every 1 mm (base frame) at 100 Hz of simulated time, through latestTruth().
+/// Streams: wrench samples (sensor frame) at sampleRateHz (setting rate_hz), stamped with
+/// simulated time t = k / sampleRateHz and sequence k; a configuration sample whenever the
+/// commanded configuration changes (at start, after setConfigurationSetpoint(), and at each new
+/// step of a scripted sweep), stamped with the time of the first wrench sample it applies to and
+/// pushed before that sample; marker frames at markerRateHz (marker_rate_hz; world frame); the
+/// true centreline resampled every 1 mm (base frame) at 100 Hz of simulated time, through
+/// latestTruth().
 ///
 /// Pacing: Realtime releases each sample when the steady clock reaches its simulated time, in
 /// bursts (it wakes at most every 0.5 ms and pushes every sample that is due), so a forward
@@ -40,41 +41,49 @@ enum class SimulatorScriptKind {
     PaperSweep,  ///< SimulationScript::paperSweep until the first setpoint, then Constant
 };
 
-/// The simulator's settings. JSON keys (all optional) in brackets; fromJson() rejects unknown
-/// keys, wrong types and out-of-range values with DeviceFactory::SettingsError naming the key.
+/// The simulator's settings. JSON keys (all optional; snake_case, SI, the unit in the name) in
+/// brackets; their types, ranges and defaults are simulatorSettingsSchema()'s (the same
+/// description parses `sim://?rate_hz=8000&tip_mass_kg=0.015`). fromJson() rejects unknown keys,
+/// wrong types and out-of-range values with DeviceFactory::SettingsError naming the key.
 struct SimulatorSettings {
-    /// ["robot"] robot file path; ["robotJson"] the robot as JSON text instead. With neither,
+    /// ["robot"] robot file path; ["robot_json"] the robot as JSON text instead. With neither,
     /// the factory uses the bundled two-tube robot (resources/robots/robot-paper-two-tube.json,
     /// compiled in), and SimulatorDevice's constructor the robot it is given.
     QString robotFile;
     QString robotJson;
-    double sampleRateHz = 1000.0;  ///< ["sampleRateHz"] 1..8000
-    /// ["realisticNoise"] ctr::realisticSensorOptions(): noise, bias and 1 % cross-coupling
+    double sampleRateHz = 1000.0;  ///< ["rate_hz"] 1..8000 Hz
+    /// ["realistic_noise"] ctr::realisticSensorOptions(): noise, bias and 1 % cross-coupling
     /// (on by default: the demo shows why the filter and the tare exist). Off: ideal readings.
     bool realisticNoise = true;
     std::uint64_t seed = 1;            ///< ["seed"] 0..2^53
-    Pacing pacing = Pacing::Realtime;  ///< ["pacing"] "realtime" | "asFastAsPossible"
-    double markerRateHz = 100.0;       ///< ["markerRateHz"] 0 (none)..1000
-    /// ["script"] "constant" | "paperSweep"
+    Pacing pacing = Pacing::Realtime;  ///< ["pacing"] "realtime" | "as_fast_as_possible"
+    double markerRateHz = 100.0;       ///< ["marker_rate_hz"] 0 (none)..1000 Hz
+    /// ["script"] "constant" | "paper_sweep"
     SimulatorScriptKind script = SimulatorScriptKind::Constant;
-    double tipMassKg = 0.0;       ///< ["tipMassKg"] 0..1, hanging at the tip (Constant)
-    /// ["fullScaleForceN"] 0.01..1e5, ["fullScaleMomentNm"] 0.0001..1e4: the simulated sensor's
-    /// range per axis (an ATI Mini40 class: 40 N, 2 N·m); readings at or past it are flagged
-    /// saturated by the estimator's gate.
+    double tipMassKg = 0.0;  ///< ["tip_mass_kg"] 0..1 kg, hanging at the tip (Constant)
+    /// ["full_scale_force_n"] 0.01..1e5 N, ["full_scale_moment_nm"] 0.0001..1e4 N·m: the
+    /// simulated sensor's range per axis (an ATI Mini40 class: 40 N, 2 N·m); readings at or past
+    /// it are flagged saturated by the estimator's gate.
     FullScale fullScale{40.0, 2.0};
-    std::int64_t maxSamples = 0;  ///< ["maxSamples"] stop producing after this many; 0: never
-    QueueCapacities queues;       ///< ["queueCapacity"] wrench queue, 16..4194304
+    std::int64_t maxSamples = 0;  ///< ["max_samples"] stop producing after this many; 0: never
+    QueueCapacities queues;       ///< ["queue_capacity"] wrench queue, 16..4194304
 
-    /// Throws DeviceFactory::SettingsError.
+    /// simulatorSettingsSchema().validate(json), then the one rule across keys (robot and
+    /// robot_json not both). Throws DeviceFactory::SettingsError.
     static SimulatorSettings fromJson(const QJsonObject& json);
+    /// Every key, including those at their defaults; fromJson(toJson()) is the same settings.
     QJsonObject toJson() const;
 };
+
+/// The description of the simulator's settings (kind "simulator"): the keys above with their
+/// types, units, ranges and defaults (the defaults are SimulatorSettings{}'s).
+const SettingsSchema& simulatorSettingsSchema();
 
 /// The compiled-in default robot (the paper's two-tube robot). Throws RobotError if it is broken.
 Robot bundledRobot();
 
 /// The robot a settings object names: robotJson, else robotFile, else bundledRobot(). Throws
-/// DeviceFactory::SettingsError (field "robot" or "robotJson") with the RobotError's message.
+/// DeviceFactory::SettingsError (field "robot" or "robot_json") with the RobotError's message.
 Robot robotFromSettings(const SimulatorSettings& settings);
 
 class SimulatorDevice : public Device {
@@ -150,8 +159,9 @@ private:
     bool m_truthValid = false;
 };
 
-/// The plugin's factory, also usable directly (a built-in source). create() resolves the robot
-/// with robotFromSettings().
+/// The plugin's factory, also usable directly (a built-in source). URI schemes "sim" (canonical)
+/// and "simulator": `sim://?rate_hz=8000&tip_mass_kg=0.015`. create() resolves the robot with
+/// robotFromSettings().
 class SimulatorFactory : public QObject, public DeviceFactory {
     Q_OBJECT
     Q_INTERFACES(ctr::devices::DeviceFactory)
@@ -159,7 +169,12 @@ class SimulatorFactory : public QObject, public DeviceFactory {
 public:
     QString kind() const override { return QStringLiteral("simulator"); }
     QString displayName() const override { return QStringLiteral("Simulated robot"); }
-    QJsonObject defaultSettings() const override { return SimulatorSettings{}.toJson(); }
+    /// simulatorSettingsSchema().
+    SettingsSchema settingsSchema() const override;
+    /// {"sim", "simulator"}.
+    QStringList uriSchemes() const override;
+    /// Yes (the simulator needs no hardware); throws SettingsError as fromJson().
+    Presence probe(const QJsonObject& settings) const override;
     Device* create(const QJsonObject& settings, QObject* parent = nullptr) const override;
 };
 
