@@ -1,7 +1,7 @@
 # devices/: sources of typed, timestamped samples as Qt plugins (depends on core only).
 #   ctr_devices             the device API (Device, DeviceFactory, DeviceRegistry, the settings
-#                           schema, the GRBL axis map); SHARED so the
-#                           application and every plugin share one Device meta-object and one
+#                           schema, device URIs, the GRBL axis map); SHARED so the application
+#                           and every plugin share one Device meta-object and one
 #                           type_info for the exceptions that cross the plugin boundary
 #   ctr_device_simulator    the simulated robot device (static; the tests link it directly)
 #   ctrsense_device_simulator  its Qt plugin (the factory only), in ${PROJECT_BINARY_DIR}/plugins
@@ -12,6 +12,7 @@ find_package(Qt6 6.4 REQUIRED COMPONENTS Core)
 add_library(ctr_devices SHARED
   api/device.cpp
   api/device_registry.cpp
+  api/device_uri.cpp
   api/dof.cpp
   api/grbl_axis_map.cpp
   api/settings_schema.cpp
@@ -19,6 +20,7 @@ add_library(ctr_devices SHARED
   api/ctr/devices/device.h
   api/ctr/devices/device_factory.h
   api/ctr/devices/device_registry.h
+  api/ctr/devices/device_uri.h
   api/ctr/devices/dof.h
   api/ctr/devices/export.h
   api/ctr/devices/grbl_axis_map.h
