@@ -1,13 +1,16 @@
 # devices/: sources of typed, timestamped samples as Qt plugins (depends on core only).
 #   ctr_devices             the device API (Device, DeviceFactory, DeviceRegistry, the settings
-#                           schema, device URIs, the GRBL axis map); SHARED so the application
-#                           and every plugin share one Device meta-object and one
+#                           schema, device URIs, rig files, the GRBL axis map); SHARED so the
+#                           application and every plugin share one Device meta-object and one
 #                           type_info for the exceptions that cross the plugin boundary
 #   ctr_device_simulator    the simulated robot device (static; the tests link it directly)
 #   ctrsense_device_simulator  its Qt plugin (the factory only), in ${PROJECT_BINARY_DIR}/plugins
 #   test plugins            deliberately broken plugins for the loader test (tests only), in
 #                           ${PROJECT_BINARY_DIR}/test-plugins so the application never sees them
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core)
+# Rig files are read with the JSON parser core uses for robot files (nlohmann: duplicate keys
+# can be caught with their path, QJsonDocument keeps one of them silently); privately, as core.
+find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(ctr_devices SHARED
   api/device.cpp
@@ -15,6 +18,7 @@ add_library(ctr_devices SHARED
   api/device_uri.cpp
   api/dof.cpp
   api/grbl_axis_map.cpp
+  api/rig.cpp
   api/settings_schema.cpp
   api/detail/number_text.h
   api/ctr/devices/device.h
@@ -24,11 +28,12 @@ add_library(ctr_devices SHARED
   api/ctr/devices/dof.h
   api/ctr/devices/export.h
   api/ctr/devices/grbl_axis_map.h
+  api/ctr/devices/rig.h
   api/ctr/devices/settings_schema.h
 )
 add_library(ctr::devices ALIAS ctr_devices)
 target_include_directories(ctr_devices PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/api)
-target_link_libraries(ctr_devices PUBLIC ctr::core Qt6::Core)
+target_link_libraries(ctr_devices PUBLIC ctr::core Qt6::Core PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(ctr_devices PRIVATE CTR_DEVICES_BUILDING)
 set_target_properties(ctr_devices PROPERTIES AUTOMOC ON)
 ctrsense_target_defaults(ctr_devices)

@@ -22,7 +22,7 @@ ctrsense_add_test(NAME tst_simulator_device SOURCES tst_simulator_device.cpp
 target_compile_definitions(tst_simulator_device PRIVATE
   CTRSENSE_RESOURCES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../resources")
 
-# The settings schema, device URIs and the GRBL axis map (issue 9). The simulator's
+# The settings schema, device URIs, the GRBL axis map and rig files (issue 9). The simulator's
 # real factory and schema take part; JR3, Net F/T and GRBL schemas are test-only
 # (example_factories.h, shared with tests/fuzz/fuzz_device_uri).
 ctrsense_add_test(NAME tst_settings_schema SOURCES tst_settings_schema.cpp
@@ -31,3 +31,5 @@ ctrsense_add_test(NAME tst_device_uri SOURCES tst_device_uri.cpp
                   LIBS ctr::device_simulator LABELS devices ENV ${_ctr_test_env})
 ctrsense_add_test(NAME tst_grbl_axis_map SOURCES tst_grbl_axis_map.cpp
                   LIBS ctr::devices LABELS devices ENV ${_ctr_test_env})
+ctrsense_add_test(NAME tst_rig SOURCES tst_rig.cpp
+                  LIBS ctr::device_simulator LABELS devices ENV ${_ctr_test_env})
