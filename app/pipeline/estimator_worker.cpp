@@ -110,6 +110,7 @@ struct EstimatorWorker::Loop {
     std::unique_ptr<Engine> engine;
 
     devices::Device* wrenchSource = nullptr;
+    bool ownConfigurations = true;  // the wrench source's configuration stream is used
     FullScale fullScale;       // the wrench source's, taken at start()
     double sourceRateHz = 0;   // the wrench source's nominal rate, taken at start()
     std::array<devices::Device*, kMaxDevices> configSources{};  // other than wrenchSource
@@ -121,6 +122,13 @@ struct EstimatorWorker::Loop {
     Configuration guiQ;     // setConfiguration()
     Configuration sourceQ;  // from a device
     bool haveSourceQ = false;
+    // Configurations from other devices (a drive), waiting for the first wrench sample acquired
+    // at or after them (host clock): a wrench sample uses the drive's latest configuration at
+    // or before its own time, not whatever arrived last. A ring; when it is full, the oldest is
+    // applied at once (it is older than anything still to come).
+    static constexpr int kDrivePending = 64;
+    std::array<ConfigurationSample, kDrivePending> drivePending{};
+    int driveHead = 0, driveCount = 0;
     ConfigurationSample pendingConfig;  // from the wrench source, waiting for its time
     bool havePendingConfig = false;
 
@@ -155,7 +163,7 @@ struct EstimatorWorker::Loop {
     bool step(EstimatorWorker& w);
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
-    void updateConfiguration(double t) noexcept;
+    void updateConfiguration(double t, std::int64_t hostNs) noexcept;
     void process(EstimatorWorker& w, const WrenchSample& s, bool newest);
     void runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
                      bool newest) noexcept;
@@ -218,8 +226,15 @@ void EstimatorWorker::Loop::pollSideStreams() noexcept {
     ConfigurationSample c;
     for (int i = 0; i < configSourceCount; ++i) {
         while (configSources[i]->configurations().tryPop(c)) {
-            sourceQ = c.q;
-            haveSourceQ = true;
+            if (c.hostNs == 0) c.hostNs = nowNs();  // pushed unstamped: its arrival
+            if (driveCount == kDrivePending) {
+                sourceQ = drivePending[static_cast<std::size_t>(driveHead)].q;
+                haveSourceQ = true;
+                driveHead = (driveHead + 1) % kDrivePending;
+                --driveCount;
+            }
+            drivePending[static_cast<std::size_t>((driveHead + driveCount) % kDrivePending)] = c;
+            ++driveCount;
         }
     }
 }
@@ -259,10 +274,24 @@ void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {
     haveSequence = true;
 }
 
-void EstimatorWorker::Loop::updateConfiguration(double t) noexcept {
+void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) noexcept {
+    // A drive's configurations, by the host clock they share with the wrench source.
+    while (driveCount > 0 && drivePending[static_cast<std::size_t>(driveHead)].hostNs <= hostNs) {
+        sourceQ = drivePending[static_cast<std::size_t>(driveHead)].q;
+        haveSourceQ = true;
+        driveHead = (driveHead + 1) % kDrivePending;
+        --driveCount;
+    }
     // The wrench source's own configuration samples share its clock: apply each to the wrench
     // samples from its time on.
     SpscQueue<ConfigurationSample>& queue = wrenchSource->configurations();
+    if (!ownConfigurations) {
+        // Not its role (a rig's drive says where the tubes are): drained, so that the device
+        // does not count drops.
+        while (queue.tryPop(pendingConfig)) {
+        }
+        return;
+    }
     for (;;) {
         if (!havePendingConfig) {
             if (!queue.tryPop(pendingConfig)) return;
@@ -324,7 +353,8 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     const std::int64_t received = nowNs();
     ++samples;
     checkOrder(s.sequence);
-    updateConfiguration(s.t);
+    // A sample the device did not stamp counts as acquired when the worker took it.
+    updateConfiguration(s.t, s.hostNs != 0 ? s.hostNs : received);
     const Configuration& q = haveSourceQ ? sourceQ : guiQ;
 
     Snapshot& o = w.m_output.back();
@@ -444,12 +474,17 @@ QString EstimatorWorker::validate(const WorkerSettings& s, double sourceRateHz) 
 }
 
 bool EstimatorWorker::attach(devices::Device* device) {
+    return device && attach(device, device->capabilities());
+}
+
+bool EstimatorWorker::attach(devices::Device* device, devices::Capabilities streams) {
     if (isRunning() || !device) return false;
     for (const QPointer<devices::Device>& d : m_devices)
         if (d == device) return false;
-    for (QPointer<devices::Device>& d : m_devices) {
-        if (!d) {
-            d = device;
+    for (std::size_t i = 0; i < m_devices.size(); ++i) {
+        if (!m_devices[i]) {
+            m_devices[i] = device;
+            m_streams[i] = streams & device->capabilities();
             return true;
         }
     }
@@ -491,13 +526,14 @@ void EstimatorWorker::reserveAllSlots(int joints) {
 bool EstimatorWorker::start() {
     if (m_thread.joinable()) return true;
     auto loop = std::make_unique<Loop>();
-    for (const QPointer<devices::Device>& p : m_devices) {
-        devices::Device* d = p.data();
+    for (std::size_t i = 0; i < m_devices.size(); ++i) {
+        devices::Device* d = m_devices[i].data();
         if (!d) continue;  // never attached, or destroyed since
-        const devices::Capabilities caps = d->capabilities();
-        if (!loop->wrenchSource && caps.testFlag(devices::Capability::Wrenches))
+        const devices::Capabilities caps = m_streams[i];
+        if (!loop->wrenchSource && caps.testFlag(devices::Capability::Wrenches)) {
             loop->wrenchSource = d;
-        else if (caps.testFlag(devices::Capability::Configurations))
+            loop->ownConfigurations = caps.testFlag(devices::Capability::Configurations);
+        } else if (caps.testFlag(devices::Capability::Configurations))
             loop->configSources[loop->configSourceCount++] = d;
         if (caps.testFlag(devices::Capability::Markers))
             loop->markerSources[loop->markerSourceCount++] = d;

@@ -3,10 +3,12 @@
 /// through a latest-value slot (TripleBuffer) that the GUI polls on its display timer.
 ///
 /// Per wrench sample, on the worker thread:
-///  1. the configuration: the newest configuration sample from the source with t <= the wrench
-///     sample's t (from another device than the wrench source: the newest one that arrived);
-///     while no attached device has delivered one, the last setConfiguration() value (initially
-///     home). A source's configuration overrides setConfiguration() for good.
+///  1. the configuration: the wrench source's own configuration samples by its own clock (the
+///     newest with t <= the wrench sample's t: the simulator's commanded configuration); a drive's
+///     (another device's) by the host clock all devices share (ctr::steadyNowNs(), the samples'
+///     hostNs): the newest acquired at or before the wrench sample was, never simply the last
+///     that arrived. While no attached device has delivered one, the last setConfiguration()
+///     value (initially home). A device's configuration overrides setConfiguration() for good.
 ///  2-6. the one per-sample pipeline of core (ctr::SamplePipeline, sample_pipeline.h; the CLI's
 ///     streams call the same unit): calibration, tare (requestTare()), the gate (a non-finite
 ///     raw reading, one at or past the wrench device's full scale (Device::fullScale()) or one
@@ -107,6 +109,10 @@ public:
     /// destroyed while the worker is stopped is forgotten). Only while stopped; false if
     /// running, null, already attached or kMaxDevices reached.
     bool attach(devices::Device* device);
+    /// The same, using only the streams in `streams` (Wrenches, Configurations, Markers,
+    /// Truth): a rig gives each device its roles (a simulator as the wrench source only, when
+    /// the rig has a drive).
+    bool attach(devices::Device* device, devices::Capabilities streams);
     /// Forgets every device (only while stopped).
     void detachAll();
 
@@ -174,6 +180,7 @@ private:
     std::unique_ptr<Loop> m_loop;  // the worker thread's state (between start and stop)
 
     std::array<QPointer<devices::Device>, kMaxDevices> m_devices{};  // GUI thread only
+    std::array<devices::Capabilities, kMaxDevices> m_streams{};     // what each is used for
 
     std::thread m_thread;
     std::atomic<bool> m_stop{false};

@@ -133,22 +133,34 @@ void Device::reportError(const QString& message, DeviceState state) {
     emit errorOccurred(message);
 }
 
+namespace {
+/// A sample the device did not stamp gets the host time of its push.
+template <typename Sample>
+bool pushStamped(SpscQueue<Sample>& queue, const Sample& sample,
+                 std::atomic<std::int64_t>& drops) noexcept {
+    bool pushed = false;
+    if (sample.hostNs != 0) {
+        pushed = queue.tryPush(sample);
+    } else {
+        Sample stamped = sample;
+        stamped.hostNs = steadyNowNs();
+        pushed = queue.tryPush(stamped);
+    }
+    if (!pushed) drops.fetch_add(1, std::memory_order_relaxed);
+    return pushed;
+}
+}  // namespace
+
 bool Device::pushWrench(const WrenchSample& sample) noexcept {
-    if (m_wrenches.tryPush(sample)) return true;
-    m_droppedWrenches.fetch_add(1, std::memory_order_relaxed);
-    return false;
+    return pushStamped(m_wrenches, sample, m_droppedWrenches);
 }
 
 bool Device::pushConfiguration(const ConfigurationSample& sample) noexcept {
-    if (m_configurations.tryPush(sample)) return true;
-    m_droppedConfigurations.fetch_add(1, std::memory_order_relaxed);
-    return false;
+    return pushStamped(m_configurations, sample, m_droppedConfigurations);
 }
 
 bool Device::pushMarkers(const MarkerFrame& frame) noexcept {
-    if (m_markers.tryPush(frame)) return true;
-    m_droppedMarkers.fetch_add(1, std::memory_order_relaxed);
-    return false;
+    return pushStamped(m_markers, frame, m_droppedMarkers);
 }
 
 void Device::threadMain() noexcept {

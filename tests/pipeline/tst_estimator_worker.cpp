@@ -89,6 +89,7 @@ private slots:
     void startWithoutWrenchSourceFails();
     void invalidSettingsRejected();
     void filterFollowsTheSourceRate();
+    void driveConfigurationAlignedByHostClock();
     void estimatesEverySampleOnceInOrder();
     void skipsToNewestWhenBehind();
     void plotGapsCounted();
@@ -191,6 +192,48 @@ void TestEstimatorWorker::filterFollowsTheSourceRate() {
         QVERIFY(w.setSettings(low));
         w.stop();
     }
+}
+
+void TestEstimatorWorker::driveConfigurationAlignedByHostClock() {
+    // Issue 9: a wrench sample acquired at host time h is estimated with the drive's newest
+    // configuration acquired at or before h, whatever arrived since. Three drive positions
+    // at 0.5, 2.5 and 4.5 ms, all queued before any wrench sample; wrench samples every 1 ms.
+    const Robot robot = test::paperTwoTubeRobot();
+    EstimatorWorker w(robot, noSkipSettings());
+    FakeDevice sensor(Capability::Wrenches | Capability::Configurations);
+    FakeDevice drive(Capability::Configurations);
+    // The sensor also reports configurations (as the simulator does) but the rig gives that
+    // role to the drive: its own stream must be ignored.
+    QVERIFY(w.attach(&sensor, Capability::Wrenches));
+    QVERIFY(w.attach(&drive));
+    const std::int64_t base = 1'000'000'000;
+    const auto config = [](double a2) {
+        Configuration q = Configuration::home(2);
+        q.alpha[1] = a2;
+        return q;
+    };
+    const double alphas[3] = {0.1, 0.2, 0.3};
+    for (int i = 0; i < 3; ++i) {
+        ConfigurationSample c;
+        c.sequence = i;
+        c.hostNs = base + 500'000 + 2'000'000 * i;
+        c.q = config(alphas[i]);
+        QVERIFY(drive.configurations().tryPush(c));
+    }
+    ConfigurationSample ignored;
+    ignored.q = config(-1.0);
+    ignored.hostNs = base;
+    QVERIFY(sensor.configurations().tryPush(ignored));
+    QVERIFY(w.start());
+    const double expected[6] = {0.0, 0.1, 0.1, 0.2, 0.2, 0.3};
+    for (int k = 0; k < 6; ++k) {
+        WrenchSample s = FakeDevice::sample(k, Wrench{});
+        s.hostNs = base + 1'000'000 * k;
+        QVERIFY(sensor.wrenches().tryPush(s));
+        QTRY_VERIFY_WITH_TIMEOUT(latest(w).sequence == k, kTimeoutMs);
+        QCOMPARE(latest(w).q.alpha[1], expected[k]);
+    }
+    w.stop();
 }
 
 void TestEstimatorWorker::estimatesEverySampleOnceInOrder() {

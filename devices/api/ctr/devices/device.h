@@ -144,7 +144,9 @@ protected:
     /// Any thread: records the message (lastError()), sets `state` and emits errorOccurred.
     void reportError(const QString& message, DeviceState state = DeviceState::Error);
 
-    /// Device thread: push or count a drop when the queue is full. Never block or allocate.
+    /// Device thread: push or count a drop when the queue is full. Never block or allocate. A
+    /// sample whose hostNs is 0 is stamped with steadyNowNs() (stamp it at acquisition, before
+    /// any processing, when the device can).
     bool pushWrench(const WrenchSample& sample) noexcept;
     bool pushConfiguration(const ConfigurationSample& sample) noexcept;
     bool pushMarkers(const MarkerFrame& frame) noexcept;
