@@ -367,7 +367,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     o.model = e.settings.model;
     // Calibration, tare, the gate (non-finite, saturated, outlier), the filter and Algorithm 1,
     // in the one order every consumer uses (ctr/sample_pipeline.h).
-    const PipelineSample& r = e.pipeline.process(s.raw_S, q);
+    const PipelineSample& r = e.pipeline.process(s.raw_S, q, s.flags);
     const ConditionedSample& c = r.conditioned;
     o.filtered_B = c.filtered_B;
     o.status = r.status;

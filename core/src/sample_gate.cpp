@@ -119,13 +119,17 @@ EstimateStatus GatedFilter::process(const Wrench& reading, const Wrench& input,
         filtered = run ? Wrench::fromVec6(m_filter->process(input.toVec6())) : input;
         return status;
     }
+    refuse(input, filtered);
+    return status;
+}
+
+void GatedFilter::refuse(const Wrench& input, Wrench& filtered) noexcept {
     if (!m_haveHeld) {
         filtered = input;
-        return status;
+        return;
     }
     filtered = m_filter && m_filterStarted ? Wrench::fromVec6(m_filter->process(m_held.toVec6()))
                                            : m_held;
-    return status;
 }
 
 void GatedFilter::resetFilter() noexcept {

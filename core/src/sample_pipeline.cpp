@@ -114,8 +114,8 @@ CosseratWorkspace SamplePipeline::makeCosseratWorkspace() const {
     return CosseratWorkspace(m_robot, cosseratOptions());
 }
 
-const ConditionedSample& SamplePipeline::condition(const Wrench& raw,
-                                                   const Configuration& q) noexcept {
+const ConditionedSample& SamplePipeline::condition(const Wrench& raw, const Configuration& q,
+                                                   std::uint32_t flags) noexcept {
     ConditionedSample& c = m_conditioned;
     c.tare = TareEvent::None;
     c.calibrated_B = m_options.calibrate ? m_robot.sensor.toBase(raw) : raw;
@@ -123,6 +123,12 @@ const ConditionedSample& SamplePipeline::condition(const Wrench& raw,
     c.input_B.moment = c.calibrated_B.moment - m_tare.moment;
     // The gate judges the reading as the source gives it (the full scale applies to raw
     // readings); a sample it refuses never reaches the filter or a tare.
+    if (flags & (SampleFlag::DeviceError | SampleFlag::Saturated)) {
+        c.status = (flags & SampleFlag::DeviceError) ? EstimateStatus::DeviceError
+                                                     : EstimateStatus::Saturated;
+        m_gated.refuse(c.input_B, c.filtered_B);
+        return c;
+    }
     c.status = m_gated.process(raw, c.input_B, c.filtered_B);
     if (c.status != EstimateStatus::Ok || m_tareTarget <= 0) return c;
 
@@ -148,9 +154,10 @@ const ConditionedSample& SamplePipeline::condition(const Wrench& raw,
     return c;
 }
 
-const PipelineSample& SamplePipeline::process(const Wrench& raw, const Configuration& q) noexcept {
+const PipelineSample& SamplePipeline::process(const Wrench& raw, const Configuration& q,
+                                              std::uint32_t flags) noexcept {
     PipelineSample& s = m_sample;
-    s.conditioned = condition(raw, q);
+    s.conditioned = condition(raw, q, flags);
     if (s.conditioned.status != EstimateStatus::Ok) {
         s.result = EstimateResult{};
         s.result.status = s.conditioned.status;

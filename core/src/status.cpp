@@ -16,6 +16,7 @@ const char* statusWord(EstimateStatus status) noexcept {
         case EstimateStatus::NearSingular: return "near_singular";
         case EstimateStatus::NonFiniteResult: return "non_finite_result";
         case EstimateStatus::Stale: return "stale";
+        case EstimateStatus::DeviceError: return "device_error";
     }
     return "unknown";
 }
@@ -34,6 +35,7 @@ const char* toString(EstimateStatus status) noexcept {
         case EstimateStatus::NearSingular: return "near-singular (several equilibria?)";
         case EstimateStatus::NonFiniteResult: return "estimate is not finite";
         case EstimateStatus::Stale: return "inputs are stale";
+        case EstimateStatus::DeviceError: return "the device flagged the sample as bad";
     }
     return "unknown";
 }

@@ -49,6 +49,7 @@ private slots:
     void ownWeightForceIsTheTubesWeight();
     void baseFrameInputIsNotCalibrated();
     void optionRules();
+    void deviceFlagsAreStatuses();
 };
 
 void TestSamplePipeline::processEqualsTheStepsByHand_data() {
@@ -294,6 +295,43 @@ void TestSamplePipeline::optionRules() {
     SamplePipeline withCosserat(test::paperTwoTubeRobot(), both);
     QVERIFY(withCosserat.cosseratWorkspace());
     QVERIFY(!withCosserat.cosseratOptions().gravity);  // follows the estimator's
+}
+
+void TestSamplePipeline::deviceFlagsAreStatuses() {
+    // Issue 9: a sample the device flags (an axis saturated as the hardware says, an error bit)
+    // gets that status, no estimate, and holds the filter like a gated sample: the stream after
+    // it equals the same stream with the flagged samples' values replaced by anything at all.
+    const Robot robot = test::paperTwoTubeRobot(true);
+    SamplePipeline a(robot, defaultOptions());
+    SamplePipeline b(robot, defaultOptions());
+    std::mt19937 rngA(5), rngB(5);
+    const Configuration q = Configuration::home(2);
+    int saturated = 0, errors = 0;
+    for (int i = 0; i < 600; ++i) {
+        Wrench ra = reading(i, rngA), rb = reading(i, rngB);
+        std::uint32_t flags = 0;
+        if (i % 50 == 20) flags = SampleFlag::Saturated;
+        if (i % 77 == 30) flags = SampleFlag::DeviceError | SampleFlag::Saturated;
+        if (flags) rb.force = Vec3(1e6, -3, 7);  // whatever a flagged sample holds
+        const PipelineSample& sa = a.process(ra, q, flags);
+        const PipelineSample& sb = b.process(rb, q, flags);
+        QCOMPARE(sa.status, sb.status);
+        if (flags & SampleFlag::DeviceError) {
+            QCOMPARE(sa.status, EstimateStatus::DeviceError);
+            ++errors;
+        } else if (flags) {
+            QCOMPARE(sa.status, EstimateStatus::Saturated);
+            ++saturated;
+        }
+        if (flags) {
+            QCOMPARE(b.workspace().backbone.count, 0);
+            continue;
+        }
+        QVERIFY(sa.conditioned.filtered_B.toVec6() == sb.conditioned.filtered_B.toVec6());
+    }
+    QCOMPARE(errors, 8);
+    QCOMPARE(saturated, 12);
+    QCOMPARE(QString(statusWord(EstimateStatus::DeviceError)), QString("device_error"));
 }
 
 QTEST_APPLESS_MAIN(TestSamplePipeline)

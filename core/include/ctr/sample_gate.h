@@ -104,6 +104,9 @@ public:
     /// plots; the sample itself has no estimate), or, before any sample was accepted, leaves
     /// the filter alone and sets filtered = input.
     EstimateStatus process(const Wrench& reading, const Wrench& input, Wrench& filtered) noexcept;
+    /// A sample refused before the gate (the device flagged it): it does not enter the gate's
+    /// window, and the filter advances with the last accepted input, as for a refused sample.
+    void refuse(const Wrench& input, Wrench& filtered) noexcept;
     /// Restarts the filter from the next accepted sample (after a change of tare); the gate's
     /// history stays (it judges raw readings, which a tare does not change).
     void resetFilter() noexcept;

@@ -11,7 +11,8 @@
 ///     (SamplePipelineOptions::calibrate false: `--wrench-frame base`);
 ///  2. tare: w_B -= tare_B (requestTare(): the mean of the next n accepted samples minus the
 ///     robot's own weight, so that the estimator's input keeps the weight; ownWeight());
-///  3. the gate and the filter (ctr::GatedFilter, sample_gate.h): a non-finite raw reading, one
+///  3. the device's flags (ctr::SampleFlag: DeviceError, Saturated as the hardware reports it),
+///     then the gate and the filter (ctr::GatedFilter, sample_gate.h): a non-finite raw reading, one
 ///     at or past the sensor's full scale or one past the robust bound of the recent stream gets
 ///     its status (NonFiniteWrench, Saturated, Outlier) and no estimate, is left out of a tare
 ///     in progress and never reaches the filter (the filter advances with the last accepted
@@ -40,6 +41,7 @@
 #include "ctr/estimator.h"
 #include "ctr/robot.h"
 #include "ctr/sample_gate.h"
+#include "ctr/samples.h"
 #include "ctr/segments.h"
 #include "ctr/snapshot.h"
 #include "ctr/status.h"
@@ -128,11 +130,16 @@ public:
     /// when options().calibrate, else a base wrench); the gate judges it in that frame. `q` is
     /// the configuration in force at the sample's time (a tare in progress needs it when it
     /// finishes). The returned reference stays valid until the next call.
-    const ConditionedSample& condition(const Wrench& raw, const Configuration& q) noexcept;
+    /// `flags` (ctr::SampleFlag) are the device's verdict: a flagged sample gets its status
+    /// (DeviceError before Saturated) without the gate judging it, and is refused like one the
+    /// gate refuses.
+    const ConditionedSample& condition(const Wrench& raw, const Configuration& q,
+                                       std::uint32_t flags = 0) noexcept;
 
     /// Steps 1-4 with the pipeline's own workspace; the estimate's backbone is
     /// workspace().backbone until the next call.
-    const PipelineSample& process(const Wrench& raw, const Configuration& q) noexcept;
+    const PipelineSample& process(const Wrench& raw, const Configuration& q,
+                                  std::uint32_t flags = 0) noexcept;
 
     /// Step 4, Algorithm 1, on any thread with its own workspace (makeEstimatorWorkspace()).
     EstimateResult estimateAlgorithm1(const Configuration& q, const Wrench& filtered_B,

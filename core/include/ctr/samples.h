@@ -22,11 +22,20 @@ inline std::int64_t steadyNowNs() noexcept {
         .count();
 }
 
+/// Per-sample flags a device sets (WrenchSample::flags); they travel with the sample and make
+/// its status (never an estimate): Saturated -> EstimateStatus::Saturated (an axis at the
+/// sensor's limit, as the hardware reports it), DeviceError -> EstimateStatus::DeviceError.
+namespace SampleFlag {
+inline constexpr std::uint32_t Saturated = 1u << 0;
+inline constexpr std::uint32_t DeviceError = 1u << 1;
+}  // namespace SampleFlag
+
 struct WrenchSample {
     std::int64_t sequence = 0;
     double t = 0;             ///< s, the device's clock
     std::int64_t hostNs = 0;  ///< host steady clock at acquisition; 0: stamped when pushed
     Wrench raw_S;  ///< as the sensor reports it (sensor frame, before calibration)
+    std::uint32_t flags = 0;  ///< SampleFlag bits
 };
 
 /// The tube configuration a drive reports (or a simulator commands), from time t on.

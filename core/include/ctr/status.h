@@ -22,6 +22,8 @@
 /// |                        | several equilibria): the solution may not be the robot's       |
 /// | non_finite_result      | the computation produced NaN or infinity                       |
 /// | stale                  | the inputs are older than allowed (a device fell silent)       |
+/// | device_error           | the device flagged the sample (an error bit of the sensor:     |
+/// |                        | watchdog, calibration, busy)                                   |
 
 #include <cstdint>
 #include <string_view>
@@ -41,10 +43,11 @@ enum class EstimateStatus : std::uint8_t {
     NearSingular,
     NonFiniteResult,
     Stale,
+    DeviceError,  ///< "device_error": the device flagged the sample (ctr::SampleFlag)
 };
 
 /// Number of statuses (for per-status counters indexed by the enum's value).
-inline constexpr int kEstimateStatusCount = 12;
+inline constexpr int kEstimateStatusCount = 13;
 
 /// The file and command-line word of a status ("ok", "non_finite", ...; table above).
 const char* statusWord(EstimateStatus status) noexcept;
