@@ -33,3 +33,8 @@ ctrsense_add_fuzzer(NAME fuzz_cli_args SOURCES fuzz_cli_args.cpp LIBS ctrsense_c
 # The settings file's reader: Qt Core (QSettings) and the Qt-free settings value; Debian's Qt is
 # not instrumented, our code is.
 ctrsense_add_fuzzer(NAME fuzz_settings SOURCES fuzz_settings.cpp LIBS ctr::gui_settings)
+# Device URIs and rig files (issue 9): the device API library (Qt Core) and, for the URI target,
+# the simulator's real settings schema with the tests' JR3, Net F/T and GRBL schemas.
+ctrsense_add_fuzzer(NAME fuzz_device_uri SOURCES fuzz_device_uri.cpp LIBS ctr::device_simulator)
+target_include_directories(fuzz_device_uri PRIVATE ${PROJECT_SOURCE_DIR}/tests/devices)
+ctrsense_add_fuzzer(NAME fuzz_rig SOURCES fuzz_rig.cpp LIBS ctr::devices)
