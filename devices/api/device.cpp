@@ -77,6 +77,13 @@ void Device::stop() {
         m_stop.store(true, std::memory_order_release);
     }
     m_wake.notify_all();
+    if (m_thread.get_id() != std::this_thread::get_id()) {
+        try {
+            interrupt();
+        } catch (...) {
+            // A hook that throws must not leave the thread unjoined; the join still happens.
+        }
+    }
     if (m_thread.get_id() == std::this_thread::get_id()) {
         // stop() from the device's own thread (a slot connected directly): it cannot join
         // itself; the owner's stop() or the destructor joins it.
@@ -113,6 +120,8 @@ bool Device::open(QString&) {
 }
 
 void Device::close() {}
+
+void Device::interrupt() {}
 
 bool Device::sleepUnlessStopped(std::chrono::nanoseconds duration) {
     std::unique_lock<std::mutex> lock(m_wakeMutex);

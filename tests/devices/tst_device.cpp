@@ -6,6 +6,9 @@
 #include <chrono>
 #include <memory>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include "ctr/devices/device.h"
 
 using namespace ctr;
@@ -84,6 +87,7 @@ private slots:
     void stopCutsSleepShort();
     void destructorWhileRunningJoins();
     void defaultsForOptionalFeatures();
+    void stopInterruptsABlockedRead();
 };
 
 void TestDevice::stateNames() {
@@ -205,6 +209,66 @@ void TestDevice::defaultsForOptionalFeatures() {
     QVERIFY(!d.capabilities().testFlag(Capability::Truth));
     QCOMPARE(d.configurations().size(), std::size_t(0));
     QCOMPARE(d.markers().size(), std::size_t(0));
+}
+
+namespace {
+/// Issue 9: a device whose thread blocks in read(2) on a pipe with no timeout (a serial port or
+/// a socket waiting for the hardware); interrupt() makes the read return by closing the write
+/// end. Without the hook stop() would wait forever.
+class BlockingReadDevice : public ctr::devices::Device {
+public:
+    BlockingReadDevice() : Device(ctr::devices::Capability::Wrenches) {}
+    ~BlockingReadDevice() override {
+        stop();
+        if (m_fd[0] >= 0) ::close(m_fd[0]);
+        if (m_fd[1] >= 0) ::close(m_fd[1]);
+    }
+    QString kind() const override { return QStringLiteral("blocking"); }
+    std::atomic<bool> inRead{false};
+    std::atomic<bool> readReturned{false};
+
+protected:
+    bool open(QString& error) override {
+        if (::pipe(m_fd) != 0) {
+            error = QStringLiteral("pipe failed");
+            return false;
+        }
+        return true;
+    }
+    void run() override {
+        char byte = 0;
+        inRead = true;
+        const ssize_t n = ::read(m_fd[0], &byte, 1);  // blocks: nothing is ever written
+        (void)n;
+        readReturned = true;
+    }
+    void interrupt() override {
+        // The reader sees end of file at once.
+        if (m_fd[1] >= 0) {
+            ::close(m_fd[1]);
+            m_fd[1] = -1;
+        }
+    }
+
+private:
+    int m_fd[2] = {-1, -1};
+};
+}  // namespace
+
+void TestDevice::stopInterruptsABlockedRead() {
+    BlockingReadDevice d;
+    QVERIFY(d.start());
+    QTRY_VERIFY_WITH_TIMEOUT(d.inRead.load(), 10000);
+    QTest::qWait(20);  // let the thread enter read(2)
+    QVERIFY(!d.readReturned.load());
+    const auto t0 = std::chrono::steady_clock::now();
+    d.stop();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    QVERIFY(d.readReturned.load());
+    QCOMPARE(d.state(), ctr::devices::DeviceState::Stopped);
+    qInfo("stop() with a blocked read: %.2f ms", ms);
+    QVERIFY2(ms < 50.0, qPrintable(QString::number(ms) + " ms"));
 }
 
 QTEST_GUILESS_MAIN(TestDevice)

@@ -76,8 +76,9 @@ public:
     /// it runs (also when it already ran). On failure: false, state Error, errorOccurred(message)
     /// with the reason, lastError() holds it.
     bool start();
-    /// Asks the thread to stop, joins it, closes the device (close()); state Stopped. Idempotent.
-    /// Samples already queued stay in the queues.
+    /// Asks the thread to stop, wakes it (sleepUnlessStopped() returns at once, interrupt()
+    /// unblocks a read), joins it, closes the device (close()); state Stopped. Idempotent.
+    /// Never waits for a read timeout. Samples already queued stay in the queues.
     void stop();
     /// True from a successful start() until stop(), whatever state() says meanwhile.
     bool isRunning() const noexcept { return m_thread.joinable(); }
@@ -134,6 +135,13 @@ protected:
     virtual void run() = 0;
     /// Called by stop() after the thread has joined (caller's thread). Default: nothing.
     virtual void close();
+    /// Called by stop() on the caller's thread after stopRequested() turned true and before the
+    /// join, while run() may be blocked in a read: unblock it (shut down the socket, cancel the
+    /// port's wait, write to a wake-up pipe) so that stop() never waits on a timeout. Must be
+    /// safe to call while run() uses the handle (shutdown(2), not close(2), for a socket the
+    /// thread reads). Default: nothing (a device that only sleeps through
+    /// sleepUnlessStopped() needs nothing more).
+    virtual void interrupt();
 
     bool stopRequested() const noexcept { return m_stop.load(std::memory_order_acquire); }
     /// Sleeps for `duration` or until stop() is called; returns false if stop was requested.
