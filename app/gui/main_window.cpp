@@ -384,8 +384,23 @@ void MainWindow::onFrame() {
     if (m_pendingReceivedNs != 0 && !m_view->isPlaceholder() &&
         steadyNowNs() - m_pendingSinceNs < 250'000'000)
         return;
-    if (!m_worker->output().update()) return;
+    if (!m_worker->output().update()) {
+        // No new sample: the source may have fallen silent. A stale shape is greyed and says
+        // since when (ctr::isStale), never shown as live.
+        const std::int64_t now = steadyNowNs();
+        if (isStale(m_latest, now)) {
+            const double silent = static_cast<double>(now - m_latest.receivedNs) * 1e-9;
+            m_view->setStale(true, QString::fromStdString(ui::staleText(silent, m_latest.t)));
+            if (now - m_statusUpdatedNs >= 250'000'000) {
+                m_statusLabel->setText(QStringLiteral("estimate: stale (no sensor data for %1 s)")
+                                           .arg(silent, 0, 'f', 1));
+                m_statusUpdatedNs = now;
+            }
+        }
+        return;
+    }
     m_latest = m_worker->output().front();
+    m_view->setStale(false);
     m_pendingReceivedNs = m_latest.receivedNs;
     m_pendingSinceNs = steadyNowNs();
     m_view->showSnapshot(m_latest);

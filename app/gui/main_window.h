@@ -83,6 +83,8 @@ public:
     ui::EstimatorSettingsWidget* estimatorSettings() const { return m_settingsWidget; }
     devices::DeviceRegistry& registry() const { return *m_registry; }
     pipeline::EstimatorWorker* worker() const { return m_worker.get(); }
+    /// The wrench source (null if none could be made).
+    devices::Device* source() const { return m_device.get(); }
     /// Messages shown to the operator (plugin failures, device errors), newest last.
     QStringList messages() const;
 

@@ -39,6 +39,7 @@ private slots:
     void unusableSettingsFileIsNotUsed();
     void preloadedRobotIsUsed();
     void statusBarTexts();
+    void silentSourceMakesTheShapeStale();
 
 private:
     /// Writes `text` to a new INI file in the test's directory and returns its path.
@@ -372,6 +373,23 @@ void TestMainWindow::statusBarTexts() {
     QTRY_VERIFY_WITH_TIMEOUT(w.findChild<QLabel*>("status.estimate")->text() == "estimate ok",
                              20000);
     QVERIFY(w.findChild<QLabel*>("status.counters")->text().startsWith("skipped "));
+}
+
+void TestMainWindow::silentSourceMakesTheShapeStale() {
+    // Issue 9: a source that falls silent (here: stopped) greys the shape and says since when
+    // within 0.5 s (ctr::kStaleAfterNs) plus a frame; live again when samples flow.
+    MainWindow w(options("stale.ini"));
+    w.show();
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 10, 20000);
+    QVERIFY(!w.view()->isStale());
+    QVERIFY(w.source());
+    w.source()->stop();
+    QTRY_VERIFY_WITH_TIMEOUT(w.view()->isStale(), 5000);
+    const QLabel* label = w.findChild<QLabel*>("status.estimate");
+    QVERIFY(label);
+    QTRY_VERIFY_WITH_TIMEOUT(label->text().startsWith("estimate: stale"), 5000);
+    QVERIFY(w.source()->start());
+    QTRY_VERIFY_WITH_TIMEOUT(!w.view()->isStale(), 5000);
 }
 
 QTEST_MAIN(TestMainWindow)

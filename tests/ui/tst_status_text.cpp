@@ -5,10 +5,15 @@
 #include <limits>
 
 #include "common/status_text.h"
+#include "ctr/snapshot.h"
+
+#include <cmath>
 
 using ctr::EstimateStatus;
 using ctr::StatusCounts;
 using ctr::Vec3;
+using ctr::Snapshot;
+using ctr::isStale;
 using namespace ctr::ui;
 
 class TestStatusText : public QObject {
@@ -20,6 +25,7 @@ private slots:
     void noTipBesideAnInvalidEstimate();
     void cosseratShapeWhenAlgorithm1Failed();
     void nonFiniteTipIsNotPrinted();
+    void staleness();
 };
 
 void TestStatusText::countsOnlyThoseThatOccurred() {
@@ -84,6 +90,20 @@ void TestStatusText::nonFiniteTipIsNotPrinted() {
     const SceneText w = sceneText(EstimateStatus::Ok, DrawnShape::Cosserat, Vec3(1e300, 0, 0), 0);
     QCOMPARE(QString::fromStdString(w.readout),
              QString("tip  x 1e+300  y 0.0  z 0.0 mm   Cosserat   t 0.000 s"));
+}
+
+void TestStatusText::staleness() {
+    Snapshot s;
+    QVERIFY(!isStale(s, 10'000'000'000));  // no sample yet: nothing to be stale
+    s.sequence = 5;
+    s.receivedNs = 1'000'000'000;
+    QVERIFY(!isStale(s, 1'500'000'000));  // exactly 0.5 s: not yet
+    QVERIFY(isStale(s, 1'500'000'001));
+    QVERIFY(isStale(s, 1'200'000'000, 100'000'000));  // a shorter limit
+    QCOMPARE(QString::fromStdString(staleText(2.44, 12.3456)),
+             QString("STALE: no sensor data for 2.4 s (last sample t 12.346 s); the shape is not live"));
+    QCOMPARE(QString::fromStdString(staleText(std::nan(""), std::nan(""))),
+             QString("STALE: no sensor data for 0.0 s; the shape is not live"));
 }
 
 QTEST_APPLESS_MAIN(TestStatusText)

@@ -28,6 +28,20 @@ std::string statusCountsText(const StatusCounts& counts) {
     return text;
 }
 
+std::string staleText(double silentSeconds, double lastSampleT) {
+    char text[160];
+    if (!std::isfinite(silentSeconds) || silentSeconds < 0) silentSeconds = 0;
+    if (std::isfinite(lastSampleT))
+        std::snprintf(text, sizeof text,
+                      "STALE: no sensor data for %.1f s (last sample t %.3f s); the shape is not "
+                      "live",
+                      silentSeconds, lastSampleT);
+    else
+        std::snprintf(text, sizeof text, "STALE: no sensor data for %.1f s; the shape is not live",
+                      silentSeconds);
+    return text;
+}
+
 SceneText sceneText(EstimateStatus status, DrawnShape shape, const Vec3& tip_W_mm, double t) {
     SceneText out;
     // An Algorithm 1 shape with a status other than ok is not an estimate (status.h): no tip.

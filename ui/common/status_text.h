@@ -32,4 +32,9 @@ enum class DrawnShape { None, Algorithm1, Cosserat };
 /// "nan". tip_W_mm: the drawn shape's tip in the world frame, mm; t: the sample's time, s.
 SceneText sceneText(EstimateStatus status, DrawnShape shape, const Vec3& tip_W_mm, double t);
 
+/// The 3D view's warning while the estimate is stale (ctr::isStale): how long the source has
+/// been silent and the time of its last sample: "STALE: no sensor data for 2.4 s (last sample
+/// t 12.345 s); the shape is not live". The view greys the shape meanwhile.
+std::string staleText(double silentSeconds, double lastSampleT);
+
 }  // namespace ctr::ui

@@ -743,8 +743,12 @@ void SceneActors::sync(const SceneData& scene, int viewportWidth) {
     m_gridLabel->SetInput(scene.gridLabel.c_str());
     m_hud->SetInput(scene.hud.c_str());
     m_hud->SetVisibility(!scene.hud.empty());
-    m_status->SetInput(scene.status.c_str());
-    m_status->SetVisibility(!scene.status.empty());
+    const std::string& statusLine = scene.stale ? scene.staleText : scene.status;
+    m_status->SetInput(statusLine.c_str());
+    m_status->SetVisibility(!statusLine.empty());
+    // A stale shape is never drawn as live: the tubes turn grey.
+    for (int i = 0; i < kMaxTubes; ++i)
+        setColor(m_tubes[i], scene.stale ? QColor(150, 150, 150) : BackboneView::tubeColor(i));
     // The help line needs about 560 px at 72 dpi; on a narrow view it would cover the labels.
     m_help->SetVisibility(m_onScreen && viewportWidth >= 700);
 

@@ -113,6 +113,10 @@ public:
     bool hasMarkers = false;
     std::string hud;
     std::string status;
+    /// The source fell silent (ctr::isStale): the shape is greyed and staleText replaces the
+    /// status line, until the next live snapshot.
+    bool stale = false;
+    std::string staleText;
 
 private:
     void buildAxes(vtkPolyData* poly, double length);

@@ -231,6 +231,18 @@ void BackboneView::setAntiAliasing(bool on) {
     m_impl->repaint();
 }
 
+void BackboneView::setStale(bool stale, const QString& text) {
+    const std::string t = stale ? text.toStdString() : std::string();
+    if (m_impl->scene.stale == stale && m_impl->scene.staleText == t) return;
+    m_impl->scene.stale = stale;
+    m_impl->scene.staleText = t;
+    m_impl->repaint();
+}
+
+bool BackboneView::isStale() const {
+    return m_impl->scene.stale;
+}
+
 bool BackboneView::antiAliasing() const {
     return m_impl->scene.antiAliasing;
 }

@@ -80,6 +80,10 @@ public:
 
     /// FXAA anti-aliasing, off by default: software OpenGL loses frame rate to it.
     void setAntiAliasing(bool on);
+    /// Marks the shown estimate stale (greyed, `text` instead of the status line; see
+    /// ctr::isStale and ui::staleText) or live again.
+    void setStale(bool stale, const QString& text = {});
+    bool isStale() const;
     bool antiAliasing() const;
 
     /// Renders the current scene offscreen at `size` in device pixels (independent of the

@@ -49,6 +49,18 @@ struct Snapshot {
     void reserve(int joints);
 };
 
+/// A snapshot is stale when the worker took its sample more than this long ago: the wrench
+/// source fell silent (unplugged, stopped, a network outage). Issue 9: a device's state shows a
+/// silence within 0.5 s, and so does the estimate. A stale shape is never drawn as live.
+inline constexpr std::int64_t kStaleAfterNs = 500'000'000;
+
+/// True if `s` holds a sample (sequence >= 0) taken more than staleAfterNs before nowNs (both
+/// on the host's steady clock, ctr::steadyNowNs()).
+inline bool isStale(const Snapshot& s, std::int64_t nowNs,
+                    std::int64_t staleAfterNs = kStaleAfterNs) noexcept {
+    return s.sequence >= 0 && nowNs - s.receivedNs > staleAfterNs;
+}
+
 /// Sizes a backbone's buffers for n points (count 0); later copies up to n points allocate nothing.
 void reserveBackbone(Backbone& b, int n);
 
