@@ -145,8 +145,8 @@ void Device::reportError(const QString& message, DeviceState state) {
 namespace {
 /// A sample the device did not stamp gets the host time of its push.
 template <typename Sample>
-bool pushStamped(SpscQueue<Sample>& queue, const Sample& sample,
-                 std::atomic<std::int64_t>& drops) noexcept {
+bool pushStamped(SpscQueue<Sample>& queue, const Sample& sample, std::atomic<std::int64_t>& drops,
+                 std::atomic<std::int64_t>& pushedCount) noexcept {
     bool pushed = false;
     if (sample.hostNs != 0) {
         pushed = queue.tryPush(sample);
@@ -155,21 +155,24 @@ bool pushStamped(SpscQueue<Sample>& queue, const Sample& sample,
         stamped.hostNs = steadyNowNs();
         pushed = queue.tryPush(stamped);
     }
-    if (!pushed) drops.fetch_add(1, std::memory_order_relaxed);
+    if (!pushed)
+        drops.fetch_add(1, std::memory_order_relaxed);
+    else
+        pushedCount.fetch_add(1, std::memory_order_relaxed);
     return pushed;
 }
 }  // namespace
 
 bool Device::pushWrench(const WrenchSample& sample) noexcept {
-    return pushStamped(m_wrenches, sample, m_droppedWrenches);
+    return pushStamped(m_wrenches, sample, m_droppedWrenches, m_pushed);
 }
 
 bool Device::pushConfiguration(const ConfigurationSample& sample) noexcept {
-    return pushStamped(m_configurations, sample, m_droppedConfigurations);
+    return pushStamped(m_configurations, sample, m_droppedConfigurations, m_pushed);
 }
 
 bool Device::pushMarkers(const MarkerFrame& frame) noexcept {
-    return pushStamped(m_markers, frame, m_droppedMarkers);
+    return pushStamped(m_markers, frame, m_droppedMarkers, m_pushed);
 }
 
 void Device::threadMain() noexcept {

@@ -34,3 +34,8 @@ target_include_directories(tst_pipeline_consumers PRIVATE ${CMAKE_CURRENT_SOURCE
 target_compile_definitions(tst_pipeline_consumers PRIVATE
                            CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_pipeline_consumers ctrsense-cli)
+
+# Issue 9: a rig of several devices made from URIs, wired by role, watched and reconnected.
+ctrsense_add_test(NAME tst_rig_runner SOURCES tst_rig_runner.cpp LIBS ctr::pipeline
+                  ctr::device_simulator LABELS app ENV ${_ctr_test_env})
+target_include_directories(tst_rig_runner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

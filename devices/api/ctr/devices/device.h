@@ -112,6 +112,12 @@ public:
     /// holds briefly, so call it at display rate, not per sample.
     virtual bool latestTruth(Backbone& out);
 
+    /// Samples pushed on all streams (push* helpers), and those the device knows it lost (gaps
+    /// in the hardware's own sequence numbers, reportLost()). Thread-safe; for rates and the
+    /// Devices dock.
+    std::int64_t pushedSamples() const noexcept { return m_pushed.load(std::memory_order_relaxed); }
+    std::int64_t lostSamples() const noexcept { return m_lost.load(std::memory_order_relaxed); }
+
     /// Samples dropped on all streams because a queue was full. Thread-safe.
     std::int64_t droppedSamples() const noexcept { return drops().total(); }
     DropCounts drops() const noexcept;
@@ -158,6 +164,8 @@ protected:
     bool pushWrench(const WrenchSample& sample) noexcept;
     bool pushConfiguration(const ConfigurationSample& sample) noexcept;
     bool pushMarkers(const MarkerFrame& frame) noexcept;
+    /// Device thread: `n` samples the hardware sent and never arrived (a gap in its sequence).
+    void reportLost(std::int64_t n) noexcept { m_lost.fetch_add(n, std::memory_order_relaxed); }
 
 private:
     void threadMain() noexcept;
@@ -171,6 +179,7 @@ private:
     std::atomic<bool> m_stop{false};
     std::atomic<int> m_state{static_cast<int>(DeviceState::Stopped)};
     std::atomic<std::int64_t> m_droppedWrenches{0}, m_droppedConfigurations{0}, m_droppedMarkers{0};
+    std::atomic<std::int64_t> m_pushed{0}, m_lost{0};
 
     mutable std::mutex m_errorMutex;
     QString m_lastError;
