@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "gui_settings.h"
+#include "ctr/devices/rig.h"
 #include "main_window.h"
 #include "run_stats.h"
 #include "view3d/backbone_view.h"
@@ -136,6 +137,10 @@ int main(int argc, char** argv) {
     const QCommandLineOption demo("demo", "Start on the simulated robot (the default source).");
     const QCommandLineOption robot("robot", "Robot description (JSON).", "FILE");
     const QCommandLineOption rate("rate", "Simulated sensor rate in Hz (1..8000).", "HZ");
+    const QCommandLineOption rigOption(
+        "rig", "Run the rig FILE: its robot and devices (docs/rig-format.md).", "FILE");
+    const QCommandLineOption sourceOption(
+        "source", "Run one device URI in every role (e.g. sim://?rate_hz=8000).", "URI");
     const QCommandLineOption quiet("no-noise", "Simulated sensor without noise, bias, coupling.");
     const QCommandLineOption bench(
         "benchmark", "Run SECONDS, print one JSON line of measurements, exit (8 kHz default).",
@@ -150,7 +155,8 @@ int main(int argc, char** argv) {
         "(rendered offscreen, for software OpenGL) or auto (by the OpenGL renderer; the default).",
         "MODE", "auto");
     const QList<QCommandLineOption> ours = {demo,     robot,      rate,        quiet,
-                                            bench,    settings,   screenshot,  presentation};
+                                            bench,    settings,   screenshot,  presentation,
+                                            rigOption, sourceOption};
     parser.addOptions(ours);
     // parse(), not process(): process() prints Qt's own message and exits 1 on a usage error;
     // ctrsense, like ctrsense-cli, exits 2 with one line naming the option.
@@ -162,7 +168,11 @@ int main(int argc, char** argv) {
         return usageError("unexpected argument " + quoteExcerpt(parser.positionalArguments().first()));
     if (parser.isSet(help)) parser.showHelp(0);  // both exit
     if (parser.isSet(version)) parser.showVersion();
-    for (const QCommandLineOption* o : {&robot, &settings, &screenshot}) {
+    if (parser.isSet(rigOption) && parser.isSet(sourceOption))
+        return usageError("--rig and --source cannot be combined (a rig names its devices)");
+    if (parser.isSet(sourceOption) && parser.value(sourceOption).isEmpty())
+        return usageError("--source needs a device URI");
+    for (const QCommandLineOption* o : {&robot, &settings, &screenshot, &rigOption}) {
         if (parser.isSet(*o) && parser.value(*o).isEmpty())
             return usageError("--" + o->names().first() + " needs a file name");
     }
@@ -219,6 +229,22 @@ int main(int argc, char** argv) {
             return runtimeError(QString::fromLocal8Bit(e.what()));
         }
     }
+    if (parser.isSet(rigOption)) {
+        // A bad rig file, or the robot it names, exits 1 with the reason; a device it names that
+        // cannot be made or started is reported in the window, which runs the rest.
+        options.rigPath = parser.value(rigOption);
+        try {
+            options.rig = ctr::devices::loadRigFile(options.rigPath);
+            if (!options.robot && !options.rig->robot.isEmpty()) {
+                options.robotPath = options.rig->robotPath(options.rigPath);
+                options.robot =
+                    ctr::loadRobotFile(QFile::encodeName(options.robotPath).toStdString());
+            }
+        } catch (const std::exception& e) {
+            return runtimeError(QString::fromLocal8Bit(e.what()));
+        }
+    }
+    options.sourceUri = parser.value(sourceOption);
     // BackboneView::defaultPresentation() reads it; auto leaves the environment's choice.
     if (mode != "auto") qputenv("CTRSENSE_3D_PRESENTATION", mode.toLatin1());
 

@@ -6,6 +6,10 @@
 #include <QDateTime>
 #include <QDockWidget>
 #include <QDoubleSpinBox>
+#include <QHeaderView>
+#include <QPushButton>
+#include <QTableWidget>
+#include <QVBoxLayout>
 #include <QToolBar>
 #include <QFile>
 #include <QFileDialog>
@@ -24,6 +28,7 @@
 #include "ctr/devices/device_registry.h"
 #include "common/status_text.h"
 #include "estimator_worker.h"
+#include "rig_runner.h"
 #include "gui_settings.h"
 #include "run_stats.h"
 #include "view3d/backbone_view.h"
@@ -163,12 +168,31 @@ void MainWindow::buildUi() {
     tipMass->setToolTip("A mass hanging at the simulated robot's tip (weight along gravity)");
     simBar->addWidget(tipMass);
     connect(tipMass, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this](double grams) {
-        if (m_device)
-            QMetaObject::invokeMethod(m_device.get(), "setTipMass", Q_ARG(double, grams * 1e-3));
+        // Only the simulator has a tip load to set (invokeMethod on another device: no-op).
+        if (devices::Device* s = source(); s && s->kind() == "simulator")
+            QMetaObject::invokeMethod(s, "setTipMass", Q_ARG(double, grams * 1e-3));
     });
+    // The rig's devices: state, rate, drops, lost samples, last error, connect / disconnect.
+    auto* devicesPanel = new QWidget(this);
+    auto* devicesLayout = new QVBoxLayout(devicesPanel);
+    devicesLayout->setContentsMargins(2, 2, 2, 2);
+    m_devicesTable = new QTableWidget(0, 9, devicesPanel);
+    m_devicesTable->setObjectName("devices.table");
+    m_devicesTable->setHorizontalHeaderLabels({"Device", "Roles", "State", "Rate (Hz)", "Samples",
+                                               "Drops", "Lost", "Last error", ""});
+    m_devicesTable->verticalHeader()->hide();
+    m_devicesTable->horizontalHeader()->setStretchLastSection(false);
+    m_devicesTable->horizontalHeader()->setSectionResizeMode(7, QHeaderView::Stretch);
+    m_devicesTable->setSelectionMode(QAbstractItemView::NoSelection);
+    m_rigLabel = new QLabel(devicesPanel);
+    m_rigLabel->setObjectName("devices.rig");
+    devicesLayout->addWidget(m_devicesTable);
+    devicesLayout->addWidget(m_rigLabel);
+    auto* devicesDock = dock("Devices", "dock.devices", devicesPanel, Qt::BottomDockWidgetArea);
     m_messages = new QListWidget(this);
     auto* messagesDock = dock("Messages", "dock.messages", m_messages, Qt::BottomDockWidgetArea);
     tabifyDockWidget(findChild<QDockWidget*>("dock.wrench"), messagesDock);
+    tabifyDockWidget(findChild<QDockWidget*>("dock.wrench"), devicesDock);
     findChild<QDockWidget*>("dock.wrench")->raise();
 
     QVector<QColor> colors;
@@ -181,7 +205,9 @@ void MainWindow::buildUi() {
 
     connect(m_controls, &ui::TubeControls::configurationRequested, this,
             [this](const Configuration& q) {
-                if (m_device) m_device->setConfigurationSetpoint(q);
+                if (devices::Device* drive =
+                        m_rig ? m_rig->deviceWithRole(devices::RigRole::Drive) : nullptr)
+                    drive->setConfigurationSetpoint(q);
                 if (m_worker) m_worker->setConfiguration(q);
             });
     connect(m_controls, &ui::TubeControls::configurationRefused, this, [this](const QString& why) {
@@ -218,6 +244,7 @@ void MainWindow::buildUi() {
 void MainWindow::buildMenus() {
     QMenu* file = menuBar()->addMenu("&File");
     file->addAction("&Open robot...", QKeySequence::Open, this, &MainWindow::openRobot);
+    file->addAction("Open &rig...", QKeySequence("Ctrl+Shift+O"), this, &MainWindow::openRigDialog);
     file->addAction("Save robot &as...", QKeySequence::SaveAs, this, &MainWindow::saveRobotAs);
     file->addAction("Save &screenshot of the 3D view...", QKeySequence("Ctrl+P"), this,
                     &MainWindow::saveScreenshot);
@@ -296,56 +323,168 @@ void MainWindow::applyTheme(bool dark) {
 }
 
 void MainWindow::startPipeline() {
-    devices::DeviceFactory* factory = m_registry->factory("simulator");
-    if (!factory) {
-        addMessage("no 'simulator' source plugin found; searched: " +
-                   devices::DeviceRegistry::defaultSearchPaths().join(", "));
+    // The rig: --rig's, or --source as a rig of one, or the simulated robot (today's default).
+    if (m_options.rig) {
+        m_rigSpec = *m_options.rig;
+    } else {
+        m_rigSpec = devices::Rig::defaultRig();
+        QString uri = m_options.sourceUri;
+        if (uri.isEmpty()) {
+            uri = QStringLiteral("sim://?rate_hz=%1&realistic_noise=%2")
+                      .arg(m_options.sampleRateHz)
+                      .arg(m_options.realisticNoise ? 1 : 0);
+        }
+        m_rigSpec.devices[0].uri = uri;
+    }
+    // The rig's sensor calibration overrides the robot file's (rig.h).
+    Robot robot = m_robot;
+    if (m_rigSpec.R_BS) robot.sensor.R_BS = *m_rigSpec.R_BS;
+    if (m_rigSpec.p_BS) robot.sensor.p_BS = *m_rigSpec.p_BS;
+    if (m_rigSpec.tare) robot.sensor.tare_S = m_rigSpec.tare->wrench_S;
+    m_rig = std::make_unique<pipeline::RigRunner>(*m_registry, m_rigSpec, robot);
+    connect(m_rig.get(), &pipeline::RigRunner::message, this, &MainWindow::addMessage);
+    connect(m_rig.get(), &pipeline::RigRunner::statusChanged, this, [this] { refreshDevices(); });
+    for (int i = 0; i < m_rig->count(); ++i) {
+        const pipeline::RigDeviceStatus& st = m_rig->status(i);
+        if (!st.made) addMessage(st.name + ": cannot be made: " + st.lastError);
+    }
+    devices::Device* source = m_rig->deviceWithRole(devices::RigRole::Wrench);
+    if (!source) {
+        addMessage("rig '" + m_rigSpec.name + "': no wrench source could be made; nothing is estimated");
         m_sourceLabel->setText("source: none");
+        refreshDevices();
         return;
     }
-    QJsonObject settings;
-    settings["robot_json"] = QString::fromStdString(robotToJson(m_robot));
-    settings["rate_hz"] = m_options.sampleRateHz;
-    settings["realistic_noise"] = m_options.realisticNoise;
-    settings["pacing"] = "realtime";
+    // The filter's cutoff must stay below the source's Nyquist frequency.
+    if (source->nominalSampleRateHz() > 0) m_settingsWidget->setSampleRateHz(source->nominalSampleRateHz());
     try {
-        m_device.reset(factory->create(settings, nullptr));
-    } catch (const std::exception& e) {
-        addMessage(QString("source: ") + e.what());
-    }
-    if (!m_device) {
-        addMessage("the simulator plugin could not create a device");
-        return;
-    }
-    connect(m_device.get(), &devices::Device::errorOccurred, this,
-            [this](const QString& e) { addMessage("source: " + e); });
-    try {
+        // Rate 0: the filter follows the wrench device's own rate (WorkerSettings::sampleRateHz).
         m_worker = std::make_unique<pipeline::EstimatorWorker>(
-            m_robot, workerSettings(m_settingsWidget->settings(), m_options.sampleRateHz));
+            robot, workerSettings(m_settingsWidget->settings(), 0.0));
     } catch (const std::invalid_argument& e) {
         addMessage(QString("estimator: ") + e.what());
-        m_device.reset();
         return;
     }
     // Settings the worker refuses later (setSettings) are reported, not silently ignored.
     connect(m_worker.get(), &pipeline::EstimatorWorker::errorOccurred, this,
             [this](const QString& e) { addMessage("estimator: " + e); });
-    m_worker->attach(m_device.get());
+    m_rig->attachTo(*m_worker);
     if (auto* tipMass = findChild<QDoubleSpinBox*>("simulator.tipMass"); tipMass && tipMass->value() > 0)
-        QMetaObject::invokeMethod(m_device.get(), "setTipMass", Q_ARG(double, tipMass->value() * 1e-3));
+        QMetaObject::invokeMethod(source, "setTipMass", Q_ARG(double, tipMass->value() * 1e-3));
     m_worker->setConfiguration(m_controls->configuration());
-    m_device->setConfigurationSetpoint(m_controls->configuration());
+    devices::Device* drive = m_rig->deviceWithRole(devices::RigRole::Drive);
+    if (drive) drive->setConfigurationSetpoint(m_controls->configuration());
     m_worker->start();
-    m_controls->setDriveConnected(static_cast<bool>(m_device->capabilities() &
-                                                    devices::Capability::Configurations));
-    if (!m_device->start()) addMessage("source: the simulator did not start");
+    m_controls->setDriveConnected(drive &&
+                                  (drive->capabilities() & devices::Capability::Configurations));
+    m_rig->startAll();
+    refreshDevices();
 }
 
 void MainWindow::stopPipeline() {
-    if (m_device) m_device->stop();
+    if (m_rig) m_rig->stopAll();
     if (m_worker) m_worker->stop();
     m_worker.reset();
-    m_device.reset();
+    m_rig.reset();
+}
+
+devices::Device* MainWindow::source() const {
+    return m_rig ? m_rig->deviceWithRole(devices::RigRole::Wrench) : nullptr;
+}
+
+bool MainWindow::openRig(const QString& path, QString* error) {
+    try {
+        devices::Rig rig = devices::loadRigFile(path);
+        Robot robot = m_robot;
+        QString robotPath = m_robotPath;
+        if (!rig.robot.isEmpty()) {
+            robotPath = rig.robotPath(path);
+            robot = loadRobotFile(QFile::encodeName(robotPath).toStdString());
+        }
+        m_options.rig = rig;
+        m_options.rigPath = path;
+        if (!setRobot(robot, robotPath, error)) return false;
+        addMessage("rig: opened " + path + " (" + rig.name + ", " +
+                   QString::number(rig.devices.size()) + " devices)");
+        return true;
+    } catch (const std::exception& e) {
+        if (error) *error = QString::fromLocal8Bit(e.what());
+        return false;
+    }
+}
+
+void MainWindow::openRigDialog() {
+    const QString path = QFileDialog::getOpenFileName(this, "Open rig", QString(), "Rig (*.json)");
+    if (path.isEmpty()) return;
+    QString error;
+    if (!openRig(path, &error)) addMessage("rig: " + error);
+}
+
+void MainWindow::refreshDevices() {
+    if (!m_devicesTable) return;
+    const int n = m_rig ? m_rig->count() : 0;
+    if (m_devicesTable->rowCount() != n) m_devicesTable->setRowCount(n);
+    for (int i = 0; i < n; ++i) {
+        const pipeline::RigDeviceStatus& s = m_rig->status(i);
+        QStringList roles;
+        for (devices::RigRole r : s.roles) roles << QString::fromLatin1(devices::toString(r));
+        const QString error =
+            s.lastError.isEmpty() ? QString()
+                                  : s.lastErrorTime.toString("HH:mm:ss  ") + s.lastError;
+        const QStringList cells = {s.name,
+                                   roles.join(", "),
+                                   pipeline::stateText(s),
+                                   QString::number(s.rateHz, 'f', 0),
+                                   QString::number(s.samples),
+                                   QString::number(s.drops),
+                                   QString::number(s.lost),
+                                   error};
+        for (int c = 0; c < static_cast<int>(cells.size()); ++c) {
+            QTableWidgetItem* item = m_devicesTable->item(i, c);
+            if (!item) {
+                item = new QTableWidgetItem;
+                item->setFlags(item->flags() & ~Qt::ItemIsEditable);
+                m_devicesTable->setItem(i, c, item);
+            }
+            if (item->text() != cells[c]) item->setText(cells[c]);
+            if (c == 1) item->setToolTip(s.uri);
+        }
+        const int buttonColumn = static_cast<int>(cells.size());
+        auto* button = qobject_cast<QPushButton*>(m_devicesTable->cellWidget(i, buttonColumn));
+        if (!button) {
+            button = new QPushButton(m_devicesTable);
+            button->setObjectName(QStringLiteral("devices.connect.%1").arg(i));
+            m_devicesTable->setCellWidget(i, buttonColumn, button);
+            connect(button, &QPushButton::clicked, this, [this, i] {
+                if (!m_rig || i >= m_rig->count()) return;
+                devices::Device* d = m_rig->device(i);
+                if (!d) return;
+                if (d->isRunning())
+                    m_rig->stop(i);
+                else
+                    m_rig->start(i);
+                refreshDevices();
+            });
+        }
+        button->setEnabled(s.made);
+        const bool running = s.made && m_rig->device(i)->isRunning();
+        button->setText(running ? "Disconnect" : "Connect");
+    }
+    // The rig's calibration and tare: a rig reopens as it was left.
+    QString text = "rig: " + m_rigSpec.name;
+    if (!m_options.rigPath.isEmpty()) text += "  (" + m_options.rigPath + ")";
+    if (m_rigSpec.p_BS) {
+        const Vec3& p = *m_rigSpec.p_BS;
+        text += QString("\nsensor mounting: translation %1, %2, %3 mm%4")
+                    .arg(p.x() * 1e3, 0, 'f', 2)
+                    .arg(p.y() * 1e3, 0, 'f', 2)
+                    .arg(p.z() * 1e3, 0, 'f', 2)
+                    .arg(m_rigSpec.R_BS ? ", rotation from the rig" : "");
+    } else {
+        text += "\nsensor mounting: the robot file's";
+    }
+    text += m_rigSpec.tare ? "\ntare: taken " + m_rigSpec.tare->takenAt : QString("\ntare: none in the rig");
+    if (m_rigLabel->text() != text) m_rigLabel->setText(text);
 }
 
 bool MainWindow::setRobot(const Robot& robot, const QString& sourcePath, QString* error) {
@@ -410,6 +549,8 @@ void MainWindow::onFrame() {
     const std::int64_t now = steadyNowNs();
     if (now - m_statusUpdatedNs >= 250'000'000) {
         updateStatus(m_latest);
+        if (m_rig) m_rig->poll(now);
+        refreshDevices();
         m_statusUpdatedNs = now;
         // The display rate follows what repainting costs (FramePacer): at most 60 % of the GUI
         // thread goes to drawing.
@@ -418,7 +559,8 @@ void MainWindow::onFrame() {
     }
     // The configuration the estimator used is what the source reports: for a drive its actual
     // positions, for the simulator the commanded ones once it has applied them.
-    if (m_device && (m_device->capabilities() & devices::Capability::Configurations))
+    if (devices::Device* drive = m_rig ? m_rig->deviceWithRole(devices::RigRole::Drive) : nullptr;
+        drive && (drive->capabilities() & devices::Capability::Configurations))
         m_controls->setActualConfiguration(m_latest.q);
 }
 
@@ -446,8 +588,10 @@ void MainWindow::clearFrameStats() {
 }
 
 void MainWindow::updateStatus(const Snapshot& s) {
-    m_sourceLabel->setText(m_device && m_device->isRunning() ? "source: simulator, running"
-                                                             : "source: stopped");
+    devices::Device* wrenches = source();
+    m_sourceLabel->setText(wrenches && wrenches->isRunning()
+                               ? "source: " + wrenches->kind() + ", running"
+                               : QString("source: stopped"));
     // Frames over the status bar's last period (about 250 ms).
     const std::int64_t now = steadyNowNs();
     const double dt = static_cast<double>(now - m_statusUpdatedNs) * 1e-9;

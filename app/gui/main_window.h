@@ -11,12 +11,14 @@
 #include <optional>
 #include <vector>
 
+#include "ctr/devices/rig.h"
 #include "ctr/robot.h"
 #include "ctr/snapshot.h"
 #include "run_stats.h"
 
 class QLabel;
 class QListWidget;
+class QTableWidget;
 class QAction;
 class QSettings;
 
@@ -26,6 +28,7 @@ class DeviceRegistry;
 }  // namespace ctr::devices
 namespace ctr::pipeline {
 class EstimatorWorker;
+class RigRunner;
 }
 namespace ctr::ui {
 class BackboneView;
@@ -55,7 +58,12 @@ struct MainWindowOptions {
     /// the reason in the Messages dock.
     std::optional<Robot> robot;
     QString robotPath;
-    double sampleRateHz = 1000;   ///< the simulated sensor's rate
+    double sampleRateHz = 1000;   ///< the simulated sensor's rate (the default rig)
+    /// A rig (main loads --rig first, to exit 1 on a bad file), rigPath its file; or a device
+    /// URI (--source) as a rig of one holding every role. Neither: the simulated robot (sim://).
+    std::optional<devices::Rig> rig;
+    QString rigPath;
+    QString sourceUri;
     bool realisticNoise = true;   ///< simulated sensor noise, bias and coupling
     /// empty: the user's settings file (userSettingsPath()); else this INI file. Opened once;
     /// one that settingsFileProblem refuses is neither read nor written (a message says so).
@@ -84,7 +92,11 @@ public:
     devices::DeviceRegistry& registry() const { return *m_registry; }
     pipeline::EstimatorWorker* worker() const { return m_worker.get(); }
     /// The wrench source (null if none could be made).
-    devices::Device* source() const { return m_device.get(); }
+    devices::Device* source() const;
+    /// The rig's devices (null while no rig runs).
+    pipeline::RigRunner* rig() const { return m_rig.get(); }
+    /// Opens a rig file: its robot (if it names one) and its devices replace the current ones.
+    bool openRig(const QString& path, QString* error = nullptr);
     /// Messages shown to the operator (plugin failures, device errors), newest last.
     QStringList messages() const;
 
@@ -117,7 +129,8 @@ private:
     Robot m_robot;
     QString m_robotPath;
     std::unique_ptr<devices::DeviceRegistry> m_registry;
-    std::unique_ptr<devices::Device> m_device;
+    std::unique_ptr<pipeline::RigRunner> m_rig;
+    devices::Rig m_rigSpec;  ///< the rig the window runs (its file: m_options.rigPath)
     std::unique_ptr<pipeline::EstimatorWorker> m_worker;
     Snapshot m_latest;
     std::int64_t m_pendingReceivedNs = 0;  ///< the shown snapshot's sample time, for latency
@@ -136,6 +149,10 @@ private:
     ui::EstimatorSettingsWidget* m_settingsWidget = nullptr;
     ui::RobotEditor* m_editor = nullptr;
     QListWidget* m_messages = nullptr;
+    QTableWidget* m_devicesTable = nullptr;
+    QLabel* m_rigLabel = nullptr;
+    void refreshDevices();
+    void openRigDialog();
     QLabel* m_rateLabel = nullptr;
     QLabel* m_latencyLabel = nullptr;
     QLabel* m_skipLabel = nullptr;

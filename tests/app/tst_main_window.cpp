@@ -6,11 +6,15 @@
 // counts the statuses by their words.
 #include <QDoubleSpinBox>
 #include <QLabel>
+#include <QPushButton>
+#include <QTableWidget>
 #include <QSettings>
 #include <QStatusBar>
 #include <QTemporaryDir>
 #include <QtTest>
 #include <sys/stat.h>
+
+#include <cmath>
 
 #include "ctr/devices/device_registry.h"
 #include "gui_settings.h"
@@ -40,6 +44,7 @@ private slots:
     void preloadedRobotIsUsed();
     void statusBarTexts();
     void silentSourceMakesTheShapeStale();
+    void rigWithAMissingDeviceRunsTheRest();
 
 private:
     /// Writes `text` to a new INI file in the test's directory and returns its path.
@@ -390,6 +395,41 @@ void TestMainWindow::silentSourceMakesTheShapeStale() {
     QTRY_VERIFY_WITH_TIMEOUT(label->text().startsWith("estimate: stale"), 5000);
     QVERIFY(w.source()->start());
     QTRY_VERIFY_WITH_TIMEOUT(!w.view()->isStale(), 5000);
+}
+
+void TestMainWindow::rigWithAMissingDeviceRunsTheRest() {
+    // Issue 9: a rig whose tracker's plugin is missing: the window says which device and why,
+    // lists both in the Devices dock, and estimates with the rest (the simulated sensor).
+    MainWindowOptions o = options("rig.ini");
+    devices::Rig rig;
+    rig.name = "two devices";
+    rig.devices = {{"sensor", "sim://?rate_hz=500&realistic_noise=0", {devices::RigRole::Wrench,
+                                                                       devices::RigRole::Drive}},
+                   {"tracker", "nosuchtracker://?rate_hz=100", {devices::RigRole::Tracker}}};
+    o.rig = rig;
+    MainWindow w(o);
+    w.show();
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 10, 20000);
+    bool named = false;
+    for (const QString& m : w.messages()) named = named || (m.contains("tracker") && m.contains("nosuchtracker"));
+    QVERIFY2(named, qPrintable(w.messages().join("\n")));
+    auto* table = w.findChild<QTableWidget*>("devices.table");
+    QVERIFY(table);
+    QTRY_COMPARE_WITH_TIMEOUT(table->rowCount(), 2, 5000);
+    QTRY_COMPARE_WITH_TIMEOUT(table->item(0, 2)->text(), QString("running"), 5000);
+    QCOMPARE(table->item(1, 2)->text(), QString("not made"));
+    QVERIFY(table->item(1, 7)->text().contains("nosuchtracker"));
+    // The sample rate column follows the device (500 Hz, within 20 %).
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(table->item(0, 3)->text().toDouble() - 500) < 100, 5000);
+    // Disconnect and connect again from the dock.
+    auto* button = w.findChild<QPushButton*>("devices.connect.0");
+    QVERIFY(button);
+    QCOMPARE(button->text(), QString("Disconnect"));
+    button->click();
+    QTRY_COMPARE_WITH_TIMEOUT(table->item(0, 2)->text(), QString("stopped"), 5000);
+    QCOMPARE(button->text(), QString("Connect"));
+    button->click();
+    QTRY_COMPARE_WITH_TIMEOUT(table->item(0, 2)->text(), QString("running"), 5000);
 }
 
 QTEST_MAIN(TestMainWindow)
