@@ -146,6 +146,16 @@ struct EstimatorWorker::Loop {
     std::int64_t lastCosseratNs = std::numeric_limits<std::int64_t>::min() / 2;
     MarkerFrame markers;
     std::int64_t markersVersion = 0;
+    // The newest marker frame not yet shown: it joins the snapshot of the first wrench sample
+    // acquired at or after it (host clock), so that markers are compared with the estimate
+    // nearest in time (within one wrench sample period), not with whatever is newest.
+    MarkerFrame pendingMarkers;
+    bool havePendingMarkers = false;
+    // Delays (receive time - acquisition time, host clock) of the newest sample of the wrench
+    // stream and of each side stream, for the lag check once a second.
+    std::int64_t wrenchDelayNs = 0;
+    std::array<std::int64_t, kMaxDevices> configDelayNs{}, markerDelayNs{};
+    std::array<bool, kMaxDevices> configLagging{}, markerLagging{};
 
     // The truth, the Cosserat line and the markers change far less often than once a sample, so
     // each of the three snapshot slots copies them only when its copy is out of date.
@@ -164,6 +174,7 @@ struct EstimatorWorker::Loop {
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
     void updateConfiguration(double t, std::int64_t hostNs) noexcept;
+    void checkLag(EstimatorWorker& w);
     void process(EstimatorWorker& w, const WrenchSample& s, bool newest);
     void runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
                      bool newest) noexcept;
@@ -222,11 +233,18 @@ void EstimatorWorker::Loop::rebuild(EstimatorWorker& w, const Robot& robot,
 
 void EstimatorWorker::Loop::pollSideStreams() noexcept {
     for (int i = 0; i < markerSourceCount; ++i)
-        while (markerSources[i]->markers().tryPop(markers)) ++markersVersion;
+        while (markerSources[i]->markers().tryPop(pendingMarkers)) {
+            const std::int64_t now = nowNs();
+            if (pendingMarkers.hostNs == 0) pendingMarkers.hostNs = now;  // unstamped: arrival
+            markerDelayNs[static_cast<std::size_t>(i)] = now - pendingMarkers.hostNs;
+            havePendingMarkers = true;
+        }
     ConfigurationSample c;
     for (int i = 0; i < configSourceCount; ++i) {
         while (configSources[i]->configurations().tryPop(c)) {
-            if (c.hostNs == 0) c.hostNs = nowNs();  // pushed unstamped: its arrival
+            const std::int64_t now = nowNs();
+            if (c.hostNs == 0) c.hostNs = now;  // pushed unstamped: its arrival
+            configDelayNs[static_cast<std::size_t>(i)] = now - c.hostNs;
             if (driveCount == kDrivePending) {
                 sourceQ = drivePending[static_cast<std::size_t>(driveHead)].q;
                 haveSourceQ = true;
@@ -237,6 +255,29 @@ void EstimatorWorker::Loop::pollSideStreams() noexcept {
             ++driveCount;
         }
     }
+}
+
+void EstimatorWorker::Loop::checkLag(EstimatorWorker& w) {
+    // Once a second: a side stream whose samples arrive more than kLagLimitNs later than the
+    // wrench stream's (relative to their acquisition) is said once, and again when it recovers.
+    // Not per sample: a signal, which allocates, is fine here.
+    constexpr std::int64_t kLagLimitNs = 50'000'000;
+    const auto check = [&](devices::Device* d, std::int64_t delay, bool& lagging) {
+        const bool now = delay - wrenchDelayNs > kLagLimitNs;
+        if (now == lagging) return;
+        lagging = now;
+        emit w.errorOccurred(
+            now ? QStringLiteral("%1 lags the wrench stream by %2 ms")
+                      .arg(d->kind())
+                      .arg(static_cast<double>(delay - wrenchDelayNs) * 1e-6, 0, 'f', 0)
+                : QStringLiteral("%1 keeps up with the wrench stream again").arg(d->kind()));
+    };
+    for (int i = 0; i < configSourceCount; ++i)
+        check(configSources[i], configDelayNs[static_cast<std::size_t>(i)],
+              configLagging[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < markerSourceCount; ++i)
+        check(markerSources[i], markerDelayNs[static_cast<std::size_t>(i)],
+              markerLagging[static_cast<std::size_t>(i)]);
 }
 
 void EstimatorWorker::Loop::idle() const noexcept {
@@ -354,7 +395,14 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     ++samples;
     checkOrder(s.sequence);
     // A sample the device did not stamp counts as acquired when the worker took it.
-    updateConfiguration(s.t, s.hostNs != 0 ? s.hostNs : received);
+    const std::int64_t acquired = s.hostNs != 0 ? s.hostNs : received;
+    wrenchDelayNs = received - acquired;
+    updateConfiguration(s.t, acquired);
+    if (havePendingMarkers && pendingMarkers.hostNs <= acquired) {
+        markers = pendingMarkers;
+        havePendingMarkers = false;
+        ++markersVersion;
+    }
     const Configuration& q = haveSourceQ ? sourceQ : guiQ;
 
     Snapshot& o = w.m_output.back();
@@ -415,6 +463,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     } else if (received - rateNs >= 1'000'000'000) {
         const double dt = static_cast<double>(received - rateNs) * 1e-9;
         sampleRateHz = static_cast<double>(samples - rateSamples) / dt;
+        checkLag(w);
         estimateRateHz = static_cast<double>(estimates - rateEstimates) / dt;
         rateNs = received;
         rateSamples = samples;

@@ -90,6 +90,8 @@ private slots:
     void invalidSettingsRejected();
     void filterFollowsTheSourceRate();
     void driveConfigurationAlignedByHostClock();
+    void markersJoinTheEstimateNearestInTime();
+    void laggingStreamIsReported();
     void estimatesEverySampleOnceInOrder();
     void skipsToNewestWhenBehind();
     void plotGapsCounted();
@@ -233,6 +235,62 @@ void TestEstimatorWorker::driveConfigurationAlignedByHostClock() {
         QTRY_VERIFY_WITH_TIMEOUT(latest(w).sequence == k, kTimeoutMs);
         QCOMPARE(latest(w).q.alpha[1], expected[k]);
     }
+    w.stop();
+}
+
+void TestEstimatorWorker::markersJoinTheEstimateNearestInTime() {
+    // A marker frame acquired at 2.5 ms (host clock) joins the snapshot of the wrench sample
+    // acquired at 3 ms, the first at or after it, although it arrived before any of them.
+    const Robot robot = test::paperTwoTubeRobot();
+    EstimatorWorker w(robot, noSkipSettings());
+    FakeDevice sensor;
+    FakeDevice tracker(Capability::Markers);
+    QVERIFY(w.attach(&sensor));
+    QVERIFY(w.attach(&tracker));
+    const std::int64_t base = 2'000'000'000;
+    MarkerFrame f;
+    f.sequence = 7;
+    f.count = 2;
+    f.hostNs = base + 2'500'000;
+    QVERIFY(tracker.markers().tryPush(f));
+    QVERIFY(w.start());
+    for (int k = 0; k < 5; ++k) {
+        WrenchSample s = FakeDevice::sample(k, Wrench{});
+        s.hostNs = base + 1'000'000 * k;
+        QVERIFY(sensor.wrenches().tryPush(s));
+        QTRY_VERIFY_WITH_TIMEOUT(latest(w).sequence == k, kTimeoutMs);
+        QCOMPARE(latest(w).markers.count, k < 3 ? 0 : 2);
+        if (k >= 3) QCOMPARE(latest(w).markers.sequence, std::int64_t{7});
+    }
+    w.stop();
+}
+
+void TestEstimatorWorker::laggingStreamIsReported() {
+    // Issue 9: a tracker whose frames arrive 200 ms after they were acquired, while the wrench
+    // samples arrive at once: the worker says so (once), within a second or two.
+    const Robot robot = test::paperTwoTubeRobot();
+    EstimatorWorker w(robot, WorkerSettings{});
+    FakeDevice sensor;
+    sensor.endless = true;
+    FakeDevice tracker(Capability::Markers);
+    QVERIFY(w.attach(&sensor));
+    QVERIFY(w.attach(&tracker));
+    QSignalSpy errors(&w, &EstimatorWorker::errorOccurred);
+    QVERIFY(w.start() && sensor.start());
+    const auto lagged = [&] {
+        for (const QList<QVariant>& e : errors)
+            if (e.at(0).toString().contains("lags the wrench stream by")) return true;
+        return false;
+    };
+    for (int i = 0; i < 400 && !lagged(); ++i) {
+        MarkerFrame f;
+        f.sequence = i;
+        f.count = 1;
+        f.hostNs = steadyNowNs() - 200'000'000;
+        tracker.markers().tryPush(f);
+        QTest::qWait(10);
+    }
+    QVERIFY2(lagged(), "no lag message");
     w.stop();
 }
 
