@@ -39,3 +39,8 @@ add_dependencies(tst_pipeline_consumers ctrsense-cli)
 ctrsense_add_test(NAME tst_rig_runner SOURCES tst_rig_runner.cpp LIBS ctr::pipeline
                   ctr::device_simulator LABELS app ENV ${_ctr_test_env})
 target_include_directories(tst_rig_runner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Issue 9's soak: 60 s of the simulated sensor at 8 kHz, nothing lost (label slow).
+ctrsense_add_test(NAME tst_soak SOURCES tst_soak.cpp LIBS ctr::pipeline ctr::device_simulator
+                  LABELS slow ENV ${_ctr_test_env})
+target_include_directories(tst_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
