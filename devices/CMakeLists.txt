@@ -17,6 +17,7 @@ add_library(ctr_devices SHARED
   api/device_registry.cpp
   api/device_uri.cpp
   api/dof.cpp
+  api/drive.cpp
   api/grbl_axis_map.cpp
   api/rig.cpp
   api/settings_schema.cpp
@@ -26,6 +27,7 @@ add_library(ctr_devices SHARED
   api/ctr/devices/device_registry.h
   api/ctr/devices/device_uri.h
   api/ctr/devices/dof.h
+  api/ctr/devices/drive.h
   api/ctr/devices/export.h
   api/ctr/devices/grbl_axis_map.h
   api/ctr/devices/rig.h

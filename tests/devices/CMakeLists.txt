@@ -33,3 +33,9 @@ ctrsense_add_test(NAME tst_grbl_axis_map SOURCES tst_grbl_axis_map.cpp
                   LIBS ctr::devices LABELS devices ENV ${_ctr_test_env})
 ctrsense_add_test(NAME tst_rig SOURCES tst_rig.cpp
                   LIBS ctr::device_simulator LABELS devices ENV ${_ctr_test_env})
+
+# The drive interface (DriveDevice: validity, limits, alarm, set-point signals) with a drive that
+# records what reaches it; the fake drive and tracker of devices/fakes/ (linked directly), and
+# their plugins loaded from ${PROJECT_BINARY_DIR}/plugins with the example rig's URIs (issue 9).
+ctrsense_add_test(NAME tst_drive_device SOURCES tst_drive_device.cpp LIBS ctr::devices
+                  LABELS devices ENV ${_ctr_test_env})
