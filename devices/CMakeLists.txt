@@ -5,6 +5,8 @@
 #                           type_info for the exceptions that cross the plugin boundary
 #   ctr_device_simulator    the simulated robot device (static; the tests link it directly)
 #   ctrsense_device_simulator  its Qt plugin (the factory only), in ${PROJECT_BINARY_DIR}/plugins
+#   ctr_device_fakes, ctrsense_device_fakedrive, ctrsense_device_faketracker  the fake drive
+#                           and tracker (devices/fakes/CMakeLists.txt)
 #   test plugins            deliberately broken plugins for the loader test (tests only), in
 #                           ${PROJECT_BINARY_DIR}/test-plugins so the application never sees them
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core)
@@ -71,6 +73,9 @@ target_link_libraries(ctrsense_device_simulator PRIVATE ctr::device_simulator)
 set_target_properties(ctrsense_device_simulator PROPERTIES
   AUTOMOC ON LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/plugins)
 ctrsense_target_defaults(ctrsense_device_simulator)
+
+# The fake drive and tracker (fakedrive://, faketracker://) and their plugins.
+add_subdirectory(fakes)
 
 if(CTRSENSE_BUILD_TESTS)
   # Broken on purpose: tests/devices/tst_device_registry expects each to be reported with its

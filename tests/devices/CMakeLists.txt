@@ -39,3 +39,12 @@ ctrsense_add_test(NAME tst_rig SOURCES tst_rig.cpp
 # their plugins loaded from ${PROJECT_BINARY_DIR}/plugins with the example rig's URIs (issue 9).
 ctrsense_add_test(NAME tst_drive_device SOURCES tst_drive_device.cpp LIBS ctr::devices
                   LABELS devices ENV ${_ctr_test_env})
+foreach(t tst_fake_drive tst_fake_tracker)
+  ctrsense_add_test(NAME ${t} SOURCES ${t}.cpp LIBS ctr::device_fakes LABELS devices
+                    ENV ${_ctr_test_env})
+endforeach()
+ctrsense_add_test(NAME tst_fake_plugins SOURCES tst_fake_plugins.cpp LIBS ctr::devices
+                  LABELS devices ENV ${_ctr_test_env})
+target_compile_definitions(tst_fake_plugins PRIVATE
+  CTRSENSE_RESOURCES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../resources")
+add_dependencies(tst_fake_plugins ctrsense_device_simulator ctrsense_device_fakes)
