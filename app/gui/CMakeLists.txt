@@ -21,6 +21,8 @@ add_executable(ctrsense main.cpp)
 target_link_libraries(ctrsense PRIVATE ctr::gui)
 # In bin/, so that the device registry's <appDir>/../plugins is the build's plugins/ folder.
 set_target_properties(ctrsense PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-add_dependencies(ctrsense ctrsense_device_simulator)
+# The plugins the default and example rigs use (resources/rigs/), built with the app.
+add_dependencies(ctrsense ctrsense_device_simulator ctrsense_device_fakedrive
+                 ctrsense_device_faketracker)
 target_compile_definitions(ctrsense PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 ctrsense_target_defaults(ctrsense)

@@ -8,6 +8,7 @@
 #include <QDoubleSpinBox>
 #include <QHeaderView>
 #include <QPushButton>
+#include <QShortcut>
 #include <QTableWidget>
 #include <QVBoxLayout>
 #include <QToolBar>
@@ -26,6 +27,7 @@
 #include "ctr/devices/device.h"
 #include "ctr/devices/device_factory.h"
 #include "ctr/devices/device_registry.h"
+#include "ctr/devices/drive.h"
 #include "common/status_text.h"
 #include "estimator_worker.h"
 #include "rig_runner.h"
@@ -204,12 +206,42 @@ void MainWindow::buildUi() {
     m_view->setRobot(m_robot);
 
     connect(m_controls, &ui::TubeControls::configurationRequested, this,
-            [this](const Configuration& q) {
-                if (devices::Device* drive =
-                        m_rig ? m_rig->deviceWithRole(devices::RigRole::Drive) : nullptr)
-                    drive->setConfigurationSetpoint(q);
-                if (m_worker) m_worker->setConfiguration(q);
-            });
+            &MainWindow::requestSetpoint);
+    // The drive: follow the sliders or go per move, and the emergency stop (Esc, anywhere in
+    // the window, and a large button).
+    QToolBar* driveBar = addToolBar("Drive");
+    driveBar->setObjectName("toolbar.drive");
+    m_followAction = driveBar->addAction("Follow sliders");
+    m_followAction->setObjectName("drive.follow");
+    m_followAction->setCheckable(true);
+    m_followAction->setChecked(true);
+    m_followAction->setToolTip("On: every slider change moves the drive. Off: move with Go.");
+    m_goAction = driveBar->addAction("Go", this, &MainWindow::sendSetpoint);
+    m_goAction->setObjectName("drive.go");
+    m_goAction->setEnabled(false);
+    connect(m_followAction, &QAction::toggled, this, [this](bool on) {
+        m_goAction->setEnabled(!on && m_havePendingSetpoint);
+        if (on && m_havePendingSetpoint) sendSetpoint();
+    });
+    auto* stop = new QPushButton("STOP (Esc)", driveBar);
+    stop->setObjectName("drive.stop");
+    stop->setStyleSheet("QPushButton { background: #c62828; color: white; font-weight: bold; "
+                        "padding: 4px 18px; }");
+    stop->setToolTip("Emergency stop: feed hold, then reset the drive");
+    connect(stop, &QPushButton::clicked, this, &MainWindow::emergencyStop);
+    driveBar->addWidget(stop);
+    auto* esc = new QShortcut(QKeySequence(Qt::Key_Escape), this);
+    esc->setContext(Qt::WindowShortcut);
+    connect(esc, &QShortcut::activated, this, &MainWindow::emergencyStop);
+    driveBar->addAction("Home", this, [this] {
+        if (auto* d = qobject_cast<devices::DriveDevice*>(drive())) d->home();
+    });
+    driveBar->addAction("Unlock", this, [this] {
+        if (auto* d = qobject_cast<devices::DriveDevice*>(drive())) d->unlock();
+    });
+    m_motionLabel = new QLabel(driveBar);
+    m_motionLabel->setObjectName("drive.motion");
+    driveBar->addWidget(m_motionLabel);
     connect(m_controls, &ui::TubeControls::configurationRefused, this, [this](const QString& why) {
         statusBar()->showMessage("Refused: " + why, 8000);
     });
@@ -373,7 +405,25 @@ void MainWindow::startPipeline() {
         QMetaObject::invokeMethod(source, "setTipMass", Q_ARG(double, tipMass->value() * 1e-3));
     m_worker->setConfiguration(m_controls->configuration());
     devices::Device* drive = m_rig->deviceWithRole(devices::RigRole::Drive);
-    if (drive) drive->setConfigurationSetpoint(m_controls->configuration());
+    auto* driveDevice = qobject_cast<devices::DriveDevice*>(drive);
+    if (driveDevice) {
+        // Set-points never bypass the robot's rules or the rig's limits (DriveDevice checks).
+        driveDevice->setRobot(robot);
+        driveDevice->setDriveLimits(m_rigSpec.driveLimits);
+        connect(driveDevice, &devices::DriveDevice::setpointRejected, this,
+                [this](devices::SetpointId, const QString& reason) {
+                    addMessage("drive: set-point refused: " + reason);
+                });
+        connect(driveDevice, &devices::DriveDevice::motionStateChanged, this,
+                [this](devices::MotionState s) {
+                    m_motionLabel->setText(QString("  drive: ") + devices::toString(s));
+                });
+    }
+    // Real hardware moves per "Go"; the simulator follows the sliders (a newcomer's sliders act
+    // live).
+    setFollowSliders(!driveDevice);
+    m_motionLabel->setText(driveDevice ? "  drive: idle" : "  drive: simulator");
+    if (drive && !driveDevice) drive->setConfigurationSetpoint(m_controls->configuration());
     m_worker->start();
     m_controls->setDriveConnected(drive &&
                                   (drive->capabilities() & devices::Capability::Configurations));
@@ -386,6 +436,57 @@ void MainWindow::stopPipeline() {
     if (m_worker) m_worker->stop();
     m_worker.reset();
     m_rig.reset();
+}
+
+devices::Device* MainWindow::drive() const {
+    return m_rig ? m_rig->deviceWithRole(devices::RigRole::Drive) : nullptr;
+}
+
+bool MainWindow::followsSliders() const {
+    return m_followAction->isChecked();
+}
+
+void MainWindow::setFollowSliders(bool follow) {
+    m_followAction->setChecked(follow);
+}
+
+void MainWindow::requestSetpoint(const Configuration& q) {
+    m_pendingSetpoint = q;
+    m_havePendingSetpoint = true;
+    if (followsSliders())
+        sendSetpoint();
+    else
+        m_goAction->setEnabled(true);
+}
+
+void MainWindow::sendSetpoint() {
+    if (!m_havePendingSetpoint) return;
+    const Configuration q = m_pendingSetpoint;
+    devices::Device* d = drive();
+    // No set-point while the estimate is stale: the operator would steer blind.
+    if (d && isStale(m_latest, steadyNowNs())) {
+        statusBar()->showMessage("Refused: the estimate is stale (no sensor data); not moving", 8000);
+        addMessage("drive: set-point refused: the estimate is stale");
+        return;
+    }
+    m_havePendingSetpoint = false;
+    m_goAction->setEnabled(false);
+    if (auto* dd = qobject_cast<devices::DriveDevice*>(d)) {
+        dd->moveTo(q);  // refusals arrive as setpointRejected (alarm, limits, rules)
+    } else if (d) {
+        d->setConfigurationSetpoint(q);  // the simulator's commanded configuration
+    }
+    // Until a device reports one, the estimator uses the requested configuration.
+    if (m_worker) m_worker->setConfiguration(q);
+}
+
+void MainWindow::emergencyStop() {
+    if (auto* dd = qobject_cast<devices::DriveDevice*>(drive())) {
+        dd->emergencyStop();
+        addMessage("drive: EMERGENCY STOP (feed hold, then reset)");
+    } else {
+        statusBar()->showMessage("No drive in the rig to stop", 4000);
+    }
 }
 
 devices::Device* MainWindow::source() const {

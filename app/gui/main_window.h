@@ -97,6 +97,9 @@ public:
     pipeline::RigRunner* rig() const { return m_rig.get(); }
     /// Opens a rig file: its robot (if it names one) and its devices replace the current ones.
     bool openRig(const QString& path, QString* error = nullptr);
+    /// Drive controls: follow the sliders (true) or go per move.
+    bool followsSliders() const;
+    void setFollowSliders(bool follow);
     /// Messages shown to the operator (plugin failures, device errors), newest last.
     QStringList messages() const;
 
@@ -153,6 +156,19 @@ private:
     QLabel* m_rigLabel = nullptr;
     void refreshDevices();
     void openRigDialog();
+    /// The drive controls: the set-point the sliders ask for goes to the rig's drive at once
+    /// ("follow the sliders", the default for the simulator, so a newcomer's sliders act live)
+    /// or on "Go" (the default for real hardware: a drive moves only when asked). Refused while
+    /// the estimate is stale; the drive itself refuses in alarm and outside its limits.
+    void requestSetpoint(const Configuration& q);
+    void sendSetpoint();
+    void emergencyStop();
+    devices::Device* drive() const;
+    Configuration m_pendingSetpoint;
+    bool m_havePendingSetpoint = false;
+    QAction* m_followAction = nullptr;
+    QAction* m_goAction = nullptr;
+    QLabel* m_motionLabel = nullptr;
     QLabel* m_rateLabel = nullptr;
     QLabel* m_latencyLabel = nullptr;
     QLabel* m_skipLabel = nullptr;

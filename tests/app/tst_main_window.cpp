@@ -17,6 +17,7 @@
 #include <cmath>
 
 #include "ctr/devices/device_registry.h"
+#include "ctr/devices/rig.h"
 #include "gui_settings.h"
 #include "main_window.h"
 #include "view3d/backbone_view.h"
@@ -45,6 +46,7 @@ private slots:
     void statusBarTexts();
     void silentSourceMakesTheShapeStale();
     void rigWithAMissingDeviceRunsTheRest();
+    void exampleRigRunsThreeDevicesAndTheDrive();
 
 private:
     /// Writes `text` to a new INI file in the test's directory and returns its path.
@@ -430,6 +432,53 @@ void TestMainWindow::rigWithAMissingDeviceRunsTheRest() {
     QCOMPARE(button->text(), QString("Connect"));
     button->click();
     QTRY_COMPARE_WITH_TIMEOUT(table->item(0, 2)->text(), QString("running"), 5000);
+}
+
+void TestMainWindow::exampleRigRunsThreeDevicesAndTheDrive() {
+    // The "done when": the example rig (simulated sensor, fake drive, fake tracker, as
+    // plugins) runs; the Devices dock shows each; the drive moves per "Go" (real hardware's
+    // default), never while the estimate is stale; Esc stops it.
+    MainWindowOptions o = options("example-rig.ini");
+    o.rigPath = QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/rigs/sim-fake-drive-tracker.json");
+    o.rig = devices::loadRigFile(o.rigPath);
+    o.robotPath = o.rig->robotPath(o.rigPath);
+    o.robot = loadRobotFile(o.robotPath.toStdString());
+    MainWindow w(o);
+    w.show();
+    auto* table = w.findChild<QTableWidget*>("devices.table");
+    QVERIFY(table);
+    QTRY_COMPARE_WITH_TIMEOUT(table->rowCount(), 3, 5000);
+    for (int i = 0; i < 3; ++i)
+        QTRY_VERIFY2_WITH_TIMEOUT(table->item(i, 2)->text() == "running",
+                                  qPrintable(table->item(i, 0)->text() + ": " +
+                                             table->item(i, 2)->text() + " " +
+                                             table->item(i, 7)->text()),
+                                  10000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 10, 20000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().markers.count > 0, 10000);  // the tracker's
+    QVERIFY(!w.followsSliders());  // a drive device: go per move
+    // A move: nothing happens until Go; then the estimator's configuration (the drive's actual
+    // positions) gets there.
+    QDoubleSpinBox* alpha2 = boxWithSuffix(w.tubeControls(), "°", 1);
+    QVERIFY(alpha2);
+    alpha2->setValue(20.0);
+    QTest::qWait(300);
+    QVERIFY(std::abs(w.latestSnapshot().q.alpha[1]) < 1e-9);
+    auto* go = w.findChild<QAction*>("drive.go");
+    QVERIFY(go && go->isEnabled());
+    go->trigger();
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().q.alpha[1] - 20.0 * M_PI / 180) < 1e-6,
+                             20000);
+    // Esc: the emergency stop reaches the drive.
+    QTest::keyClick(&w, Qt::Key_Escape);
+    QTRY_VERIFY_WITH_TIMEOUT(w.messages().join("\n").contains("EMERGENCY STOP"), 5000);
+    // No set-point while the estimate is stale.
+    w.source()->stop();
+    QTRY_VERIFY_WITH_TIMEOUT(w.view()->isStale(), 5000);
+    alpha2->setValue(-20.0);
+    go->trigger();
+    QTRY_VERIFY_WITH_TIMEOUT(w.messages().join("\n").contains("refused: the estimate is stale"),
+                             5000);
 }
 
 QTEST_MAIN(TestMainWindow)
