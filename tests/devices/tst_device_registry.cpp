@@ -3,6 +3,7 @@
 // the reason, searches CTRSENSE_PLUGIN_PATH first, and takes factories registered in code.
 #include <QtTest>
 
+#include <algorithm>
 #include <memory>
 
 #include "ctr/devices/device_registry.h"
@@ -14,6 +15,9 @@ namespace {
 
 const QString kPluginDir = QStringLiteral(CTRSENSE_BINARY_DIR "/plugins");
 const QString kTestPluginDir = QStringLiteral(CTRSENSE_BINARY_DIR "/test-plugins");
+/// The plugins the build puts there: the simulator, the fake drive and the fake tracker
+/// (devices/fakes/).
+constexpr int kBuildPlugins = 3;
 
 class TestFactory : public DeviceFactory {
 public:
@@ -52,10 +56,13 @@ private slots:
 
 void TestDeviceRegistry::loadsSimulatorPlugin() {
     DeviceRegistry r;
-    QCOMPARE(r.scan({kPluginDir}), 1);
+    QCOMPARE(r.scan({kPluginDir}), kBuildPlugins);
     QVERIFY2(r.errors().isEmpty(), qPrintable(r.errors().join('\n')));
-    QCOMPARE(r.factories().size(), 1);
-    const FactoryInfo& info = r.factories().at(0);
+    QCOMPARE(r.factories().size(), kBuildPlugins);
+    const auto it = std::find_if(r.factories().begin(), r.factories().end(),
+                                 [](const FactoryInfo& i) { return i.kind == "simulator"; });
+    QVERIFY(it != r.factories().end());
+    const FactoryInfo& info = *it;
     QCOMPARE(info.kind, QStringLiteral("simulator"));
     QCOMPARE(info.displayName, QStringLiteral("Simulated robot"));  // from the metadata
     QVERIFY(info.description.contains("Cosserat"));
@@ -173,9 +180,9 @@ void TestDeviceRegistry::reportsBrokenPlugins() {
 
 void TestDeviceRegistry::brokenPluginsAddNoFactory() {
     DeviceRegistry r;
-    QCOMPARE(r.scan({kTestPluginDir, kPluginDir}), 1);
+    QCOMPARE(r.scan({kTestPluginDir, kPluginDir}), kBuildPlugins);
     QCOMPARE(r.errors().size(), 4);  // each broken file once
-    QCOMPARE(r.factories().size(), 1);
+    QCOMPARE(r.factories().size(), kBuildPlugins);
     QVERIFY(r.factory(QStringLiteral("simulator")));
     QVERIFY(!r.factory(QStringLiteral("wrong-api")));
     QVERIFY(!r.factory(QStringLiteral("no-interface")));
@@ -184,12 +191,12 @@ void TestDeviceRegistry::brokenPluginsAddNoFactory() {
 
 void TestDeviceRegistry::sameFileTriedOnce() {
     DeviceRegistry r;
-    QCOMPARE(r.scan({kPluginDir, kTestPluginDir}), 1);
+    QCOMPARE(r.scan({kPluginDir, kTestPluginDir}), kBuildPlugins);
     const int errors = static_cast<int>(r.errors().size());
     // Again, and through a path that is spelled differently: nothing new, no new errors.
     QCOMPARE(r.scan({kPluginDir + "/../plugins", kTestPluginDir}), 0);
     QCOMPARE(r.errors().size(), errors);
-    QCOMPARE(r.factories().size(), 1);
+    QCOMPARE(r.factories().size(), kBuildPlugins);
 }
 
 void TestDeviceRegistry::missingDirectoryReported() {
@@ -213,7 +220,7 @@ void TestDeviceRegistry::environmentPathComesFirst() {
 
     qputenv("CTRSENSE_PLUGIN_PATH", kPluginDir.toUtf8());
     DeviceRegistry r;
-    QCOMPARE(r.scanDefaultPaths(), 1);
+    QCOMPARE(r.scanDefaultPaths(), kBuildPlugins);
     qunsetenv("CTRSENSE_PLUGIN_PATH");
     QVERIFY(r.factory(QStringLiteral("simulator")));
 }
@@ -231,7 +238,7 @@ void TestDeviceRegistry::registeredFactoryAndDuplicateKinds() {
     // A built-in "simulator" wins over the plugin of the same kind, which is then not loaded.
     TestFactory builtIn(QStringLiteral("simulator"));
     QVERIFY(r.registerFactory(&builtIn));
-    QCOMPARE(r.scan({kPluginDir}), 0);
+    QCOMPARE(r.scan({kPluginDir}), kBuildPlugins - 1);  // the fakes
     QCOMPARE(r.factory(QStringLiteral("simulator")), &builtIn);
     const QString e = errorFor(r, "libctrsense_device_simulator.so");
     QVERIFY2(e.contains(R"(kind "simulator" is already provided by built-in; not loaded)"),
