@@ -55,7 +55,8 @@ DriveDevice::DriveDevice(int tubes, const QueueCapacities& capacities, QObject* 
     : Device(Capability::Configurations | Capability::ConfigurationSetpoint, capacities, parent),
       m_tubeCount(tubes) {
     if (tubes < 1 || tubes > kMaxTubes)
-        throw std::invalid_argument("DriveDevice: tube count must be in 1.." + std::to_string(kMaxTubes));
+        throw std::invalid_argument("DriveDevice: tube count must be in 1.." +
+                                    std::to_string(kMaxTubes));
     m_commanded = Configuration::home(tubes);
     // A device that stops, fails or loses its link will not report the set-point reached.
     // Direct: stateChanged may come from the device thread; cancelActive() is thread-safe.
@@ -143,8 +144,9 @@ QString DriveDevice::checkState(Command command) const {
             return {};
         case MotionState::Alarm:
             if (command == Command::Home) return {};
-            return QStringLiteral("drive in alarm: no set-point is accepted until unlock() or "
-                                  "home()");
+            return QStringLiteral(
+                "drive in alarm: no set-point is accepted until unlock() or "
+                "home()");
         case MotionState::Homing:
             return QStringLiteral("drive is homing: wait until it is done");
         case MotionState::Holding:
@@ -189,8 +191,9 @@ QString DriveDevice::checkTarget(const Configuration& target) const {
                 .arg(number(target.beta[k]));
         }
         if (i + 1 < target.tubeCount && target.beta[k] > target.beta[k + 1]) {
-            return QStringLiteral("tube %1: beta = %2 m > beta_%3 = %4 m (an inner tube must not "
-                                  "start in front of its outer tube)")
+            return QStringLiteral(
+                       "tube %1: beta = %2 m > beta_%3 = %4 m (an inner tube must not "
+                       "start in front of its outer tube)")
                 .arg(i + 1)
                 .arg(number(target.beta[k]))
                 .arg(i + 2)

@@ -104,7 +104,8 @@ FakeDriveSettings FakeDriveSettings::fromJson(const QJsonObject& json) {
     s.maxSpeedRadS = j.value(QStringLiteral("max_speed_rad_s")).toDouble();
     s.maxSpeedMS = j.value(QStringLiteral("max_speed_m_s")).toDouble();
     s.alarmAfterS = j.value(QStringLiteral("alarm_after_s")).toDouble();
-    s.queueCapacity = static_cast<std::size_t>(j.value(QStringLiteral("queue_capacity")).toInteger());
+    s.queueCapacity =
+        static_cast<std::size_t>(j.value(QStringLiteral("queue_capacity")).toInteger());
     s.faults = FakeFaultSettings::fromJson(j);
     return s;
 }
@@ -328,7 +329,11 @@ void FakeDriveDevice::publish(std::int64_t nowNs) {
         if (k % 2) s.t -= 1000.0;  // times going backwards too
         const double bad = (k % 2) ? std::numeric_limits<double>::quiet_NaN()
                                    : std::numeric_limits<double>::infinity();
-        for (const Dof& dof : mappedDofs()) valueOf(s.q, dof) = bad;
+        // Every DOF (mappedDofs() would allocate a list per sample).
+        for (int i = 0; i < s.q.tubeCount; ++i) {
+            s.q.alpha[static_cast<std::size_t>(i)] = bad;
+            s.q.beta[static_cast<std::size_t>(i)] = bad;
+        }
         // Pushed as it arrived; actualConfiguration() keeps the last valid report.
         pushConfiguration(s);
         return;
@@ -358,8 +363,8 @@ void FakeDriveDevice::run() {
             setCommandedConfiguration(m_q);
             if (motionState() != MotionState::Alarm) setMotionState(MotionState::Idle);
             setState(DeviceState::Reconnecting);  // cancels the set-point in progress
-            const auto down = std::chrono::nanoseconds(
-                std::llround(m_faults.settings().reconnectAfterS * 1e9));
+            const auto down =
+                std::chrono::nanoseconds(std::llround(m_faults.settings().reconnectAfterS * 1e9));
             if (!sleepUnlessStopped(down)) break;
             {
                 std::lock_guard<std::mutex> lock(m_mailMutex);
@@ -375,11 +380,12 @@ void FakeDriveDevice::run() {
             m_alarmed = true;
             haltAt(now);
             setCommandedConfiguration(m_q);
-            setMotionState(MotionState::Alarm);  // cancels the set-point in progress
+            // The message first, so that whoever learns of the alarm can read why (lastError()).
             reportError(QStringLiteral("fakedrive: ALARM:1 (hard limit; alarm_after_s = %1 s): "
                                        "unlock or home")
                             .arg(m_settings.alarmAfterS),
                         DeviceState::Running);
+            setMotionState(MotionState::Alarm);  // cancels the set-point in progress
         }
         take(now);
         SetpointId reached = 0;

@@ -57,7 +57,8 @@ FakeTrackerSettings FakeTrackerSettings::fromJson(const QJsonObject& json) {
     s.dropout = j.value(QStringLiteral("dropout")).toDouble();
     s.lengthM = j.value(QStringLiteral("length_m")).toDouble();
     s.seed = static_cast<std::uint64_t>(j.value(QStringLiteral("seed")).toInteger());
-    s.queueCapacity = static_cast<std::size_t>(j.value(QStringLiteral("queue_capacity")).toInteger());
+    s.queueCapacity =
+        static_cast<std::size_t>(j.value(QStringLiteral("queue_capacity")).toInteger());
     s.faults = FakeFaultSettings::fromJson(j);
     return s;
 }
@@ -163,8 +164,8 @@ void FakeTrackerDevice::run() {
         now = steadyNowNs();
         if (m_faults.disconnectDue(now)) {
             setState(DeviceState::Reconnecting);
-            const auto down = std::chrono::nanoseconds(
-                std::llround(m_faults.settings().reconnectAfterS * 1e9));
+            const auto down =
+                std::chrono::nanoseconds(std::llround(m_faults.settings().reconnectAfterS * 1e9));
             if (!sleepUnlessStopped(down)) break;
             setState(DeviceState::Running);
             now = steadyNowNs();

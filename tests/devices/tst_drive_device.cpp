@@ -416,7 +416,8 @@ void TestDriveDevice::newerSetpointReplacesTheActiveOne() {
     const SetpointId second = d->moveTo(config(0.25, 0, 0, 0));
     QCOMPARE(cancelled.count(), 1);
     QCOMPARE(cancelled.at(0).at(0).value<SetpointId>(), first);
-    QCOMPARE(cancelled.at(0).at(1).toString(), QStringLiteral("replaced by set-point %1").arg(second));
+    QCOMPARE(cancelled.at(0).at(1).toString(),
+             QStringLiteral("replaced by set-point %1").arg(second));
     d->hardwareReached(first);  // too late: replaced
     QCOMPARE(reached.count(), 0);
     d->hardwareReached(second);

@@ -177,8 +177,10 @@ void TestFakeDrive::reachesASetpointAtItsSpeedLimit() {
     // Reached no earlier than distance / speed, and at the first report after it: within one
     // period (5 ms) plus scheduling delay; 50 ms allowed for a loaded machine.
     const double measured = seconds(endNs - startNs);
-    qInfo("reach time %.6f s, expected %.6f s (distance %.3f rad at %.1f rad/s), %zu samples "
-          "moving", measured, expected, distance, speed, moving.size());
+    qInfo(
+        "reach time %.6f s, expected %.6f s (distance %.3f rad at %.1f rad/s), %zu samples "
+        "moving",
+        measured, expected, distance, speed, moving.size());
     QVERIFY2(measured >= expected - 1e-9 && measured <= expected + 0.005 + 0.050,
              qPrintable(QString::number(measured)));
     QVERIFY(same(d.actualConfiguration()->q, target));
@@ -255,9 +257,7 @@ void TestFakeDrive::feedHoldAndResume() {
     Watcher w(d);
     QVERIFY(d.start());
     const SetpointId id = d.moveTo(config(0.5, 0, 0, 0));  // 0.5 s
-    QVERIFY(w.waitFor([&] {
-        return !w.samples.empty() && w.samples.back().q.alpha[0] > 0.1;
-    }));
+    QVERIFY(w.waitFor([&] { return !w.samples.empty() && w.samples.back().q.alpha[0] > 0.1; }));
     d.feedHold();
     QVERIFY(w.waitFor([&] { return d.motionState() == MotionState::Holding; }));
     w.collect(20);  // the report of the moment it held
@@ -270,8 +270,7 @@ void TestFakeDrive::feedHoldAndResume() {
     QCOMPARE(rejected.count(), 1);
     w.collect(200);
     QVERIFY(w.samples.size() > held + 20);
-    for (std::size_t i = held; i < w.samples.size(); ++i)
-        QCOMPARE(w.samples[i].q.alpha[0], where);
+    for (std::size_t i = held; i < w.samples.size(); ++i) QCOMPARE(w.samples[i].q.alpha[0], where);
     QVERIFY(!w.reached.contains(id));
     d.resume();
     QVERIFY(w.waitFor([&] { return w.reached.contains(id); }));
@@ -292,9 +291,7 @@ void TestFakeDrive::stopMotionStopsWhereItIs() {
     Watcher w(d);
     QVERIFY(d.start());
     const SetpointId id = d.moveTo(config(1.0, 0, 0, 0));
-    QVERIFY(w.waitFor([&] {
-        return !w.samples.empty() && w.samples.back().q.alpha[0] > 0.05;
-    }));
+    QVERIFY(w.waitFor([&] { return !w.samples.empty() && w.samples.back().q.alpha[0] > 0.05; }));
     d.stopMotion();
     QVERIFY(w.cancelled.contains(id));
     QVERIFY(w.waitFor([&] { return d.motionState() == MotionState::Idle; }));
@@ -476,10 +473,14 @@ void TestFakeDrive::settingsFromJson() {
     QCOMPARE(d.maxSpeedMS, 0.01);
     QCOMPARE(d.faults.fault, FakeFault::None);
     QCOMPARE(d.mappedDofs(2).size(), 4);
-    const QJsonObject j{{"rate_hz", 50},        {"tubes", 3},
-                        {"dofs", "beta_3,alpha_1"}, {"max_speed_rad_s", 0.5},
-                        {"fault", "flood"},     {"fault_after_s", 2},
-                        {"alarm_after_s", 5},   {"disconnect_after_s", 1}};
+    const QJsonObject j{{"rate_hz", 50},
+                        {"tubes", 3},
+                        {"dofs", "beta_3,alpha_1"},
+                        {"max_speed_rad_s", 0.5},
+                        {"fault", "flood"},
+                        {"fault_after_s", 2},
+                        {"alarm_after_s", 5},
+                        {"disconnect_after_s", 1}};
     const FakeDriveSettings s = FakeDriveSettings::fromJson(j);
     QCOMPARE(s.rateHz, 50.0);
     QCOMPARE(s.tubes, 3);

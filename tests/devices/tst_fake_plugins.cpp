@@ -17,8 +17,7 @@ using namespace ctr::devices;
 namespace {
 
 const QString kPluginDir = QStringLiteral(CTRSENSE_BINARY_DIR "/plugins");
-const QString kRig =
-    QStringLiteral(CTRSENSE_RESOURCES_DIR "/rigs/sim-fake-drive-tracker.json");
+const QString kRig = QStringLiteral(CTRSENSE_RESOURCES_DIR "/rigs/sim-fake-drive-tracker.json");
 constexpr int kTimeoutMs = 20000;
 
 }  // namespace
@@ -98,8 +97,7 @@ void TestFakePlugins::exampleRigRuns() {
     dd->setRobot(robot);
     dd->setDriveLimits(rig.driveLimits);
     QVERIFY(QMetaObject::invokeMethod(tracker.get(), "setRobotJson", Qt::DirectConnection,
-                                      Q_ARG(QString,
-                                            QString::fromStdString(robotToJson(robot)))));
+                                      Q_ARG(QString, QString::fromStdString(robotToJson(robot)))));
     QVERIFY(dd->start());
     QVERIFY(tracker->start());
     bool reached = false;

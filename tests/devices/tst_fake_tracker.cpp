@@ -269,9 +269,9 @@ void TestFakeTracker::disconnectsAndReconnects() {
     QVERIFY(c.waitFor([&] { return d.state() == DeviceState::Running; }));
     c.collect(100);
     d.stop();
-    QVERIFY(c.states.mid(0, 3) == (QList<DeviceState>{DeviceState::Running,
-                                                       DeviceState::Reconnecting,
-                                                       DeviceState::Running}));
+    QVERIFY(c.states.mid(0, 3) ==
+            (QList<DeviceState>{DeviceState::Running, DeviceState::Reconnecting,
+                                DeviceState::Running}));
     std::int64_t gap = 0;
     for (std::size_t i = 1; i < c.frames.size(); ++i)
         gap = std::max(gap, c.frames[i].hostNs - c.frames[i - 1].hostNs);
@@ -286,8 +286,8 @@ void TestFakeTracker::settingsFromJson() {
     QCOMPARE(d.markers, 4);
     QCOMPARE(d.noiseM, 0.0);
     QCOMPARE(d.dropout, 0.0);
-    const QJsonObject j{{"rate_hz", 120}, {"markers", 64},  {"noise_m", 0.001},
-                        {"dropout", 0.5}, {"seed", 7},      {"fault", "silent"},
+    const QJsonObject j{{"rate_hz", 120},        {"markers", 64}, {"noise_m", 0.001},
+                        {"dropout", 0.5},        {"seed", 7},     {"fault", "silent"},
                         {"reconnect_after_s", 2}};
     const FakeTrackerSettings s = FakeTrackerSettings::fromJson(j);
     QCOMPARE(s.rateHz, 120.0);

@@ -104,9 +104,7 @@ public:
     /// with its host time; empty before the first report. Thread-safe.
     std::optional<ConfigurationSample> actualConfiguration() const;
     /// The set-point in progress (accepted, neither reached nor cancelled), or 0.
-    SetpointId activeSetpoint() const noexcept {
-        return m_active.load(std::memory_order_acquire);
-    }
+    SetpointId activeSetpoint() const noexcept { return m_active.load(std::memory_order_acquire); }
 
     /// Why the drive would refuse to move to `q` now, or an empty string: the checks of the
     /// header's note, in that order (state, tube count, finiteness, limits, robot rules), with
@@ -168,8 +166,7 @@ protected:
     /// rejected with it).
     virtual QString doMoveTo(SetpointId id, const Configuration& target) = 0;
     /// Default: doMoveTo(id, target) (a drive without a jog command of its own).
-    virtual QString doJog(SetpointId id, const Dof& dof, double delta,
-                          const Configuration& target);
+    virtual QString doJog(SetpointId id, const Dof& dof, double delta, const Configuration& target);
     virtual QString doHome(SetpointId id) = 0;
     virtual void doFeedHold() = 0;
     virtual void doResume() = 0;

@@ -21,9 +21,10 @@
 ///   Alarm (setting alarm_after_s: once per start, motion stops, "ALARM:1" as the device's
 ///   error message while it keeps running; unlock() -> Idle, home() homes). stopMotion() and
 ///   the reset of emergencyStop() stop where it is: Idle (an alarm stays).
-/// - Faults (ctr/devices/fake_faults.h): silent also withholds setpointReached; a disconnect
-///   stops the motion (the set-point is cancelled by the base class) and refuses commands
-///   until it is Running again.
+/// - Faults (ctr/devices/fake_faults.h): silent also withholds setpointReached; garbage makes
+///   every DOF of the reports NaN or infinite (the motion itself goes on, and
+///   actualConfiguration() keeps the last valid report); a disconnect stops the motion (the
+///   set-point is cancelled by the base class) and refuses commands until it is Running again.
 /// - Commands reach the device thread through a small mailbox (64 entries, fixed) and take
 ///   effect at its next period (<= 1 / rate_hz).
 
@@ -50,9 +51,9 @@ struct FakeDriveSettings {
     /// ["dofs"] the mapped DOFs, comma-separated names ("alpha_1,alpha_2": the paper's drive);
     /// empty: every DOF of every tube.
     QString dofs;
-    double maxSpeedRadS = 1.0;  ///< ["max_speed_rad_s"] (0, 1000] rad/s, each rotation
-    double maxSpeedMS = 0.01;   ///< ["max_speed_m_s"] (0, 10] m/s, each translation
-    double alarmAfterS = 0;     ///< ["alarm_after_s"] 0 (never)..1e6 s after start: ALARM:1
+    double maxSpeedRadS = 1.0;        ///< ["max_speed_rad_s"] (0, 1000] rad/s, each rotation
+    double maxSpeedMS = 0.01;         ///< ["max_speed_m_s"] (0, 10] m/s, each translation
+    double alarmAfterS = 0;           ///< ["alarm_after_s"] 0 (never)..1e6 s after start: ALARM:1
     std::size_t queueCapacity = 256;  ///< ["queue_capacity"] 16..65536 configuration samples
     FakeFaultSettings faults;         ///< fault, fault_after_s, disconnect_after_s, ...
 

@@ -35,14 +35,14 @@ namespace ctr::devices {
 /// The fake tracker's settings; JSON keys in brackets, ranges and defaults are
 /// fakeTrackerSettingsSchema()'s (those of this struct).
 struct FakeTrackerSettings {
-    double rateHz = 100.0;  ///< ["rate_hz"] 1..1000 Hz
-    int markers = 4;        ///< ["markers"] 1..kMaxMarkers (64)
-    double noiseM = 0.0;    ///< ["noise_m"] 0..0.1 m, standard deviation per coordinate
-    double dropout = 0.0;   ///< ["dropout"] 0..1, probability a marker is missing in a frame
-    double lengthM = 0.2;   ///< ["length_m"] 0.001..5 m: the line without a robot
-    std::uint64_t seed = 1;           ///< ["seed"] 0..2^53
-    std::size_t queueCapacity = 64;   ///< ["queue_capacity"] 16..4096 frames
-    FakeFaultSettings faults;         ///< fault, fault_after_s, disconnect_after_s, ...
+    double rateHz = 100.0;   ///< ["rate_hz"] 1..1000 Hz
+    int markers = 4;         ///< ["markers"] 1..kMaxMarkers (64)
+    double noiseM = 0.0;     ///< ["noise_m"] 0..0.1 m, standard deviation per coordinate
+    double dropout = 0.0;    ///< ["dropout"] 0..1, probability a marker is missing in a frame
+    double lengthM = 0.2;    ///< ["length_m"] 0.001..5 m: the line without a robot
+    std::uint64_t seed = 1;  ///< ["seed"] 0..2^53
+    std::size_t queueCapacity = 64;  ///< ["queue_capacity"] 16..4096 frames
+    FakeFaultSettings faults;        ///< fault, fault_after_s, disconnect_after_s, ...
 
     /// fakeTrackerSettingsSchema().validate(json). Throws DeviceFactory::SettingsError.
     static FakeTrackerSettings fromJson(const QJsonObject& json);
