@@ -5,8 +5,9 @@ add_library(ctrsense_cli_parse STATIC cli/cli_parse.cpp)
 target_include_directories(ctrsense_cli_parse PUBLIC cli)
 target_link_libraries(ctrsense_cli_parse PUBLIC ctr::core)
 ctrsense_target_defaults(ctrsense_cli_parse)
-add_executable(ctrsense-cli cli/main.cpp cli/cli.cpp cli/cli_model.cpp)
-target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart Qt6::Gui)
+# cli_devices.cpp: the device commands (devices, stream, drive) over the device plugins.
+add_executable(ctrsense-cli cli/main.cpp cli/cli.cpp cli/cli_model.cpp cli/cli_devices.cpp)
+target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart ctr::devices Qt6::Gui)
 target_compile_definitions(ctrsense-cli PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 ctrsense_target_defaults(ctrsense-cli)
 

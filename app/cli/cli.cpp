@@ -476,7 +476,7 @@ int runEstimate(const std::vector<std::string>& rest, std::ostream& out) {
     return args.isStream() ? runStream(args, out) : runSingle(args, out);
 }
 
-int dispatch(const std::vector<std::string>& args, std::ostream& out) {
+int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     if (args.empty()) throw UsageError("no command given (see 'ctrsense-cli --help')");
     const std::string& command = args.front();
     if (command == "--help" || command == "-h" || command == "help") {
@@ -490,6 +490,9 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out) {
     if (command == "estimate") return runEstimate({args.begin() + 1, args.end()}, out);
     if (command == "simulate") return runSimulate({args.begin() + 1, args.end()}, out);
     if (command == "accuracy-study") return runAccuracyStudy({args.begin() + 1, args.end()}, out);
+    if (command == "devices") return runDevices({args.begin() + 1, args.end()}, out, err);
+    if (command == "stream") return runStreamDevices({args.begin() + 1, args.end()}, out, err);
+    if (command == "drive") return runDrive({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -592,6 +595,9 @@ std::string mainUsage() {
            "  estimate        estimate the backbone from one wrench, or tip poses from a stream\n"
            "  simulate        the Cosserat model's shape and base wrench for known loads\n"
            "  accuracy-study  Algorithm 1 against the Cosserat model over n = 5..200 links\n"
+           "  devices         the device plugins found: kind, API version, hardware present\n"
+           "  stream          run a rig's devices for a while: rate, loss, last sample\n"
+           "  drive           move a drive (home, move, jog) and wait until it is there\n"
            "\n"
            "Options:\n"
            "  -h, --help   show this help ('ctrsense-cli estimate --help' for the command)\n"
@@ -662,7 +668,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     try {
         std::vector<std::string> args;
         for (int i = 1; i < argc; ++i) args.emplace_back(argv[i] ? argv[i] : "");
-        const int code = dispatch(args, out);
+        const int code = dispatch(args, out, err);
         // Output to standard output (help, shapes, summaries) may fail only when flushed: a
         // full disk or a closed pipe. Then the run failed, whatever it computed.
         errno = 0;

@@ -141,6 +141,14 @@ Backbone solveCosseratInverse(const Robot& robot, const Configuration& q, const 
 int runSimulate(const std::vector<std::string>& args, std::ostream& out);
 int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out);
 
+/// "ctrsense-cli devices ...", "ctrsense-cli stream ..." and "ctrsense-cli drive ..."
+/// (cli_devices.cpp): the device plugins found, a rig's devices run for a while (no estimator),
+/// one move of a drive. They run a Qt event loop (the devices' signals are queued); warnings go
+/// to `err`.
+int runDevices(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int runStreamDevices(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int runDrive(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
 /// Generic option parsing for the newer commands: "--opt value" and "--opt=value"; an option
 /// that takes a value always consumes the next argument. Throws UsageError for an unknown or
 /// repeated option, a missing value or a stray argument. Flags map to "".

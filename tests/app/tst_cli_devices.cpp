@@ -1,0 +1,338 @@
+// ctrsense-cli's device commands run as processes (label app): `devices` lists the plugins of
+// the build (the simulator, the fake drive and the fake tracker), `stream` runs a source or the
+// example rig for a second and reports what the JSON keys say, `drive` moves the fake
+// drive and exits 0 with the positions reached, 1 with the rule a refused move breaks, on an
+// alarm or a timeout.
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QJsonObject>
+#include <QtTest>
+
+#include <cmath>
+#include <numbers>
+#include <set>
+
+#include "cli_process.h"
+
+using ctr::test::CliResult;
+using ctr::test::resourceRobot;
+using ctr::test::runCli;
+
+namespace {
+
+const QString kRig =
+    QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/rigs/sim-fake-drive-tracker.json");
+
+/// The last line of stdout as a JSON object (empty if it is not one).
+QJsonObject lastJsonLine(const QByteArray& out) {
+    const QList<QByteArray> lines = out.trimmed().split('\n');
+    return QJsonDocument::fromJson(lines.isEmpty() ? QByteArray() : lines.back()).object();
+}
+
+QStringList keysOf(const QJsonObject& o) {
+    QStringList k = o.keys();
+    k.sort();
+    return k;
+}
+
+/// The two lines `drive` prints: the configuration CSV header and its row.
+QMap<QString, double> configurationPrinted(const QByteArray& out) {
+    const QList<QByteArray> lines = out.trimmed().split('\n');
+    QMap<QString, double> m;
+    if (lines.size() != 2) return m;
+    const QList<QByteArray> names = lines[0].split(','), values = lines[1].split(',');
+    if (names.size() != values.size()) return m;
+    for (qsizetype i = 0; i < names.size(); ++i)
+        m.insert(QString::fromLatin1(names[i]), values[i].toDouble());
+    return m;
+}
+
+QString show(const CliResult& r) {
+    return QStringLiteral("exit %1\nstdout: %2\nstderr: %3")
+        .arg(r.exitCode)
+        .arg(QString::fromUtf8(r.out), QString::fromUtf8(r.err));
+}
+
+}  // namespace
+
+class TestCliDevices : public QObject {
+    Q_OBJECT
+private slots:
+    void initTestCase();
+    void devicesJsonListsThePlugins();
+    void devicesText();
+    void streamSimulator();
+    void streamExampleRig();
+    void streamFloodedDriveCountsDrops();
+    void streamDeviceThatCannotBeMadeExits1();
+    void streamUsageErrors_data();
+    void streamUsageErrors();
+    void driveMoveReachesAndPrintsThePositions();
+    void driveRefusedMoveNamesTheRule_data();
+    void driveRefusedMoveNamesTheRule();
+    void driveIgnoresUnmappedDofsWithAWarning();
+    void driveJogAndHome();
+    void driveAlarmAndTimeoutExit1();
+    void driveUsageErrors_data();
+    void driveUsageErrors();
+};
+
+void TestCliDevices::initTestCase() {
+    QVERIFY(QFile::exists(QStringLiteral(CTRSENSE_CLI)));
+    // The build's plugins, whatever the environment says (the child inherits it).
+    qputenv("CTRSENSE_PLUGIN_PATH", CTRSENSE_BINARY_DIR "/plugins");
+}
+
+void TestCliDevices::devicesJsonListsThePlugins() {
+    const CliResult r = runCli({"devices", "--json"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    QJsonParseError error;
+    const QJsonDocument doc = QJsonDocument::fromJson(r.out, &error);
+    QVERIFY2(error.error == QJsonParseError::NoError, qPrintable(error.errorString()));
+    QVERIFY(doc.isArray());
+    QCOMPARE(r.out.count('\n'), 1);  // one line
+    QMap<QString, QJsonObject> byId;
+    for (const QJsonValue& v : doc.array()) byId.insert(v["id"].toString(), v.toObject());
+    const QMap<QString, QStringList> kinds{{"simulator", {"sensor", "drive", "tracker"}},
+                                           {"fakedrive", {"drive"}},
+                                           {"faketracker", {"tracker"}}};
+    for (auto it = kinds.begin(); it != kinds.end(); ++it) {
+        QVERIFY2(byId.contains(it.key()), qPrintable(it.key()));
+        const QJsonObject o = byId.value(it.key());
+        QStringList k;
+        for (const QJsonValue& v : o["kind"].toArray()) k << v.toString();
+        QCOMPARE(k, it.value());
+        QCOMPARE(o["api_version"].toInt(), 2);
+        QCOMPARE(o["hardware"].toString(), QStringLiteral("yes"));
+        QVERIFY(o["file"].toString().contains("/plugins/"));
+        QVERIFY(!o["name"].toString().isEmpty());
+    }
+    QCOMPARE(byId.value("simulator")["schemes"].toArray().first().toString(),
+             QStringLiteral("sim"));
+}
+
+void TestCliDevices::devicesText() {
+    const CliResult r = runCli({"devices"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    for (const char* line : {"simulator", "fakedrive", "faketracker"})
+        QVERIFY(r.out.contains(line));
+    QVERIFY(r.out.contains("api 2"));
+    QVERIFY(r.out.contains("hardware yes"));
+}
+
+void TestCliDevices::streamSimulator() {
+    const CliResult r =
+        runCli({"stream", "--source", "sim://?rate_hz=1000", "--duration", "1", "--json"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    const QJsonObject o = lastJsonLine(r.out);
+    QCOMPARE(keysOf(o), (QStringList{"drive_positions", "dropped", "errors", "last_wrench", "lost",
+                                     "rate_hz", "samples", "state"}));
+    const double samples = o["samples"].toDouble();
+    qInfo("sim 1 kHz for 1 s: %g samples, %.2f Hz, lost %g, dropped %g", samples,
+          o["rate_hz"].toDouble(), o["lost"].toDouble(), o["dropped"].toDouble());
+    QVERIFY2(std::abs(samples - 1000) <= 100, qPrintable(show(r)));
+    QVERIFY(std::abs(o["rate_hz"].toDouble() - 1000) <= 100);
+    QCOMPARE(o["lost"].toInt(), 0);
+    QCOMPARE(o["dropped"].toInt(), 0);
+    const QJsonArray w = o["last_wrench"].toArray();
+    QCOMPARE(w.size(), 6);
+    for (const QJsonValue& v : w) QVERIFY(v.isDouble());
+    // The simulator alone plays every role it has streams for.
+    QCOMPARE(o["state"].toObject()["wrench"].toString(), QStringLiteral("running"));
+    QCOMPARE(o["state"].toObject()["drive"].toString(), QStringLiteral("running"));
+    QCOMPARE(o["drive_positions"].toObject().keys().size(), 4);
+    QVERIFY(o["errors"].toArray().isEmpty());
+    // Without --json: a summary naming the rate and the loss.
+    const CliResult text =
+        runCli({"stream", "--source", "sim://?rate_hz=500", "--duration", "0.3"});
+    QVERIFY2(text.ranNormally() && text.exitCode == 0, qPrintable(show(text)));
+    QVERIFY(text.out.contains("Hz, 0 lost"));
+    QVERIFY(text.out.contains("last wrench (raw, sensor frame)"));
+}
+
+void TestCliDevices::streamExampleRig() {
+    const CliResult r = runCli({"stream", "--rig", kRig, "--duration", "1", "--json"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    const QJsonObject o = lastJsonLine(r.out);
+    QCOMPARE(keysOf(o), (QStringList{"drive_positions", "dropped", "errors", "last_wrench", "lost",
+                                     "rate_hz", "samples", "state"}));
+    const QJsonObject positions = o["drive_positions"].toObject();
+    QCOMPARE(keysOf(positions), (QStringList{"alpha_1", "alpha_2", "beta_1", "beta_2"}));
+    for (const QString& k : positions.keys()) QCOMPARE(positions[k].toDouble(), 0.0);  // home
+    const QJsonObject state = o["state"].toObject();
+    QCOMPARE(keysOf(state), (QStringList{"drive", "tracker", "wrench"}));
+    for (const QString& k : state.keys())
+        QVERIFY2(state[k].toString() == QLatin1String("running"), qPrintable(show(r)));
+    QVERIFY(std::abs(o["samples"].toDouble() - 1000) <= 100);  // sim://?rate_hz=1000
+    QCOMPARE(o["lost"].toInt(), 0);
+    QVERIFY(o["errors"].toArray().isEmpty());
+}
+
+void TestCliDevices::streamFloodedDriveCountsDrops() {
+    const CliResult r =
+        runCli({"stream", "--source", "sim://?rate_hz=200", "--drive",
+                "fakedrive://?fault=flood&queue_capacity=16", "--duration", "0.5", "--json"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    const QJsonObject o = lastJsonLine(r.out);
+    QVERIFY2(o["dropped"].toDouble() > 100, qPrintable(show(r)));
+    QCOMPARE(o["state"].toObject()["drive"].toString(), QStringLiteral("running"));
+    QCOMPARE(keysOf(o["drive_positions"].toObject()),
+             (QStringList{"alpha_1", "alpha_2", "beta_1", "beta_2"}));
+}
+
+void TestCliDevices::streamDeviceThatCannotBeMadeExits1() {
+    // The rest still runs and is reported; the missing device is named with its reason.
+    const CliResult r = runCli({"stream", "--source", "sim://?rate_hz=200", "--drive", "nosuch://",
+                                "--duration", "0.3", "--json"});
+    QVERIFY(r.ranNormally());
+    QCOMPARE(r.exitCode, 1);
+    const QJsonObject o = lastJsonLine(r.out);
+    QVERIFY2(o["samples"].toDouble() > 20, qPrintable(show(r)));
+    QCOMPARE(o["state"].toObject()["drive"].toString(), QStringLiteral("error"));
+    const QJsonArray errors = o["errors"].toArray();
+    QCOMPARE(errors.size(), 1);
+    QVERIFY2(errors[0].toString().startsWith("drive: ") &&
+                 errors[0].toString().contains("unknown 'nosuch'"),
+             qPrintable(errors[0].toString()));
+    QVERIFY(r.err.contains("nosuch"));
+}
+
+void TestCliDevices::streamUsageErrors_data() {
+    QTest::addColumn<QStringList>("args");
+    QTest::addColumn<QString>("message");
+    QTest::newRow("both") << QStringList{"stream", "--source",   "sim://", "--rig",
+                                         kRig,     "--duration", "1"}
+                          << "either --source URI or --rig FILE";
+    QTest::newRow("neither") << QStringList{"stream", "--duration", "1"} << "either --source";
+    QTest::newRow("no duration") << QStringList{"stream", "--source", "sim://"}
+                                 << "--duration is required";
+    QTest::newRow("bad duration") << QStringList{"stream", "--source", "sim://", "--duration", "-1"}
+                                  << "--duration: must be > 0";
+}
+
+void TestCliDevices::streamUsageErrors() {
+    QFETCH(QStringList, args);
+    QFETCH(QString, message);
+    const CliResult r = runCli(args);
+    QVERIFY(r.ranNormally());
+    QCOMPARE(r.exitCode, 2);
+    QVERIFY2(r.err.contains(message.toUtf8()), r.err.constData());
+}
+
+void TestCliDevices::driveMoveReachesAndPrintsThePositions() {
+    const CliResult r =
+        runCli({"drive", "--drive", "fakedrive://?rate_hz=200&max_speed_rad_s=4", "--robot",
+                resourceRobot("robot-paper-two-tube.json"), "--move", "0.4,-5mm,-0.2,-2mm"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    const QMap<QString, double> q = configurationPrinted(r.out);
+    QCOMPARE(q.keys(), (QStringList{"alpha_1", "alpha_2", "beta_1", "beta_2"}));
+    QCOMPARE(q["alpha_1"], 0.4);
+    QCOMPARE(q["beta_1"], -0.005);
+    QCOMPARE(q["alpha_2"], -0.2);
+    QCOMPARE(q["beta_2"], -0.002);
+    QVERIFY2(r.err.isEmpty(), r.err.constData());
+}
+
+void TestCliDevices::driveRefusedMoveNamesTheRule_data() {
+    QTest::addColumn<QString>("move");
+    QTest::addColumn<QString>("rule");
+    QTest::newRow("beta positive") << "0,10mm,0,0"
+                                   << "beta must be <= 0";
+    QTest::newRow("beta order") << "0,-10mm,0,-20mm"
+                                << "beta_1 <= beta_2";
+    QTest::newRow("inner too short") << "0,-130mm,0,0"
+                                     << "must reach at least as far";
+}
+
+void TestCliDevices::driveRefusedMoveNamesTheRule() {
+    QFETCH(QString, move);
+    QFETCH(QString, rule);
+    const CliResult r = runCli({"drive", "--drive", "fakedrive://", "--robot",
+                                resourceRobot("robot-paper-two-tube.json"), "--move", move});
+    QVERIFY(r.ranNormally());
+    QCOMPARE(r.exitCode, 1);
+    QVERIFY2(r.err.contains("the drive refused the set-point: ") && r.err.contains(rule.toUtf8()),
+             r.err.constData());
+    QVERIFY(r.out.isEmpty());
+}
+
+void TestCliDevices::driveIgnoresUnmappedDofsWithAWarning() {
+    const CliResult r =
+        runCli({"drive", "--drive", "fakedrive://?dofs=alpha_1,alpha_2&rate_hz=200", "--robot",
+                resourceRobot("robot-paper-two-tube.json"), "--move", "0.2,-10mm,0.1,0"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    QVERIFY2(r.err.contains("warning: beta_1 is not mapped by the drive (fakedrive): the value is "
+                            "ignored"),
+             r.err.constData());
+    const QMap<QString, double> q = configurationPrinted(r.out);
+    QCOMPARE(q["alpha_1"], 0.2);
+    QCOMPARE(q["beta_1"], 0.0);
+    QCOMPARE(q["alpha_2"], 0.1);
+}
+
+void TestCliDevices::driveJogAndHome() {
+    const CliResult jog =
+        runCli({"drive", "--drive", "fakedrive://?rate_hz=200&max_speed_rad_s=4", "--robot",
+                resourceRobot("robot-paper-two-tube.json"), "--jog", "alpha_2,-15deg"});
+    QVERIFY2(jog.ranNormally() && jog.exitCode == 0, qPrintable(show(jog)));
+    QVERIFY(std::abs(configurationPrinted(jog.out)["alpha_2"] - (-15 * std::numbers::pi / 180)) <
+            1e-15);
+    const CliResult home = runCli({"drive", "--drive", "fakedrive://", "--home"});
+    QVERIFY2(home.ranNormally() && home.exitCode == 0, qPrintable(show(home)));
+    QVERIFY(home.err.contains("no --robot"));  // said, not refused
+    QCOMPARE(configurationPrinted(home.out).size(), 4);
+    // A jog the drive does not map is refused, naming the DOF.
+    const CliResult unmapped =
+        runCli({"drive", "--drive", "fakedrive://?dofs=alpha_1", "--jog", "beta_1,-1mm"});
+    QCOMPARE(unmapped.exitCode, 1);
+    QVERIFY(unmapped.err.contains("beta_1 is not mapped by this drive"));
+}
+
+void TestCliDevices::driveAlarmAndTimeoutExit1() {
+    const CliResult alarm =
+        runCli({"drive", "--drive", "fakedrive://?alarm_after_s=0.1&max_speed_rad_s=0.1", "--move",
+                "1,0,0,0"});
+    QVERIFY(alarm.ranNormally());
+    QCOMPARE(alarm.exitCode, 1);
+    QVERIFY2(alarm.err.contains("the drive is in alarm: fakedrive: ALARM:1"),
+             alarm.err.constData());
+    const CliResult timeout = runCli({"drive", "--drive", "fakedrive://?max_speed_rad_s=0.1",
+                                      "--move", "1,0,0,0", "--timeout", "0.3"});
+    QVERIFY(timeout.ranNormally());
+    QCOMPARE(timeout.exitCode, 1);
+    QVERIFY2(timeout.err.contains("timeout: the drive did not report the move reached within "
+                                  "0.3 s"),
+             timeout.err.constData());
+}
+
+void TestCliDevices::driveUsageErrors_data() {
+    QTest::addColumn<QStringList>("args");
+    QTest::addColumn<QString>("message");
+    QTest::newRow("no drive") << QStringList{"drive", "--home"} << "--drive is required";
+    QTest::newRow("two commands") << QStringList{"drive",  "--drive", "fakedrive://",
+                                                 "--home", "--jog",   "alpha_1,1"}
+                                  << "give one of --home";
+    QTest::newRow("not a drive") << QStringList{"drive", "--drive", "sim://", "--home"}
+                                 << "is a simulator device, not a drive";
+    QTest::newRow("bad uri") << QStringList{"drive", "--drive", "fakedrive://?speed=1", "--home"}
+                             << "--drive: device URI";
+    QTest::newRow("bad dof") << QStringList{"drive", "--drive", "fakedrive://", "--jog", "gamma,1"}
+                             << "is not a DOF";
+    QTest::newRow("bad unit") << QStringList{"drive", "--drive", "fakedrive://", "--jog",
+                                             "alpha_1,3mm"}
+                              << "does not fit";
+    QTest::newRow("values") << QStringList{"drive", "--drive", "fakedrive://", "--move", "0,0"}
+                            << "--move: expected 4 values";
+}
+
+void TestCliDevices::driveUsageErrors() {
+    QFETCH(QStringList, args);
+    QFETCH(QString, message);
+    const CliResult r = runCli(args);
+    QVERIFY(r.ranNormally());
+    QCOMPARE(r.exitCode, 2);
+    QVERIFY2(r.err.contains(message.toUtf8()), r.err.constData());
+}
+
+QTEST_GUILESS_MAIN(TestCliDevices)
+#include "tst_cli_devices.moc"
