@@ -133,6 +133,7 @@ struct EstimatorWorker::Loop {
     bool havePendingConfig = false;
 
     std::int64_t samples = 0, estimates = 0, skipped = 0, outOfOrder = 0, failed = 0;
+    std::int64_t refusedSide = 0;  // garbage side-stream samples (Snapshot::refusedSideSamples)
     StatusCounts statusCounts;
     std::int64_t plotDropped = 0;
     std::int64_t lastSequence = 0;
@@ -170,6 +171,7 @@ struct EstimatorWorker::Loop {
     void rebuild(EstimatorWorker& w, const Robot& robot, const WorkerSettings& settings,
                  bool robotChanged);
     void pollSideStreams() noexcept;
+    bool usableConfiguration(const Configuration& q) const noexcept;
     bool step(EstimatorWorker& w);
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
@@ -231,10 +233,33 @@ void EstimatorWorker::Loop::rebuild(EstimatorWorker& w, const Robot& robot,
     }
 }
 
+bool EstimatorWorker::Loop::usableConfiguration(const Configuration& q) const noexcept {
+    if (q.tubeCount != engine->robot().tubeCount()) return false;
+    for (int i = 0; i < q.tubeCount; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (!std::isfinite(q.alpha[k]) || !std::isfinite(q.beta[k])) return false;
+    }
+    return true;
+}
+
 void EstimatorWorker::Loop::pollSideStreams() noexcept {
     for (int i = 0; i < markerSourceCount; ++i)
         while (markerSources[i]->markers().tryPop(pendingMarkers)) {
             const std::int64_t now = nowNs();
+            // Garbage positions become dropped markers (NaN), counted; a count out of range
+            // empties the frame.
+            if (pendingMarkers.count < 0 || pendingMarkers.count > kMaxMarkers) {
+                pendingMarkers.count = 0;
+                ++refusedSide;
+            }
+            for (int k = 0; k < pendingMarkers.count; ++k) {
+                Vec3& p = pendingMarkers.p_W[static_cast<std::size_t>(k)];
+                if (std::isnan(p.x()) || std::isnan(p.y()) || std::isnan(p.z())) continue;
+                if (!p.allFinite() || p.norm() > kMaxMarkerDistance) {
+                    p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+                    ++refusedSide;
+                }
+            }
             if (pendingMarkers.hostNs == 0) pendingMarkers.hostNs = now;  // unstamped: arrival
             markerDelayNs[static_cast<std::size_t>(i)] = now - pendingMarkers.hostNs;
             havePendingMarkers = true;
@@ -242,6 +267,10 @@ void EstimatorWorker::Loop::pollSideStreams() noexcept {
     ConfigurationSample c;
     for (int i = 0; i < configSourceCount; ++i) {
         while (configSources[i]->configurations().tryPop(c)) {
+            if (!usableConfiguration(c.q)) {
+                ++refusedSide;  // the last good configuration stays in force
+                continue;
+            }
             const std::int64_t now = nowNs();
             if (c.hostNs == 0) c.hostNs = now;  // pushed unstamped: its arrival
             configDelayNs[static_cast<std::size_t>(i)] = now - c.hostNs;
@@ -339,6 +368,11 @@ void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) n
             havePendingConfig = true;
         }
         if (pendingConfig.t > t) return;
+        havePendingConfig = false;
+        if (!usableConfiguration(pendingConfig.q)) {
+            ++refusedSide;
+            continue;
+        }
         sourceQ = pendingConfig.q;
         haveSourceQ = true;
         havePendingConfig = false;
@@ -476,6 +510,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     o.failed = failed;
     o.statusCounts = statusCounts;
     o.plotDropped = plotDropped;
+    o.refusedSideSamples = refusedSide;
     o.sampleRateHz = sampleRateHz;
     o.estimateRateHz = estimateRateHz;
     o.publishedNs = nowNs();
@@ -561,6 +596,7 @@ void EstimatorWorker::reserveAllSlots(int joints) {
         o.estimate.count = o.cosserat.count = o.truth.count = 0;
         o.markers.count = 0;
         o.samples = o.estimates = o.skipped = o.outOfOrder = o.failed = o.plotDropped = 0;
+        o.refusedSideSamples = 0;
         o.statusCounts = StatusCounts{};
         o.sampleRateHz = o.estimateRateHz = 0;
     };

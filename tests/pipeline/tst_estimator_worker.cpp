@@ -92,6 +92,7 @@ private slots:
     void driveConfigurationAlignedByHostClock();
     void markersJoinTheEstimateNearestInTime();
     void laggingStreamIsReported();
+    void garbageSideSamplesAreRefused();
     void estimatesEverySampleOnceInOrder();
     void skipsToNewestWhenBehind();
     void plotGapsCounted();
@@ -291,6 +292,50 @@ void TestEstimatorWorker::laggingStreamIsReported() {
         QTest::qWait(10);
     }
     QVERIFY2(lagged(), "no lag message");
+    w.stop();
+}
+
+void TestEstimatorWorker::garbageSideSamplesAreRefused() {
+    // A drive that sends a NaN configuration or one for another tube count, and a tracker that
+    // sends infinite and absurd positions: refused and counted; the last good configuration
+    // stays in force, the bad markers become dropped ones (NaN), the good marker stays.
+    const Robot robot = test::paperTwoTubeRobot();
+    EstimatorWorker w(robot, noSkipSettings());
+    FakeDevice sensor;
+    FakeDevice drive(Capability::Configurations);
+    FakeDevice tracker(Capability::Markers);
+    QVERIFY(w.attach(&sensor) && w.attach(&drive) && w.attach(&tracker));
+    ConfigurationSample good;
+    good.q = Configuration::home(2);
+    good.q.alpha[1] = 0.4;
+    good.hostNs = 1;
+    ConfigurationSample nan = good;
+    nan.q.alpha[0] = std::numeric_limits<double>::quiet_NaN();
+    nan.hostNs = 2;
+    ConfigurationSample three = good;
+    three.q = Configuration::home(3);
+    three.hostNs = 3;
+    QVERIFY(drive.configurations().tryPush(good) && drive.configurations().tryPush(nan) &&
+            drive.configurations().tryPush(three));
+    MarkerFrame f;
+    f.count = 3;
+    f.hostNs = 1;
+    f.p_W[0] = Vec3(0, 0, 0.1);
+    f.p_W[1] = Vec3(std::numeric_limits<double>::infinity(), 0, 0);
+    f.p_W[2] = Vec3(1e300, 0, 0);
+    QVERIFY(tracker.markers().tryPush(f));
+    QVERIFY(w.start());
+    WrenchSample s = FakeDevice::sample(0, Wrench{});
+    s.hostNs = 10;
+    QVERIFY(sensor.wrenches().tryPush(s));
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).sequence == 0, kTimeoutMs);
+    const Snapshot& o = latest(w);
+    QCOMPARE(o.q.alpha[1], 0.4);
+    QCOMPARE(o.status, EstimateStatus::Ok);
+    QCOMPARE(o.refusedSideSamples, std::int64_t{4});
+    QCOMPARE(o.markers.count, 3);
+    QVERIFY(o.markers.p_W[0].allFinite());
+    QVERIFY(std::isnan(o.markers.p_W[1].x()) && std::isnan(o.markers.p_W[2].x()));
     w.stop();
 }
 

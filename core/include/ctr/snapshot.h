@@ -42,6 +42,10 @@ struct Snapshot {
     std::int64_t failed = 0;       ///< samples whose status is not ok (statusCounts.notOk())
     StatusCounts statusCounts;     ///< every sample taken and not skipped, by its status
     std::int64_t plotDropped = 0;  ///< samples the plots never got (their queue was full)
+    /// Side-stream samples refused as garbage: a drive configuration with a non-finite value
+    /// or the wrong tube count (the last good one stays in force), marker positions that are
+    /// infinite or farther than kMaxMarkerDistance (shown as dropped markers).
+    std::int64_t refusedSideSamples = 0;
     double sampleRateHz = 0;       ///< measured over the last second
     double estimateRateHz = 0;
 
@@ -60,6 +64,9 @@ inline bool isStale(const Snapshot& s, std::int64_t nowNs,
                     std::int64_t staleAfterNs = kStaleAfterNs) noexcept {
     return s.sequence >= 0 && nowNs - s.receivedNs > staleAfterNs;
 }
+
+/// A tracked marker farther than this from the world origin is garbage (m).
+inline constexpr double kMaxMarkerDistance = 100.0;
 
 /// Sizes a backbone's buffers for n points (count 0); later copies up to n points allocate nothing.
 void reserveBackbone(Backbone& b, int n);
