@@ -21,7 +21,11 @@
 ///     at most every cosseratIntervalMs: it takes ~0.2 ms and more, longer than a sample period
 ///     at 8 kHz, so running it per sample would put the worker behind for good;
 ///  7. publish: the snapshot (inputs, estimates, the device's truth refreshed at truthRateHz,
-///     the newest marker frame, counters, measured rates, steady-clock times).
+///     the marker frame nearest in time (a frame joins the snapshot of the first wrench sample
+///     acquired at or after it, host clock), counters, measured rates, steady-clock times).
+///     Garbage side samples (a non-finite drive configuration, an infinite marker) are refused
+///     and counted (Snapshot::refusedSideSamples); a side stream arriving more than 50 ms later
+///     than the wrench stream is reported through errorOccurred (once, and when it recovers).
 /// When more than maxBacklog samples wait, all but the newest are taken and counted skipped:
 /// the display wants the present, not a late replay. Every sample taken is exactly one of
 /// estimated, skipped or failed: estimates + skipped + failed == samples, and
