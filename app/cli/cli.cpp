@@ -343,10 +343,14 @@ int runStream(const EstimateArgs& args, std::ostream& out) {
         for (std::size_t i = 0; i < c.lines.size(); ++i) {
             const double* row = c.cells.data() + i * columns;
             const double t = row[tCol];
-            const std::string where = wrenches.source() + ":" + std::to_string(c.lines.lines[i]) + ": ";
-            if (!std::isfinite(t)) throw CsvError(where + "t is missing (empty cell)");
+            // The message's "<file>:<line>: " only when there is an error: this stage is the
+            // stream's serial part, and a string per row would cost every thread its time.
+            const auto where = [&] {
+                return wrenches.source() + ":" + std::to_string(c.lines.lines[i]) + ": ";
+            };
+            if (!std::isfinite(t)) throw CsvError(where() + "t is missing (empty cell)");
             if (n > 0 && !(t > lastT)) {
-                throw CsvError(where + "t must be strictly increasing, got " + formatShort(t) +
+                throw CsvError(where() + "t must be strictly increasing, got " + formatShort(t) +
                                " s after " + formatShort(lastT) + " s");
             }
             lastT = t;

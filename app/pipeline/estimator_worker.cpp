@@ -375,7 +375,6 @@ void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) n
         }
         sourceQ = pendingConfig.q;
         haveSourceQ = true;
-        havePendingConfig = false;
     }
 }
 

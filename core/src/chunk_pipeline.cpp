@@ -121,13 +121,12 @@ struct Scheduler {
                     error = std::current_exception();
                 }
                 lock.lock();
-                Flight* self = &f;
-                self->running = false;
+                f.running = false;
                 if (error) {
                     fail(chunk, error);
                 } else {
                     if (stages[stage].order == ChunkPipeline::Order::Serial) ++serialNext[stage];
-                    ++self->next;
+                    ++f.next;
                 }
                 // Finished (or failed, or beyond a failure) flights at the front free their slot.
                 while (!flights.empty() && !flights.front().running &&

@@ -79,8 +79,7 @@ std::string SamplePipeline::validate(const SamplePipelineOptions& o, bool rateKn
         return fieldError("weightIterations",
                           "must be in 1..1000, got " + std::to_string(o.weightIterations));
     try {
-        validateFullScale(o.fullScale);
-        const SampleGate probe(o.fullScale, o.gate);
+        const SampleGate probe(o.fullScale, o.gate);  // checks the full scale too
     } catch (const std::invalid_argument& e) {
         return fieldError("gate", e.what());
     }
