@@ -9,6 +9,7 @@ CTRSENSE_PACKAGES=(
   nlohmann-json3-dev     # core: robot files without Qt (header-only)
   qt6-base-dev           # Qt Core/Gui/Widgets/Test: the GUI, plugins, settings, tests
   libqt6opengl6-dev      # QOpenGLWidget, which hosts the VTK view
+  qt6-serialport-dev     # devices/grbl: the GRBL drive's serial port (QSerialPort)
   libvtk9-dev            # the 3D view (plain VTK; never libvtk9-qt-dev, it is built for Qt 5)
   libgl-dev              # OpenGL headers for the VTK window
   xvfb xauth             # tests that render pixels run under xvfb-run
