@@ -70,3 +70,14 @@ ctrsense_add_test(NAME tst_netft_protocol SOURCES tst_netft_protocol.cpp
 # injected fake of open/ioctl/close. Plain C++, no Qt beyond Qt Test.
 ctrsense_add_test(NAME tst_jr3_protocol SOURCES tst_jr3_protocol.cpp
                   LIBS ctr::jr3_protocol LABELS devices ENV ${_ctr_test_env})
+
+# The JR3 device with a fake board behind the ioctl seam (fake_jr3_board.h), and its plugin
+# from ${PROJECT_BINARY_DIR}/plugins (issue 10).
+ctrsense_add_test(NAME tst_jr3_device SOURCES tst_jr3_device.cpp fake_jr3_board.h
+                  LIBS ctr::device_jr3 LABELS devices ENV ${_ctr_test_env})
+add_dependencies(tst_jr3_device ctrsense_device_jr3)
+# Its soak: 8 kHz for 60 s into the estimator worker, missed deadlines < 0.1 % (label slow).
+ctrsense_add_test(NAME tst_jr3_soak SOURCES tst_jr3_soak.cpp fake_jr3_board.h
+                  LIBS ctr::device_jr3 ctr::pipeline LABELS slow ENV ${_ctr_test_env})
+# Alone: its target is the poller's timing, which two tests sharing two cores would measure.
+set_tests_properties(tst_jr3_soak PROPERTIES RUN_SERIAL TRUE)

@@ -117,6 +117,11 @@ public:
 
 }  // namespace
 
+int Jr3Io::errorWord(int, int, std::uint16_t*) {
+    errno = ENOTSUP;
+    return -1;
+}
+
 Jr3Io& posixJr3Io() {
     static PosixJr3Io io;
     return io;
@@ -351,6 +356,17 @@ Jr3ReadResult Jr3Reader::read() noexcept {
             result.sample.beyondFullScale |= static_cast<std::uint16_t>(1u << i);
         if (std::abs(jr3Counts(counts.m[i])) > kJr3FullScaleCounts)
             result.sample.beyondFullScale |= static_cast<std::uint16_t>(1u << (i + 3));
+    }
+    if (m_errorWordSupported) {
+        std::uint16_t word = 0;
+        if (m_io.errorWord(m_fd, m_config.channel, &word) == 0) {
+            result.sample.haveErrorWord = true;
+            result.sample.errorWord = word;
+        } else {
+            // ENOTSUP/ENOTTY: the backend has no error word (the stock driver); anything else is
+            // a failing board, which the next filter read reports.
+            if (errno == ENOTSUP || errno == ENOTTY) m_errorWordSupported = false;
+        }
     }
     if (m_config.leftHanded) {
         // The fix the driver's users apply to sensors reporting a left-handed frame

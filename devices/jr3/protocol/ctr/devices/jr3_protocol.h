@@ -93,6 +93,11 @@ struct Jr3Io {
     virtual int open(const char* path) = 0;
     virtual int ioctl(int fd, unsigned long request, void* arg) = 0;
     virtual int close(int fd) = 0;
+    /// The DSP error word of `channel` (watchdogs, calibration CRC, busy, per-axis saturation:
+    /// Jr3ErrorBit) into `word`; 0 on success. The stock jr3pci-linux driver has no request that
+    /// returns it, so the libc backend answers -1 with errno ENOTSUP and the reader stops asking;
+    /// a backend with access to the board's DSP memory (or a fake) provides it.
+    virtual int errorWord(int fd, int channel, std::uint16_t* word);
 };
 /// The backend calling libc's open(2), ioctl(2) and close(2) directly; stateless, shared.
 Jr3Io& posixJr3Io();
@@ -205,6 +210,9 @@ struct Jr3Sample {
     /// Axes whose counts are beyond full scale (|counts| > 16384), as Jr3ErrorBit saturation
     /// bits (fx 0x01 .. mz 0x20): the reading is valid but out of the calibrated range.
     std::uint16_t beyondFullScale = 0;
+    /// The DSP error word read with the sample (Jr3Io::errorWord), when the backend has it.
+    bool haveErrorWord = false;
+    std::uint16_t errorWord = 0;
 };
 
 /// The call that failed, for messages.
@@ -245,6 +253,8 @@ public:
     /// The full scales read by open(): fx, fy, fz in N, mx, my, mz in dN·m.
     const Jr3ForceArray& fullScales() const { return m_fullScales; }
     const Jr3ReaderConfig& config() const { return m_config; }
+    /// Whether the backend answers Jr3Io::errorWord (known after the first read()).
+    bool hasErrorWord() const { return m_errorWordSupported; }
 
 private:
     Jr3ReadResult fail(Jr3Call call, int errorNumber, int returned, Jr3Request request) noexcept;
@@ -255,6 +265,7 @@ private:
     unsigned long m_zeroRequest = 0;
     unsigned long m_fullScaleRequest = 0;
     int m_fd = -1;
+    bool m_errorWordSupported = true;  // until the backend says ENOTSUP/ENOTTY
     Jr3ForceArray m_fullScales{};
     std::array<char, 256> m_message{};
 };
