@@ -89,6 +89,10 @@ add_subdirectory(jr3)
 # (devices/netft/CMakeLists.txt).
 add_subdirectory(netft)
 
+# Every real plugin, for what loads them from ${PROJECT_BINARY_DIR}/plugins (tests, the CLI's).
+add_custom_target(ctrsense_plugins DEPENDS ctrsense_device_simulator ctrsense_device_fakes
+                                           ctrsense_device_jr3)
+
 if(CTRSENSE_BUILD_TESTS)
   # Broken on purpose: tests/devices/tst_device_registry expects each to be reported with its
   # file and reason: wrong IID, wrong apiVersion, no factory interface, and not a plugin at all.

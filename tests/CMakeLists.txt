@@ -22,7 +22,7 @@ endforeach()
 # The device commands (devices, stream, drive) with the build's plugins (issue 9).
 ctrsense_add_test(NAME tst_cli_devices SOURCES app/tst_cli_devices.cpp LIBS Qt6::Core LABELS app)
 target_compile_definitions(tst_cli_devices PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
-add_dependencies(tst_cli_devices ctrsense-cli ctrsense_device_simulator ctrsense_device_fakes)
+add_dependencies(tst_cli_devices ctrsense-cli ctrsense_plugins)
 
 # Everything labelled core (the asan preset's tests; the sanitizer set below holds them all).
 add_custom_target(core_tests)

@@ -93,17 +93,24 @@ void TestCliDevices::devicesJsonListsThePlugins() {
     QCOMPARE(r.out.count('\n'), 1);  // one line
     QMap<QString, QJsonObject> byId;
     for (const QJsonValue& v : doc.array()) byId.insert(v["id"].toString(), v.toObject());
-    const QMap<QString, QStringList> kinds{{"simulator", {"sensor", "drive", "tracker"}},
-                                           {"fakedrive", {"drive"}},
-                                           {"faketracker", {"tracker"}}};
+    // Each plugin: what its devices are and whether its hardware is here (this machine has no
+    // JR3 board: /dev/jr3 is absent).
+    struct Expected {
+        QStringList kinds;
+        QString hardware;
+    };
+    const QMap<QString, Expected> kinds{{"simulator", {{"sensor", "drive", "tracker"}, "yes"}},
+                                        {"fakedrive", {{"drive"}, "yes"}},
+                                        {"faketracker", {{"tracker"}, "yes"}},
+                                        {"jr3", {{"sensor"}, "no"}}};
     for (auto it = kinds.begin(); it != kinds.end(); ++it) {
         QVERIFY2(byId.contains(it.key()), qPrintable(it.key()));
         const QJsonObject o = byId.value(it.key());
         QStringList k;
         for (const QJsonValue& v : o["kind"].toArray()) k << v.toString();
-        QCOMPARE(k, it.value());
+        QCOMPARE(k, it.value().kinds);
         QCOMPARE(o["api_version"].toInt(), 2);
-        QCOMPARE(o["hardware"].toString(), QStringLiteral("yes"));
+        QCOMPARE(o["hardware"].toString(), it.value().hardware);
         QVERIFY(o["file"].toString().contains("/plugins/"));
         QVERIFY(!o["name"].toString().isEmpty());
     }
@@ -114,7 +121,7 @@ void TestCliDevices::devicesJsonListsThePlugins() {
 void TestCliDevices::devicesText() {
     const CliResult r = runCli({"devices"});
     QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
-    for (const char* line : {"simulator", "fakedrive", "faketracker"})
+    for (const char* line : {"simulator", "fakedrive", "faketracker", "jr3"})
         QVERIFY(r.out.contains(line));
     QVERIFY(r.out.contains("api 2"));
     QVERIFY(r.out.contains("hardware yes"));
