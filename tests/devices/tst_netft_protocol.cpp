@@ -66,6 +66,7 @@ private slots:
     void calibrationRequest();
     void calibrationAnswer();
     void calibrationAnswerRefused();
+    void sensorSideRoundTrips();
 };
 
 void TestNetFtProtocol::requestBytes_data() {
@@ -430,6 +431,52 @@ void TestNetFtProtocol::calibrationAnswerRefused() {
     c.torqueUnits = 3;
     c.countsPerTorque = 0;
     QVERIFY(!netFtScaleSI(c));
+}
+
+// The fake sensor's side (devices/fakes/netft): the request read back, a record and a
+// calibration written and decoded to the same values, the bytes equal to the test's own
+// big-endian writer (rdtBytes above), wrong sizes and headers refused with their value named.
+void TestNetFtProtocol::sensorSideRoundTrips() {
+    const auto req = encodeRdtRequest(RdtCommand::StartRealTime, 70000);
+    const auto r = decodeRdtRequest(req.data(), req.size());
+    QVERIFY(std::holds_alternative<RdtRequest>(r));
+    QCOMPARE(std::get<RdtRequest>(r).command, std::uint16_t(0x0002));
+    QCOMPARE(std::get<RdtRequest>(r).sampleCount, 70000u);
+    auto requestMessage = [](const std::uint8_t* d, std::size_t n) {
+        const auto x = decodeRdtRequest(d, n);
+        const auto* e = std::get_if<NetFtDecodeError>(&x);
+        return e ? QString::fromStdString(e->what) : QString("(decoded)");
+    };
+    QCOMPARE(requestMessage(req.data(), 7), QString("RDT request: 7 bytes, want 8"));
+    QCOMPARE(requestMessage(nullptr, 8), QString("RDT request: 0 bytes, want 8"));
+    auto bad = req;
+    bad[0] = 0x21;
+    QCOMPARE(requestMessage(bad.data(), bad.size()),
+             QString("RDT request: header 0x2134, want 0x1234"));
+
+    RdtRecord rec;
+    rec.rdtSequence = 0xFFFFFFFEu;
+    rec.ftSequence = 0x89ABCDEFu;
+    rec.status = 0x80010000u;
+    rec.counts = {1, -1, std::numeric_limits<std::int32_t>::min(),
+                  std::numeric_limits<std::int32_t>::max(), 1234567, -7654321};
+    const auto bytes = encodeRdtResponse(rec);
+    const auto want = rdtBytes(rec.rdtSequence, rec.ftSequence, rec.status, rec.counts);
+    QCOMPARE(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), want);
+    QCOMPARE(expectRecord(want), rec);
+
+    NetFtCalibration cal;
+    cal.forceUnits = 2;
+    cal.torqueUnits = 3;
+    cal.countsPerForce = 1000000;
+    cal.countsPerTorque = 0x80000001u;
+    cal.scaleFactors = {1, 2, 3, 0xFFFF, 5, 6};
+    const auto cb = encodeCalInfoResponse(cal);
+    QCOMPARE(QByteArray(reinterpret_cast<const char*>(cb.data()), int(cb.size())).toHex(),
+             QByteArray("12340203000f424080000001000100020003ffff00050006"));
+    const auto back = decodeCalInfoResponse(cb.data(), cb.size());
+    QVERIFY(std::holds_alternative<NetFtCalibration>(back));
+    QCOMPARE(std::get<NetFtCalibration>(back), cal);
 }
 
 QTEST_GUILESS_MAIN(TestNetFtProtocol)

@@ -61,6 +61,28 @@ RdtDecodeResult decodeRdtResponse(const std::uint8_t* data, std::size_t size) {
     return r;
 }
 
+RdtRequestDecodeResult decodeRdtRequest(const std::uint8_t* data, std::size_t size) {
+    if (data == nullptr) size = 0;
+    if (size != kRdtRequestBytes) return sizeError("RDT request", size, kRdtRequestBytes);
+    if (const std::uint16_t header = getU16(data); header != kNetFtHeader) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "RDT request: header 0x%04X, want 0x1234",
+                      unsigned{header});
+        return NetFtDecodeError{buf};
+    }
+    return RdtRequest{getU16(data + 2), getU32(data + 4)};
+}
+
+std::array<std::uint8_t, kRdtResponseBytes> encodeRdtResponse(const RdtRecord& record) {
+    std::array<std::uint8_t, kRdtResponseBytes> out{};
+    putU32(&out[0], record.rdtSequence);
+    putU32(&out[4], record.ftSequence);
+    putU32(&out[8], record.status);
+    for (std::size_t i = 0; i < record.counts.size(); ++i)
+        putU32(&out[12 + 4 * i], static_cast<std::uint32_t>(record.counts[i]));
+    return out;
+}
+
 NetFtScale::NetFtScale(double countsPerForce, double countsPerTorque)
     : m_countsPerForce(countsPerForce), m_countsPerTorque(countsPerTorque) {
     // !(x > 0) also catches NaN.
@@ -171,6 +193,19 @@ CalInfoDecodeResult decodeCalInfoResponse(const std::uint8_t* data, std::size_t 
     for (std::size_t i = 0; i < c.scaleFactors.size(); ++i)
         c.scaleFactors[i] = getU16(data + 12 + 2 * i);
     return c;
+}
+
+std::array<std::uint8_t, kCalInfoResponseBytes> encodeCalInfoResponse(
+    const NetFtCalibration& calibration) {
+    std::array<std::uint8_t, kCalInfoResponseBytes> out{};
+    putU16(&out[0], kNetFtHeader);
+    out[2] = calibration.forceUnits;
+    out[3] = calibration.torqueUnits;
+    putU32(&out[4], calibration.countsPerForce);
+    putU32(&out[8], calibration.countsPerTorque);
+    for (std::size_t i = 0; i < calibration.scaleFactors.size(); ++i)
+        putU16(&out[12 + 2 * i], calibration.scaleFactors[i]);
+    return out;
 }
 
 namespace {

@@ -73,6 +73,22 @@ using RdtDecodeResult = std::variant<RdtRecord, NetFtDecodeError>;
 /// length (a null `data` is read as zero bytes). Never throws.
 RdtDecodeResult decodeRdtResponse(const std::uint8_t* data, std::size_t size);
 
+/// The sensor's side of RDT, for a fake sensor (devices/fakes/netft): the request as read and
+/// the record as sent.
+struct RdtRequest {
+    std::uint16_t command = 0;  ///< RdtCommand value (an unknown one is kept as sent)
+    std::uint32_t sampleCount = 0;
+    bool operator==(const RdtRequest&) const = default;
+};
+using RdtRequestDecodeResult = std::variant<RdtRequest, NetFtDecodeError>;
+
+/// Reads an 8-byte RDT request: exactly kRdtRequestBytes bytes with the 0x1234 header, else a
+/// NetFtDecodeError naming the length or the header. The command is not judged. Never throws.
+RdtRequestDecodeResult decodeRdtRequest(const std::uint8_t* data, std::size_t size);
+
+/// The 36 bytes of `record` (the inverse of decodeRdtResponse). Never throws.
+std::array<std::uint8_t, kRdtResponseBytes> encodeRdtResponse(const RdtRecord& record);
+
 /// Counts per force unit and per torque unit, both finite and > 0 (typically 1,000,000; the
 /// sensor publishes them in netftapi2.xml and through READCALINFO, netFtScaleSI()). For SI
 /// results they must be counts per newton and counts per newton-metre.
@@ -201,6 +217,10 @@ using CalInfoDecodeResult = std::variant<NetFtCalibration, NetFtDecodeError>;
 /// else a NetFtDecodeError naming the length or the header. Units and counts are not judged
 /// here (netFtScaleSI does). Never throws.
 CalInfoDecodeResult decodeCalInfoResponse(const std::uint8_t* data, std::size_t size);
+
+/// The 24 bytes of a READCALINFO answer (the inverse of decodeCalInfoResponse, 0x1234 header).
+std::array<std::uint8_t, kCalInfoResponseBytes> encodeCalInfoResponse(
+    const NetFtCalibration& calibration);
 
 /// Newtons per force unit for a unit code 1..6 (exact by the definitions of the pound-force,
 /// 0.45359237 kg x 9.80665 m/s², and of the kilogram-force); nullopt for another code.
