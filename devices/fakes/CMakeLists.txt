@@ -38,3 +38,6 @@ endforeach()
 # Everything a user needs to run resources/rigs/sim-fake-drive-tracker.json.
 add_custom_target(ctrsense_device_fakes DEPENDS ctrsense_device_fakedrive
                                                 ctrsense_device_faketracker)
+
+# The fake ATI Net F/T sensor (issue 10): ctr_fake_netft and ctrsense-fake-netft.
+add_subdirectory(netft)
