@@ -70,3 +70,10 @@ ctrsense_add_test(NAME tst_netft_protocol SOURCES tst_netft_protocol.cpp
 # injected fake of open/ioctl/close. Plain C++, no Qt beyond Qt Test.
 ctrsense_add_test(NAME tst_jr3_protocol SOURCES tst_jr3_protocol.cpp
                   LIBS ctr::jr3_protocol LABELS devices ENV ${_ctr_test_env})
+
+# The ATI Net F/T device (issue 10) against the loopback fake sensor of devices/fakes/netft
+# (linked directly), and its plugin from ${PROJECT_BINARY_DIR}/plugins; the 7 kHz soak into the
+# real estimator worker (label slow).
+ctrsense_add_test(NAME tst_netft_device SOURCES tst_netft_device.cpp
+                  LIBS ctr::device_netft ctr::fake_netft LABELS devices ENV ${_ctr_test_env})
+add_dependencies(tst_netft_device ctrsense_device_netft)
