@@ -273,6 +273,7 @@ bool NetFtDevice::open(QString& error) {
     }
     // The thread's state, fresh for each start.
     m_tracker.reset();
+    m_dupRun = 0;
     m_everPushed = false;
     m_haveFt = false;
     m_lastStatus = 0;
@@ -355,7 +356,22 @@ void NetFtDevice::handleDatagram(const std::uint8_t* data, std::size_t size,
     m_stats.received.fetch_add(1, std::memory_order_relaxed);
     m_lastDataNs = nowNs;
     const std::optional<std::uint32_t> before = m_tracker.last();
-    switch (m_tracker.feed(r.rdtSequence)) {
+    RdtSequenceEvent event = m_tracker.feed(r.rdtSequence);
+    if (event == RdtSequenceEvent::Duplicate) {
+        // A run of "duplicates" that count up one by one is a new stream restarted less than
+        // the tracker's window behind the old one (RdtSequenceTracker's stated limitation): after
+        // kDuplicateRunRestart of them, start a new stream here. Genuine duplicates come between
+        // the records they repeat, never as such a run.
+        m_dupRun = m_dupRun > 0 && r.rdtSequence == m_dupLast + 1 ? m_dupRun + 1 : 1;
+        m_dupLast = r.rdtSequence;
+        if (m_dupRun >= kDuplicateRunRestart) {
+            m_tracker.reset();
+            m_tracker.feed(r.rdtSequence);
+            event = RdtSequenceEvent::Restart;
+        }
+    }
+    if (event != RdtSequenceEvent::Duplicate) m_dupRun = 0;
+    switch (event) {
         case RdtSequenceEvent::First:
             m_sequence = m_everPushed ? m_sequence + 1 : 0;
             break;
@@ -507,6 +523,7 @@ void NetFtDevice::run() {
             }
             // A new stream: the sensor numbers it from 1 again (RdtSequenceTracker::reset()).
             m_tracker.reset();
+            m_dupRun = 0;
             lastStartNs = t;
             sendRequest(RdtCommand::StartRealTime);
         }

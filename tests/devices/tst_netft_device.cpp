@@ -165,6 +165,7 @@ private slots:
     void scaling();
     void lossAndWrap();
     void reorderAndDuplicates();
+    void restart_data();
     void restart();
     void garbageFlood();
     void statusWord();
@@ -345,26 +346,40 @@ void TestNetFtDevice::reorderAndDuplicates() {
     QVERIFY(scalingError(got, fake, o.countsPerForce, o.countsPerTorque) <= 1e-9);
 }
 
+void TestNetFtDevice::restart_data() {
+    QTest::addColumn<int>("before");
+    QTest::addColumn<int>("notPushed");
+    // Past the tracker's reorder window (1024): the jump back to 1 is a Restart at once.
+    QTest::newRow("after the window") << 3000 << 0;
+    // Within it, 1, 2, 3 look like late duplicates until three count up in a row.
+    QTest::newRow("within the window") << 200 << 2;
+}
+
 void TestNetFtDevice::restart() {
+    QFETCH(int, before);
+    QFETCH(int, notPushed);
     FakeNetFtOptions o;
     o.rateHz = 5000;
     FakeNetFt fake(o);
     NetFtDevice d(settingsFor(fake));
     QVERIFY(d.start());
     std::vector<WrenchSample> got;
-    QVERIFY(collect(d, got, 3000));  // past the tracker's reorder window (1024)
-    fake.restartSequence();          // back to 1 with no silence
+    QVERIFY(collect(d, got, static_cast<std::size_t>(before)));
+    QVERIFY(got.size() < static_cast<std::size_t>(before) + 500);
+    fake.restartSequence();  // back to 1 with no silence
     QVERIFY(collect(d, got, got.size() + 500));
     d.stop();
     drain(d, got);
     const NetFtStats st = d.stats();
     QCOMPARE(st.restarts, std::uint64_t{1});
     QCOMPARE(st.lost, std::uint64_t{0});
-    QCOMPARE(st.duplicates + st.late, std::uint64_t{0});
+    QCOMPARE(st.duplicates, static_cast<std::uint64_t>(notPushed));
+    QCOMPARE(st.late, std::uint64_t{0});
+    QCOMPARE(st.received, st.pushed + static_cast<std::uint64_t>(notPushed));
     bool increasing = false;
     QCOMPARE(sequenceGaps(got, &increasing), std::int64_t{0});  // numbering goes on
     QVERIFY(increasing);
-    QCOMPARE(stateOf(d.state()), QStringLiteral("stopped"));
+    QVERIFY(scalingError(got, fake, o.countsPerForce, o.countsPerTorque) <= 1e-9);
 }
 
 void TestNetFtDevice::garbageFlood() {

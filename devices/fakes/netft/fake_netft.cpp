@@ -119,12 +119,14 @@ FakeNetFt::~FakeNetFt() {
 
 std::array<double, 6> FakeNetFt::wrenchAt(double t) {
     constexpr double tau = 2.0 * std::numbers::pi;
-    return {5.0 + 10.0 * std::sin(tau * 1.3 * t),
-            -20.0 * std::cos(tau * 0.7 * t),
-            30.0 * std::sin(tau * 2.1 * t + 0.4),
-            0.5 * std::sin(tau * 1.1 * t) + 0.25,
-            -1.5 * std::cos(tau * 0.9 * t + 1.0),
-            2.0 * std::sin(tau * 0.3 * t + 0.2)};
+    // The size of a CTR's own loads (a few grams at the tip, ~0.3 m of tubes): the estimator
+    // stays inside its validity envelope on every sample of the soak.
+    return {0.03 * std::sin(tau * 1.3 * t) + 0.01,
+            -0.04 * std::cos(tau * 0.7 * t),
+            0.05 * std::sin(tau * 2.1 * t + 0.4) - 0.1,
+            0.004 * std::sin(tau * 1.1 * t) + 0.001,
+            -0.003 * std::cos(tau * 0.9 * t + 1.0),
+            0.0005 * std::sin(tau * 0.3 * t + 0.2)};
 }
 
 std::array<std::int32_t, 6> FakeNetFt::countsAt(double t) const {

@@ -23,7 +23,10 @@
 ///   dropped because the estimator's filter takes samples in time order and wants the present
 ///   (its out-of-order counter then stays a count of gaps);
 /// - First (after each start request) and Restart (the sensor's sequence jumped, e.g. back to 1
-///   after a reboot): pushed, a new stream, nothing counted lost.
+///   after a reboot): pushed, a new stream, nothing counted lost. A restart less than the
+///   tracker's window (1024) behind the old stream's newest number first looks like duplicates:
+///   three in a row that count up by one are taken as the new stream (the first two of it are
+///   counted as duplicates and not pushed).
 /// The sample: sequence = the stream's position extended to 64 bits, continuing across wraps,
 /// restarts and reconnections (from 0; a gap of d skips d - 1 numbers, so the estimator's
 /// out-of-order counter sees every loss); t = ft_sequence (the sensor's internal sample counter,
@@ -157,6 +160,9 @@ private:
     std::uint32_t m_lastStatus = 0;
     std::int64_t m_lastDataNs = 0;
     std::int64_t m_lastGarbageMessageNs = 0;
+    static constexpr int kDuplicateRunRestart = 3;
+    int m_dupRun = 0;          // consecutive Duplicate events counting up by one
+    std::uint32_t m_dupLast = 0;
 };
 
 /// The plugin's factory (kind "netft", scheme "netft"). probe(): with read_calibration, a

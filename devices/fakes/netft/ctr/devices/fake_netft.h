@@ -95,8 +95,8 @@ public:
     std::uint16_t calibrationPort() const { return m_calibrationPort; }
     const FakeNetFtOptions& options() const { return m_options; }
 
-    /// The wrench at time t (s), sensor frame, N and N·m: smooth sines of a few Hz, with
-    /// forces up to 40 N and moments up to 2 N·m, none of them zero for long.
+    /// The wrench at time t (s), sensor frame, N and N·m: smooth sines of a few Hz the size of
+    /// a CTR's loads (forces up to 0.15 N, moments up to 5 mN·m), none of them zero for long.
     static std::array<double, 6> wrenchAt(double t);
     /// round(wrenchAt(t) * counts per unit), as the record of time t carries them.
     std::array<std::int32_t, 6> countsAt(double t) const;
