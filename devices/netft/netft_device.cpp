@@ -272,10 +272,7 @@ bool NetFtDevice::open(QString& error) {
         return false;
     }
     // The thread's state, fresh for each start.
-    m_tracker.reset();
-    m_dupRun = 0;
-    m_everPushed = false;
-    m_haveFt = false;
+    m_stream.reset();
     m_lastStatus = 0;
     m_lastGarbageMessageNs = 0;
     m_stats.status.store(0);
@@ -346,69 +343,36 @@ void NetFtDevice::statusChanged(std::uint32_t status) {
 
 void NetFtDevice::handleDatagram(const std::uint8_t* data, std::size_t size,
                                  std::int64_t nowNs) noexcept {
-    if (size != kRdtResponseBytes) {
-        // Checked here so that garbage never reaches the decoder's message (an allocation).
-        m_stats.garbage.fetch_add(1, std::memory_order_relaxed);
-        return;
+    const RdtStreamStep step = m_stream.feed(data, size);
+    switch (step.outcome) {
+        case RdtStreamOutcome::Garbage:
+            m_stats.garbage.fetch_add(1, std::memory_order_relaxed);
+            return;
+        case RdtStreamOutcome::Late:
+            m_stats.received.fetch_add(1, std::memory_order_relaxed);
+            m_stats.late.fetch_add(1, std::memory_order_relaxed);
+            m_lastDataNs = nowNs;
+            return;
+        case RdtStreamOutcome::Duplicate:
+            m_stats.received.fetch_add(1, std::memory_order_relaxed);
+            m_stats.duplicates.fetch_add(1, std::memory_order_relaxed);
+            m_lastDataNs = nowNs;
+            return;
+        case RdtStreamOutcome::Push:
+            break;
     }
-    const RdtDecodeResult decoded = decodeRdtResponse(data, size);
-    const RdtRecord& r = std::get<RdtRecord>(decoded);  // 36 bytes always decode
     m_stats.received.fetch_add(1, std::memory_order_relaxed);
     m_lastDataNs = nowNs;
-    const std::optional<std::uint32_t> before = m_tracker.last();
-    RdtSequenceEvent event = m_tracker.feed(r.rdtSequence);
-    if (event == RdtSequenceEvent::Duplicate) {
-        // A run of "duplicates" that count up one by one is a new stream restarted less than
-        // the tracker's window behind the old one (RdtSequenceTracker's stated limitation): after
-        // kDuplicateRunRestart of them, start a new stream here. Genuine duplicates come between
-        // the records they repeat, never as such a run.
-        m_dupRun = m_dupRun > 0 && r.rdtSequence == m_dupLast + 1 ? m_dupRun + 1 : 1;
-        m_dupLast = r.rdtSequence;
-        if (m_dupRun >= kDuplicateRunRestart) {
-            m_tracker.reset();
-            m_tracker.feed(r.rdtSequence);
-            event = RdtSequenceEvent::Restart;
-        }
+    if (step.lost > 0) {
+        m_stats.lost.fetch_add(step.lost, std::memory_order_relaxed);
+        reportLost(static_cast<std::int64_t>(step.lost));
     }
-    if (event != RdtSequenceEvent::Duplicate) m_dupRun = 0;
-    switch (event) {
-        case RdtSequenceEvent::First:
-            m_sequence = m_everPushed ? m_sequence + 1 : 0;
-            break;
-        case RdtSequenceEvent::Next:
-            ++m_sequence;
-            break;
-        case RdtSequenceEvent::Gap: {
-            const std::uint32_t d = r.rdtSequence - *before;
-            m_sequence += d;
-            m_stats.lost.fetch_add(d - 1, std::memory_order_relaxed);
-            reportLost(static_cast<std::int64_t>(d - 1));
-            break;
-        }
-        case RdtSequenceEvent::Restart:
-            ++m_sequence;
-            m_stats.restarts.fetch_add(1, std::memory_order_relaxed);
-            break;
-        case RdtSequenceEvent::Reordered:
-            m_stats.late.fetch_add(1, std::memory_order_relaxed);
-            return;
-        case RdtSequenceEvent::Duplicate:
-            m_stats.duplicates.fetch_add(1, std::memory_order_relaxed);
-            return;
-    }
-    // ft_sequence, unwrapped: serial arithmetic on 32 bits (a step of up to 2^31 counts either
-    // way, 3.5 days at 7 kHz).
-    if (!m_haveFt) {
-        m_ftExtended = r.ftSequence;
-        m_haveFt = true;
-    } else {
-        m_ftExtended += static_cast<std::int32_t>(r.ftSequence - m_lastFt);
-    }
-    m_lastFt = r.ftSequence;
-
+    if (step.event == RdtSequenceEvent::Restart)
+        m_stats.restarts.fetch_add(1, std::memory_order_relaxed);
+    const RdtRecord& r = step.record;
     WrenchSample s;
-    s.sequence = m_sequence;
-    s.t = static_cast<double>(m_ftExtended) / m_settings.ftRateHz;
+    s.sequence = step.sequence;
+    s.t = static_cast<double>(step.ftSequence) / m_settings.ftRateHz;
     s.hostNs = nowNs;
     const std::array<double, 6> w = rdtWrench(r, m_threadScale);
     s.raw_S.force = Vec3(w[0], w[1], w[2]);
@@ -417,8 +381,7 @@ void NetFtDevice::handleDatagram(const std::uint8_t* data, std::size_t size,
         s.flags |= SampleFlag::DeviceError;
         m_stats.flagged.fetch_add(1, std::memory_order_relaxed);
     }
-    if (!m_everPushed) setState(DeviceState::Running);  // the first record since start()
-    m_everPushed = true;
+    if (step.sequence == 0) setState(DeviceState::Running);  // the first record since start()
     m_stats.pushed.fetch_add(1, std::memory_order_relaxed);
     pushWrench(s);
     if (r.status != m_lastStatus) {
@@ -477,7 +440,7 @@ void NetFtDevice::run() {
         }
 
         const std::int64_t t = steadyNowNs();
-        if (!m_everPushed) {
+        if (!m_stream.pushedAny()) {
             // First contact: nothing yet from the sensor.
             if (refused) {
                 reportError(kind() + QStringLiteral(": %1 refused the stream (ICMP port "
@@ -511,7 +474,7 @@ void NetFtDevice::run() {
         }
         const std::int64_t quiet = std::max(m_lastDataNs, lastStartNs);
         if (t - quiet >= timeoutNs) {
-            if (m_everPushed && !silent) {
+            if (m_stream.pushedAny() && !silent) {
                 silent = true;
                 silentSinceNs = m_lastDataNs;
                 reportError(kind() + QStringLiteral(": no data from %1 for %2 s (sensor off, "
@@ -521,9 +484,8 @@ void NetFtDevice::run() {
                                          .arg(m_settings.timeoutS),
                             DeviceState::Reconnecting);
             }
-            // A new stream: the sensor numbers it from 1 again (RdtSequenceTracker::reset()).
-            m_tracker.reset();
-            m_dupRun = 0;
+            // A new stream: the sensor numbers it from 1 again (RdtStream::newStream()).
+            m_stream.newStream();
             lastStartNs = t;
             sendRequest(RdtCommand::StartRealTime);
         }

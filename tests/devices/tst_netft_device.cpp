@@ -348,15 +348,19 @@ void TestNetFtDevice::reorderAndDuplicates() {
 
 void TestNetFtDevice::restart_data() {
     QTest::addColumn<int>("before");
+    QTest::addColumn<bool>("reboot");
     QTest::addColumn<int>("notPushed");
     // Past the tracker's reorder window (1024): the jump back to 1 is a Restart at once.
-    QTest::newRow("after the window") << 3000 << 0;
-    // Within it, 1, 2, 3 look like late duplicates until three count up in a row.
-    QTest::newRow("within the window") << 200 << 2;
+    QTest::newRow("after the window") << 3000 << false << 0;
+    // Within it, 1 is behind by rdt_sequence but ahead by ft_sequence: a Restart at once.
+    QTest::newRow("within the window") << 200 << false << 0;
+    // A reboot (ft_sequence back to 0 too): 1, 2 look like duplicates until 3 makes a run.
+    QTest::newRow("reboot within the window") << 200 << true << 2;
 }
 
 void TestNetFtDevice::restart() {
     QFETCH(int, before);
+    QFETCH(bool, reboot);
     QFETCH(int, notPushed);
     FakeNetFtOptions o;
     o.rateHz = 5000;
@@ -366,7 +370,10 @@ void TestNetFtDevice::restart() {
     std::vector<WrenchSample> got;
     QVERIFY(collect(d, got, static_cast<std::size_t>(before)));
     QVERIFY(got.size() < static_cast<std::size_t>(before) + 500);
-    fake.restartSequence();  // back to 1 with no silence
+    if (reboot)
+        fake.rebootSensor();
+    else
+        fake.restartSequence();  // back to 1 with no silence
     QVERIFY(collect(d, got, got.size() + 500));
     d.stop();
     drain(d, got);

@@ -67,6 +67,7 @@ private slots:
     void calibrationAnswer();
     void calibrationAnswerRefused();
     void sensorSideRoundTrips();
+    void streamScripted();
 };
 
 void TestNetFtProtocol::requestBytes_data() {
@@ -477,6 +478,91 @@ void TestNetFtProtocol::sensorSideRoundTrips() {
     const auto back = decodeCalInfoResponse(cb.data(), cb.size());
     QVERIFY(std::holds_alternative<NetFtCalibration>(back));
     QCOMPARE(std::get<NetFtCalibration>(back), cal);
+}
+
+// RdtStream, the plugin's per-datagram logic: a scripted stream of records and garbage, each
+// step's outcome, position, loss and unwrapped ft_sequence written out by hand.
+void TestNetFtProtocol::streamScripted() {
+    using O = RdtStreamOutcome;
+    using E = RdtSequenceEvent;
+    struct Row {
+        int size;  // 36: a record; other: garbage; 0: newStream() first, then a record
+        std::uint32_t rdt, ft;
+        O outcome;
+        E event;
+        std::int64_t position;
+        std::uint32_t lost;
+        std::int64_t ft64;
+    };
+    constexpr std::int64_t w = 4294967296;  // 2^32
+    const Row rows[] = {
+        {36, 100, 0xFFFFFFF0u, O::Push, E::First, 0, 0, w - 16},
+        {36, 101, 0xFFFFFFF7u, O::Push, E::Next, 1, 0, w - 9},
+        {35, 0, 0, O::Garbage, E::First, -1, 0, 0},
+        {36, 104, 0x00000005u, O::Push, E::Gap, 4, 2, w + 5},  // ft wraps
+        {36, 103, 0x00000004u, O::Late, E::Reordered, -1, 0, 0},
+        {36, 104, 0x00000005u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 105, 0x0000000Cu, O::Push, E::Next, 5, 0, w + 12},
+        {0, 1, 0x00000020u, O::Push, E::First, 6, 0, w + 32},  // start sent again
+        {36, 2, 0x00000027u, O::Push, E::Next, 7, 0, w + 39},
+        {36, 300, 0x00000100u, O::Push, E::Gap, 305, 297, w + 256},
+        // The stream restarts 300 numbers in, the sensor's clock going on: 1 is behind by
+        // rdt_sequence (within the window) but ahead by ft_sequence, a restart at once.
+        {36, 1, 0x00000107u, O::Push, E::Restart, 306, 0, w + 263},
+        {36, 2, 0x0000010Eu, O::Push, E::Next, 307, 0, w + 270},
+        {36, 3, 0x00000115u, O::Push, E::Next, 308, 0, w + 277},
+        {36, 4, 0x0000011Cu, O::Push, E::Next, 309, 0, w + 284},
+        // Genuine duplicates, each after its record: never a restart.
+        {36, 4, 0x0000011Cu, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 5, 0x00000123u, O::Push, E::Next, 310, 0, w + 291},
+        {36, 5, 0x00000123u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 6, 0x0000012Au, O::Push, E::Next, 311, 0, w + 298},
+        {36, 6, 0x0000012Au, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 7, 0x00000131u, O::Push, E::Next, 312, 0, w + 305},
+        {36, 7, 0x00000131u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        // A reboot: both counters back near 0. 1 and 2 look like duplicates; 3 makes a run.
+        {36, 1, 0x00000000u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 2, 0x00000007u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 3, 0x0000000Eu, O::Push, E::Restart, 313, 0, w + 14},
+        {36, 4, 0x00000015u, O::Push, E::Next, 314, 0, w + 21},
+        // Too far either way: a restart, no loss.
+        {36, 0x80001000u, 0x0000001Cu, O::Push, E::Restart, 315, 0, w + 28},
+        {100, 0, 0, O::Garbage, E::First, -1, 0, 0},
+        {0 + 8, 0, 0, O::Garbage, E::First, -1, 0, 0},
+    };
+    RdtStream stream;
+    QVERIFY(!stream.pushedAny());
+    int i = 0;
+    for (const Row& row : rows) {
+        const std::array<std::int32_t, 6> counts{i, -i, 7, 0, 1, 2};
+        std::vector<std::uint8_t> bytes = rdtBytes(row.rdt, row.ft, 0, counts);
+        if (row.size == 0) stream.newStream();
+        if (row.size != 0 && row.size != 36) bytes.resize(std::size_t(row.size));
+        const RdtStreamStep st = stream.feed(bytes.data(), bytes.size());
+        const QByteArray where = "row " + QByteArray::number(i);
+        QVERIFY2(st.outcome == row.outcome, where);
+        if (row.outcome != O::Garbage) {
+            QVERIFY2(st.event == row.event, where);
+            QCOMPARE(st.record.rdtSequence, row.rdt);
+            QCOMPARE(st.record.counts, counts);
+        }
+        if (row.outcome == O::Push) {
+            QVERIFY2(st.sequence == row.position,
+                     where + ": position " + QByteArray::number(qlonglong(st.sequence)));
+            QVERIFY2(st.lost == row.lost, where);
+            QVERIFY2(st.ftSequence == row.ft64,
+                     where + ": ft " + QByteArray::number(qlonglong(st.ftSequence)));
+        } else {
+            QCOMPARE(st.sequence, std::int64_t{-1});
+        }
+        ++i;
+    }
+    QVERIFY(stream.pushedAny());
+    QCOMPARE(stream.feed(nullptr, 36).outcome, O::Garbage);
+    stream.reset();
+    QVERIFY(!stream.pushedAny());
+    const auto again = rdtBytes(9, 9, 0, {});
+    QCOMPARE(stream.feed(again.data(), again.size()).sequence, std::int64_t{0});
 }
 
 QTEST_GUILESS_MAIN(TestNetFtProtocol)

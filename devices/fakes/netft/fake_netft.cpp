@@ -284,6 +284,10 @@ void FakeNetFt::handleCalibration() {
 
 void FakeNetFt::makeRecord(RdtRecord& r) {
     if (m_restart.exchange(false)) m_sequence = m_options.firstSequence;
+    if (m_reboot.exchange(false)) {
+        m_sequence = m_options.firstSequence;
+        m_k = 0;
+    }
     const std::uint64_t ftStep = static_cast<std::uint64_t>(
         std::floor(static_cast<double>(m_k) * m_options.ftRateHz / m_options.rateHz));
     const std::uint64_t ft = std::uint64_t{m_options.firstFtSequence} + ftStep;

@@ -169,6 +169,70 @@ void RdtSequenceTracker::reset() {
     m_missing.reset();
 }
 
+RdtStreamStep RdtStream::feed(const std::uint8_t* data, std::size_t size) noexcept {
+    RdtStreamStep step;
+    if (data == nullptr || size != kRdtResponseBytes) return step;  // Garbage
+    step.record = std::get<RdtRecord>(decodeRdtResponse(data, size));  // 36 bytes decode
+    const RdtRecord& r = step.record;
+    const std::optional<std::uint32_t> before = m_tracker.last();
+    step.event = m_tracker.feed(r.rdtSequence);
+    const bool behind =
+        step.event == RdtSequenceEvent::Duplicate || step.event == RdtSequenceEvent::Reordered;
+    if (behind && m_haveFt && static_cast<std::int32_t>(r.ftSequence - m_lastFt) > 0) {
+        // Behind by rdt_sequence but newer by the sensor's clock: a new stream, not old data.
+        m_tracker.reset();
+        m_tracker.feed(r.rdtSequence);
+        step.event = RdtSequenceEvent::Restart;
+    } else if (step.event == RdtSequenceEvent::Duplicate) {
+        m_dupRun = m_dupRun > 0 && r.rdtSequence == m_dupLast + 1 ? m_dupRun + 1 : 1;
+        m_dupLast = r.rdtSequence;
+        if (m_dupRun >= kDuplicateRunRestart) {
+            m_tracker.reset();
+            m_tracker.feed(r.rdtSequence);
+            step.event = RdtSequenceEvent::Restart;
+        }
+    }
+    if (step.event != RdtSequenceEvent::Duplicate) m_dupRun = 0;
+    switch (step.event) {
+        case RdtSequenceEvent::First:
+        case RdtSequenceEvent::Next:
+        case RdtSequenceEvent::Restart:
+            m_position = m_pushedAny ? m_position + 1 : 0;
+            break;
+        case RdtSequenceEvent::Gap:
+            step.lost = r.rdtSequence - *before - 1;
+            m_position += std::int64_t{step.lost} + 1;
+            break;
+        case RdtSequenceEvent::Reordered:
+            step.outcome = RdtStreamOutcome::Late;
+            return step;
+        case RdtSequenceEvent::Duplicate:
+            step.outcome = RdtStreamOutcome::Duplicate;
+            return step;
+    }
+    if (!m_haveFt) {
+        m_ft = r.ftSequence;
+        m_haveFt = true;
+    } else {
+        m_ft += static_cast<std::int32_t>(r.ftSequence - m_lastFt);  // modular, C++20
+    }
+    m_lastFt = r.ftSequence;
+    m_pushedAny = true;
+    step.outcome = RdtStreamOutcome::Push;
+    step.sequence = m_position;
+    step.ftSequence = m_ft;
+    return step;
+}
+
+void RdtStream::newStream() noexcept {
+    m_tracker.reset();
+    m_dupRun = 0;
+}
+
+void RdtStream::reset() noexcept {
+    *this = RdtStream();
+}
+
 std::array<std::uint8_t, kCalInfoRequestBytes> encodeCalInfoRequest() {
     std::array<std::uint8_t, kCalInfoRequestBytes> out{};  // reserved[19] stay 0
     out[0] = kNetFtReadCalInfo;

@@ -15,9 +15,9 @@
 ///
 /// Per datagram (allocates nothing, never throws): stamped hostNs = steadyNowNs() at receive
 /// (SO_TIMESTAMP is not used: its clock is CLOCK_REALTIME, not the steady clock every device
-/// shares); a datagram that is not 36 bytes is garbage: counted (stats().garbage), never pushed
-/// (at most one message a second says so); otherwise RdtSequenceTracker classifies
-/// rdt_sequence:
+/// shares); then RdtStream (ctr/devices/netft_protocol.h, the pure part of this path) decides:
+/// a datagram that is not 36 bytes is garbage: counted (stats().garbage), never pushed (at most
+/// one message a second says so); otherwise its RdtSequenceTracker classifies rdt_sequence:
 /// - Next, Gap: pushed; a gap of d counts d - 1 lost (reportLost, lostSamples());
 /// - Reordered (late, within the window) and Duplicate: counted, not pushed. A late record is
 ///   dropped because the estimator's filter takes samples in time order and wants the present
@@ -151,18 +151,10 @@ private:
 
     // Device thread only.
     NetFtScale m_threadScale;
-    RdtSequenceTracker m_tracker;
-    bool m_everPushed = false;
-    std::int64_t m_sequence = -1;   // the last pushed sample's sequence
-    bool m_haveFt = false;
-    std::uint32_t m_lastFt = 0;
-    std::int64_t m_ftExtended = 0;
+    RdtStream m_stream;  // decode, sequence tracking, positions, ft_sequence unwrapped
     std::uint32_t m_lastStatus = 0;
     std::int64_t m_lastDataNs = 0;
     std::int64_t m_lastGarbageMessageNs = 0;
-    static constexpr int kDuplicateRunRestart = 3;
-    int m_dupRun = 0;          // consecutive Duplicate events counting up by one
-    std::uint32_t m_dupLast = 0;
 };
 
 /// The plugin's factory (kind "netft", scheme "netft"). probe(): with read_calibration, a

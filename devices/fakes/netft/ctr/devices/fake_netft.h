@@ -107,6 +107,9 @@ public:
     void duplicateNext(std::uint32_t n) { m_duplicate.fetch_add(n); }
     /// The next record starts the sequence again at firstSequence, as a rebooted sensor would.
     void restartSequence() { m_restart.store(true); }
+    /// As restartSequence(), and ft_sequence back to firstFtSequence too (k from 0 again: the
+    /// records' times start over), as a power-cycled sensor's would.
+    void rebootSensor() { m_reboot.store(true); }
     void setStatus(std::uint32_t status) { m_status.store(status); }
     /// `n` garbage datagrams (sizes 0..100 bytes, never 36) sent to the client at once, before
     /// the next record.
@@ -139,7 +142,7 @@ private:
     std::uint16_t m_port = 0, m_calibrationPort = 0;
 
     std::atomic<std::uint32_t> m_drop{0}, m_duplicate{0}, m_garbage{0};
-    std::atomic<bool> m_swap{false}, m_restart{false}, m_silent{false}, m_steal{false};
+    std::atomic<bool> m_swap{false}, m_restart{false}, m_reboot{false}, m_silent{false}, m_steal{false};
     std::atomic<std::uint32_t> m_status{0};
     std::atomic<int> m_calibrationReply{static_cast<int>(CalibrationReply::Good)};
     std::atomic<bool> m_stop{false}, m_streaming{false};

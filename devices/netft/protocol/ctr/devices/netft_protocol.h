@@ -185,6 +185,71 @@ private:
     std::bitset<kRdtReorderWindow> m_missing;  ///< bit (n % window) for n in (last-window, last]
 };
 
+/// What RdtStream::feed() made of one datagram.
+enum class RdtStreamOutcome {
+    Push,       ///< a record to use: RdtStreamStep::sequence and ftSequence are set
+    Garbage,    ///< not kRdtResponseBytes long: ignored
+    Late,       ///< a record that arrived after a newer one (Reordered): dropped
+    Duplicate,  ///< a record seen before: dropped
+};
+
+struct RdtStreamStep {
+    RdtStreamOutcome outcome = RdtStreamOutcome::Garbage;
+    /// The tracker's verdict on a 36-byte record (Restart also for a run of duplicates taken as
+    /// a new stream, see RdtStream); First for garbage (not used).
+    RdtSequenceEvent event = RdtSequenceEvent::First;
+    RdtRecord record;             ///< the decoded record (36-byte datagrams)
+    std::int64_t sequence = -1;   ///< Push: the record's position in the whole stream
+    std::int64_t ftSequence = 0;  ///< Push: ft_sequence unwrapped to 64 bits
+    std::uint32_t lost = 0;       ///< Push after a Gap of d: d - 1 numbers skipped
+};
+
+/// The plugin's per-datagram logic over the life of one device run, std only so that it is
+/// tested and fuzzed without sockets: decode, RdtSequenceTracker, a position that numbers the
+/// records pushed, and ft_sequence unwrapped.
+/// - A datagram that is not 36 bytes is Garbage (checked before decoding: no message made).
+/// - Next, Gap: Push; a gap of d advances the position by d (d - 1 lost), so that a consumer
+///   sees the loss as a jump; Reordered: Late, Duplicate: Duplicate, neither pushed (a
+///   consumer's filter wants time order and the present).
+/// - First (the first record, and the first after newStream()) and Restart: Push, position + 1
+///   (the first record ever: position 0), nothing lost.
+/// - A restart less than kRdtReorderWindow behind the old stream's newest number reads as late
+///   records or duplicates (RdtSequenceTracker's limitation). Two rules tell it apart: a record
+///   behind by rdt_sequence but ahead by ft_sequence (the sensor's clock went on: a new stream
+///   of a sensor that kept running) is a Restart at once, pushed; and, for a sensor that
+///   rebooted (ft_sequence back near 0 too), kDuplicateRunRestart duplicates in a row that
+///   count up by one are taken as the new stream (a Restart, pushed; the ones before it in the
+///   run stay Duplicate). Genuine duplicates and late records are never ahead by ft_sequence,
+///   and duplicates come between the records they repeat, never as such a run.
+/// - ft_sequence unwraps by 32-bit serial arithmetic (steps up to 2^31 either way, 3.5 days at
+///   7 kHz), from its first value; the position and ft_sequence continue across newStream().
+/// O(1) per datagram, no allocation, never throws.
+class RdtStream {
+public:
+    static constexpr int kDuplicateRunRestart = 3;
+
+    RdtStreamStep feed(const std::uint8_t* data, std::size_t size) noexcept;
+    /// The start request was sent again: the sensor numbers the new stream from 1, so the
+    /// tracker forgets the old one; the position and ft_sequence carry on.
+    void newStream() noexcept;
+    /// Everything forgotten (a new run of the device).
+    void reset() noexcept;
+    /// True once a record was pushed since reset().
+    bool pushedAny() const noexcept { return m_pushedAny; }
+    /// The tracker's counts since the last newStream() or reset().
+    const RdtSequenceCounts& trackerCounts() const noexcept { return m_tracker.counts(); }
+
+private:
+    RdtSequenceTracker m_tracker;
+    bool m_pushedAny = false;
+    std::int64_t m_position = -1;
+    bool m_haveFt = false;
+    std::uint32_t m_lastFt = 0;
+    std::int64_t m_ft = 0;
+    int m_dupRun = 0;
+    std::uint32_t m_dupLast = 0;
+};
+
 /// READCALINFO over TCP port 49151. The layout below is the one ATI's Ethernet Axia manual
 /// (document 9610-05-Ethernet Axia-09, sections 10.4 and 10.5) gives for its Net F/T-compatible
 /// TCP interface; the Net F/T manual itself could not be checked, so the layout stays *check*
