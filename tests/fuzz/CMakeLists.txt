@@ -44,3 +44,6 @@ ctrsense_add_fuzzer(NAME fuzz_grbl_line SOURCES fuzz_grbl_line.cpp LIBS ctr::grb
 # ATI Net F/T RDT responses, READCALINFO answers and the rdt_sequence tracker (issue 10): the
 # pure protocol library, no Qt.
 ctrsense_add_fuzzer(NAME fuzz_netft_response SOURCES fuzz_netft_response.cpp LIBS ctr::netft_protocol)
+# The Net F/T plugin's per-datagram logic (RdtStream: garbage, late, duplicate, restart, positions,
+# ft_sequence unwrapped) on a stream of datagrams (issue 10): the pure protocol library, no Qt.
+ctrsense_add_fuzzer(NAME fuzz_netft_stream SOURCES fuzz_netft_stream.cpp LIBS ctr::netft_protocol)

@@ -9,10 +9,14 @@
 //    and the wrench of a record with a valid scale is finite and equals counts / scale;
 //  - netFtScaleSI gives a finite positive scale exactly when both unit codes are 1..6 and both
 //    counts are non-zero;
+//  - the first 8 bytes as an RDT request (the fake sensor's input): decoded exactly when 8
+//    bytes with the 0x1234 header, fields read back; a record and a calibration that decoded
+//    encode back to the same bytes (encodeRdtResponse, encodeCalInfoResponse);
 //  - the tracker's counts match its events: received = values fed, duplicates, reordered and
 //    restarts = their events, lost = sum of (gap - 1) over Gap events - reordered (never
 //    negative); last() is the value fed after First, Next, Gap and Restart and is unchanged
 //    after Reordered and Duplicate.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -53,12 +57,31 @@ void checkRdt(const std::uint8_t* data, std::size_t size) {
     for (std::size_t i = 0; i < 6; ++i)
         FUZZ_CHECK(rec->counts[i] == static_cast<std::int32_t>(be32(data + 12 + 4 * i)),
                    "count %zu", i);
+    const auto again = encodeRdtResponse(*rec);
+    FUZZ_CHECK(std::equal(again.begin(), again.end(), data), "encodeRdtResponse round trip");
     const double cpf = 1.0 + double(data[0]) * 1e4, cpt = 1.0 + double(data[1]) * 1e3;
     const auto w = rdtWrench(*rec, NetFtScale(cpf, cpt));
     for (std::size_t i = 0; i < 6; ++i) {
         FUZZ_CHECK(std::isfinite(w[i]), "wrench %zu not finite", i);
         FUZZ_CHECK(w[i] == double(rec->counts[i]) / (i < 3 ? cpf : cpt), "wrench %zu", i);
     }
+}
+
+// The sensor's side (the fake's input and output): the 8-byte request, and the encoders as the
+// decoders' inverses.
+void checkRequest(const std::uint8_t* data, std::size_t size) {
+    const RdtRequestDecodeResult r = decodeRdtRequest(data, size);
+    const bool good = size == kRdtRequestBytes && data[0] == 0x12 && data[1] == 0x34;
+    const auto* req = std::get_if<RdtRequest>(&r);
+    FUZZ_CHECK((req != nullptr) == good, "request of %zu bytes decoded %d", size, req != nullptr);
+    if (!req) {
+        const auto& e = std::get<NetFtDecodeError>(r);
+        FUZZ_CHECK(ctr_fuzz::isShortLine(e.what, 80), "message '%s'", e.what.c_str());
+        if (size != kRdtRequestBytes) checkSizeError(e, size);
+        return;
+    }
+    FUZZ_CHECK(req->command == (data[2] << 8 | data[3]) && req->sampleCount == be32(data + 4),
+               "request fields");
 }
 
 void checkCal(const std::uint8_t* data, std::size_t size) {
@@ -84,6 +107,8 @@ void checkCal(const std::uint8_t* data, std::size_t size) {
     for (std::size_t i = 0; i < 6; ++i)
         FUZZ_CHECK(c->scaleFactors[i] == (data[12 + 2 * i] << 8 | data[13 + 2 * i]), "scale %zu",
                    i);
+    const auto again = encodeCalInfoResponse(*c);
+    FUZZ_CHECK(std::equal(again.begin(), again.end(), data), "encodeCalInfoResponse round trip");
     const auto s = netFtScaleSI(*c);
     const bool valid = c->forceUnits >= 1 && c->forceUnits <= 6 && c->torqueUnits >= 1 &&
                        c->torqueUnits <= 6 && c->countsPerForce != 0 && c->countsPerTorque != 0;
@@ -172,5 +197,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (size >= kRdtResponseBytes) checkRdt(data, kRdtResponseBytes);
     if (size >= kCalInfoResponseBytes) checkCal(data, kCalInfoResponseBytes);
     checkTracker(data, size);
+    checkRequest(data, size);
+    if (size >= kRdtRequestBytes) checkRequest(data, kRdtRequestBytes);
     return 0;
 }
