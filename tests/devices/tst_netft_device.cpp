@@ -347,29 +347,32 @@ void TestNetFtDevice::reorderAndDuplicates() {
 }
 
 void TestNetFtDevice::restart_data() {
+    QTest::addColumn<double>("rateHz");
     QTest::addColumn<int>("before");
     QTest::addColumn<bool>("reboot");
     QTest::addColumn<int>("notPushed");
     // Past the tracker's reorder window (1024): the jump back to 1 is a Restart at once.
-    QTest::newRow("after the window") << 3000 << false << 0;
+    QTest::newRow("after the window") << 5000.0 << 3000 << false << 0;
     // Within it, 1 is behind by rdt_sequence but ahead by ft_sequence: a Restart at once.
-    QTest::newRow("within the window") << 200 << false << 0;
+    QTest::newRow("within the window") << 2000.0 << 200 << false << 0;
     // A reboot (ft_sequence back to 0 too): 1, 2 look like duplicates until 3 makes a run.
-    QTest::newRow("reboot within the window") << 200 << true << 2;
+    QTest::newRow("reboot within the window") << 2000.0 << 200 << true << 2;
 }
 
 void TestNetFtDevice::restart() {
+    QFETCH(double, rateHz);
     QFETCH(int, before);
     QFETCH(bool, reboot);
     QFETCH(int, notPushed);
     FakeNetFtOptions o;
-    o.rateHz = 5000;
+    o.rateHz = rateHz;
     FakeNetFt fake(o);
     NetFtDevice d(settingsFor(fake));
     QVERIFY(d.start());
     std::vector<WrenchSample> got;
     QVERIFY(collect(d, got, static_cast<std::size_t>(before)));
-    QVERIFY(got.size() < static_cast<std::size_t>(before) + 500);
+    // Within the window: the restart must come before the old stream reaches 1024 records.
+    if (before < 1024) QVERIFY(fake.counts().sent < 1000);
     if (reboot)
         fake.rebootSensor();
     else
