@@ -337,8 +337,8 @@ void NetFtDevice::statusChanged(std::uint32_t status) {
         reportError(kind() + QStringLiteral(": %1 reports %2 (samples flagged as device errors)")
                                  .arg(peer(), QString::fromStdString(rdtStatusText(status))),
                     state());
-    else
-        emit errorOccurred(kind() + QStringLiteral(": %1: sensor status ok again").arg(peer()));
+    else  // lastError() then no longer shows the old word as current
+        reportError(kind() + QStringLiteral(": %1: sensor status ok again").arg(peer()), state());
 }
 
 void NetFtDevice::handleDatagram(const std::uint8_t* data, std::size_t size,
@@ -465,12 +465,14 @@ void NetFtDevice::run() {
             m_stats.reconnects.fetch_add(1);
             m_stats.lastOutageS.store(outage);
             m_stats.lastReconnectS.store(sinceStart);
-            setState(DeviceState::Running);
-            emit errorOccurred(kind() + QStringLiteral(": %1: data again after %2 s without "
-                                                       "(%3 s after the stream was requested)")
-                                            .arg(peer())
-                                            .arg(outage, 0, 'f', 3)
-                                            .arg(sinceStart, 0, 'f', 3));
+            // Through reportError so that lastError() (the Devices dock) no longer shows the
+            // silence as current.
+            reportError(kind() + QStringLiteral(": %1: data again after %2 s without (%3 s "
+                                                "after the stream was requested)")
+                                     .arg(peer())
+                                     .arg(outage, 0, 'f', 3)
+                                     .arg(sinceStart, 0, 'f', 3),
+                        DeviceState::Running);
         }
         const std::int64_t quiet = std::max(m_lastDataNs, lastStartNs);
         if (t - quiet >= timeoutNs) {

@@ -462,6 +462,7 @@ void TestNetFtDevice::statusWord() {
     // Once on the change, once when it clears; never per sample.
     QTRY_COMPARE(messages.count("sensor status 0x80010000"), 1);
     QTRY_COMPARE(messages.count("sensor status ok again"), 1);
+    QCOMPARE(d.lastError(), QStringLiteral("netft: 127.0.0.1:%1: sensor status ok again").arg(fake.port()));
     QVERIFY(messages.list.size() <= 2);
 }
 
@@ -506,6 +507,7 @@ void TestNetFtDevice::silenceAndReconnect() {
     QCOMPARE(d.stats().lost, std::uint64_t{0});  // a new stream is no loss
     QVERIFY(scalingError(got, fake, o.countsPerForce, o.countsPerTorque) <= 1e-9);
     QTRY_VERIFY(messages.count("data again after") == 1);
+    QVERIFY2(d.lastError().contains("data again after"), qPrintable(d.lastError()));
 }
 
 void TestNetFtDevice::secondClient() {
