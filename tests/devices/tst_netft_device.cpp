@@ -58,8 +58,9 @@ QString stateOf(DeviceState s) {
 struct States {
     QStringList list;
     explicit States(Device& d) {
-        QObject::connect(&d, &Device::stateChanged, &d,
-                         [this](DeviceState s) { list << stateOf(s); }, Qt::QueuedConnection);
+        QObject::connect(
+            &d, &Device::stateChanged, &d, [this](DeviceState s) { list << stateOf(s); },
+            Qt::QueuedConnection);
     }
 };
 
@@ -83,8 +84,8 @@ bool collect(Device& d, std::vector<WrenchSample>& out, std::size_t n, int timeo
 /// Every sample's raw wrench against the fake's counts at the sample's time, divided by the
 /// counts per unit: returns the largest error (N or N·m), and in `offFunction` the largest
 /// distance from the fake's continuous function (the rounding to counts: <= 0.5 / counts).
-double scalingError(const std::vector<WrenchSample>& samples, const FakeNetFt& fake,
-                    double cpf, double cpt, double* offFunction = nullptr) {
+double scalingError(const std::vector<WrenchSample>& samples, const FakeNetFt& fake, double cpf,
+                    double cpt, double* offFunction = nullptr) {
     double worst = 0, worstF = 0;
     for (const WrenchSample& s : samples) {
         const auto c = fake.countsAt(s.t);
@@ -147,8 +148,9 @@ std::uint16_t closedPort(int type) {
 struct Messages {
     QStringList list;
     explicit Messages(Device& d) {
-        QObject::connect(&d, &Device::errorOccurred, &d, [this](const QString& m) { list << m; },
-                         Qt::QueuedConnection);
+        QObject::connect(
+            &d, &Device::errorOccurred, &d, [this](const QString& m) { list << m; },
+            Qt::QueuedConnection);
     }
     int count(const QString& part) const {
         int n = 0;
@@ -308,8 +310,9 @@ void TestNetFtDevice::lossAndWrap() {
     // t runs on across the ft_sequence wrap: step 1/2000 s, (d) / 2000 s across a gap of d - 1.
     for (std::size_t i = 1; i < got.size(); ++i) {
         const double want = static_cast<double>(got[i].sequence - got[i - 1].sequence) / 2000.0;
-        QVERIFY2(std::fabs(got[i].t - got[i - 1].t - want) <= 1e-9,
-                 qPrintable(QString("sample %1: t %2 -> %3").arg(i).arg(got[i - 1].t).arg(got[i].t)));
+        QVERIFY2(
+            std::fabs(got[i].t - got[i - 1].t - want) <= 1e-9,
+            qPrintable(QString("sample %1: t %2 -> %3").arg(i).arg(got[i - 1].t).arg(got[i].t)));
     }
     QVERIFY(got.back().t > 4294967295.0 / 2000.0);
     QVERIFY(scalingError(got, fake, o.countsPerForce, o.countsPerTorque) <= 1e-9);
@@ -411,7 +414,7 @@ void TestNetFtDevice::garbageFlood() {
     d.stop();
     drain(d, got);
     const NetFtStats st = d.stats();
-    qInfo("garbage: %llu sent, %llu ignored, %zu samples", 
+    qInfo("garbage: %llu sent, %llu ignored, %zu samples",
           static_cast<unsigned long long>(fake.counts().garbage),
           static_cast<unsigned long long>(st.garbage), got.size());
     QCOMPARE(fake.counts().garbage, std::uint64_t{2000});
@@ -462,7 +465,8 @@ void TestNetFtDevice::statusWord() {
     // Once on the change, once when it clears; never per sample.
     QTRY_COMPARE(messages.count("sensor status 0x80010000"), 1);
     QTRY_COMPARE(messages.count("sensor status ok again"), 1);
-    QCOMPARE(d.lastError(), QStringLiteral("netft: 127.0.0.1:%1: sensor status ok again").arg(fake.port()));
+    QCOMPARE(d.lastError(),
+             QStringLiteral("netft: 127.0.0.1:%1: sensor status ok again").arg(fake.port()));
     QVERIFY(messages.list.size() <= 2);
 }
 
@@ -487,10 +491,11 @@ void TestNetFtDevice::silenceAndReconnect() {
     QTRY_COMPARE_WITH_TIMEOUT(stateOf(d.state()), QStringLiteral("running"), kTimeoutMs);
     const qint64 reconnectMs = back.elapsed();
     const NetFtStats st = d.stats();
-    qInfo("reconnect: running %lld ms after the sensor came back; outage %.3f s, %.3f s after "
-          "the last start request; %llu start requests",
-          static_cast<long long>(reconnectMs), st.lastOutageS, st.lastReconnectS,
-          static_cast<unsigned long long>(st.starts));
+    qInfo(
+        "reconnect: running %lld ms after the sensor came back; outage %.3f s, %.3f s after "
+        "the last start request; %llu start requests",
+        static_cast<long long>(reconnectMs), st.lastOutageS, st.lastReconnectS,
+        static_cast<unsigned long long>(st.starts));
     QVERIFY(reconnectMs < 2000);
     QVERIFY(reconnectMs < 600);  // one timeout (0.2 s) and the poll of the test
     QCOMPARE(st.reconnects, std::uint64_t{1});
@@ -541,7 +546,7 @@ void TestNetFtDevice::calibrationOverTcp() {
     const double lbf = 0.45359237 * 9.80665, lbfIn = lbf * 0.0254;
     FakeNetFtOptions o;
     o.rateHz = 1000;
-    o.countsPerForce = 1e6 / lbf;   // the records' counts per N
+    o.countsPerForce = 1e6 / lbf;  // the records' counts per N
     o.countsPerTorque = 2e6 / lbfIn;
     o.calibrationServer = true;
     o.calibration = {1, 1, 1000000, 2000000, {1, 2, 3, 4, 5, 6}};
@@ -598,7 +603,8 @@ void TestNetFtDevice::calibrationBroken() {
     NetFtDevice d(s);
     QVERIFY(d.start());
     QTRY_COMPARE_WITH_TIMEOUT(stateOf(d.state()), QStringLiteral("error"), kTimeoutMs);
-    const QString where = QStringLiteral("netft: READCALINFO from 127.0.0.1:%1: ").arg(s.calibrationPort);
+    const QString where =
+        QStringLiteral("netft: READCALINFO from 127.0.0.1:%1: ").arg(s.calibrationPort);
     QVERIFY2(d.lastError().startsWith(where), qPrintable(d.lastError()));
     QVERIFY2(d.lastError().contains(message), qPrintable(d.lastError()));
     QCOMPARE(fake.counts().starts, std::uint64_t{0});  // no stream with a bad scale
@@ -666,7 +672,8 @@ void TestNetFtDevice::stopWhileBlocked() {
         const auto t0 = std::chrono::steady_clock::now();
         d.stop();
         const double ms =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
         qInfo("stop() while blocked: %.2f ms", ms);
         QVERIFY(ms < 50);
         QCOMPARE(stateOf(d.state()), QStringLiteral("stopped"));
@@ -684,7 +691,8 @@ void TestNetFtDevice::stopWhileBlocked() {
         const auto t1 = std::chrono::steady_clock::now();
         dc.stop();
         const double ms2 =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1)
+                .count();
         qInfo("stop() in the calibration read: %.2f ms", ms2);
         QVERIFY(ms2 < 50);
     }
@@ -729,8 +737,8 @@ void TestNetFtDevice::pluginFromBuildTree() {
     QVERIFY(scalingError(got, fake, 1e6, 1e6) <= 1e-9);
 
     // The example rig with the fake program's default port resolves through the plugin.
-    const Rig rig = loadRigFile(QStringLiteral(CTRSENSE_SOURCE_DIR
-                                               "/resources/rigs/netft-fake-drive.json"));
+    const Rig rig =
+        loadRigFile(QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/rigs/netft-fake-drive.json"));
     QCOMPARE(rig.devices.front().name, QStringLiteral("sensor"));
     const QJsonObject j = parseDeviceUri(rig.devices.front().uri, *f);
     QCOMPARE(j.value("port").toInt(), 49152);

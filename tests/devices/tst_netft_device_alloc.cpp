@@ -104,8 +104,7 @@ void TestNetFtDeviceAlloc::datagramsAllocateNothing() {
     d.stop();
     qInfo("%zu samples in the window, %ld allocations; lost %llu, late %llu, duplicates %llu",
           got.size() - first, allocations, static_cast<unsigned long long>(st.lost),
-          static_cast<unsigned long long>(st.late),
-          static_cast<unsigned long long>(st.duplicates));
+          static_cast<unsigned long long>(st.late), static_cast<unsigned long long>(st.duplicates));
     QCOMPARE(allocations, 0L);
     QCOMPARE(st.late, std::uint64_t{5});
     QCOMPARE(st.duplicates, std::uint64_t{10});

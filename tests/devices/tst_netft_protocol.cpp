@@ -459,8 +459,12 @@ void TestNetFtProtocol::sensorSideRoundTrips() {
     rec.rdtSequence = 0xFFFFFFFEu;
     rec.ftSequence = 0x89ABCDEFu;
     rec.status = 0x80010000u;
-    rec.counts = {1, -1, std::numeric_limits<std::int32_t>::min(),
-                  std::numeric_limits<std::int32_t>::max(), 1234567, -7654321};
+    rec.counts = {1,
+                  -1,
+                  std::numeric_limits<std::int32_t>::min(),
+                  std::numeric_limits<std::int32_t>::max(),
+                  1234567,
+                  -7654321};
     const auto bytes = encodeRdtResponse(rec);
     const auto want = rdtBytes(rec.rdtSequence, rec.ftSequence, rec.status, rec.counts);
     QCOMPARE(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), want);

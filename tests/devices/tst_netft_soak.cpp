@@ -68,21 +68,21 @@ void TestNetFtSoak::sevenKilohertzForSixtySeconds() {
     const devices::NetFtStats st = netft.stats();
     const devices::FakeNetFtCounts fc = fake.counts();
     const double elapsed = static_cast<double>(clock.elapsed()) / 1000.0;
-    qInfo("netft soak: %.0f s at 7 kHz: the fake sent %llu records (%llu late bursts), the device "
-          "received %llu and pushed %llu; lost %llu, late %llu, duplicates %llu, garbage %llu, "
-          "dropped at the queue %lld; the worker took %lld, estimated %lld, skipped %lld, failed "
-          "%lld, %lld out of order; received / wall time %.1f Hz; %d snapshots checked, largest raw "
-          "error %.3g",
-          seconds, static_cast<unsigned long long>(fc.sent),
-          static_cast<unsigned long long>(fc.lateBursts),
-          static_cast<unsigned long long>(st.received), static_cast<unsigned long long>(st.pushed),
-          static_cast<unsigned long long>(st.lost), static_cast<unsigned long long>(st.late),
-          static_cast<unsigned long long>(st.duplicates),
-          static_cast<unsigned long long>(st.garbage),
-          static_cast<long long>(netft.drops().wrenches), static_cast<long long>(o.samples),
-          static_cast<long long>(o.estimates), static_cast<long long>(o.skipped),
-          static_cast<long long>(o.failed), static_cast<long long>(o.outOfOrder),
-          static_cast<double>(st.received) / elapsed, looked, worst);
+    qInfo(
+        "netft soak: %.0f s at 7 kHz: the fake sent %llu records (%llu late bursts), the device "
+        "received %llu and pushed %llu; lost %llu, late %llu, duplicates %llu, garbage %llu, "
+        "dropped at the queue %lld; the worker took %lld, estimated %lld, skipped %lld, failed "
+        "%lld, %lld out of order; received / wall time %.1f Hz; %d snapshots checked, largest raw "
+        "error %.3g",
+        seconds, static_cast<unsigned long long>(fc.sent),
+        static_cast<unsigned long long>(fc.lateBursts),
+        static_cast<unsigned long long>(st.received), static_cast<unsigned long long>(st.pushed),
+        static_cast<unsigned long long>(st.lost), static_cast<unsigned long long>(st.late),
+        static_cast<unsigned long long>(st.duplicates), static_cast<unsigned long long>(st.garbage),
+        static_cast<long long>(netft.drops().wrenches), static_cast<long long>(o.samples),
+        static_cast<long long>(o.estimates), static_cast<long long>(o.skipped),
+        static_cast<long long>(o.failed), static_cast<long long>(o.outOfOrder),
+        static_cast<double>(st.received) / elapsed, looked, worst);
     QVERIFY(o.samples >= static_cast<std::int64_t>(0.95 * 7000 * seconds));
     // Nothing lost on the wire: no gap in rdt_sequence (lost == 0 below) and every record the
     // fake sent was received, but for those still in flight when stop() closed the socket

@@ -121,12 +121,9 @@ std::array<double, 6> FakeNetFt::wrenchAt(double t) {
     constexpr double tau = 2.0 * std::numbers::pi;
     // The size of a CTR's own loads (a few grams at the tip, ~0.3 m of tubes): the estimator
     // stays inside its validity envelope on every sample of the soak.
-    return {0.03 * std::sin(tau * 1.3 * t) + 0.01,
-            -0.04 * std::cos(tau * 0.7 * t),
-            0.05 * std::sin(tau * 2.1 * t + 0.4) - 0.1,
-            0.004 * std::sin(tau * 1.1 * t) + 0.001,
-            -0.003 * std::cos(tau * 0.9 * t + 1.0),
-            0.0005 * std::sin(tau * 0.3 * t + 0.2)};
+    return {0.03 * std::sin(tau * 1.3 * t) + 0.01,      -0.04 * std::cos(tau * 0.7 * t),
+            0.05 * std::sin(tau * 2.1 * t + 0.4) - 0.1, 0.004 * std::sin(tau * 1.1 * t) + 0.001,
+            -0.003 * std::cos(tau * 0.9 * t + 1.0),     0.0005 * std::sin(tau * 0.3 * t + 0.2)};
 }
 
 std::array<std::int32_t, 6> FakeNetFt::countsAt(double t) const {
@@ -134,9 +131,9 @@ std::array<std::int32_t, 6> FakeNetFt::countsAt(double t) const {
     std::array<std::int32_t, 6> c{};
     for (std::size_t i = 0; i < 6; ++i) {
         const double scale = i < 3 ? m_options.countsPerForce : m_options.countsPerTorque;
-        const double v = std::clamp(std::round(w[i] * scale),
-                                    double(std::numeric_limits<std::int32_t>::min()),
-                                    double(std::numeric_limits<std::int32_t>::max()));
+        const double v =
+            std::clamp(std::round(w[i] * scale), double(std::numeric_limits<std::int32_t>::min()),
+                       double(std::numeric_limits<std::int32_t>::max()));
         c[i] = static_cast<std::int32_t>(v);
     }
     return c;
@@ -153,8 +150,7 @@ void FakeNetFt::run() noexcept {
         std::int64_t waitNs = 50'000'000;
         const bool live = m_streaming.load() && !m_silent.load();
         if (live) {
-            const std::int64_t due =
-                m_anchorNs + static_cast<std::int64_t>(m_streamK) * m_periodNs;
+            const std::int64_t due = m_anchorNs + static_cast<std::int64_t>(m_streamK) * m_periodNs;
             waitNs = std::clamp<std::int64_t>(due - now, 0, waitNs);
         }
         pollfd fds[4] = {{m_udp, POLLIN, 0}, {m_wake, POLLIN, 0}, {-1, POLLIN, 0}, {-1, POLLIN, 0}};
@@ -192,7 +188,7 @@ void FakeNetFt::handleRequests(std::int64_t nowNs) {
         socklen_t fromLen = sizeof from;
         const ssize_t got = ::recvfrom(m_udp, buf.data(), buf.size(), 0,
                                        reinterpret_cast<sockaddr*>(&from), &fromLen);
-        if (got < 0) return;  // EAGAIN: nothing more
+        if (got < 0) return;            // EAGAIN: nothing more
         if (m_silent.load()) continue;  // powered off: nobody reads
         const auto r = decodeRdtRequest(buf.data(), static_cast<std::size_t>(got));
         const auto* req = std::get_if<RdtRequest>(&r);

@@ -51,9 +51,10 @@ int main(int argc, char** argv) {
                                       QStringLiteral("rdt_sequence of a stream's first record "
                                                      "(4294967200 shows the wrap)."),
                                       QStringLiteral("n"), QStringLiteral("1"));
-    const QCommandLineOption status({QStringLiteral("status")},
-                                    QStringLiteral("Status word of every record (e.g. 0x80010000)."),
-                                    QStringLiteral("word"), QStringLiteral("0"));
+    const QCommandLineOption status(
+        {QStringLiteral("status")},
+        QStringLiteral("Status word of every record (e.g. 0x80010000)."), QStringLiteral("word"),
+        QStringLiteral("0"));
     const QCommandLineOption dropEvery({QStringLiteral("drop-every")},
                                        QStringLiteral("Drop one record in every N."),
                                        QStringLiteral("n"), QStringLiteral("0"));
@@ -63,8 +64,8 @@ int main(int argc, char** argv) {
     const QCommandLineOption silentFor({QStringLiteral("silent-for")},
                                        QStringLiteral("Stay silent S seconds, then come back."),
                                        QStringLiteral("s"), QStringLiteral("3"));
-    p.addOptions({port, rate, calPort, cpf, cpt, firstSeq, status, dropEvery, silentAfter,
-                  silentFor});
+    p.addOptions(
+        {port, rate, calPort, cpf, cpt, firstSeq, status, dropEvery, silentAfter, silentFor});
     p.process(app);
 
     QTextStream err(stderr);
@@ -109,7 +110,8 @@ int main(int argc, char** argv) {
     QTextStream out(stdout);
     out << "fake Net F/T on udp 127.0.0.1:" << fake->port();
     if (o.calibrationServer) out << ", READCALINFO on tcp 127.0.0.1:" << fake->calibrationPort();
-    out << "\n  netft://127.0.0.1:" << fake->port() << "?rate_hz=" << QString::number(o.rateHz, 'g', 15)
+    out << "\n  netft://127.0.0.1:" << fake->port()
+        << "?rate_hz=" << QString::number(o.rateHz, 'g', 15)
         << "&counts_per_force=" << QString::number(o.countsPerForce, 'g', 15)
         << "&counts_per_torque=" << QString::number(o.countsPerTorque, 'g', 15);
     if (o.calibrationServer)

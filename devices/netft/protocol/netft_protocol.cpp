@@ -66,8 +66,7 @@ RdtRequestDecodeResult decodeRdtRequest(const std::uint8_t* data, std::size_t si
     if (size != kRdtRequestBytes) return sizeError("RDT request", size, kRdtRequestBytes);
     if (const std::uint16_t header = getU16(data); header != kNetFtHeader) {
         char buf[64];
-        std::snprintf(buf, sizeof buf, "RDT request: header 0x%04X, want 0x1234",
-                      unsigned{header});
+        std::snprintf(buf, sizeof buf, "RDT request: header 0x%04X, want 0x1234", unsigned{header});
         return NetFtDecodeError{buf};
     }
     return RdtRequest{getU16(data + 2), getU32(data + 4)};
@@ -171,7 +170,7 @@ void RdtSequenceTracker::reset() {
 
 RdtStreamStep RdtStream::feed(const std::uint8_t* data, std::size_t size) noexcept {
     RdtStreamStep step;
-    if (data == nullptr || size != kRdtResponseBytes) return step;  // Garbage
+    if (data == nullptr || size != kRdtResponseBytes) return step;     // Garbage
     step.record = std::get<RdtRecord>(decodeRdtResponse(data, size));  // 36 bytes decode
     const RdtRecord& r = step.record;
     const std::optional<std::uint32_t> before = m_tracker.last();

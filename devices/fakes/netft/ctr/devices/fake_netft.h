@@ -38,13 +38,13 @@
 namespace ctr::devices {
 
 struct FakeNetFtOptions {
-    std::uint16_t port = 0;            ///< RDT UDP port on 127.0.0.1; 0: ephemeral
-    double rateHz = 1000.0;            ///< RDT records per second, (0, 100000]
-    double ftRateHz = 7000.0;          ///< ft_sequence counts per second (the internal rate)
-    double countsPerForce = 1e6;       ///< counts per N in the records
-    double countsPerTorque = 1e6;      ///< counts per N·m
-    std::uint32_t firstSequence = 1;   ///< rdt_sequence of each stream's first record
-    std::uint32_t firstFtSequence = 0; ///< ft_sequence of packet k = 0
+    std::uint16_t port = 0;             ///< RDT UDP port on 127.0.0.1; 0: ephemeral
+    double rateHz = 1000.0;             ///< RDT records per second, (0, 100000]
+    double ftRateHz = 7000.0;           ///< ft_sequence counts per second (the internal rate)
+    double countsPerForce = 1e6;        ///< counts per N in the records
+    double countsPerTorque = 1e6;       ///< counts per N·m
+    std::uint32_t firstSequence = 1;    ///< rdt_sequence of each stream's first record
+    std::uint32_t firstFtSequence = 0;  ///< ft_sequence of packet k = 0
     /// READCALINFO server on 127.0.0.1:calibrationPort (0: ephemeral) when true.
     bool calibrationServer = false;
     std::uint16_t calibrationPort = 0;
@@ -63,14 +63,14 @@ enum class CalibrationReply {
 
 /// What the fake has done, since construction. Any thread.
 struct FakeNetFtCounts {
-    std::uint64_t sent = 0;        ///< records sent (duplicates included)
-    std::uint64_t dropped = 0;     ///< records made and deliberately not sent
-    std::uint64_t duplicated = 0;  ///< records sent a second time
-    std::uint64_t swapped = 0;     ///< pairs sent in swapped order
-    std::uint64_t garbage = 0;     ///< garbage datagrams sent
-    std::uint64_t starts = 0;      ///< start requests answered
-    std::uint64_t stops = 0;       ///< stop requests received
-    std::uint64_t badRequests = 0; ///< datagrams that were not a valid request
+    std::uint64_t sent = 0;         ///< records sent (duplicates included)
+    std::uint64_t dropped = 0;      ///< records made and deliberately not sent
+    std::uint64_t duplicated = 0;   ///< records sent a second time
+    std::uint64_t swapped = 0;      ///< pairs sent in swapped order
+    std::uint64_t garbage = 0;      ///< garbage datagrams sent
+    std::uint64_t starts = 0;       ///< start requests answered
+    std::uint64_t stops = 0;        ///< stop requests received
+    std::uint64_t badRequests = 0;  ///< datagrams that were not a valid request
     std::uint64_t calibrationRequests = 0;
     std::uint64_t lateBursts = 0;  ///< times more than one record was due at once
 };
@@ -142,7 +142,8 @@ private:
     std::uint16_t m_port = 0, m_calibrationPort = 0;
 
     std::atomic<std::uint32_t> m_drop{0}, m_duplicate{0}, m_garbage{0};
-    std::atomic<bool> m_swap{false}, m_restart{false}, m_reboot{false}, m_silent{false}, m_steal{false};
+    std::atomic<bool> m_swap{false}, m_restart{false}, m_reboot{false}, m_silent{false},
+        m_steal{false};
     std::atomic<std::uint32_t> m_status{0};
     std::atomic<int> m_calibrationReply{static_cast<int>(CalibrationReply::Good)};
     std::atomic<bool> m_stop{false}, m_streaming{false};
@@ -156,12 +157,12 @@ private:
         unsigned length = 0;
     } m_client;
     bool m_haveClient = false;
-    std::uint64_t m_k = 0;              // packets made since construction
-    std::uint32_t m_sequence = 0;       // rdt_sequence of the next record
-    std::uint64_t m_remaining = 0;      // records left in a counted stream (0: endless)
+    std::uint64_t m_k = 0;          // packets made since construction
+    std::uint32_t m_sequence = 0;   // rdt_sequence of the next record
+    std::uint64_t m_remaining = 0;  // records left in a counted stream (0: endless)
     bool m_counted = false;
-    std::int64_t m_anchorNs = 0;        // the stream's start
-    std::uint64_t m_streamK = 0;        // records due so far in this stream
+    std::int64_t m_anchorNs = 0;  // the stream's start
+    std::uint64_t m_streamK = 0;  // records due so far in this stream
     std::uint32_t m_garbageState = 12345;
     std::array<std::uint8_t, 24> m_tcpBuffer{};
     std::size_t m_tcpFill = 0;
