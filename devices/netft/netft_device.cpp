@@ -417,7 +417,9 @@ void NetFtDevice::run() {
         if (stopRequested()) break;
 
         bool refused = false;
-        for (;;) {
+        // At most a few thousand per round, so that a flood at line rate still lets the loop see
+        // stop() and the silence timer.
+        for (int n = 0; n < 4096; ++n) {
             // MSG_TRUNC: the datagram's real length, so that a long one is not read as 64 bytes.
             const ssize_t got = ::recv(m_socket, buf.data(), buf.size(), MSG_DONTWAIT | MSG_TRUNC);
             if (got < 0) {
