@@ -81,3 +81,16 @@ ctrsense_add_test(NAME tst_jr3_soak SOURCES tst_jr3_soak.cpp fake_jr3_board.h
                   LIBS ctr::device_jr3 ctr::pipeline LABELS slow ENV ${_ctr_test_env})
 # Alone: its target is the poller's timing, which two tests sharing two cores would measure.
 set_tests_properties(tst_jr3_soak PROPERTIES RUN_SERIAL TRUE)
+
+# The ATI Net F/T device (issue 10) against the loopback fake sensor of devices/fakes/netft
+# (linked directly), and its plugin from ${PROJECT_BINARY_DIR}/plugins; the 7 kHz soak into the
+# real estimator worker (label slow).
+ctrsense_add_test(NAME tst_netft_device SOURCES tst_netft_device.cpp
+                  LIBS ctr::device_netft ctr::fake_netft LABELS devices ENV ${_ctr_test_env})
+add_dependencies(tst_netft_device ctrsense_device_netft)
+# Its own executable: it replaces the global operator new and malloc to count allocations.
+ctrsense_add_test(NAME tst_netft_device_alloc SOURCES tst_netft_device_alloc.cpp
+                  LIBS ctr::device_netft ctr::fake_netft LABELS devices ENV ${_ctr_test_env})
+ctrsense_add_test(NAME tst_netft_soak SOURCES tst_netft_soak.cpp
+                  LIBS ctr::device_netft ctr::fake_netft ctr::pipeline LABELS slow
+                  ENV ${_ctr_test_env})

@@ -66,6 +66,8 @@ private slots:
     void calibrationRequest();
     void calibrationAnswer();
     void calibrationAnswerRefused();
+    void sensorSideRoundTrips();
+    void streamScripted();
 };
 
 void TestNetFtProtocol::requestBytes_data() {
@@ -430,6 +432,141 @@ void TestNetFtProtocol::calibrationAnswerRefused() {
     c.torqueUnits = 3;
     c.countsPerTorque = 0;
     QVERIFY(!netFtScaleSI(c));
+}
+
+// The fake sensor's side (devices/fakes/netft): the request read back, a record and a
+// calibration written and decoded to the same values, the bytes equal to the test's own
+// big-endian writer (rdtBytes above), wrong sizes and headers refused with their value named.
+void TestNetFtProtocol::sensorSideRoundTrips() {
+    const auto req = encodeRdtRequest(RdtCommand::StartRealTime, 70000);
+    const auto r = decodeRdtRequest(req.data(), req.size());
+    QVERIFY(std::holds_alternative<RdtRequest>(r));
+    QCOMPARE(std::get<RdtRequest>(r).command, std::uint16_t(0x0002));
+    QCOMPARE(std::get<RdtRequest>(r).sampleCount, 70000u);
+    auto requestMessage = [](const std::uint8_t* d, std::size_t n) {
+        const auto x = decodeRdtRequest(d, n);
+        const auto* e = std::get_if<NetFtDecodeError>(&x);
+        return e ? QString::fromStdString(e->what) : QString("(decoded)");
+    };
+    QCOMPARE(requestMessage(req.data(), 7), QString("RDT request: 7 bytes, want 8"));
+    QCOMPARE(requestMessage(nullptr, 8), QString("RDT request: 0 bytes, want 8"));
+    auto bad = req;
+    bad[0] = 0x21;
+    QCOMPARE(requestMessage(bad.data(), bad.size()),
+             QString("RDT request: header 0x2134, want 0x1234"));
+
+    RdtRecord rec;
+    rec.rdtSequence = 0xFFFFFFFEu;
+    rec.ftSequence = 0x89ABCDEFu;
+    rec.status = 0x80010000u;
+    rec.counts = {1,
+                  -1,
+                  std::numeric_limits<std::int32_t>::min(),
+                  std::numeric_limits<std::int32_t>::max(),
+                  1234567,
+                  -7654321};
+    const auto bytes = encodeRdtResponse(rec);
+    const auto want = rdtBytes(rec.rdtSequence, rec.ftSequence, rec.status, rec.counts);
+    QCOMPARE(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), want);
+    QCOMPARE(expectRecord(want), rec);
+
+    NetFtCalibration cal;
+    cal.forceUnits = 2;
+    cal.torqueUnits = 3;
+    cal.countsPerForce = 1000000;
+    cal.countsPerTorque = 0x80000001u;
+    cal.scaleFactors = {1, 2, 3, 0xFFFF, 5, 6};
+    const auto cb = encodeCalInfoResponse(cal);
+    QCOMPARE(QByteArray(reinterpret_cast<const char*>(cb.data()), int(cb.size())).toHex(),
+             QByteArray("12340203000f424080000001000100020003ffff00050006"));
+    const auto back = decodeCalInfoResponse(cb.data(), cb.size());
+    QVERIFY(std::holds_alternative<NetFtCalibration>(back));
+    QCOMPARE(std::get<NetFtCalibration>(back), cal);
+}
+
+// RdtStream, the plugin's per-datagram logic: a scripted stream of records and garbage, each
+// step's outcome, position, loss and unwrapped ft_sequence written out by hand.
+void TestNetFtProtocol::streamScripted() {
+    using O = RdtStreamOutcome;
+    using E = RdtSequenceEvent;
+    struct Row {
+        int size;  // 36: a record; other: garbage; 0: newStream() first, then a record
+        std::uint32_t rdt, ft;
+        O outcome;
+        E event;
+        std::int64_t position;
+        std::uint32_t lost;
+        std::int64_t ft64;
+    };
+    constexpr std::int64_t w = 4294967296;  // 2^32
+    const Row rows[] = {
+        {36, 100, 0xFFFFFFF0u, O::Push, E::First, 0, 0, w - 16},
+        {36, 101, 0xFFFFFFF7u, O::Push, E::Next, 1, 0, w - 9},
+        {35, 0, 0, O::Garbage, E::First, -1, 0, 0},
+        {36, 104, 0x00000005u, O::Push, E::Gap, 4, 2, w + 5},  // ft wraps
+        {36, 103, 0x00000004u, O::Late, E::Reordered, -1, 0, 0},
+        {36, 104, 0x00000005u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 105, 0x0000000Cu, O::Push, E::Next, 5, 0, w + 12},
+        {0, 1, 0x00000020u, O::Push, E::First, 6, 0, w + 32},  // start sent again
+        {36, 2, 0x00000027u, O::Push, E::Next, 7, 0, w + 39},
+        {36, 300, 0x00000100u, O::Push, E::Gap, 305, 297, w + 256},
+        // The stream restarts 300 numbers in, the sensor's clock going on: 1 is behind by
+        // rdt_sequence (within the window) but ahead by ft_sequence, a restart at once.
+        {36, 1, 0x00000107u, O::Push, E::Restart, 306, 0, w + 263},
+        {36, 2, 0x0000010Eu, O::Push, E::Next, 307, 0, w + 270},
+        {36, 3, 0x00000115u, O::Push, E::Next, 308, 0, w + 277},
+        {36, 4, 0x0000011Cu, O::Push, E::Next, 309, 0, w + 284},
+        // Genuine duplicates, each after its record: never a restart.
+        {36, 4, 0x0000011Cu, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 5, 0x00000123u, O::Push, E::Next, 310, 0, w + 291},
+        {36, 5, 0x00000123u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 6, 0x0000012Au, O::Push, E::Next, 311, 0, w + 298},
+        {36, 6, 0x0000012Au, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 7, 0x00000131u, O::Push, E::Next, 312, 0, w + 305},
+        {36, 7, 0x00000131u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        // A reboot: both counters back near 0. 1 and 2 look like duplicates; 3 makes a run.
+        {36, 1, 0x00000000u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 2, 0x00000007u, O::Duplicate, E::Duplicate, -1, 0, 0},
+        {36, 3, 0x0000000Eu, O::Push, E::Restart, 313, 0, w + 14},
+        {36, 4, 0x00000015u, O::Push, E::Next, 314, 0, w + 21},
+        // Too far either way: a restart, no loss.
+        {36, 0x80001000u, 0x0000001Cu, O::Push, E::Restart, 315, 0, w + 28},
+        {100, 0, 0, O::Garbage, E::First, -1, 0, 0},
+        {0 + 8, 0, 0, O::Garbage, E::First, -1, 0, 0},
+    };
+    RdtStream stream;
+    QVERIFY(!stream.pushedAny());
+    int i = 0;
+    for (const Row& row : rows) {
+        const std::array<std::int32_t, 6> counts{i, -i, 7, 0, 1, 2};
+        std::vector<std::uint8_t> bytes = rdtBytes(row.rdt, row.ft, 0, counts);
+        if (row.size == 0) stream.newStream();
+        if (row.size != 0 && row.size != 36) bytes.resize(std::size_t(row.size));
+        const RdtStreamStep st = stream.feed(bytes.data(), bytes.size());
+        const QByteArray where = "row " + QByteArray::number(i);
+        QVERIFY2(st.outcome == row.outcome, where);
+        if (row.outcome != O::Garbage) {
+            QVERIFY2(st.event == row.event, where);
+            QCOMPARE(st.record.rdtSequence, row.rdt);
+            QCOMPARE(st.record.counts, counts);
+        }
+        if (row.outcome == O::Push) {
+            QVERIFY2(st.sequence == row.position,
+                     where + ": position " + QByteArray::number(qlonglong(st.sequence)));
+            QVERIFY2(st.lost == row.lost, where);
+            QVERIFY2(st.ftSequence == row.ft64,
+                     where + ": ft " + QByteArray::number(qlonglong(st.ftSequence)));
+        } else {
+            QCOMPARE(st.sequence, std::int64_t{-1});
+        }
+        ++i;
+    }
+    QVERIFY(stream.pushedAny());
+    QCOMPARE(stream.feed(nullptr, 36).outcome, O::Garbage);
+    stream.reset();
+    QVERIFY(!stream.pushedAny());
+    const auto again = rdtBytes(9, 9, 0, {});
+    QCOMPARE(stream.feed(again.data(), again.size()).sequence, std::int64_t{0});
 }
 
 QTEST_GUILESS_MAIN(TestNetFtProtocol)

@@ -61,6 +61,27 @@ RdtDecodeResult decodeRdtResponse(const std::uint8_t* data, std::size_t size) {
     return r;
 }
 
+RdtRequestDecodeResult decodeRdtRequest(const std::uint8_t* data, std::size_t size) {
+    if (data == nullptr) size = 0;
+    if (size != kRdtRequestBytes) return sizeError("RDT request", size, kRdtRequestBytes);
+    if (const std::uint16_t header = getU16(data); header != kNetFtHeader) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "RDT request: header 0x%04X, want 0x1234", unsigned{header});
+        return NetFtDecodeError{buf};
+    }
+    return RdtRequest{getU16(data + 2), getU32(data + 4)};
+}
+
+std::array<std::uint8_t, kRdtResponseBytes> encodeRdtResponse(const RdtRecord& record) {
+    std::array<std::uint8_t, kRdtResponseBytes> out{};
+    putU32(&out[0], record.rdtSequence);
+    putU32(&out[4], record.ftSequence);
+    putU32(&out[8], record.status);
+    for (std::size_t i = 0; i < record.counts.size(); ++i)
+        putU32(&out[12 + 4 * i], static_cast<std::uint32_t>(record.counts[i]));
+    return out;
+}
+
 NetFtScale::NetFtScale(double countsPerForce, double countsPerTorque)
     : m_countsPerForce(countsPerForce), m_countsPerTorque(countsPerTorque) {
     // !(x > 0) also catches NaN.
@@ -147,6 +168,70 @@ void RdtSequenceTracker::reset() {
     m_missing.reset();
 }
 
+RdtStreamStep RdtStream::feed(const std::uint8_t* data, std::size_t size) noexcept {
+    RdtStreamStep step;
+    if (data == nullptr || size != kRdtResponseBytes) return step;     // Garbage
+    step.record = std::get<RdtRecord>(decodeRdtResponse(data, size));  // 36 bytes decode
+    const RdtRecord& r = step.record;
+    const std::optional<std::uint32_t> before = m_tracker.last();
+    step.event = m_tracker.feed(r.rdtSequence);
+    const bool behind =
+        step.event == RdtSequenceEvent::Duplicate || step.event == RdtSequenceEvent::Reordered;
+    if (behind && m_haveFt && static_cast<std::int32_t>(r.ftSequence - m_lastFt) > 0) {
+        // Behind by rdt_sequence but newer by the sensor's clock: a new stream, not old data.
+        m_tracker.reset();
+        m_tracker.feed(r.rdtSequence);
+        step.event = RdtSequenceEvent::Restart;
+    } else if (step.event == RdtSequenceEvent::Duplicate) {
+        m_dupRun = m_dupRun > 0 && r.rdtSequence == m_dupLast + 1 ? m_dupRun + 1 : 1;
+        m_dupLast = r.rdtSequence;
+        if (m_dupRun >= kDuplicateRunRestart) {
+            m_tracker.reset();
+            m_tracker.feed(r.rdtSequence);
+            step.event = RdtSequenceEvent::Restart;
+        }
+    }
+    if (step.event != RdtSequenceEvent::Duplicate) m_dupRun = 0;
+    switch (step.event) {
+        case RdtSequenceEvent::First:
+        case RdtSequenceEvent::Next:
+        case RdtSequenceEvent::Restart:
+            m_position = m_pushedAny ? m_position + 1 : 0;
+            break;
+        case RdtSequenceEvent::Gap:
+            step.lost = r.rdtSequence - *before - 1;
+            m_position += std::int64_t{step.lost} + 1;
+            break;
+        case RdtSequenceEvent::Reordered:
+            step.outcome = RdtStreamOutcome::Late;
+            return step;
+        case RdtSequenceEvent::Duplicate:
+            step.outcome = RdtStreamOutcome::Duplicate;
+            return step;
+    }
+    if (!m_haveFt) {
+        m_ft = r.ftSequence;
+        m_haveFt = true;
+    } else {
+        m_ft += static_cast<std::int32_t>(r.ftSequence - m_lastFt);  // modular, C++20
+    }
+    m_lastFt = r.ftSequence;
+    m_pushedAny = true;
+    step.outcome = RdtStreamOutcome::Push;
+    step.sequence = m_position;
+    step.ftSequence = m_ft;
+    return step;
+}
+
+void RdtStream::newStream() noexcept {
+    m_tracker.reset();
+    m_dupRun = 0;
+}
+
+void RdtStream::reset() noexcept {
+    *this = RdtStream();
+}
+
 std::array<std::uint8_t, kCalInfoRequestBytes> encodeCalInfoRequest() {
     std::array<std::uint8_t, kCalInfoRequestBytes> out{};  // reserved[19] stay 0
     out[0] = kNetFtReadCalInfo;
@@ -171,6 +256,19 @@ CalInfoDecodeResult decodeCalInfoResponse(const std::uint8_t* data, std::size_t 
     for (std::size_t i = 0; i < c.scaleFactors.size(); ++i)
         c.scaleFactors[i] = getU16(data + 12 + 2 * i);
     return c;
+}
+
+std::array<std::uint8_t, kCalInfoResponseBytes> encodeCalInfoResponse(
+    const NetFtCalibration& calibration) {
+    std::array<std::uint8_t, kCalInfoResponseBytes> out{};
+    putU16(&out[0], kNetFtHeader);
+    out[2] = calibration.forceUnits;
+    out[3] = calibration.torqueUnits;
+    putU32(&out[4], calibration.countsPerForce);
+    putU32(&out[8], calibration.countsPerTorque);
+    for (std::size_t i = 0; i < calibration.scaleFactors.size(); ++i)
+        putU16(&out[12 + 2 * i], calibration.scaleFactors[i]);
+    return out;
 }
 
 namespace {
