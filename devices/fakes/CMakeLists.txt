@@ -38,3 +38,6 @@ endforeach()
 # Everything a user needs to run resources/rigs/sim-fake-drive-tracker.json.
 add_custom_target(ctrsense_device_fakes DEPENDS ctrsense_device_fakedrive
                                                 ctrsense_device_faketracker)
+
+# The GRBL 1.1h emulator on a pseudo-terminal and ctrsense-fake-grbl (devices/fakes/grbl/).
+add_subdirectory(grbl)

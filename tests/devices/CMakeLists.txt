@@ -70,3 +70,13 @@ ctrsense_add_test(NAME tst_netft_protocol SOURCES tst_netft_protocol.cpp
 # injected fake of open/ioctl/close. Plain C++, no Qt beyond Qt Test.
 ctrsense_add_test(NAME tst_jr3_protocol SOURCES tst_jr3_protocol.cpp
                   LIBS ctr::jr3_protocol LABELS devices ENV ${_ctr_test_env})
+
+# The GRBL drive plugin (issue 10) against the GRBL 1.1h emulator on a pseudo-terminal
+# (devices/fakes/grbl/), its plugin loaded from ${PROJECT_BINARY_DIR}/plugins, and the actual
+# configuration's latency into the estimator thread (ctr::pipeline, with the pipeline tests'
+# scripted wrench source).
+ctrsense_add_test(NAME tst_grbl_device SOURCES tst_grbl_device.cpp
+                  LIBS ctr::device_grbl ctr::fake_grbl ctr::pipeline LABELS devices
+                  ENV ${_ctr_test_env})
+target_include_directories(tst_grbl_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../pipeline)
+add_dependencies(tst_grbl_device ctrsense_device_grbl)
