@@ -268,7 +268,8 @@ void GrblDriveDevice::run() {
     // has none until something asks (no event loop runs: the blocking API needs none).
     { QEventLoop dispatcher; }
     m_port = std::make_unique<QSerialPort>();
-    setState(DeviceState::Starting);
+    // The state stays Running (start() set it) while the first link comes up: commands given
+    // meanwhile wait in the mailbox until GRBL has greeted and sent its first status report.
     bool everUp = false;
     bool announced = false;  // the loss was reported
     while (!stopRequested()) {
@@ -287,7 +288,11 @@ void GrblDriveDevice::run() {
             if (!sleepUnlessStopped(std::chrono::nanoseconds(kReconnectPeriodNs))) break;
             continue;
         }
-        if (everUp) ++m_reconnects;
+        if (everUp) {
+            ++m_reconnects;
+            std::lock_guard<std::mutex> lock(m_mailMutex);
+            m_mailCount = 0;  // nothing said while the link was down reaches the new one
+        }
         everUp = true;
         announced = false;
         setState(DeviceState::Running);
@@ -343,10 +348,8 @@ GrblDriveDevice::LinkResult GrblDriveDevice::connectLink() {
     m_unlockAfterGreeting = false;
     m_motion = Motion{};
     m_alarmReported = false;
-    {
-        std::lock_guard<std::mutex> lock(m_mailMutex);
-        m_mailCount = 0;  // nothing said to a link that was down reaches the new one
-    }
+    m_haveStatus = false;
+    m_syncCommanded = true;
     if (!waitGreeting(m_settings.greetingTimeoutS)) {
         if (stopRequested()) return LinkResult::Stopped;
         if (!m_lostReason.isEmpty() && !m_port->isOpen()) return LinkResult::Down;
@@ -395,7 +398,7 @@ bool GrblDriveDevice::waitGreeting(double seconds) {
 bool GrblDriveDevice::serve() {
     if (stopRequested()) return false;
     std::int64_t now = steadyNowNs();
-    takeMail(now);
+    if (m_haveStatus) takeMail(now);  // commands once GRBL's state is known
     if (m_resetPending && now >= m_resetDeadlineNs) {
         if (!writeRealtime(kGrblSoftReset)) return false;
         m_resetPending = false;
@@ -688,6 +691,7 @@ void GrblDriveDevice::handleAnswer(bool ok, int code) {
 void GrblDriveDevice::handleStatus(const GrblStatus& status, std::int64_t hostNs) {
     m_statusReports.fetch_add(1, std::memory_order_relaxed);
     m_lastStatusNs = hostNs;
+    m_haveStatus = true;
     const GrblPositions pos = m_tracker.update(status);
     bool atTarget = true;
     if (pos.mpos) {
@@ -720,6 +724,13 @@ void GrblDriveDevice::handleStatus(const GrblStatus& status, std::int64_t hostNs
         }
         ++m_sequence;
         reportActual(s);
+        // GRBL knows where its axes are: a jog of a drive just connected (or reset) starts there,
+        // not at the home configuration.
+        if (m_syncCommanded && complete && m_motion.kind == Motion::Kind::None &&
+            activeSetpoint() == 0) {
+            setCommandedConfiguration(s.q);
+            m_syncCommanded = false;
+        }
     } else {
         atTarget = false;
     }
@@ -804,6 +815,7 @@ void GrblDriveDevice::resync() {
     m_tracker.reset();
     m_motion = Motion{};
     m_alarmReported = false;
+    m_syncCommanded = true;
 }
 
 // ---- the factory ---------------------------------------------------------------------------

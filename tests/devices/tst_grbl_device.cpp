@@ -101,6 +101,7 @@ private slots:
     void alarmCancelsAndUnlocks();
     void criticalAlarmNeedsReset();
     void jogAndJogCancel();
+    void jogStartsWhereGrblIs();
     void homing();
     void homingDisabled();
     void feedHoldAndResume();
@@ -350,6 +351,23 @@ void TestGrblDevice::jogAndJogCancel() {
     QCOMPARE(r.grbl->position()[0], x);
     QVERIFY(std::abs(r.drive->actualConfiguration()->q.alpha[0] - x * kDeg) < 1e-5);
     QVERIFY(r.grbl->realtimeBytes().find('\x18') == std::string::npos);  // no reset
+}
+
+void TestGrblDevice::jogStartsWhereGrblIs() {
+    // A drive just connected to a GRBL at X = 20 deg: the commanded configuration is GRBL's
+    // position, so a jog of +0.1 rad goes to 20 + 5.730 deg, not to 5.730 (from home).
+    FakeGrblOptions o;
+    o.startPosition = {20.0, -4.0, 0, 0, 0, 0};
+    Bench r = makeRig(o);
+    QVERIFY(waitRunning(*r.drive));
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(r.drive->commandedConfiguration().alpha[0] - 20.0 * kDeg) <
+                                 1e-12,
+                             kTimeoutMs);
+    QSignalSpy reached(r.drive.get(), &DriveDevice::setpointReached);
+    r.drive->jog(Dof{Dof::Kind::Alpha, 1}, 0.1);
+    QTRY_COMPARE_WITH_TIMEOUT(reached.size(), 1, kTimeoutMs);
+    QVERIFY2(r.grbl->lines().back().rfind("$J=G90 X25.73 Y-4 F", 0) == 0,
+             r.grbl->lines().back().c_str());
 }
 
 void TestGrblDevice::homing() {

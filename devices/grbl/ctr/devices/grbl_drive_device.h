@@ -17,10 +17,13 @@
 ///   Hold, Door -> Holding; Home -> Homing; Alarm, Sleep -> Alarm); MPos (or WPos + the last WCO)
 ///   gives, through the axis map, the actual configuration, pushed with reportActual() and stamped
 ///   (hostNs) when the line's last byte was read. DOFs the map does not move keep their commanded
-///   value.
+///   value. The first complete report after a greeting becomes the commanded configuration too
+///   (GRBL knows where its axes are: a jog right after connecting starts there, not at home).
 /// - Commands: the do*() hooks post into a fixed mailbox (64 entries) that the device thread
-///   empties every loop. Lines go out under character counting (GrblSendWindow: never more than
-///   128 bytes unanswered); the real-time bytes (?, !, ~, 0x18, 0x85) bypass the window.
+///   empties every loop once GRBL has greeted and sent its first status report (start() returns
+///   Running at once, as every device; a command given before the link is up waits for it). Lines
+///   go out under character counting (GrblSendWindow: never more than 128 bytes unanswered); the
+///   real-time bytes (?, !, ~, 0x18, 0x85) bypass the window.
 /// - Moves and jogs: both are GRBL jogs, `$J=G90 X.. Y.. F..` to the absolute target. Why a jog
 ///   and not `G90 G1`: a jog is cancelled by 0x85 at once and GRBL keeps its position (a G1 can
 ///   only be stopped by a feed hold and a reset, which loses the position unless the hold has
@@ -196,9 +199,11 @@ private:
     bool m_lineOverlong = false;
     std::array<char, 512> m_readBuf{};
     Motion m_motion;
-    bool m_greeted = false;      // a greeting arrived on this link
-    bool m_expectReset = false;  // we sent 0x18: its greeting is no surprise
-    bool m_needsReset = false;   // GRBL said "Reset to continue"
+    bool m_greeted = false;        // a greeting arrived on this link
+    bool m_haveStatus = false;     // a status report arrived on this link
+    bool m_syncCommanded = false;  // the next position report becomes the commanded one
+    bool m_expectReset = false;    // we sent 0x18: its greeting is no surprise
+    bool m_needsReset = false;     // GRBL said "Reset to continue"
     bool m_unlockAfterGreeting = false;
     bool m_resetPending = false;  // emergency stop: 0x18 once the axes are at rest
     std::int64_t m_resetDeadlineNs = 0;
