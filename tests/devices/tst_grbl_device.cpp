@@ -516,7 +516,7 @@ void TestGrblDevice::flowControlBurst() {
     Bench r = makeRig(o);
     QVERIFY(waitRunning(*r.drive));
     const std::size_t before = r.grbl->lines().size();
-    constexpr int kBurst = 40;  // 40 x "$X\n" = 120 bytes, and the mailbox's 64 limit
+    constexpr int kBurst = 60;  // 60 x "$X\n" = 180 bytes, within the mailbox (64)
     for (int i = 0; i < kBurst; ++i) r.drive->unlock();
     QTRY_COMPARE_WITH_TIMEOUT(r.grbl->lines().size(), before + kBurst, kTimeoutMs);
     // Moves, long lines: each replaces the last (jog cancel, the queued ones dropped) and the
