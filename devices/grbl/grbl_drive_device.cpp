@@ -21,7 +21,7 @@ const char* kKind = "grbl";
 constexpr std::string_view kAxisLetters = "XYZABC";
 constexpr std::int64_t kWaitMs = 5;  // the longest the device thread blocks in one read
 constexpr std::int64_t kReconnectPeriodNs = 100'000'000;
-constexpr std::int64_t kResetAtLatestNs = 500'000'000;  // emergency stop: hold, then reset
+constexpr std::int64_t kResetAtLatestNs = 5'000'000'000;  // emergency stop: hold, then reset
 constexpr std::int64_t kResetPollNs = 20'000'000;       // polls while the reset waits
 constexpr int kShortReports = 3;
 

@@ -40,7 +40,8 @@
 ///   (reached on its `ok`, which GRBL sends when the cycle is done). unlock(): `$X` (a reset
 ///   first when GRBL said "Reset to continue", after a critical alarm). emergencyStop(): `!` at
 ///   once, then 0x18 as soon as a report shows the axes at rest (Hold:0, Idle, Alarm), at the
-///   latest 0.5 s later: a reset while the axes still move would lose the position (ALARM:3).
+///   latest 5 s later: a reset while the axes still move would lose the position (ALARM:3), and
+///   the hold decelerates at GRBL's own acceleration ($120..), which may take seconds.
 /// - Answers: `error:N` cancels the set-point its line belonged to (reason "GRBL error:N
 ///   (meaning) for '<line>'") and is reported with reportError(..., Running): errorOccurred and
 ///   lastError() carry the meaning, the device keeps running. `ALARM:N`: reportError(Running)
