@@ -41,3 +41,6 @@ add_custom_target(ctrsense_device_fakes DEPENDS ctrsense_device_fakedrive
 
 # The fake ATI Net F/T sensor (issue 10): ctr_fake_netft and ctrsense-fake-netft.
 add_subdirectory(netft)
+
+# The GRBL 1.1h emulator on a pseudo-terminal and ctrsense-fake-grbl (devices/fakes/grbl/).
+add_subdirectory(grbl)
