@@ -10,7 +10,7 @@ bash "$CTRSENSE_ROOT/scripts/deps.sh"
 build="$CTRSENSE_ROOT/build/release"
 cmake -S "$CTRSENSE_ROOT" -B "$build" "${CTRSENSE_GENERATOR[@]}" -DCMAKE_BUILD_TYPE=Release \
   -DCTRSENSE_BUILD_TESTS=OFF -DCTRSENSE_BUILD_BENCH=OFF >/dev/null
-cmake --build "$build" -j "$CTRSENSE_JOBS" --target ctrsense ctrsense-cli ctrsense_device_simulator
+cmake --build "$build" -j "$CTRSENSE_JOBS" --target ctrsense ctrsense-cli ctrsense_plugins
 
 app="$build/bin/ctrsense"
 if [[ -n "${DISPLAY:-}" || -n "${WAYLAND_DISPLAY:-}" ]]; then
