@@ -452,10 +452,18 @@ void NetFtDevice::run() {
                 return;
             }
             if (t - startedNs >= firstContactNs) {
-                reportError(kind() + QStringLiteral(": no answer from %1 within %2 s (sensor "
-                                                    "absent, off, or a wrong address or port?)")
-                                         .arg(peer())
-                                         .arg(static_cast<double>(firstContactNs) / 1e9));
+                const std::uint64_t junk = m_stats.garbage.load();
+                reportError(kind() +
+                            (junk == 0
+                                 ? QStringLiteral(": no answer from %1 within %2 s (sensor "
+                                                  "absent, off, or a wrong address or port?)")
+                                       .arg(peer())
+                                       .arg(static_cast<double>(firstContactNs) / 1e9)
+                                 : QStringLiteral(": no RDT record from %1 within %2 s, only %3 "
+                                                  "datagrams of another size (not a Net F/T?)")
+                                       .arg(peer())
+                                       .arg(static_cast<double>(firstContactNs) / 1e9)
+                                       .arg(junk)));
                 return;
             }
         }

@@ -614,12 +614,15 @@ void TestNetFtDevice::calibrationBroken() {
 
 void TestNetFtDevice::absentHost_data() {
     QTest::addColumn<QString>("address");
-    QTest::addColumn<int>("kind");  // 0: unresolvable, 1: port refused, 2: never answers
+    QTest::addColumn<int>("kind");  // 0: unresolvable, 1: refused, 2: never answers, 3: garbage
     QTest::addColumn<QString>("message");
     QTest::newRow("unresolvable") << "no-such-sensor.invalid" << 0
                                   << "cannot resolve the sensor's address 'no-such-sensor.invalid'";
     QTest::newRow("refused") << "127.0.0.1" << 1 << "refused the stream";
     QTest::newRow("silent") << "127.0.0.1" << 2 << "no answer from 127.0.0.1:%1 within 0.4 s";
+    QTest::newRow("not a Net F/T") << "127.0.0.1" << 3
+                                   << "no RDT record from 127.0.0.1:%1 within 0.4 s, only 50 "
+                                      "datagrams of another size";
 }
 
 void TestNetFtDevice::absentHost() {
@@ -627,9 +630,12 @@ void TestNetFtDevice::absentHost() {
     QFETCH(int, kind);
     QFETCH(QString, message);
     MuteSocket mute;
+    FakeNetFt junk;  // kind 3: answers the start request with garbage only
+    junk.dropNext(1000000);
+    junk.sendGarbage(50);
     NetFtSettings s;
     s.address = address;
-    s.port = kind == 2 ? mute.port : closedPort(SOCK_DGRAM);
+    s.port = kind == 2 ? mute.port : kind == 3 ? junk.port() : closedPort(SOCK_DGRAM);
     s.timeoutS = 0.1;
     if (message.contains("%1")) message = message.arg(s.port);
     NetFtDevice d(s);
