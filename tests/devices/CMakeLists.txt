@@ -77,6 +77,8 @@ ctrsense_add_test(NAME tst_jr3_protocol SOURCES tst_jr3_protocol.cpp
 ctrsense_add_test(NAME tst_netft_device SOURCES tst_netft_device.cpp
                   LIBS ctr::device_netft ctr::fake_netft LABELS devices ENV ${_ctr_test_env})
 add_dependencies(tst_netft_device ctrsense_device_netft)
+# tst_device_registry counts the plugins the build makes (kBuildPlugins): this one too.
+add_dependencies(tst_device_registry ctrsense_device_netft)
 # Its own executable: it replaces the global operator new and malloc to count allocations.
 ctrsense_add_test(NAME tst_netft_device_alloc SOURCES tst_netft_device_alloc.cpp
                   LIBS ctr::device_netft ctr::fake_netft LABELS devices ENV ${_ctr_test_env})

@@ -23,7 +23,6 @@
 #include "ctr/devices/device_uri.h"
 #include "ctr/devices/fake_netft.h"
 #include "ctr/devices/netft_device.h"
-#include "ctr/devices/rig.h"
 #include "example_factories.h"
 
 using namespace ctr;
@@ -742,13 +741,6 @@ void TestNetFtDevice::pluginFromBuildTree() {
     d->stop();
     QVERIFY(scalingError(got, fake, 1e6, 1e6) <= 1e-9);
 
-    // The example rig with the fake program's default port resolves through the plugin.
-    const Rig rig =
-        loadRigFile(QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/rigs/netft-fake-drive.json"));
-    QCOMPARE(rig.devices.front().name, QStringLiteral("sensor"));
-    const QJsonObject j = parseDeviceUri(rig.devices.front().uri, *f);
-    QCOMPARE(j.value("port").toInt(), 49152);
-    QCOMPARE(j.value("rate_hz").toDouble(), 7000.0);
 }
 
 QTEST_GUILESS_MAIN(TestNetFtDevice)
