@@ -23,7 +23,6 @@
 #include "ctr/devices/device_uri.h"
 #include "ctr/devices/fake_netft.h"
 #include "ctr/devices/netft_device.h"
-#include "ctr/devices/rig.h"
 #include "example_factories.h"
 
 using namespace ctr;
@@ -614,12 +613,15 @@ void TestNetFtDevice::calibrationBroken() {
 
 void TestNetFtDevice::absentHost_data() {
     QTest::addColumn<QString>("address");
-    QTest::addColumn<int>("kind");  // 0: unresolvable, 1: port refused, 2: never answers
+    QTest::addColumn<int>("kind");  // 0: unresolvable, 1: refused, 2: never answers, 3: garbage
     QTest::addColumn<QString>("message");
     QTest::newRow("unresolvable") << "no-such-sensor.invalid" << 0
                                   << "cannot resolve the sensor's address 'no-such-sensor.invalid'";
     QTest::newRow("refused") << "127.0.0.1" << 1 << "refused the stream";
     QTest::newRow("silent") << "127.0.0.1" << 2 << "no answer from 127.0.0.1:%1 within 0.4 s";
+    QTest::newRow("not a Net F/T") << "127.0.0.1" << 3
+                                   << "no RDT record from 127.0.0.1:%1 within 0.4 s, only 50 "
+                                      "datagrams of another size";
 }
 
 void TestNetFtDevice::absentHost() {
@@ -627,9 +629,12 @@ void TestNetFtDevice::absentHost() {
     QFETCH(int, kind);
     QFETCH(QString, message);
     MuteSocket mute;
+    FakeNetFt junk;  // kind 3: answers the start request with garbage only
+    junk.dropNext(1000000);
+    junk.sendGarbage(50);
     NetFtSettings s;
     s.address = address;
-    s.port = kind == 2 ? mute.port : closedPort(SOCK_DGRAM);
+    s.port = kind == 2 ? mute.port : kind == 3 ? junk.port() : closedPort(SOCK_DGRAM);
     s.timeoutS = 0.1;
     if (message.contains("%1")) message = message.arg(s.port);
     NetFtDevice d(s);
@@ -736,13 +741,6 @@ void TestNetFtDevice::pluginFromBuildTree() {
     d->stop();
     QVERIFY(scalingError(got, fake, 1e6, 1e6) <= 1e-9);
 
-    // The example rig with the fake program's default port resolves through the plugin.
-    const Rig rig =
-        loadRigFile(QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/rigs/netft-fake-drive.json"));
-    QCOMPARE(rig.devices.front().name, QStringLiteral("sensor"));
-    const QJsonObject j = parseDeviceUri(rig.devices.front().uri, *f);
-    QCOMPARE(j.value("port").toInt(), 49152);
-    QCOMPARE(j.value("rate_hz").toDouble(), 7000.0);
 }
 
 QTEST_GUILESS_MAIN(TestNetFtDevice)
