@@ -133,6 +133,7 @@ void TestGrblDevice::settingsSchema() {
     QCOMPARE(schema.find(QStringLiteral("serial_port"))->uriPart, UriPart::Path);
     const GrblDriveSettings d = GrblDriveSettings::fromJson({});
     QCOMPARE(d.baud, 115200);
+    QCOMPARE(d.statusTimeoutS, 2.0);  // a loaded host delays reports by ~1 s (seen)
     QCOMPARE(d.statusRateHz, 10.0);
     QCOMPARE(d.unlockOnConnect, false);  // unsafe without homing: off unless asked
     try {
@@ -172,7 +173,7 @@ void TestGrblDevice::greeting() {
     const std::int64_t before = r.grbl->statusQueries();
     QTest::qWait(1000);
     const std::int64_t polls = r.grbl->statusQueries() - before;
-    QVERIFY2(polls >= 9 && polls <= 11, qPrintable(QString::number(polls)));
+    QVERIFY2(polls >= 8 && polls <= 12, qPrintable(QString::number(polls)));
     QVERIFY(r.drive->statusReports() >= 9);
     GrblDriveFactory f;
     QCOMPARE(f.probe(r.drive->settings().toJson()), Presence::Yes);

@@ -367,7 +367,7 @@ std::string FakeGrbl::execute(const std::string& line, std::int64_t now) {
         if (line.size() > 1 && std::isdigit(static_cast<unsigned char>(line[1])) &&
             line.find('=') != std::string::npos)
             return "ok";
-        return "error:3";
+        return "error:2";  // as GRBL 1.1h: `$Q` is read as a setting number that is not one
     }
     return gcode(line, now);
 }
@@ -416,7 +416,7 @@ std::string FakeGrbl::jog(const std::string& body, std::int64_t now) {
 
 std::string FakeGrbl::gcode(const std::string& line, std::int64_t now) {
     std::vector<Word> ws;
-    if (!words(line, ws)) return "error:1";
+    if (!words(line, ws)) return "error:2";  // a letter without its number (`FOO`), as GRBL
     if (m_state == State::Alarm) return "error:9";
     int motion = -1;
     bool absolute = m_absolute;

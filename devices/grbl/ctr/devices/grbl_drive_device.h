@@ -88,7 +88,7 @@ struct GrblDriveSettings {
     double maxSpeedMS = 0.005;        ///< ["max_speed_m_s"] translation speed without a rig limit
     double reachTolerance = 0.01;     ///< ["reach_tolerance"] GRBL units: "at the target"
     double greetingTimeoutS = 1.5;    ///< ["greeting_timeout_s"] wait, then reset, wait again
-    double statusTimeoutS = 1.0;      ///< ["status_timeout_s"] no report this long: link lost
+    double statusTimeoutS = 2.0;      ///< ["status_timeout_s"] no report this long: link lost
     bool unlockOnConnect = false;     ///< ["unlock_on_connect"] `$X` after each greeting (unsafe)
     std::size_t queueCapacity = 256;  ///< ["queue_capacity"] 16..65536 configuration samples
 

@@ -14,8 +14,9 @@
 /// - Lines: `ok` or `error:N`. `$X` (unlock), `$H` (homing: state Home for homingNs, then the
 ///   home position; the ok when done; error:5 when homing is disabled), `$J=` jogs (G90/G91,
 ///   G20/G21 refused: error:20, F required: error:22, only in Idle or Jog: error:8, soft limits:
-///   error:15), G0/G1 with G90/G91 (error:9 in alarm), `$$` and `$I` and `$N=v`: ok; anything
-///   else: error:20. failNextLines(code, n) answers the next n lines with error:code.
+///   error:15), G0/G1 with G90/G91 (error:9 in alarm), `$$` and `$I` and `$N=v`: ok; a letter
+///   without a number (`FOO`) or another `$` command: error:2 (as GRBL 1.1h); other words:
+///   error:20. failNextLines(code, n) answers the next n lines with error:code.
 /// - Motion: blocks at constant speed (feed F units/min along the path; G0 at rapidPerMin), no
 ///   acceleration. Feed hold `!`: Run -> Hold:1 for holdNs, then Hold:0 (the position stops at
 ///   once); a jog is cancelled instead (Idle after holdNs), as GRBL does; at rest -> Hold:0.
