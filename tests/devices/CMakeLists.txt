@@ -79,4 +79,6 @@ ctrsense_add_test(NAME tst_grbl_device SOURCES tst_grbl_device.cpp
                   LIBS ctr::device_grbl ctr::fake_grbl ctr::pipeline LABELS devices
                   ENV ${_ctr_test_env})
 target_include_directories(tst_grbl_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../pipeline)
-add_dependencies(tst_grbl_device ctrsense_device_grbl)
+target_compile_definitions(tst_grbl_device PRIVATE
+                           CTRSENSE_FAKE_GRBL="$<TARGET_FILE:ctrsense-fake-grbl>")
+add_dependencies(tst_grbl_device ctrsense_device_grbl ctrsense-fake-grbl)

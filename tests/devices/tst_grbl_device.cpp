@@ -119,6 +119,7 @@ private slots:
     void flowControlBurst();
     void stopIsPrompt();
     void pluginFromBuildTree();
+    void fakeProgram();
     void latencyIntoEstimator();
     void realFirmware();
 };
@@ -591,6 +592,32 @@ void TestGrblDevice::pluginFromBuildTree() {
     drive->stop();
     grbl.stop();
     QCOMPARE(f->probe(uri.settings), Presence::No);  // the link is gone
+}
+
+void TestGrblDevice::fakeProgram() {
+    // ctrsense-fake-grbl --link PATH, as a user runs it beside ctrsense: grbl://PATH works.
+    const QString link = tempLink();
+    QProcess fake;
+    fake.start(QStringLiteral(CTRSENSE_FAKE_GRBL), {"--link", link, "--axes", "4"});
+    QVERIFY(fake.waitForStarted(5000));
+    QTRY_VERIFY_WITH_TIMEOUT(QFileInfo::exists(link), kTimeoutMs);
+    GrblDriveSettings s = settingsFor(link);
+    s.map = QStringLiteral("X:alpha_1,A:alpha_2:2");
+    GrblDriveDevice d(s);
+    QVERIFY(d.start());
+    QVERIFY(waitRunning(d));
+    QSignalSpy reached(&d, &DriveDevice::setpointReached);
+    d.moveTo(config(0.1, 0.2));
+    QTRY_COMPARE_WITH_TIMEOUT(reached.size(), 1, kTimeoutMs);
+    QVERIFY(std::abs(d.actualConfiguration()->q.alpha[1] - 0.2) < 0.001 * kDeg);
+    d.stop();
+    fake.terminate();
+    QVERIFY(fake.waitForFinished(5000));
+    QCOMPARE(fake.exitCode(), 0);
+    const QString out = QString::fromLocal8Bit(fake.readAllStandardOutput());
+    QVERIFY2(out.contains(QStringLiteral("linked at ") + link), qPrintable(out));
+    QVERIFY2(out.contains(QStringLiteral("0 overruns")), qPrintable(out));
+    QVERIFY(!QFileInfo::exists(link));  // the link goes with it
 }
 
 void TestGrblDevice::latencyIntoEstimator() {
