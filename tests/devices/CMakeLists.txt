@@ -16,7 +16,7 @@ ctrsense_add_test(NAME tst_device SOURCES tst_device.cpp LIBS ctr::devices LABEL
 ctrsense_add_test(NAME tst_device_registry SOURCES tst_device_registry.cpp LIBS ctr::devices
                   LABELS devices ENV ${_ctr_test_env})
 add_dependencies(tst_device_registry ctrsense_device_simulator ctrsense_device_fakes
-                 ctrsense_test_plugins)
+                 ctrsense_device_grbl ctrsense_test_plugins)
 
 ctrsense_add_test(NAME tst_simulator_device SOURCES tst_simulator_device.cpp
                   LIBS ctr::device_simulator LABELS devices ENV ${_ctr_test_env})

@@ -16,8 +16,8 @@ namespace {
 const QString kPluginDir = QStringLiteral(CTRSENSE_BINARY_DIR "/plugins");
 const QString kTestPluginDir = QStringLiteral(CTRSENSE_BINARY_DIR "/test-plugins");
 /// The plugins the build puts there: the simulator, the fake drive and the fake tracker
-/// (devices/fakes/).
-constexpr int kBuildPlugins = 3;
+/// (devices/fakes/), the GRBL drive (devices/grbl/).
+constexpr int kBuildPlugins = 4;
 
 class TestFactory : public DeviceFactory {
 public:
