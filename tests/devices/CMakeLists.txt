@@ -15,8 +15,7 @@ ctrsense_add_test(NAME tst_device SOURCES tst_device.cpp LIBS ctr::devices LABEL
 # ${PROJECT_BINARY_DIR}/test-plugins (devices/CMakeLists.txt builds both).
 ctrsense_add_test(NAME tst_device_registry SOURCES tst_device_registry.cpp LIBS ctr::devices
                   LABELS devices ENV ${_ctr_test_env})
-add_dependencies(tst_device_registry ctrsense_device_simulator ctrsense_device_fakes
-                 ctrsense_test_plugins)
+add_dependencies(tst_device_registry ctrsense_plugins ctrsense_test_plugins)
 
 ctrsense_add_test(NAME tst_simulator_device SOURCES tst_simulator_device.cpp
                   LIBS ctr::device_simulator LABELS devices ENV ${_ctr_test_env})
@@ -88,8 +87,6 @@ set_tests_properties(tst_jr3_soak PROPERTIES RUN_SERIAL TRUE)
 ctrsense_add_test(NAME tst_netft_device SOURCES tst_netft_device.cpp
                   LIBS ctr::device_netft ctr::fake_netft LABELS devices ENV ${_ctr_test_env})
 add_dependencies(tst_netft_device ctrsense_device_netft)
-# tst_device_registry counts the plugins the build makes (kBuildPlugins): this one too.
-add_dependencies(tst_device_registry ctrsense_device_netft)
 # Its own executable: it replaces the global operator new and malloc to count allocations.
 ctrsense_add_test(NAME tst_netft_device_alloc SOURCES tst_netft_device_alloc.cpp
                   LIBS ctr::device_netft ctr::fake_netft LABELS devices ENV ${_ctr_test_env})
@@ -105,4 +102,6 @@ ctrsense_add_test(NAME tst_grbl_device SOURCES tst_grbl_device.cpp
                   LIBS ctr::device_grbl ctr::fake_grbl ctr::pipeline LABELS devices
                   ENV ${_ctr_test_env})
 target_include_directories(tst_grbl_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../pipeline)
-add_dependencies(tst_grbl_device ctrsense_device_grbl)
+target_compile_definitions(tst_grbl_device PRIVATE
+                           CTRSENSE_FAKE_GRBL="$<TARGET_FILE:ctrsense-fake-grbl>")
+add_dependencies(tst_grbl_device ctrsense_device_grbl ctrsense-fake-grbl)

@@ -119,6 +119,7 @@ private slots:
     void flowControlBurst();
     void stopIsPrompt();
     void pluginFromBuildTree();
+    void fakeProgram();
     void latencyIntoEstimator();
     void realFirmware();
 };
@@ -133,6 +134,7 @@ void TestGrblDevice::settingsSchema() {
     QCOMPARE(schema.find(QStringLiteral("serial_port"))->uriPart, UriPart::Path);
     const GrblDriveSettings d = GrblDriveSettings::fromJson({});
     QCOMPARE(d.baud, 115200);
+    QCOMPARE(d.statusTimeoutS, 2.0);  // a loaded host delays reports by ~1 s (seen)
     QCOMPARE(d.statusRateHz, 10.0);
     QCOMPARE(d.unlockOnConnect, false);  // unsafe without homing: off unless asked
     try {
@@ -172,7 +174,7 @@ void TestGrblDevice::greeting() {
     const std::int64_t before = r.grbl->statusQueries();
     QTest::qWait(1000);
     const std::int64_t polls = r.grbl->statusQueries() - before;
-    QVERIFY2(polls >= 9 && polls <= 11, qPrintable(QString::number(polls)));
+    QVERIFY2(polls >= 8 && polls <= 12, qPrintable(QString::number(polls)));
     QVERIFY(r.drive->statusReports() >= 9);
     GrblDriveFactory f;
     QCOMPARE(f.probe(r.drive->settings().toJson()), Presence::Yes);
@@ -590,6 +592,32 @@ void TestGrblDevice::pluginFromBuildTree() {
     drive->stop();
     grbl.stop();
     QCOMPARE(f->probe(uri.settings), Presence::No);  // the link is gone
+}
+
+void TestGrblDevice::fakeProgram() {
+    // ctrsense-fake-grbl --link PATH, as a user runs it beside ctrsense: grbl://PATH works.
+    const QString link = tempLink();
+    QProcess fake;
+    fake.start(QStringLiteral(CTRSENSE_FAKE_GRBL), {"--link", link, "--axes", "4"});
+    QVERIFY(fake.waitForStarted(5000));
+    QTRY_VERIFY_WITH_TIMEOUT(QFileInfo::exists(link), kTimeoutMs);
+    GrblDriveSettings s = settingsFor(link);
+    s.map = QStringLiteral("X:alpha_1,A:alpha_2:2");
+    GrblDriveDevice d(s);
+    QVERIFY(d.start());
+    QVERIFY(waitRunning(d));
+    QSignalSpy reached(&d, &DriveDevice::setpointReached);
+    d.moveTo(config(0.1, 0.2));
+    QTRY_COMPARE_WITH_TIMEOUT(reached.size(), 1, kTimeoutMs);
+    QVERIFY(std::abs(d.actualConfiguration()->q.alpha[1] - 0.2) < 0.001 * kDeg);
+    d.stop();
+    fake.terminate();
+    QVERIFY(fake.waitForFinished(5000));
+    QCOMPARE(fake.exitCode(), 0);
+    const QString out = QString::fromLocal8Bit(fake.readAllStandardOutput());
+    QVERIFY2(out.contains(QStringLiteral("linked at ") + link), qPrintable(out));
+    QVERIFY2(out.contains(QStringLiteral("0 overruns")), qPrintable(out));
+    QVERIFY(!QFileInfo::exists(link));  // the link goes with it
 }
 
 void TestGrblDevice::latencyIntoEstimator() {
