@@ -4,6 +4,7 @@
 #include <QCoreApplication>
 #include <QElapsedTimer>
 #include <QEventLoop>
+#include <QJsonArray>
 #include <QJsonObject>
 #include <QMetaObject>
 #include <QPluginLoader>
@@ -168,7 +169,8 @@ std::string devicesUsage() {
            "\n"
            "Lists the device plugins found (CTRSENSE_PLUGIN_PATH, then the plugins folder next\n"
            "to the program), one line each: the plugin's id, what its devices are (sensor,\n"
-           "drive, tracker: the capabilities of a device made with the default settings), the\n"
+           "drive, tracker: the capabilities of a device made with the default settings, or\n"
+           "the plugin metadata's \"kinds\" when a setting has no default), the\n"
            "plugin API version, whether its hardware is present (yes / no / unknown: probe()\n"
            "with the default settings; unknown when it cannot tell without starting, e.g. a\n"
            "network sensor), its URI schemes and name. Plugins that cannot be loaded are\n"
@@ -192,13 +194,24 @@ int runDevicesList(const std::vector<std::string>& args, std::ostream& out, std:
     for (const devices::FactoryInfo& info : registry.factories()) {
         DeviceFactory& f = *info.factory;
         const QJsonObject defaults = f.defaultSettings();
+        QJsonObject meta;
+        if (info.fileName != QLatin1String("built-in"))
+            meta = QPluginLoader(info.fileName)
+                       .metaData()
+                       .value(QStringLiteral("MetaData"))
+                       .toObject();
         std::vector<std::string> kinds;
         try {
             std::unique_ptr<Device> d(f.create(defaults, nullptr));
             if (d) kinds = kindsOf(*d);
         } catch (const std::exception& e) {
-            err << "ctrsense-cli: warning: " << ss(info.kind)
-                << ": no device with the default settings: " << e.what() << '\n';
+            // A device that needs a setting without a default (the Net F/T's address): its
+            // plugin's metadata says what its devices are.
+            for (const QJsonValue& v : meta.value(QStringLiteral("kinds")).toArray())
+                kinds.push_back(ss(v.toString()));
+            if (kinds.empty())
+                err << "ctrsense-cli: warning: " << ss(info.kind)
+                    << ": no device with the default settings: " << e.what() << '\n';
         }
         devices::Presence presence = devices::Presence::Unknown;
         try {
@@ -206,14 +219,7 @@ int runDevicesList(const std::vector<std::string>& args, std::ostream& out, std:
         } catch (const std::exception&) {
             // Settings it needs (an address): it cannot tell.
         }
-        int api = devices::kDeviceApiVersion;
-        if (info.fileName != QLatin1String("built-in")) {
-            const QJsonObject meta = QPluginLoader(info.fileName)
-                                         .metaData()
-                                         .value(QStringLiteral("MetaData"))
-                                         .toObject();
-            api = meta.value(QStringLiteral("apiVersion")).toInt(api);
-        }
+        const int api = meta.value(QStringLiteral("apiVersion")).toInt(devices::kDeviceApiVersion);
         std::vector<std::string> schemes;
         for (const QString& s : f.uriSchemes()) schemes.push_back(ss(s));
         if (json) {

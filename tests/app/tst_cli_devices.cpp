@@ -102,7 +102,11 @@ void TestCliDevices::devicesJsonListsThePlugins() {
     const QMap<QString, Expected> kinds{{"simulator", {{"sensor", "drive", "tracker"}, "yes"}},
                                         {"fakedrive", {{"drive"}, "yes"}},
                                         {"faketracker", {{"tracker"}, "yes"}},
-                                        {"jr3", {{"sensor"}, "no"}}};
+                                        {"jr3", {{"sensor"}, "no"}},
+                                        // A network sensor cannot be asked without stealing its
+                                        // stream; the kinds come from the plugin's metadata.
+                                        {"netft", {{"sensor"}, "unknown"}},
+                                        {"grbl", {{"drive"}, "no"}}};  // no /dev/ttyUSB0
     for (auto it = kinds.begin(); it != kinds.end(); ++it) {
         QVERIFY2(byId.contains(it.key()), qPrintable(it.key()));
         const QJsonObject o = byId.value(it.key());
@@ -114,6 +118,7 @@ void TestCliDevices::devicesJsonListsThePlugins() {
         QVERIFY(o["file"].toString().contains("/plugins/"));
         QVERIFY(!o["name"].toString().isEmpty());
     }
+    QVERIFY2(r.err.isEmpty(), r.err.constData());  // every plugin listed without a warning
     QCOMPARE(byId.value("simulator")["schemes"].toArray().first().toString(),
              QStringLiteral("sim"));
 }
@@ -121,7 +126,7 @@ void TestCliDevices::devicesJsonListsThePlugins() {
 void TestCliDevices::devicesText() {
     const CliResult r = runCli({"devices"});
     QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
-    for (const char* line : {"simulator", "fakedrive", "faketracker", "jr3"})
+    for (const char* line : {"simulator", "fakedrive", "faketracker", "jr3", "netft", "grbl"})
         QVERIFY(r.out.contains(line));
     QVERIFY(r.out.contains("api 2"));
     QVERIFY(r.out.contains("hardware yes"));

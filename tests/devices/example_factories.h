@@ -1,7 +1,9 @@
 #pragma once
-// Test-only factories with the settings schemas the next issue's plugins will have (JR3, ATI
-// Net F/T, GRBL; ../shared/spec/DEVICES.md), so that device URIs can be tested before those
-// plugins exist. They make no devices. Shared by tests/devices and tests/fuzz/fuzz_device_uri.
+// Test-only factories whose schemas are shaped like the JR3, ATI Net F/T and GRBL plugins' (a
+// URI path, a mandatory host with a port, a checked text), fixtures for the device-URI parser
+// that stay fixed while the plugins' own schemas grow (those are tested by each plugin's tests:
+// tst_jr3_device, tst_netft_device, tst_grbl_device). They make no devices. Shared by
+// tests/devices and tests/fuzz/fuzz_device_uri.
 #include <QJsonObject>
 #include <QStringList>
 
@@ -28,7 +30,7 @@ private:
     devices::SettingsSchema m_schema;
 };
 
-/// jr3:///dev/jr3?channel=0&filter=1&rate_hz=8000&ioctl_version=2&left_handed=0
+/// jr3:///dev/jr3?channel=0&filter=1&rate_hz=8000&ioctl_version=new&left_handed=0
 inline ExampleFactory jr3Factory() {
     using S = devices::SettingSpec;
     return ExampleFactory(
@@ -40,7 +42,7 @@ inline ExampleFactory jr3Factory() {
              S::integer("channel", {}, 0, 3, 0, "sensor channel of the board"),
              S::integer("filter", {}, 0, 6, 0, "0: unfiltered; 1..6: the DSP's low-passes"),
              S::real("rate_hz", "Hz", 1, 8000, 8000, "read rate"),
-             S::integer("ioctl_version", {}, 1, 2, 2, "driver header numbering: 1 old, 2 new"),
+             S::choice("ioctl_version", {"new", "old"}, "new", "driver header numbering"),
              S::boolean("left_handed", false, "negate x and mx (left-handed sensor frame)")}));
 }
 

@@ -80,7 +80,8 @@ void TestDeviceRegistry::loadsSimulatorPlugin() {
     QCOMPARE(f->settingsSchema().specs().size(), 13);
     QCOMPARE(f->probe({}), Presence::Yes);
     QCOMPARE(QString(toString(f->probe({}))), QStringLiteral("yes"));
-    QVERIFY(!r.factory(QStringLiteral("jr3")));
+    QVERIFY(r.factory(QStringLiteral("jr3")));  // issue 10: the JR3 plugin is built too
+    QVERIFY(!r.factory(QStringLiteral("nosuchkind")));
 }
 
 void TestDeviceRegistry::pluginMakesWorkingDevice() {

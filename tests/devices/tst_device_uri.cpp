@@ -68,11 +68,12 @@ void TestDeviceUri::simulatorExample() {
 
 void TestDeviceUri::jr3Example() {
     const ResolvedDeviceUri r = parseDeviceUri(
-        "jr3:///dev/jr3?channel=0&filter=1&rate_hz=8000&ioctl_version=2&left_handed=0", m_registry);
+        "jr3:///dev/jr3?channel=0&filter=1&rate_hz=8000&ioctl_version=new&left_handed=0",
+        m_registry);
     QCOMPARE(r.factory, &m_examples.jr3);
     const QJsonObject expected{{"device", "/dev/jr3"}, {"channel", 0},
                                {"filter", 1},          {"rate_hz", 8000.0},
-                               {"ioctl_version", 2},   {"left_handed", false}};
+                               {"ioctl_version", "new"}, {"left_handed", false}};
     QCOMPARE(r.settings, expected);
     QCOMPARE(r.settings.value("filter").toInteger(), qint64(1));
     QVERIFY(r.settings.value("left_handed").isBool());
@@ -385,7 +386,7 @@ void TestDeviceUri::canonicalUris_data() {
            "script=paper_sweep&max_samples=10&queue_capacity=128";
     QTest::newRow("sim robot path") << "sim://?robot=/data/my%20robot%23%26.json"
                                     << "sim://?robot=/data/my%20robot%23%26.json";
-    QTest::newRow("jr3") << "jr3:///dev/jr3?channel=0&filter=1&rate_hz=8000&ioctl_version=2&"
+    QTest::newRow("jr3") << "jr3:///dev/jr3?channel=0&filter=1&rate_hz=8000&ioctl_version=new&"
                             "left_handed=0"
                          << "jr3:///dev/jr3?filter=1";
     QTest::newRow("jr3 default path") << "jr3://"

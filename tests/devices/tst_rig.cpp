@@ -108,7 +108,7 @@ void TestRig::defaultRig() {
 
 void TestRig::examplesLoad() {
     const QStringList files = QDir(kRigDir).entryList({"*.json"}, QDir::Files, QDir::Name);
-    QCOMPARE(files, QStringList({"sim-fake-drive-tracker.json", "sim.json"}));
+    QCOMPARE(files, QStringList({"loopback.json", "sim-fake-drive-tracker.json", "sim.json"}));
     for (const QString& name : files) {
         const QString path = kRigDir + "/" + name;
         const Rig rig = loadRigFile(path);
@@ -133,6 +133,14 @@ void TestRig::examplesLoad() {
     QVERIFY(fakes.deviceWithRole(RigRole::Tracker)->uri.startsWith("faketracker://"));
     QCOMPARE(fakes.driveLimits.size(), 4);
     QCOMPARE(fakes.limitsOf({Dof::Kind::Beta, 1})->min, -0.15);
+
+    // The loopback rig: the fake Net F/T and the fake GRBL of scripts/loopback.sh.
+    const Rig loopback = loadRigFile(kRigDir + "/loopback.json");
+    QCOMPARE(loopback.devices.size(), 2);
+    QVERIFY(loopback.deviceWithRole(RigRole::Wrench)->uri.startsWith("netft://127.0.0.1:49152?"));
+    QCOMPARE(loopback.deviceWithRole(RigRole::Drive)->uri,
+             QStringLiteral("grbl:///tmp/ctrsense-grbl?map=X:alpha_1,Y:alpha_2"));
+    QCOMPARE(loopback.driveLimits.size(), 2);
     QCOMPARE(fakes.limitsOf({Dof::Kind::Alpha, 2})->maxSpeed, M_PI);
     QVERIFY(fakes.R_BS && fakes.R_BS->isIdentity(0));
 }

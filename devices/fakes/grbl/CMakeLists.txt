@@ -14,4 +14,5 @@ ctrsense_target_defaults(ctr_fake_grbl)
 
 add_executable(ctrsense-fake-grbl fake_grbl_main.cpp)
 target_link_libraries(ctrsense-fake-grbl PRIVATE ctr::fake_grbl)
+set_target_properties(ctrsense-fake-grbl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 ctrsense_target_defaults(ctrsense-fake-grbl)

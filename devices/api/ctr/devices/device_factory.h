@@ -6,7 +6,9 @@
 ///     Q_INTERFACES(ctr::devices::DeviceFactory)
 ///
 /// and its JSON file holds {"kind": "...", "apiVersion": 2, "displayName": "...",
-/// "description": "..."}. DeviceRegistry reads that metadata before it loads the library and
+/// "description": "..."}, and "kinds": ["sensor" | "drive" | "tracker", ...] when a device cannot
+/// be made with the default settings (a setting without a default, the Net F/T's address), so
+/// that `ctrsense-cli devices` can still say what its devices are. DeviceRegistry reads that metadata before it loads the library and
 /// loads only plugins whose IID and apiVersion match this build.
 ///
 /// A factory describes its settings (settingsSchema(): names, types, units, ranges, defaults)
