@@ -21,8 +21,10 @@ foreach(t tst_cli tst_cli_model)
 endforeach()
 # The device commands (devices, stream, drive) with the build's plugins (issue 9).
 ctrsense_add_test(NAME tst_cli_devices SOURCES app/tst_cli_devices.cpp LIBS Qt6::Core LABELS app)
-target_compile_definitions(tst_cli_devices PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
-add_dependencies(tst_cli_devices ctrsense-cli ctrsense_plugins)
+target_compile_definitions(tst_cli_devices PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>"
+  CTRSENSE_FAKE_NETFT="$<TARGET_FILE:ctrsense-fake-netft>"
+  CTRSENSE_FAKE_GRBL="$<TARGET_FILE:ctrsense-fake-grbl>")
+add_dependencies(tst_cli_devices ctrsense-cli ctrsense_plugins ctrsense-fake-netft ctrsense-fake-grbl)
 
 # Everything labelled core (the asan preset's tests; the sanitizer set below holds them all).
 add_custom_target(core_tests)

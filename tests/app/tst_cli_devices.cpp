@@ -75,6 +75,8 @@ private slots:
     void driveAlarmAndTimeoutExit1();
     void driveUsageErrors_data();
     void driveUsageErrors();
+    void loopbackRigStreamsAndDrives();
+    void hardwareAbsentExits1WithTheReason();
 };
 
 void TestCliDevices::initTestCase() {
@@ -344,6 +346,103 @@ void TestCliDevices::driveUsageErrors() {
     QVERIFY(r.ranNormally());
     QCOMPARE(r.exitCode, 2);
     QVERIFY2(r.err.contains(message.toUtf8()), r.err.constData());
+}
+
+namespace {
+
+/// One of the fakes of devices/fakes/ run as a program, as a user runs it beside ctrsense; its
+/// first line of stdout read; killed when the test ends.
+struct FakeProgram {
+    QProcess process;
+    QByteArray firstLine;
+    bool start(const QString& program, const QStringList& args) {
+        process.start(program, args);
+        if (!process.waitForStarted(5000)) return false;
+        QElapsedTimer t;
+        t.start();
+        while (!process.canReadLine() && t.elapsed() < 10000) process.waitForReadyRead(100);
+        firstLine = process.readLine().trimmed();
+        return !firstLine.isEmpty();
+    }
+    ~FakeProgram() {
+        process.terminate();
+        if (!process.waitForFinished(3000)) process.kill();
+        process.waitForFinished(3000);
+    }
+};
+
+}  // namespace
+
+// Issue 10's loopback: resources/rigs/loopback.json with the fake Net F/T and the fake GRBL run
+// as programs (scripts/loopback.sh), on a port and a link of the test's own so that a user's
+// loopback beside it does not clash: 7 kHz of wrenches with nothing lost, the drive running and
+// reporting, then a jog on the same fake GRBL reaching its target exactly (the fake moves without
+// steps).
+void TestCliDevices::loopbackRigStreamsAndDrives() {
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    FakeProgram netft;
+    QVERIFY2(netft.start(QStringLiteral(CTRSENSE_FAKE_NETFT), {"--port", "0", "--rate", "7000"}),
+             qPrintable(netft.process.readAllStandardError()));
+    const QByteArray prefix = "fake Net F/T on udp 127.0.0.1:";
+    QVERIFY2(netft.firstLine.startsWith(prefix), netft.firstLine.constData());
+    const int port = netft.firstLine.mid(prefix.size()).toInt();
+    QVERIFY(port > 0);
+    const QString link = dir.filePath(QStringLiteral("grbl"));
+    FakeProgram grbl;
+    QVERIFY2(grbl.start(QStringLiteral(CTRSENSE_FAKE_GRBL), {"--link", link}),
+             qPrintable(grbl.process.readAllStandardError()));
+
+    // The example rig, with the test's port and link, and its robot by absolute path.
+    QFile in(QStringLiteral(CTRSENSE_SOURCE_DIR "/resources/rigs/loopback.json"));
+    QVERIFY(in.open(QIODevice::ReadOnly));
+    QByteArray text = in.readAll();
+    QVERIFY(text.contains("127.0.0.1:49152") && text.contains("/tmp/ctrsense-grbl?"));
+    text.replace("127.0.0.1:49152", "127.0.0.1:" + QByteArray::number(port));
+    text.replace("/tmp/ctrsense-grbl?", link.toUtf8() + "?");
+    text.replace("../robots/", CTRSENSE_SOURCE_DIR "/resources/robots/");
+    const QString rig = dir.filePath(QStringLiteral("loopback.json"));
+    QFile out(rig);
+    QVERIFY(out.open(QIODevice::WriteOnly) && out.write(text) == text.size());
+    out.close();
+
+    const CliResult r = runCli({"stream", "--rig", rig, "--duration", "3", "--json"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, qPrintable(show(r)));
+    const QJsonObject o = lastJsonLine(r.out);
+    qInfo("loopback: %s", r.out.trimmed().split(char(10)).back().constData());
+    QVERIFY(std::fabs(o["rate_hz"].toDouble() - 7000) < 350);  // 5 %
+    QCOMPARE(o["lost"].toInteger(), qint64(0));
+    QCOMPARE(o["dropped"].toInteger(), qint64(0));
+    QCOMPARE(o["state"].toObject()["wrench"].toString(), QStringLiteral("running"));
+    QCOMPARE(o["state"].toObject()["drive"].toString(), QStringLiteral("running"));
+    QVERIFY(o["drive_positions"].toObject().contains("alpha_1"));
+    QVERIFY(o["errors"].toArray().isEmpty());
+    // The fake's wrench is small and finite (a CTR's loads).
+    for (const QJsonValue& v : o["last_wrench"].toArray())
+        QVERIFY(std::isfinite(v.toDouble()) && std::fabs(v.toDouble()) < 1.0);
+
+    // The same fake GRBL, as a bench-top check of the drive: 5 deg on alpha_1 from where it is.
+    const CliResult jog = runCli({"drive", "--drive", "grbl://" + link + "?map=X:alpha_1,Y:alpha_2",
+                                  "--robot", resourceRobot("robot-paper-two-tube.json"), "--jog",
+                                  "alpha_1,5deg"});
+    QVERIFY2(jog.ranNormally() && jog.exitCode == 0, qPrintable(show(jog)));
+    const QMap<QString, double> q = configurationPrinted(jog.out);
+    const double start = o["drive_positions"].toObject()["alpha_1"].toDouble();
+    QVERIFY2(std::fabs(q.value("alpha_1") - (start + 5 * std::numbers::pi / 180)) < 1e-9,
+             qPrintable(show(jog)));
+    QCOMPARE(q.value("alpha_2"), o["drive_positions"].toObject()["alpha_2"].toDouble());
+}
+
+// Hardware that is not there: the JR3 device file and the GRBL port; each exits 1 naming it.
+void TestCliDevices::hardwareAbsentExits1WithTheReason() {
+    const CliResult jr3 = runCli(
+        {"stream", "--source", "jr3:///nonexistent/jr3?channel=1", "--duration", "0.5", "--json"});
+    QVERIFY2(jr3.ranNormally() && jr3.exitCode == 1, qPrintable(show(jr3)));
+    QVERIFY2(jr3.err.contains("/nonexistent/jr3"), qPrintable(show(jr3)));
+    const CliResult grbl =
+        runCli({"drive", "--drive", "grbl:///nonexistent/ttyUSB9", "--home", "--timeout", "5"});
+    QVERIFY2(grbl.ranNormally() && grbl.exitCode == 1, qPrintable(show(grbl)));
+    QVERIFY2(grbl.err.contains("/nonexistent/ttyUSB9"), qPrintable(show(grbl)));
 }
 
 QTEST_GUILESS_MAIN(TestCliDevices)
