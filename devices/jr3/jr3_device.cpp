@@ -66,9 +66,13 @@ const SettingsSchema& jr3SettingsSchema() {
                     QStringLiteral("negate x and mx (a sensor reporting a left-handed frame)")),
          S::boolean(QStringLiteral("zero_offsets_at_start"), d.zeroOffsetsAtStart,
                     QStringLiteral("the DSP's zero offsets (its own tare) when started")),
+         S::choice(QStringLiteral("pacing"), {QStringLiteral("spin"), QStringLiteral("sleep")},
+                   QStringLiteral("spin"),
+                   QStringLiteral("wait for each deadline busy (spin: one core busy, fewest "
+                                  "missed deadlines) or asleep (sleep: the core free)")),
          S::integer(QStringLiteral("realtime_priority"), {}, 0, 99, d.realtimePriority,
-                    QStringLiteral("SCHED_FIFO priority of the polling thread when allowed; "
-                                   "0: normal scheduling")),
+                    QStringLiteral("with sleep pacing, SCHED_FIFO priority of the polling "
+                                   "thread when allowed; 0: normal scheduling")),
          S::integer(QStringLiteral("queue_capacity"), QStringLiteral("samples"), 256, 1048576,
                     static_cast<double>(d.queueCapacity),
                     QStringLiteral("wrench queue size"))});
@@ -89,6 +93,9 @@ Jr3Settings Jr3Settings::fromJson(const QJsonObject& json) {
                          : Jr3IoctlVersion::New;
     s.leftHanded = j.value(QStringLiteral("left_handed")).toBool();
     s.zeroOffsetsAtStart = j.value(QStringLiteral("zero_offsets_at_start")).toBool();
+    s.pacing = j.value(QStringLiteral("pacing")).toString() == QLatin1String("sleep")
+                   ? Jr3Settings::Pacing::Sleep
+                   : Jr3Settings::Pacing::Spin;
     s.realtimePriority = j.value(QStringLiteral("realtime_priority")).toInt();
     s.queueCapacity =
         static_cast<std::size_t>(j.value(QStringLiteral("queue_capacity")).toInteger());
@@ -104,6 +111,8 @@ QJsonObject Jr3Settings::toJson() const {
     j.insert(QStringLiteral("ioctl_version"), versionName(ioctlVersion));
     j.insert(QStringLiteral("left_handed"), leftHanded);
     j.insert(QStringLiteral("zero_offsets_at_start"), zeroOffsetsAtStart);
+    j.insert(QStringLiteral("pacing"), pacing == Pacing::Sleep ? QStringLiteral("sleep")
+                                                               : QStringLiteral("spin"));
     j.insert(QStringLiteral("realtime_priority"), realtimePriority);
     j.insert(QStringLiteral("queue_capacity"), static_cast<qint64>(queueCapacity));
     return j;
@@ -194,6 +203,16 @@ bool Jr3Device::waitUntil(std::int64_t deadlineNs) {
                 return false;
             continue;
         }
+        if (m_settings.pacing == Jr3Settings::Pacing::Spin) {
+            // A virtual CPU that halts is woken late now and then; one that spins is not.
+            while (steadyNowNs() < deadlineNs) {
+                if (stopRequested()) return false;
+#if defined(__x86_64__) || defined(__i386__)
+                __builtin_ia32_pause();
+#endif
+            }
+            return true;
+        }
         timespec ts{};
         ts.tv_sec = static_cast<time_t>(deadlineNs / 1'000'000'000);
         ts.tv_nsec = static_cast<long>(deadlineNs % 1'000'000'000);
@@ -252,7 +271,7 @@ void Jr3Device::run() {
     // the process may have it (root, CAP_SYS_NICE or an rtprio limit); the thread runs a few
     // microseconds a period, so it cannot starve the machine.
     prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-    if (m_settings.realtimePriority > 0) {
+    if (m_settings.pacing == Jr3Settings::Pacing::Sleep && m_settings.realtimePriority > 0) {
         sched_param param{};
         param.sched_priority = m_settings.realtimePriority;
         const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);

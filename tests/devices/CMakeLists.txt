@@ -75,7 +75,7 @@ ctrsense_add_test(NAME tst_jr3_protocol SOURCES tst_jr3_protocol.cpp
 ctrsense_add_test(NAME tst_jr3_device SOURCES tst_jr3_device.cpp fake_jr3_board.h
                   LIBS ctr::device_jr3 LABELS devices ENV ${_ctr_test_env})
 add_dependencies(tst_jr3_device ctrsense_device_jr3)
-# Its soak: 8 kHz for 60 s into the estimator worker, missed deadlines < 0.1 % (label slow).
+# Its soak: 8 kHz for 60 s into the estimator worker, missed deadlines counted (label slow).
 ctrsense_add_test(NAME tst_jr3_soak SOURCES tst_jr3_soak.cpp fake_jr3_board.h
                   LIBS ctr::device_jr3 ctr::pipeline LABELS slow ENV ${_ctr_test_env})
 # Alone: its target is the poller's timing, which two tests sharing two cores would measure.

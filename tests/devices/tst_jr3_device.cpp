@@ -66,6 +66,7 @@ private slots:
     void dspErrorWordIsFlagged();
     void unplugAndReplugReconnects();
     void zeroOffsetsAtStartAndOnRequest();
+    void pacedByDeadlines_data();
     void pacedByDeadlines();
     void aStalledReadSkipsTheSlotsItMissed();
     void stopIsPromptAtALowRate();
@@ -282,11 +283,20 @@ void TestJr3Device::zeroOffsetsAtStartAndOnRequest() {
     QCOMPARE(board.zeroOffsets(0), 0);
 }
 
+void TestJr3Device::pacedByDeadlines_data() {
+    QTest::addColumn<bool>("sleep");
+    QTest::newRow("spin") << false;
+    QTest::newRow("sleep") << true;
+}
+
 void TestJr3Device::pacedByDeadlines() {
+    QFETCH(bool, sleep);
     FakeJr3Board board;
     board.setGenerated(true);
     const double rate = 2000;
-    Jr3Device d(settings(0, 0, Jr3IoctlVersion::New, rate), board);
+    Jr3Settings s = settings(0, 0, Jr3IoctlVersion::New, rate);
+    s.pacing = sleep ? Jr3Settings::Pacing::Sleep : Jr3Settings::Pacing::Spin;
+    Jr3Device d(s, board);
     QVERIFY(d.start());
     QElapsedTimer timer;
     timer.start();
@@ -298,8 +308,9 @@ void TestJr3Device::pacedByDeadlines() {
     drain(d, got);
     const double expected = rate * elapsed;
     const Jr3DeadlineStats st = d.deadlineStats();
-    qInfo("jr3 at 2 kHz: %zu samples in %.3f s (expected %.0f), %lld missed, max late %.1f us",
-          got.size(), elapsed, expected, static_cast<long long>(st.missed),
+    qInfo("jr3 at 2 kHz (%s): %zu samples in %.3f s (expected %.0f), %lld missed, max late %.1f us",
+          sleep ? "sleep" : "spin", got.size(), elapsed, expected,
+          static_cast<long long>(st.missed),
           double(st.maxLateNs) * 1e-3);
     // Slots taken and missed make the rate, whatever the machine's load; every slot taken is a
     // sample.

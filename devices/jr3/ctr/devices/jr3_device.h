@@ -24,8 +24,12 @@
 ///   Running with the sequence continuing.
 /// - DSP zero offsets (the DSP's own tare, ZEROOFFS): at start with zero_offsets_at_start, and
 ///   on request (requestZeroOffsets(), any thread: done before the next read).
-/// - Scheduling: the polling thread asks for SCHED_FIFO (realtime_priority, default 50) and
-///   falls back to normal scheduling with a warning where the process may not have it.
+/// - Waiting: `pacing=spin` (default) busy-waits to each deadline (sleeping through all but the
+///   last 2 ms of long periods), which keeps one core busy at 8 kHz; `pacing=sleep` sleeps to
+///   each deadline and asks for SCHED_FIFO (realtime_priority, default 50; normal scheduling
+///   with a warning where the process may not have it). Measured on a 2-core virtual machine
+///   at 8 kHz for 60 s: spin 0.01 % of deadlines missed, sleep with SCHED_FIFO 0.2 % (the
+///   hypervisor wakes an idle virtual CPU late now and then; docs/hardware.md).
 
 #include <QJsonObject>
 #include <QString>
@@ -56,8 +60,15 @@ struct Jr3Settings {
     Jr3IoctlVersion ioctlVersion = Jr3IoctlVersion::New;
     bool leftHanded = false;        ///< ["left_handed"] negate x and mx
     bool zeroOffsetsAtStart = false;  ///< ["zero_offsets_at_start"] ZEROOFFS once started
-    /// ["realtime_priority"] 0..99: SCHED_FIFO priority of the polling thread where the
-    /// process may have it (else normal scheduling, with a warning once); 0: normal.
+    /// ["pacing"] how the thread waits for a deadline: "spin" (busy-waits the last stretch
+    /// before each deadline: one core busy, the fewest missed deadlines) or "sleep"
+    /// (clock_nanosleep to the deadline: the core is free, but a virtual machine or a busy host
+    /// wakes it late now and then).
+    enum class Pacing { Spin, Sleep } pacing = Pacing::Spin;
+    /// ["realtime_priority"] 0..99, with "sleep" pacing: SCHED_FIFO priority of the polling
+    /// thread where the process may have it (else normal scheduling, with a warning once);
+    /// 0: normal. A spinning thread never takes SCHED_FIFO (it would starve its core until the
+    /// kernel's real-time throttling stops it for 50 ms of every second).
     int realtimePriority = 50;
     std::size_t queueCapacity = 16384;  ///< ["queue_capacity"] 256..1048576 wrench samples
 
