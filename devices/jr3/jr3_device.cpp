@@ -66,10 +66,11 @@ const SettingsSchema& jr3SettingsSchema() {
                     QStringLiteral("negate x and mx (a sensor reporting a left-handed frame)")),
          S::boolean(QStringLiteral("zero_offsets_at_start"), d.zeroOffsetsAtStart,
                     QStringLiteral("the DSP's zero offsets (its own tare) when started")),
-         S::choice(QStringLiteral("pacing"), {QStringLiteral("spin"), QStringLiteral("sleep")},
-                   QStringLiteral("spin"),
-                   QStringLiteral("wait for each deadline busy (spin: one core busy, fewest "
-                                  "missed deadlines) or asleep (sleep: the core free)")),
+         S::choice(QStringLiteral("pacing"), {QStringLiteral("sleep"), QStringLiteral("spin")},
+                   QStringLiteral("sleep"),
+                   QStringLiteral("wait for each deadline asleep with real-time priority "
+                                  "(sleep) or busy (spin: one core busy; best on an idle "
+                                  "machine)")),
          S::integer(QStringLiteral("realtime_priority"), {}, 0, 99, d.realtimePriority,
                     QStringLiteral("with sleep pacing, SCHED_FIFO priority of the polling "
                                    "thread when allowed; 0: normal scheduling")),

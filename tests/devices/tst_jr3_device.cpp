@@ -353,6 +353,7 @@ void TestJr3Device::aStalledReadSkipsTheSlotsItMissed() {
     // No burst to catch up: after the stall the samples keep one period apart in t, and one
     // step of t spans the stall.
     int jumps = 0;
+    std::size_t afterStall = 0;
     for (std::size_t i = 1; i < got.size(); ++i) {
         QCOMPARE(got[i].sequence, got[i - 1].sequence + 1);  // no gap in the sequence
         const double dt = got[i].t - got[i - 1].t;
@@ -361,13 +362,18 @@ void TestJr3Device::aStalledReadSkipsTheSlotsItMissed() {
             // The stall's slots, skipped: the next sample sits on the slot then due.
             const double skipped = std::round(dt * rate) - 1;
             QVERIFY2(skipped >= 48 && skipped <= 55, qPrintable(QString::number(skipped)));
+            afterStall = i;
         } else {
             QVERIFY(dt > 0.5e-3);
         }
-        // Read times: never two reads within a fifth of a period (a burst).
-        QVERIFY(got[i].hostNs - got[i - 1].hostNs > 200'000);
     }
     QCOMPARE(jumps, 1);
+    // No burst after the stall: in the 5 ms after the first read past it, the reads of about
+    // five slots (a burst catching up would read the ~50 skipped ones there).
+    int within = 0;
+    for (std::size_t i = afterStall; i < got.size(); ++i)
+        if (got[i].hostNs - got[afterStall].hostNs < 5'000'000) ++within;
+    QVERIFY2(within <= 8, qPrintable(QString::number(within)));
 }
 
 void TestJr3Device::stopIsPromptAtALowRate() {

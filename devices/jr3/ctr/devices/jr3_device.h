@@ -24,12 +24,12 @@
 ///   Running with the sequence continuing.
 /// - DSP zero offsets (the DSP's own tare, ZEROOFFS): at start with zero_offsets_at_start, and
 ///   on request (requestZeroOffsets(), any thread: done before the next read).
-/// - Waiting: `pacing=spin` (default) busy-waits to each deadline (sleeping through all but the
-///   last 2 ms of long periods), which keeps one core busy at 8 kHz; `pacing=sleep` sleeps to
-///   each deadline and asks for SCHED_FIFO (realtime_priority, default 50; normal scheduling
-///   with a warning where the process may not have it). Measured on a 2-core virtual machine
-///   at 8 kHz for 60 s: spin 0.01 % of deadlines missed, sleep with SCHED_FIFO 0.2 % (the
-///   hypervisor wakes an idle virtual CPU late now and then; docs/hardware.md).
+/// - Waiting: `pacing=sleep` (default) sleeps to each deadline and asks for SCHED_FIFO
+///   (realtime_priority, default 50; normal scheduling with a warning where the process may not
+///   have it); `pacing=spin` busy-waits to each deadline (sleeping through all but the last 2 ms
+///   of long periods), which keeps one core busy at 8 kHz. Measured on a 2-core virtual machine
+///   at 8 kHz (docs/hardware.md): sleep with SCHED_FIFO 0.2 % of deadlines missed, idle or
+///   busy; spin 0.16 % beside the estimator worker but 36 % on a busy machine.
 
 #include <QJsonObject>
 #include <QString>
@@ -60,11 +60,12 @@ struct Jr3Settings {
     Jr3IoctlVersion ioctlVersion = Jr3IoctlVersion::New;
     bool leftHanded = false;        ///< ["left_handed"] negate x and mx
     bool zeroOffsetsAtStart = false;  ///< ["zero_offsets_at_start"] ZEROOFFS once started
-    /// ["pacing"] how the thread waits for a deadline: "spin" (busy-waits the last stretch
-    /// before each deadline: one core busy, the fewest missed deadlines) or "sleep"
-    /// (clock_nanosleep to the deadline: the core is free, but a virtual machine or a busy host
-    /// wakes it late now and then).
-    enum class Pacing { Spin, Sleep } pacing = Pacing::Spin;
+    /// ["pacing"] how the thread waits for a deadline: "sleep" (clock_nanosleep to the
+    /// deadline with SCHED_FIFO where allowed: the core is free, and a busy machine cannot
+    /// delay it) or "spin" (busy-waits to each deadline at normal priority: one core busy; the
+    /// fewest missed deadlines on an otherwise idle machine, many on a busy one, where the
+    /// scheduler shares that core).
+    enum class Pacing { Spin, Sleep } pacing = Pacing::Sleep;
     /// ["realtime_priority"] 0..99, with "sleep" pacing: SCHED_FIFO priority of the polling
     /// thread where the process may have it (else normal scheduling, with a warning once);
     /// 0: normal. A spinning thread never takes SCHED_FIFO (it would starve its core until the
