@@ -21,6 +21,8 @@ cmake -S "$CTRSENSE_ROOT" -B "$asan" "${CTRSENSE_GENERATOR[@]}" -DCMAKE_BUILD_TY
   -DCTRSENSE_STRICT=ON -DCTRSENSE_SANITIZER=address,undefined -DCTRSENSE_BUILD_BENCH=OFF
 cmake --build "$asan" -j "$CTRSENSE_JOBS" --target asan_tests
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+# Qt's own leak that no ctrsense code owns (QtTest's watchdog thread, under load): the file says.
+export LSAN_OPTIONS="suppressions=$CTRSENSE_ROOT/tests/lsan-qt.supp"
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 asan_set="$(paste -sd'|' "$asan/tests/asan-tests.txt")"
 (cd "$asan" && ctest -R "^(${asan_set})\$" -j "$CTRSENSE_JOBS" --output-on-failure --timeout 900)
