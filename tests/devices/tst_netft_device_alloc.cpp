@@ -12,32 +12,12 @@
 #include <thread>
 #include <vector>
 
-#include "counting_new.h"
+#include "counting_malloc.h"
 #include "ctr/devices/fake_netft.h"
 #include "ctr/devices/netft_device.h"
 
 using ctr::test::g_allocations;
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-#define CTR_COUNT_MALLOC 1
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* malloc(std::size_t size) noexcept {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) noexcept {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    return __libc_realloc(p, size);
-}
-}
-#endif
 
 using namespace ctr;
 using namespace ctr::devices;

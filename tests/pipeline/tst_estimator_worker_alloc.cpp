@@ -17,34 +17,11 @@
 #include "ctr/simulator.h"
 #include "estimator_worker.h"
 #include "fake_device.h"
-#include "counting_new.h"
+#include "counting_malloc.h"
 #include "test_robots.h"
 
 using ctr::test::g_allocations;
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-// glibc exports its allocator under these names too: the executable's malloc interposes the
-// library's for every shared object (Qt's, libstdc++'s, Eigen's inline code) and forwards here.
-// Sanitizers bring their own malloc, so they keep it.
-#define CTR_COUNT_MALLOC 1
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* malloc(std::size_t size) noexcept {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) noexcept {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    return __libc_realloc(p, size);
-}
-}
-#endif
 
 using namespace ctr;
 using ctr::devices::Capability;
