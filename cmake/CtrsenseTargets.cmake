@@ -30,6 +30,34 @@ function(ctrsense_protocol_library unit)
   ctrsense_target_defaults(${target})
 endfunction()
 
+# ctrsense_device_plugin(<unit> CLASS <PluginClass> SOURCES a.cpp a.h ... [LIBS lib ...]
+#                        [PRIVATE_LIBS lib ...]): a hardware device beside its protocol library
+# (issue 10), built the same way for every device: static, position-independent
+# ctr_device_<unit> (alias ctr::device_<unit>) from SOURCES, linking ctr::devices,
+# ctr::<unit>_protocol, ctr::core, Qt6::Core and LIBS (PRIVATE_LIBS privately), which the tests
+# link directly; and its Qt plugin ctrsense_device_<unit> (the factory only: <unit>_plugin.cpp and
+# <unit>.json beside the calling CMakeLists.txt) in ${PROJECT_BINARY_DIR}/plugins.
+function(ctrsense_device_plugin unit)
+  cmake_parse_arguments(P "" "CLASS" "SOURCES;LIBS;PRIVATE_LIBS" ${ARGN})
+  set(lib ctr_device_${unit})
+  add_library(${lib} STATIC ${P_SOURCES})
+  add_library(ctr::device_${unit} ALIAS ${lib})
+  target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${lib} PUBLIC ctr::devices ctr::${unit}_protocol ctr::core Qt6::Core
+                                      ${P_LIBS} PRIVATE ${P_PRIVATE_LIBS})
+  set_target_properties(${lib} PROPERTIES AUTOMOC ON POSITION_INDEPENDENT_CODE ON)
+  ctrsense_target_defaults(${lib})
+  # Qt 6.4's qt_add_plugin drops sources given after CLASS_NAME: declare, then target_sources().
+  set(plugin ctrsense_device_${unit})
+  qt_add_plugin(${plugin} SHARED CLASS_NAME ${P_CLASS})
+  target_sources(${plugin} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${unit}_plugin.cpp
+                                   ${CMAKE_CURRENT_SOURCE_DIR}/${unit}.json)
+  target_link_libraries(${plugin} PRIVATE ctr::device_${unit})
+  set_target_properties(${plugin} PROPERTIES
+    AUTOMOC ON LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/plugins)
+  ctrsense_target_defaults(${plugin})
+endfunction()
+
 # ctrsense_add_test(NAME name SOURCES a.cpp ... LIBS lib ... LABELS core ...)
 # One Qt Test executable per unit (tst_<unit>.cpp); ctest runs it with the offscreen platform.
 function(ctrsense_add_test)
