@@ -35,6 +35,8 @@ add_library(ctr_core STATIC
   src/sample_gate.cpp
   src/sample_pipeline.cpp
   src/chunk_pipeline.cpp
+  src/session_stream.cpp
+  src/session.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

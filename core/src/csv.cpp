@@ -90,7 +90,7 @@ std::vector<std::string> parseHeader(std::string_view line, const LineContext& a
 
 /// Parses a data row's content into out[0 .. header.size()).
 void parseRow(std::string_view line, const LineContext& at, const std::vector<std::string>& header,
-              double* out) {
+              double* out, int wordColumn = -1, CsvWordCell word = nullptr) {
     // Count first: a row with a cell too many is reported as such, whatever its cells hold.
     const auto cells = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
     if (cells != header.size()) {
@@ -104,6 +104,13 @@ void parseRow(std::string_view line, const LineContext& at, const std::vector<st
         start = comma + 1;
         if (cell.empty()) {
             out[i] = std::numeric_limits<double>::quiet_NaN();
+            continue;
+        }
+        if (static_cast<int>(i) == wordColumn && word) {
+            if (!word(cell, out[i])) {
+                at.fail("column " + quoteExcerpt(header[i]) + " (" + std::to_string(i + 1) +
+                        "): unknown word " + quoteExcerpt(cell));
+            }
             continue;
         }
         if (const char* reason = parseNumber(cell, out[i])) {
@@ -128,6 +135,17 @@ int findColumn(const std::vector<std::string>& header, const std::string& name,
 constexpr std::size_t kChunkBytes = 64 * 1024;
 
 }  // namespace
+
+std::vector<std::string> parseCsvHeader(std::string_view line, const std::string& source,
+                                        std::size_t lineNumber) {
+    return parseHeader(line, LineContext{source, lineNumber});
+}
+
+void parseCsvRow(std::string_view line, const std::vector<std::string>& header,
+                 const std::string& source, std::size_t lineNumber, double* out, int wordColumn,
+                 CsvWordCell word) {
+    parseRow(line, LineContext{source, lineNumber}, header, out, wordColumn, word);
+}
 
 int CsvTable::column(const std::string& name, const std::string& source) const {
     return findColumn(header, name, source);

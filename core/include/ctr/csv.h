@@ -45,6 +45,20 @@ CsvTable readCsvFile(const std::string& path);
 /// Throws CsvError "<source>:<line>: <reason>".
 CsvTable parseCsv(const std::string& text, const std::string& source = "csv");
 
+/// The header rules on one line's content (without its line end, CR or byte order mark): names
+/// trimmed, none empty, none twice. Throws CsvError "<source>:<line>: <reason>".
+std::vector<std::string> parseCsvHeader(std::string_view line, const std::string& source,
+                                        std::size_t lineNumber);
+/// A word column's cell: maps a word (trimmed, not empty) to a number; false if it is not one
+/// of the column's words (a session's `status` column: "ok" -> 0, ctr/status.h).
+using CsvWordCell = bool (*)(std::string_view word, double& value) noexcept;
+/// The row rules on one data line's content (without its line end or CR) into
+/// out[0 .. header.size()): one cell per column, numbers or empty (NaN); column wordColumn
+/// (if >= 0) goes through `word` instead. Throws CsvError "<source>:<line>: <reason>".
+void parseCsvRow(std::string_view line, const std::vector<std::string>& header,
+                 const std::string& source, std::size_t lineNumber, double* out,
+                 int wordColumn = -1, CsvWordCell word = nullptr);
+
 /// Raw data lines of a CSV stream, read but not parsed (CsvReader::nextLines), so that the
 /// parsing, the costly part, can run on other threads (CsvReader::parseLine). Buffers keep
 /// their capacity across clear().
