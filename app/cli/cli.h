@@ -148,6 +148,8 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out);
 int runDevices(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int runStreamDevices(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int runDrive(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli record ..." (cli_devices.cpp): a rig recorded as a session while estimating.
+int runRecord(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 /// Generic option parsing for the newer commands: "--opt value" and "--opt=value"; an option
 /// that takes a value always consumes the next argument. Throws UsageError for an unknown or

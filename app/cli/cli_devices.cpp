@@ -2,6 +2,7 @@
 // devices for a while, no estimator) and drive (one move of a drive). The devices' threads
 // signal through queued connections, so these commands run a QCoreApplication event loop.
 #include <QCoreApplication>
+#include <QFile>
 #include <QElapsedTimer>
 #include <QEventLoop>
 #include <QJsonArray>
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -28,7 +30,11 @@
 #include "ctr/devices/rig.h"
 #include "ctr/devices/rig_devices.h"
 #include "ctr/robot.h"
+#include "ctr/session.h"
 #include "ctr/text.h"
+#include "estimator_worker.h"
+#include "rig_runner.h"
+#include "session_recorder.h"
 
 namespace ctr::cli {
 
@@ -634,6 +640,186 @@ int runDeviceStream(const std::vector<std::string>& args, std::ostream& out, std
 }
 
 // ---------------------------------------------------------------------------------------------
+// record
+
+std::string recordUsage() {
+    return "Usage: ctrsense-cli record (--source URI | --rig FILE) [--drive URI] [--robot FILE]\n"
+           "                          --duration S --out DIR [--estimates] [--notes TEXT]\n"
+           "\n"
+           "Records a session (docs/session-format.md) while estimating every sample: runs the\n"
+           "devices and the estimator for S seconds and writes DIR/session.json first, then\n"
+           "the streams wrench.csv, config.csv, markers.csv, events.csv (and estimates.csv),\n"
+           "flushed every 100 ms and synced to disk every second.\n"
+           "  --source URI   the wrench source (e.g. sim://?rate_hz=8000); it also plays the\n"
+           "                 drive and tracker roles when it has those streams (the simulator)\n"
+           "  --rig FILE     a rig file (docs/rig-format.md): its robot, devices and limits\n"
+           "  --drive URI    the drive, instead of the rig's or the source's\n"
+           "  --robot FILE   the robot (default: the rig's, else the bundled paper robot)\n"
+           "  --duration S   seconds to record\n"
+           "  --out DIR      the session folder: it must not exist, or be empty\n"
+           "  --estimates    also record the tip of every estimate (estimates.csv)\n"
+           "  --notes TEXT   free text for session.json\n"
+           "Prints one JSON line at the end: {\"dir\", \"seconds\", \"rows\": {\"wrench\",\n"
+           "\"config\", \"markers\", \"estimates\", \"events\"}, \"bytes\", \"lost\" (records the\n"
+           "recorder could not take: 0), \"estimated\", \"skipped\" (samples the estimator\n"
+           "skipped to stay live; the recording keeps them all), \"errors\"}.\n"
+           "Exit codes: 0 recorded, 1 a device, the folder or the disk failed (what was\n"
+           "written is kept), 2 usage.\n";
+}
+
+/// The paper's two-tube robot, compiled into the tool (resources/ctrsense.qrc).
+Robot bundledRobot() {
+    QFile f(QStringLiteral(":/robots/robot-paper-two-tube.json"));
+    if (!f.open(QIODevice::ReadOnly)) throw std::runtime_error("the bundled robot is missing");
+    return parseRobotJson(f.readAll().toStdString(), "bundled robot-paper-two-tube.json");
+}
+
+int runRecordCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    const Options o = toMap(parseOptions(args,
+                                         {{"--help", false},
+                                          {"-h", false},
+                                          {"--source", true},
+                                          {"--rig", true},
+                                          {"--drive", true},
+                                          {"--robot", true},
+                                          {"--duration", true},
+                                          {"--out", true},
+                                          {"--estimates", false},
+                                          {"--notes", true}},
+                                         "record"));
+    if (o.count("--help") || o.count("-h")) {
+        out << recordUsage();
+        return kExitOk;
+    }
+    if (o.count("--source") == o.count("--rig"))
+        throw UsageError("record: give either --source URI or --rig FILE");
+    if (!o.count("--duration")) throw UsageError("record: --duration is required");
+    if (!o.count("--out")) throw UsageError("record: --out DIR is required");
+    const double duration = parseDuration(o.at("--duration"), "--duration");
+    const std::string dir = o.at("--out");
+    {
+        // Refused before any device starts.
+        std::error_code ec;
+        if (std::filesystem::exists(dir, ec) &&
+            (!std::filesystem::is_directory(dir, ec) || !std::filesystem::is_empty(dir, ec)))
+            throw std::runtime_error(dir + ": exists and is not an empty folder (a session is "
+                                           "never recorded over another)");
+    }
+
+    DeviceRegistry registry;
+    scanPlugins(registry, err);
+    devices::Rig rig;
+    std::optional<Robot> robot;
+    if (o.count("--robot")) robot = loadRobotFile(o.at("--robot"));
+    if (o.count("--rig")) {
+        const QString file = qs(o.at("--rig"));
+        rig = devices::loadRigFile(file);
+        if (!robot && !rig.robot.isEmpty())
+            robot = devices::applyRigCalibration(loadRobotFile(ss(rig.robotPath(file))), rig);
+    } else {
+        rig.name = QStringLiteral("command line");
+        QList<RigRole> roles{RigRole::Wrench, RigRole::Tracker};
+        if (!o.count("--drive")) roles << RigRole::Drive;
+        rig.devices.push_back({QStringLiteral("source"), qs(o.at("--source")), roles});
+    }
+    if (o.count("--drive")) {
+        for (qsizetype i = rig.devices.size() - 1; i >= 0; --i) {
+            rig.devices[i].roles.removeAll(RigRole::Drive);
+            if (rig.devices[i].roles.isEmpty()) rig.devices.removeAt(i);
+        }
+        rig.devices.push_back({QStringLiteral("drive"), qs(o.at("--drive")), {RigRole::Drive}});
+    }
+    if (!robot) robot = bundledRobot();
+
+    pipeline::RigRunner runner(registry, rig, *robot);
+    std::vector<std::string> errors;
+    QObject context;
+    QObject::connect(&runner, &pipeline::RigRunner::message, &context,
+                     [&errors](const QString& m) { errors.push_back(ss(m)); });
+    for (int i = 0; i < runner.count(); ++i)
+        if (!runner.status(i).made)
+            throw std::runtime_error(ss(runner.status(i).name) + ": " + ss(runner.status(i).lastError));
+    pipeline::WorkerSettings settings;
+    pipeline::EstimatorWorker worker(*robot, settings);
+    QObject::connect(&worker, &pipeline::EstimatorWorker::errorOccurred, &context,
+                     [&errors](const QString& m) { errors.push_back("estimator: " + ss(m)); });
+    if (!runner.attachTo(worker)) throw std::runtime_error("record: no device holds the wrench role");
+    runner.startAll();
+    Device* source = runner.deviceWithRole(RigRole::Wrench);
+    for (int i = 0; i < runner.count(); ++i)
+        if (runner.device(i) && runner.device(i)->state() == DeviceState::Error)
+            throw std::runtime_error(ss(runner.status(i).name) + ": " +
+                                     ss(runner.device(i)->lastError()));
+    if (!worker.start()) throw std::runtime_error("record: the estimator did not start");
+
+    session::SessionInfo info;
+    info.ctrsenseVersion = CTRSENSE_VERSION;
+    info.notes = o.count("--notes") ? o.at("--notes") : std::string();
+    info.robot = *robot;
+    info.rigName = ss(rig.name);
+    for (int i = 0; i < runner.count(); ++i) {
+        const pipeline::RigDeviceStatus& st = runner.status(i);
+        session::DeviceDescription d{ss(st.name), ss(st.uri), ss(st.kind), {}};
+        for (const RigRole role : st.roles) d.roles.emplace_back(devices::toString(role));
+        info.devices.push_back(std::move(d));
+    }
+    info.estimator = pipeline::describeSettings(worker.settings(),
+                                                source ? source->nominalSampleRateHz() : 0.0);
+    for (int k = 0; k < 15; ++k)
+        info.correspondence.push_back({"m" + std::to_string(k + 1), 0.005 * k});
+    pipeline::SessionRecorder recorder(worker);
+    pipeline::SessionRecorder::Options ro;
+    ro.estimates = o.count("--estimates") > 0;
+    ro.drive = qobject_cast<DriveDevice*>(runner.deviceWithRole(RigRole::Drive));
+    QString why;
+    if (!recorder.start(qs(dir), info, ro, &why)) throw std::runtime_error(ss(why));
+    QObject::connect(&runner, &pipeline::RigRunner::message, &context, [&recorder](const QString& m) {
+        recorder.addEvent(QStringLiteral("state"), QStringLiteral("rig"), m);
+    });
+    bool diskFailed = false;
+    QEventLoop loop;
+    QObject::connect(&recorder, &pipeline::SessionRecorder::failed, &context,
+                     [&](const QString& m) {
+                         errors.push_back("recording: " + ss(m));
+                         diskFailed = true;
+                         loop.quit();
+                     });
+    QTimer poll;
+    QObject::connect(&poll, &QTimer::timeout, &context, [&runner] { runner.poll(steadyNowNs()); });
+    poll.start(100);
+    QTimer::singleShot(static_cast<int>(std::ceil(duration * 1000.0)), &loop, &QEventLoop::quit);
+    loop.exec();
+    poll.stop();
+    const pipeline::SessionRecorder::Status st = recorder.stop();
+    worker.output().update();
+    const Snapshot& snap = worker.output().front();
+    const std::int64_t estimated = snap.estimates, skipped = snap.skipped;
+    worker.stop();
+    runner.stopAll();
+    QCoreApplication::processEvents();  // messages still queued
+
+    for (const std::string& e : errors) err << "ctrsense-cli: " << e << '\n';
+    std::string text = "{\"dir\":";
+    appendJsonString(text, dir);
+    text += ",\"seconds\":";
+    appendJsonNumber(text, st.elapsedS);
+    text += ",\"rows\":{\"wrench\":" + std::to_string(st.wrenchRows) +
+            ",\"config\":" + std::to_string(st.configRows) +
+            ",\"markers\":" + std::to_string(st.markerRows) +
+            ",\"estimates\":" + std::to_string(st.estimateRows) +
+            ",\"events\":" + std::to_string(st.eventRows) + "},\"bytes\":" + std::to_string(st.bytes) +
+            ",\"lost\":" + std::to_string(st.lost) + ",\"estimated\":" + std::to_string(estimated) +
+            ",\"skipped\":" + std::to_string(skipped) + ",\"errors\":[";
+    for (std::size_t i = 0; i < errors.size(); ++i) {
+        if (i) text += ',';
+        appendJsonString(text, errors[i]);
+    }
+    text += "]}\n";
+    out << text;
+    return st.failed || diskFailed ? kExitRuntime : kExitOk;
+}
+
+// ---------------------------------------------------------------------------------------------
 // drive
 
 std::string driveUsage() {
@@ -828,6 +1014,10 @@ int runStreamDevices(const std::vector<std::string>& args, std::ostream& out, st
 
 int runDrive(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     return runDriveCommand(args, out, err);
+}
+
+int runRecord(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    return runRecordCommand(args, out, err);
 }
 
 }  // namespace ctr::cli

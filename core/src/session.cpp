@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include "ctr/detail/strict_json.h"
+#include "ctr/estimator.h"
 #include "ctr/file_input.h"
 #include "ctr/status.h"
 #include "ctr/text.h"
@@ -216,7 +217,8 @@ SessionInfo readInfo(const Json& root, const std::string& source) {
         }
         if (e.contains("scheme")) {
             d.scheme = in.string(e["scheme"], "estimator.scheme");
-            if (d.scheme != "paper" && d.scheme != "midpoint" && d.scheme != "midpoint2")
+            Scheme scheme{};
+            if (!parseScheme(d.scheme, scheme))
                 in.fail("estimator.scheme", "paper, midpoint or midpoint2 expected");
         }
         if (e.contains("links")) d.links = integer(in, e["links"], "estimator.links", 1, 100000);

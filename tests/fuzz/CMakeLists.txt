@@ -47,3 +47,6 @@ ctrsense_add_fuzzer(NAME fuzz_netft_response SOURCES fuzz_netft_response.cpp LIB
 # The Net F/T plugin's per-datagram logic (RdtStream: garbage, late, duplicate, restart, positions,
 # ft_sequence unwrapped) on a stream of datagrams (issue 10): the pure protocol library, no Qt.
 ctrsense_add_fuzzer(NAME fuzz_netft_stream SOURCES fuzz_netft_stream.cpp LIBS ctr::netft_protocol)
+# Sessions (issue 11): session.json, the indexed streams with their sidecar, events.csv.
+ctrsense_add_fuzzer(NAME fuzz_session_json SOURCES fuzz_session_json.cpp LIBS ctr::core)
+ctrsense_add_fuzzer(NAME fuzz_session_stream SOURCES fuzz_session_stream.cpp LIBS ctr::core)
