@@ -171,6 +171,14 @@ struct EstimatorWorker::Loop {
     double sampleRateHz = 0, estimateRateHz = 0;
     int idleRounds = 0;
 
+    // Recording (record_tap.h): the tap in use, the request generation it answers (none yet:
+    // the first round adopts whatever setRecordTap() left), and each stream's attach slot.
+    RecordTap* tap = nullptr;
+    std::uint64_t tapGen = std::numeric_limits<std::uint64_t>::max();
+    int wrenchSlot = 0;
+    std::array<int, kMaxDevices> configSlots{}, markerSlots{};
+
+    void adoptTap(EstimatorWorker& w) noexcept;
     void applyPending(EstimatorWorker& w);
     void rebuild(EstimatorWorker& w, const Robot& robot, const WorkerSettings& settings,
                  bool robotChanged);
@@ -250,6 +258,8 @@ void EstimatorWorker::Loop::pollSideStreams() noexcept {
     for (int i = 0; i < markerSourceCount; ++i)
         while (markerSources[i]->markers().tryPop(pendingMarkers)) {
             const std::int64_t now = nowNs();
+            if (tap)
+                tap->pushMarkers(markerSlots[static_cast<std::size_t>(i)], pendingMarkers, now);
             // Garbage positions become dropped markers (NaN), counted; a count out of range
             // empties the frame.
             if (pendingMarkers.count < 0 || pendingMarkers.count > kMaxMarkers) {
@@ -271,11 +281,15 @@ void EstimatorWorker::Loop::pollSideStreams() noexcept {
     ConfigurationSample c;
     for (int i = 0; i < configSourceCount; ++i) {
         while (configSources[i]->configurations().tryPop(c)) {
-            if (!usableConfiguration(c.q)) {
+            const bool usable = usableConfiguration(c.q);
+            const std::int64_t now = nowNs();
+            if (tap)
+                tap->pushConfiguration(configSlots[static_cast<std::size_t>(i)], true, !usable, c,
+                                       now);
+            if (!usable) {
                 ++refusedSide;  // the last good configuration stays in force
                 continue;
             }
-            const std::int64_t now = nowNs();
             if (c.hostNs == 0) c.hostNs = now;  // pushed unstamped: its arrival
             configDelayNs[static_cast<std::size_t>(i)] = now - c.hostNs;
             if (driveCount == kDrivePending) {
@@ -331,10 +345,12 @@ bool EstimatorWorker::Loop::step(EstimatorWorker& w) {
     WrenchSample s;
     if (waiting > static_cast<std::size_t>(engine->settings.maxBacklog)) {
         // Behind: take all but the newest without estimating them.
+        const std::int64_t taken = tap ? nowNs() : 0;
         for (std::size_t i = 0; i + 1 < waiting && queue.tryPop(s); ++i) {
             ++samples;
             ++skipped;
             checkOrder(s.sequence);
+            if (tap) tap->pushWrench(s, taken, true);  // recorded all the same
         }
     }
     if (!queue.tryPop(s)) return false;
@@ -363,6 +379,9 @@ void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) n
         // Not its role (a rig's drive says where the tubes are): drained, so that the device
         // does not count drops.
         while (queue.tryPop(pendingConfig)) {
+            if (tap)
+                tap->pushConfiguration(wrenchSlot, false, !usableConfiguration(pendingConfig.q),
+                                       pendingConfig, nowNs());
         }
         return;
     }
@@ -370,6 +389,9 @@ void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) n
         if (!havePendingConfig) {
             if (!queue.tryPop(pendingConfig)) return;
             havePendingConfig = true;
+            if (tap)
+                tap->pushConfiguration(wrenchSlot, true, !usableConfiguration(pendingConfig.q),
+                                       pendingConfig, nowNs());
         }
         if (pendingConfig.t > t) return;
         havePendingConfig = false;
@@ -436,6 +458,7 @@ int EstimatorWorker::Loop::prepareSlot(Snapshot& o) {
 void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, bool newest) {
     Engine& e = *engine;
     const std::int64_t received = nowNs();
+    if (tap) tap->pushWrench(s, received, false);
     ++samples;
     checkOrder(s.sequence);
     // A sample the device did not stamp counts as acquired when the worker took it.
@@ -464,6 +487,9 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     o.filtered_B = c.filtered_B;
     o.status = r.status;
     statusCounts.add(r.status);
+    if (tap && tap->recordsEstimates())
+        tap->pushEstimate(s.sequence, s.t, acquired, r.status,
+                          r.ok() ? e.pipeline.workspace().backbone.tip_B() : Pose{});
     if (c.tare == TareEvent::Applied) emit w.tareApplied(e.pipeline.tare());  // once per tare
     if (c.tare == TareEvent::Refused) {
         // Rare (the configuration is invalid) and not per sample, so a signal is fine.
@@ -628,13 +654,19 @@ bool EstimatorWorker::start() {
         devices::Device* d = m_devices[i].data();
         if (!d) continue;  // never attached, or destroyed since
         const devices::Capabilities caps = m_streams[i];
+        const int slot = static_cast<int>(i);  // RecordTap's device index
         if (!loop->wrenchSource && caps.testFlag(devices::Capability::Wrenches)) {
             loop->wrenchSource = d;
+            loop->wrenchSlot = slot;
             loop->ownConfigurations = caps.testFlag(devices::Capability::Configurations);
-        } else if (caps.testFlag(devices::Capability::Configurations))
+        } else if (caps.testFlag(devices::Capability::Configurations)) {
+            loop->configSlots[static_cast<std::size_t>(loop->configSourceCount)] = slot;
             loop->configSources[loop->configSourceCount++] = d;
-        if (caps.testFlag(devices::Capability::Markers))
+        }
+        if (caps.testFlag(devices::Capability::Markers)) {
+            loop->markerSlots[static_cast<std::size_t>(loop->markerSourceCount)] = slot;
             loop->markerSources[loop->markerSourceCount++] = d;
+        }
         if (!loop->truthSlot && caps.testFlag(devices::Capability::Truth))
             loop->truthSlot = d->truthSlot();
     }
@@ -677,10 +709,12 @@ bool EstimatorWorker::start() {
     }
     m_loop = std::move(loop);
     m_stop.store(false, std::memory_order_release);
+    m_loopEnded.store(false, std::memory_order_release);
     try {
         m_thread = std::thread([this] { run(); });
     } catch (const std::system_error& e) {
         m_loop.reset();
+        m_loopEnded.store(true, std::memory_order_release);
         emit errorOccurred(QStringLiteral("estimator: cannot start its thread: %1")
                                .arg(QString::fromUtf8(e.what())));
         return false;
@@ -702,6 +736,7 @@ void EstimatorWorker::run() noexcept {
     Loop& loop = *m_loop;
     try {
         while (!m_stop.load(std::memory_order_acquire)) {
+            loop.adoptTap(*this);
             loop.applyPending(*this);
             loop.pollSideStreams();
             if (!loop.step(*this)) loop.idle();
@@ -720,6 +755,8 @@ void EstimatorWorker::run() noexcept {
         } catch (...) {
         }
     }
+    // From here on the thread touches no tap: a setRecordTap() waiting for it returns.
+    m_loopEnded.store(true, std::memory_order_release);
 }
 
 bool EstimatorWorker::setConfiguration(const Configuration& q) {
@@ -805,6 +842,37 @@ WorkerSettings EstimatorWorker::settings() const {
 Robot EstimatorWorker::robot() const {
     std::lock_guard<std::mutex> lock(m_pendingMutex);
     return m_robot;
+}
+
+// --- Recording (record_tap.h) ---
+
+void EstimatorWorker::Loop::adoptTap(EstimatorWorker& w) noexcept {
+    // One acquire load per round when nothing changed.
+    const std::uint64_t gen = w.m_tapRequestGen.load(std::memory_order_acquire);
+    if (gen == tapGen) return;
+    // The pointer was stored before the generation was bumped: this load sees it (or a later
+    // one, whose own generation the next round acknowledges).
+    RecordTap* next = w.m_tapRequest.load(std::memory_order_acquire);
+    if (next != tap) {
+        const std::int64_t now = nowNs();
+        if (tap) tap->markReleased(now);
+        tap = next;
+        if (tap) tap->markAttached(now);
+    }
+    tapGen = gen;
+    // Release: every push into the old tap happens before setRecordTap() returns.
+    w.m_tapAckGen.store(gen, std::memory_order_release);
+}
+
+void EstimatorWorker::setRecordTap(RecordTap* tap) {
+    m_tapRequest.store(tap, std::memory_order_release);
+    const std::uint64_t gen = m_tapRequestGen.fetch_add(1, std::memory_order_acq_rel) + 1;
+    // Not running: the next start() adopts it in its first round. (start() and stop() run on
+    // this thread, so the thread cannot appear meanwhile.)
+    if (!m_thread.joinable()) return;
+    while (m_tapAckGen.load(std::memory_order_acquire) < gen &&
+           !m_loopEnded.load(std::memory_order_acquire))
+        std::this_thread::sleep_for(std::chrono::microseconds(20));
 }
 
 }  // namespace ctr::pipeline

@@ -47,6 +47,11 @@
 /// Threads: construct, start(), stop(), attach() and read output() on one thread (the GUI
 /// thread); setConfiguration(), setSettings(), setRobot(), requestTare() from any thread.
 /// No signal per sample: stateChanged on start/stop, errorOccurred on failures.
+///
+/// Recording (record_tap.h): setRecordTap() hands every sample the worker takes (wrenches,
+/// skipped and failed ones included, configurations, marker frames, and per sample the tip of
+/// the estimate) to a RecordTap that a recorder thread drains; it attaches and detaches while
+/// the worker runs.
 
 #include <QObject>
 #include <QPointer>
@@ -66,6 +71,7 @@
 #include "ctr/robot.h"
 #include "ctr/sample_gate.h"
 #include "ctr/snapshot.h"
+#include "record_tap.h"
 
 namespace ctr::pipeline {
 
@@ -169,6 +175,20 @@ public:
     };
     SpscQueue<PlotSample>& plotSamples() noexcept { return m_plotSamples; }
 
+    // --- Recording (record_tap.h) ---
+    /// From now on every sample the worker takes is copied into `tap` (null: recording stops).
+    /// Works while running, without stopping the worker: returns once the worker has adopted
+    /// `tap` and let go of the previous tap, which it never touches again (at most one round of
+    /// the loop: one sample, a settings rebuild, or an idle sleep of <= 1 ms; the calling
+    /// thread polls every 20 us meanwhile); while stopped, at once. Replacing one tap by
+    /// another hands over between two samples: each sample lands in exactly one. The tap stays
+    /// attached across stop() / start() (RigRunner restarts the worker to swap a device; a
+    /// recording goes on), so detach it (setRecordTap(nullptr)) before destroying it. Call on
+    /// the thread that calls start() and stop().
+    void setRecordTap(RecordTap* tap);
+    /// The tap last given to setRecordTap() (null: none).
+    RecordTap* recordTap() const noexcept { return m_tapRequest.load(std::memory_order_relaxed); }
+
 signals:
     void stateChanged(bool running);
     void errorOccurred(const QString& message);
@@ -205,6 +225,14 @@ private:
 
     std::atomic<bool> m_tareRequested{false}, m_tareCleared{false};
     Wrench m_savedTare;  // the tare across stop() / start() (GUI thread, thread not running)
+
+    // Recording hand-over (setRecordTap): the GUI thread stores the tap, then bumps the
+    // request generation; the worker, at the top of each loop round, adopts the tap of a new
+    // generation and acknowledges it. setRecordTap waits for the acknowledgement (or the end of
+    // the loop), so the worker never uses a tap after it returns.
+    std::atomic<RecordTap*> m_tapRequest{nullptr};
+    std::atomic<std::uint64_t> m_tapRequestGen{0}, m_tapAckGen{0};
+    std::atomic<bool> m_loopEnded{true};  // the thread no longer runs the loop
 };
 
 }  // namespace ctr::pipeline

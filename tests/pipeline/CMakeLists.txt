@@ -44,3 +44,9 @@ target_include_directories(tst_rig_runner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ctrsense_add_test(NAME tst_soak SOURCES tst_soak.cpp LIBS ctr::pipeline ctr::device_simulator
                   LABELS slow ENV ${_ctr_test_env})
 target_include_directories(tst_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Issue 11: the recording tap of the estimator worker (record_tap.h): every sample taken
+# recorded once, in order, bit-equal; attach/detach while running; overflow counted.
+ctrsense_add_test(NAME tst_record_tap SOURCES tst_record_tap.cpp fake_device.h
+                  LIBS ctr::pipeline LABELS ui ENV ${_ctr_test_env})
+target_include_directories(tst_record_tap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
