@@ -771,6 +771,9 @@ int runRecordCommand(const std::vector<std::string>& args, std::ostream& out, st
     pipeline::SessionRecorder::Options ro;
     ro.estimates = o.count("--estimates") > 0;
     ro.drive = qobject_cast<DriveDevice*>(runner.deviceWithRole(RigRole::Drive));
+    worker.output().update();
+    ro.initialConfiguration = worker.output().front().sequence >= 0 ? worker.output().front().q
+                                                                     : Configuration::home(robot->tubeCount());
     QString why;
     if (!recorder.start(qs(dir), info, ro, &why)) throw std::runtime_error(ss(why));
     QObject::connect(&runner, &pipeline::RigRunner::message, &context, [&recorder](const QString& m) {

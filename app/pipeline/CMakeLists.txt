@@ -2,7 +2,7 @@
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core)
 
 add_library(ctr_pipeline STATIC estimator_worker.cpp estimator_worker.h rig_runner.cpp rig_runner.h
-            record_tap.cpp record_tap.h)
+            record_tap.cpp record_tap.h session_recorder.cpp session_recorder.h)
 add_library(ctr::pipeline ALIAS ctr_pipeline)
 target_include_directories(ctr_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_pipeline PUBLIC ctr::core ctr::devices Qt6::Core)

@@ -88,6 +88,8 @@ bool SessionRecorder::start(const QString& dir, session::SessionInfo info, const
         m_events.clear();
         m_events.push_back({m_startNs, "start", "recorder", "recording started", false, {}});
     }
+    if (options.initialConfiguration)
+        m_writer->appendConfiguration(m_startNs, -1, *options.initialConfiguration, nullptr);
     m_stop.store(false);
     m_worker.setRecordTap(m_tap.get());
     m_thread = std::thread([this] { run(); });

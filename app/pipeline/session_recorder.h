@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -59,6 +60,11 @@ public:
         bool estimates = false;  ///< write estimates.csv
         /// A drive whose set-points fill config.csv's cmd_ columns (null: no cmd_ columns).
         devices::DriveDevice* drive = nullptr;
+        /// The configuration in force when recording starts (the latest snapshot's q): written
+        /// as config.csv's first row, at t = 0 with seq -1, so that a replay knows where the
+        /// tubes were before the first reported change (a simulator or a drive at rest reports
+        /// nothing new). None: no such row.
+        std::optional<Configuration> initialConfiguration;
     };
 
     struct Status {
