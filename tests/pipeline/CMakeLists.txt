@@ -50,3 +50,9 @@ target_include_directories(tst_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ctrsense_add_test(NAME tst_record_tap SOURCES tst_record_tap.cpp fake_device.h
                   LIBS ctr::pipeline LABELS ui ENV ${_ctr_test_env})
 target_include_directories(tst_record_tap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Issue 11: a live run recorded as a session through the tap (session_recorder.h): bit-equal
+# read-back, a full disk (a file-size limit) stops the writing but not the estimator.
+ctrsense_add_test(NAME tst_session_recorder SOURCES tst_session_recorder.cpp fake_device.h
+                  LIBS ctr::pipeline LABELS app ENV ${_ctr_test_env})
+target_include_directories(tst_session_recorder PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
