@@ -396,6 +396,12 @@ std::string utcNow() {
 
 SessionWriter::SessionWriter(std::string dir, const SessionInfo& info, const Options& options)
     : m_dir(std::move(dir)), m_info(info), m_options(options) {
+    // A session that could not be opened again is refused before its folder exists.
+    try {
+        validateRobot(m_info.robot, "the session's robot");
+    } catch (const RobotError& e) {
+        throw SessionError(e.what());
+    }
     std::error_code ec;
     if (fs::exists(m_dir, ec)) {
         if (!fs::is_directory(m_dir, ec)) throw SessionError(m_dir + ": exists and is not a folder");

@@ -9,7 +9,8 @@
 //    dropped and rebuilt); warnings are short printable lines;
 //  - after extendIndex the blocks are contiguous, their row counts add up, every block reads
 //    back exactly its rows with t strictly increasing across the whole stream and inside each
-//    block's [t0, t1], and every cell lies in its block's [min, max] (or is NaN);
+//    block's [t0, t1], and every cell of a block the reader indexed itself lies in its
+//    block's [min, max] (or is NaN);
 //  - the sidecar extendIndex writes is trusted when the stream is opened again: same rows.
 #include <unistd.h>
 
@@ -47,6 +48,9 @@ void checkStream(const std::string& path) {
     std::uint64_t rows = 0;
     {
         StreamReader r(path);
+        // Blocks taken from a sidecar that passed the structural checks: their min/max are the
+        // sidecar's word (a tampered one draws a wrong overview, never reads wrong rows).
+        const std::size_t trusted = r.blockCount();
         try {
             r.extendIndex({}, true);
         } catch (const SessionError& e) {
@@ -73,7 +77,7 @@ void checkStream(const std::string& path) {
                 prev = t;
                 for (std::size_t c = 0; c < n; ++c) {
                     const double v = cells[i * n + c];
-                    FUZZ_CHECK(std::isnan(v) || (v >= r.blockMin(b, c) && v <= r.blockMax(b, c)),
+                    FUZZ_CHECK(b < trusted || std::isnan(v) || (v >= r.blockMin(b, c) && v <= r.blockMax(b, c)),
                                "cell outside its block's range");
                 }
             }
@@ -112,8 +116,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         t.outerDiameter = 1e-3;
         t.innerDiameter = 0;
         t.straightLength = 0.1;
-        t.curvedLength = 0;
-        t.curvature = 0;
+        t.curvedLength = 0.05;
+        t.curvature = 5;
         t.youngsModulus = 50e9;
         t.poissonRatio = 0.33;
         t.density = 6450;
