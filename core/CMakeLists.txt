@@ -35,6 +35,10 @@ add_library(ctr_core STATIC
   src/sample_gate.cpp
   src/sample_pipeline.cpp
   src/chunk_pipeline.cpp
+  # Tracked markers, registration and the paper's error metrics (issue 11).
+  src/markers.cpp
+  src/registration.cpp
+  src/marker_metrics.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -318,4 +318,13 @@ const std::string& CsvReader::source() const {
     return m_impl->source;
 }
 
+const char* parseCsvCell(std::string_view cell, double& value) {
+    cell = trim(cell);
+    if (cell.empty()) {
+        value = std::numeric_limits<double>::quiet_NaN();
+        return nullptr;
+    }
+    return parseNumber(cell, value);
+}
+
 }  // namespace ctr

@@ -110,4 +110,10 @@ private:
     std::unique_ptr<Impl> m_impl;
 };
 
+/// One cell by the rules above, for the readers of CSV files that also hold text columns
+/// (ctr/markers.h): trimmed (spaces, tabs); empty reads as NaN; anything else must be a finite
+/// decimal number. Returns nullptr, or the reason it is not one ("not a number", "number out of
+/// range"), which the caller puts in its "<source>:<line>: ..." message.
+const char* parseCsvCell(std::string_view cell, double& value);
+
 }  // namespace ctr
