@@ -12,6 +12,11 @@ ctrsense_add_test(NAME tst_estimator_alloc SOURCES core/tst_estimator_alloc.cpp 
                   LABELS core)
 # The simulator truth's latest-value slot between two threads (issue 9); counts allocations too.
 ctrsense_add_test(NAME tst_truth_slot SOURCES core/tst_truth_slot.cpp LIBS ctr::core LABELS core)
+# Tracked markers: Motive and plain marker files, registration, the paper's error metrics
+# (issue 11).
+foreach(unit markers registration marker_metrics)
+  ctrsense_add_test(NAME tst_${unit} SOURCES core/tst_${unit}.cpp LIBS ctr::core LABELS core)
+endforeach()
 
 # The headless tool, run as a process (label app).
 foreach(t tst_cli tst_cli_model)

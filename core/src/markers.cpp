@@ -290,7 +290,8 @@ MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
     };
     std::size_t timeColumn = columns;
     for (std::size_t i = 0; i < axisRow.size(); ++i) {
-        if (axisRow[i] == "Time (Seconds)" && cellOf(typeRow, i).empty()) {
+        // The first two cells of the Type row are its label: the time is not an asset's column.
+        if (axisRow[i] == "Time (Seconds)" && (i < 2 || cellOf(typeRow, i).empty())) {
             timeColumn = i;
             break;
         }

@@ -54,7 +54,7 @@ struct Registration {
 /// The default minSpread, 1 mm, is about three times the rms distance from a line that the
 /// paper's tracker noise (0.235 mm per axis: 0.33 mm across a line) gives a straight robot's
 /// markers, so a straight robot is refused and one bent configuration of the paper's robot
-/// (15 markers over 70 mm on a 95.5 mm radius: about 1.8 mm rms from the chord) passes. A
+/// (15 markers over 70 mm on a 95.5 mm radius: 2.15 mm rms from their line) passes. A
 /// straight robot needs two or more configurations in the window.
 struct RegistrationOptions {
     double minSpread = 1e-3;  ///< m
