@@ -37,6 +37,10 @@ add_library(ctr_core STATIC
   src/chunk_pipeline.cpp
   src/session_stream.cpp
   src/session.cpp
+  # Tracked markers, registration and the paper's error metrics (issue 11).
+  src/markers.cpp
+  src/registration.cpp
+  src/marker_metrics.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
