@@ -4,6 +4,8 @@
 #include <QApplication>
 #include <QCloseEvent>
 #include <QDateTime>
+#include <QDir>
+#include <QFileInfo>
 #include <QDockWidget>
 #include <QDoubleSpinBox>
 #include <QHeaderView>
@@ -21,7 +23,9 @@
 #include <QMenuBar>
 #include <QPalette>
 #include <QSettings>
+#include <QStandardPaths>
 #include <QStatusBar>
+#include <QStorageInfo>
 #include <QStyleFactory>
 #include <stdexcept>
 
@@ -34,6 +38,7 @@
 #include "device_settings_form.h"
 #include "estimator_worker.h"
 #include "rig_runner.h"
+#include "session_recorder.h"
 #include "gui_settings.h"
 #include "run_stats.h"
 #include "view3d/backbone_view.h"
@@ -285,7 +290,9 @@ void MainWindow::buildUi() {
     m_sourceLabel = new QLabel(this);
     m_statusLabel = new QLabel(this);
     m_statusLabel->setObjectName("status.estimate");
-    for (QLabel* l : {m_sourceLabel, m_rateLabel, m_latencyLabel, m_skipLabel, m_statusLabel})
+    m_recordLabel = new QLabel(this);
+    m_recordLabel->setObjectName("status.recording");
+    for (QLabel* l : {m_recordLabel, m_sourceLabel, m_rateLabel, m_latencyLabel, m_skipLabel, m_statusLabel})
         statusBar()->addPermanentWidget(l);
     resize(1400, 900);
     // Most of the window for the 3D view: the side docks start narrow.
@@ -300,6 +307,28 @@ void MainWindow::buildMenus() {
     file->addAction("Save robot &as...", QKeySequence::SaveAs, this, &MainWindow::saveRobotAs);
     file->addAction("Save &screenshot of the 3D view...", QKeySequence("Ctrl+P"), this,
                     &MainWindow::saveScreenshot);
+    file->addSeparator();
+    m_recordAction = file->addAction("&Record");
+    m_recordAction->setObjectName("file.record");
+    m_recordAction->setShortcut(QKeySequence("Ctrl+R"));
+    m_recordAction->setCheckable(true);
+    m_recordAction->setToolTip("Record the live run as a session (Ctrl+R): every sample at the "
+                               "sensor's rate, into a new folder of the sessions folder");
+    connect(m_recordAction, &QAction::triggered, this, [this](bool on) {
+        if (on) {
+            QString error;
+            if (!startRecording({}, &error)) addMessage("recording: " + error);
+        } else {
+            stopRecording();
+        }
+    });
+    file->addAction("Sessions &folder...", this, [this] {
+        const QString dir = QFileDialog::getExistingDirectory(this, "Folder for new sessions", sessionsFolder());
+        if (!dir.isEmpty()) setSessionsFolder(dir);
+    });
+    QToolBar* sessionBar = addToolBar("Session");
+    sessionBar->setObjectName("toolbar.session");
+    sessionBar->addAction(m_recordAction);
     file->addSeparator();
     file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
 
@@ -561,6 +590,12 @@ bool MainWindow::applyDeviceUri(int row, const QString& uri) {
 }
 
 void MainWindow::stopPipeline() {
+    // The recorder reads the worker's tap: it stops before the worker goes.
+    if (isRecording()) {
+        const QString dir = stopRecording();
+        addMessage("recording stopped (the estimator restarts): " + dir);
+    }
+    m_recorder.reset();
     if (m_rig) m_rig->stopAll();
     if (m_worker) m_worker->stop();
     m_worker.reset();
@@ -719,6 +754,9 @@ void MainWindow::refreshDevices() {
 
 void MainWindow::onTareApplied(const Wrench& tare_B) {
     statusBar()->showMessage("Sensor tared: the current wrench is the new zero", 5000);
+    if (isRecording())
+        m_recorder->addEvent(QStringLiteral("tare"), QStringLiteral("estimator"),
+                             QStringLiteral("tare applied (base frame, N and N·m)"), &tare_B);
     if (m_options.rigPath.isEmpty() || !m_worker) return;  // no rig file: this session only
     // The rig keeps the tare as the sensor's bias (rig.h): the worker's base-frame tare moved
     // into the sensor frame and added to the bias it was taken on.
@@ -810,6 +848,7 @@ void MainWindow::onFrame() {
     const std::int64_t now = steadyNowNs();
     if (now - m_statusUpdatedNs >= 250'000'000) {
         updateStatus(m_latest);
+        updateRecordStatus();
         if (m_rig) m_rig->poll(now);
         refreshDevices();
         m_statusUpdatedNs = now;
@@ -884,6 +923,7 @@ QString statusEstimateText(const Snapshot& s) {
 }
 
 void MainWindow::addMessage(const QString& text) {
+    if (isRecording()) m_recorder->addEvent(QStringLiteral("message"), QStringLiteral("gui"), text);
     const QString line = QDateTime::currentDateTime().toString("HH:mm:ss  ") + text;
     m_messages->addItem(line);
     m_messages->scrollToBottom();
@@ -970,6 +1010,104 @@ void MainWindow::closeEvent(QCloseEvent* event) {
     saveSettings();
     stopPipeline();
     event->accept();
+}
+
+QString MainWindow::sessionsFolder() const {
+    if (!m_sessionsFolder.isEmpty()) return m_sessionsFolder;
+    if (m_settings) {
+        const QString saved = m_settings->value("sessions/folder").toString();
+        if (!saved.isEmpty()) return saved;
+    }
+    return QDir(QStandardPaths::writableLocation(QStandardPaths::HomeLocation)).filePath("ctrsense-sessions");
+}
+
+void MainWindow::setSessionsFolder(const QString& dir) {
+    m_sessionsFolder = dir;
+    if (m_settings) m_settings->setValue("sessions/folder", dir);
+}
+
+bool MainWindow::isRecording() const { return m_recorder && m_recorder->isRecording(); }
+
+bool MainWindow::startRecording(const QString& dirIn, QString* error) {
+    auto fail = [&](const QString& why) {
+        if (error) *error = why;
+        if (m_recordAction) m_recordAction->setChecked(false);
+        return false;
+    };
+    if (isRecording()) return fail("a recording is already running");
+    if (!m_worker || !m_worker->isRunning()) return fail("nothing to record: the estimator is not running");
+    QString dir = dirIn;
+    if (dir.isEmpty()) {
+        const QString base = sessionsFolder();
+        if (!QDir().mkpath(base)) return fail(base + ": cannot create the sessions folder");
+        dir = QDir(base).filePath("session-" + QDateTime::currentDateTime().toString("yyyyMMdd-HHmmss"));
+        for (int k = 2; QFileInfo::exists(dir); ++k)
+            dir = QDir(base).filePath("session-" + QDateTime::currentDateTime().toString("yyyyMMdd-HHmmss") +
+                                      "-" + QString::number(k));
+    }
+    if (!m_recorder) {
+        m_recorder = std::make_unique<pipeline::SessionRecorder>(*m_worker);
+        connect(m_recorder.get(), &pipeline::SessionRecorder::failed, this, [this](const QString& m) {
+            addMessage("recording stopped: " + m);
+            stopRecording();
+        });
+    }
+    session::SessionInfo info;
+    info.ctrsenseVersion = QCoreApplication::applicationVersion().toStdString();
+    info.robot = m_worker->robot();
+    info.rigName = m_rigSpec.name.toStdString();
+    if (m_rig) {
+        for (int i = 0; i < m_rig->count(); ++i) {
+            const pipeline::RigDeviceStatus& st = m_rig->status(i);
+            session::DeviceDescription d{st.name.toStdString(), st.uri.toStdString(), st.kind.toStdString(), {}};
+            for (const devices::RigRole role : st.roles) d.roles.emplace_back(devices::toString(role));
+            info.devices.push_back(std::move(d));
+        }
+    }
+    devices::Device* src = source();
+    info.estimator = pipeline::describeSettings(m_worker->settings(), src ? src->nominalSampleRateHz() : 0.0);
+    for (int k = 0; k < 15; ++k) info.correspondence.push_back({"m" + std::to_string(k + 1), 0.005 * k});
+    pipeline::SessionRecorder::Options o;
+    o.drive = qobject_cast<devices::DriveDevice*>(drive());
+    o.initialConfiguration = m_latest.sequence >= 0 ? m_latest.q : m_controls->configuration();
+    QString why;
+    if (!m_recorder->start(dir, info, o, &why)) return fail(why);
+    if (m_recordAction) m_recordAction->setChecked(true);
+    addMessage("recording to " + dir);
+    updateRecordStatus();
+    return true;
+}
+
+QString MainWindow::stopRecording() {
+    if (!isRecording()) return {};
+    const pipeline::SessionRecorder::Status st = m_recorder->stop();
+    if (m_recordAction) m_recordAction->setChecked(false);
+    addMessage(QString("recorded %1: %2 s, %3 wrench rows%4")
+                   .arg(st.dir)
+                   .arg(st.elapsedS, 0, 'f', 1)
+                   .arg(st.wrenchRows)
+                   .arg(st.failed ? " (stopped by: " + st.error + ")" : QString()));
+    updateRecordStatus();
+    return st.dir;
+}
+
+void MainWindow::updateRecordStatus() {
+    if (!m_recordLabel) return;
+    if (!isRecording()) {
+        m_recordLabel->clear();
+        return;
+    }
+    const pipeline::SessionRecorder::Status st = m_recorder->status();
+    const auto secs = static_cast<qint64>(st.elapsedS);
+    const QStorageInfo disk(st.dir);
+    const double freeGb = static_cast<double>(disk.bytesAvailable()) / 1e9;
+    m_recordLabel->setText(QString("\u25CF REC %1:%2  %3 rows  %4 GB free%5")
+                               .arg(secs / 60, 2, 10, QChar('0'))
+                               .arg(secs % 60, 2, 10, QChar('0'))
+                               .arg(st.wrenchRows)
+                               .arg(freeGb, 0, 'f', 1)
+                               .arg(st.lost > 0 ? QString("  %1 LOST").arg(st.lost) : QString()));
+    m_recordLabel->setToolTip(st.dir);
 }
 
 }  // namespace ctr::gui

@@ -28,6 +28,7 @@ class DeviceRegistry;
 }  // namespace ctr::devices
 namespace ctr::pipeline {
 class EstimatorWorker;
+class SessionRecorder;
 class RigRunner;
 }
 namespace ctr::ui {
@@ -118,6 +119,20 @@ public:
     /// Saves window geometry, layout and settings now (also done on close).
     void saveSettings();
 
+    /// Recording (File > Record, Ctrl+R, the toolbar's record button): the live run into a new
+    /// session folder (docs/session-format.md). `dir` empty: a new folder named after the time
+    /// in sessionsFolder(). False with the reason in *error (the folder cannot be made, nothing
+    /// runs). A disk error later stops the recording with a message; what was written stays.
+    bool startRecording(const QString& dir = {}, QString* error = nullptr);
+    /// Stops and closes the session; returns its folder (empty if none was recording).
+    QString stopRecording();
+    bool isRecording() const;
+    /// The recorder (null before the first recording).
+    pipeline::SessionRecorder* recorder() const { return m_recorder.get(); }
+    /// Where new sessions go (remembered; default ~/ctrsense-sessions).
+    QString sessionsFolder() const;
+    void setSessionsFolder(const QString& dir);
+
 protected:
     void closeEvent(QCloseEvent* event) override;
     bool event(QEvent* event) override;  // times every repaint of the window for the pacer
@@ -145,6 +160,11 @@ private:
     std::unique_ptr<pipeline::RigRunner> m_rig;
     devices::Rig m_rigSpec;  ///< the rig the window runs (its file: m_options.rigPath)
     std::unique_ptr<pipeline::EstimatorWorker> m_worker;
+    std::unique_ptr<pipeline::SessionRecorder> m_recorder;
+    QAction* m_recordAction = nullptr;
+    QLabel* m_recordLabel = nullptr;
+    QString m_sessionsFolder;
+    void updateRecordStatus();
     Snapshot m_latest;
     std::int64_t m_pendingReceivedNs = 0;  ///< the shown snapshot's sample time, for latency
     std::int64_t m_pendingSinceNs = 0;     ///< when that frame was requested

@@ -17,6 +17,8 @@
 #include <QSignalSpy>
 #include <QDateTime>
 #include <QtTest>
+#include "ctr/session.h"
+#include "session_recorder.h"
 #include <sys/stat.h>
 
 #include <cmath>
@@ -59,6 +61,7 @@ private slots:
     void exampleRigRunsThreeDevicesAndTheDrive();
     void devicesFormRestartsTheDeviceWithNewSettings();
     void tareIsSavedToTheRigFile();
+    void recordButtonRecordsTheRigAsASession();
 
 private:
     /// Writes `text` to a new INI file in the test's directory and returns its path.
@@ -714,6 +717,71 @@ void TestMainWindow::tareIsSavedToTheRigFile() {
     QTRY_VERIFY_WITH_TIMEOUT(w.messages().join('\n').contains("tare not saved to the rig file"), 5000);
     QCOMPARE(rigLabel->text(), labelBefore);
     QVERIFY(w.latestSnapshot().status == EstimateStatus::Ok);
+}
+
+void TestMainWindow::recordButtonRecordsTheRigAsASession() {
+    // Issue 11: File > Record (Ctrl+R) records the running rig into a new folder of the
+    // sessions folder; the status bar shows the recording; a tare and a drive move land in it.
+    const MainWindowOptions o = rigOptions(
+        "record.ini", CTRSENSE_SOURCE_DIR "/resources/rigs/sim-fake-drive-tracker.json");
+    MainWindow w(o);
+    w.show();
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 10, 20000);
+    QTemporaryDir sessions;
+    w.setSessionsFolder(sessions.path());
+    auto* record = w.findChild<QAction*>("file.record");
+    QVERIFY(record && record->isCheckable());
+    QCOMPARE(record->shortcut(), QKeySequence("Ctrl+R"));
+    record->trigger();
+    QVERIFY(w.isRecording());
+    QVERIFY(record->isChecked());
+    auto* label = w.findChild<QLabel*>("status.recording");
+    QVERIFY(label);
+    QTRY_VERIFY_WITH_TIMEOUT(label->text().contains("REC") && label->text().contains("GB free"), 5000);
+    QDoubleSpinBox* alpha2 = boxWithSuffix(w.tubeControls(), "°", 1);
+    QVERIFY(alpha2);
+    alpha2->setValue(10.0);
+    QTest::qWait(300);
+    auto* go = w.findChild<QAction*>("drive.go");
+    QVERIFY(go && go->isEnabled());
+    go->trigger();
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().q.alpha[1] - 10.0 * M_PI / 180) < 1e-6, 20000);
+    w.worker()->requestTare();
+    QTest::qWait(800);
+    record->trigger();
+    QVERIFY(!w.isRecording());
+    QVERIFY(label->text().isEmpty());
+    const QStringList made = QDir(sessions.path()).entryList(QDir::Dirs | QDir::NoDotAndDotDot);
+    QCOMPARE(made.size(), 1);
+    QVERIFY(made[0].startsWith("session-"));
+    session::Session s(QDir(sessions.path()).filePath(made[0]).toStdString());
+    QVERIFY(s.indexesComplete());
+    QCOMPARE(s.info().devices.size(), std::size_t{3});
+    QCOMPARE(QString::fromStdString(s.info().robot.name), QString::fromStdString(w.robot().name));
+    QVERIFY(s.wrench().rowCount() > 100);
+    // The drive's moves, with its set-points in the cmd_ columns.
+    QVERIFY(s.config());
+    QVERIFY(s.config()->column("cmd_alpha_2") >= 0);
+    QVERIFY2(s.config()->rowCount() >= 2, qPrintable(QString::number(s.config()->rowCount())));
+    std::vector<double> cfg;
+    for (std::size_t b = 0; b < s.config()->blockCount(); ++b) s.config()->readBlock(b, cfg);
+    const std::size_t cc = s.config()->columns();
+    const int a2 = s.config()->column("alpha_2");
+    QVERIFY(std::abs(cfg[cfg.size() - cc + static_cast<std::size_t>(a2)] - 10.0 * M_PI / 180) < 1e-6);
+    QVERIFY(QFileInfo(QDir(sessions.path()).filePath(made[0] + "/markers.csv")).size() > 20);
+    bool tare = false, start = false, stop = false;
+    for (const session::SessionEvent& e : s.readEvents()) {
+        tare = tare || (e.kind == "tare" && e.values.has_value());
+        start = start || e.kind == "start";
+        stop = stop || e.kind == "stop";
+    }
+    QVERIFY(tare && start && stop);
+    // A second recording goes to a new folder; closing the window ends it cleanly.
+    QVERIFY(w.startRecording());
+    QTest::qWait(200);
+    w.close();
+    QVERIFY(!w.isRecording());
+    QCOMPARE(QDir(sessions.path()).entryList(QDir::Dirs | QDir::NoDotAndDotDot).size(), 2);
 }
 
 QTEST_MAIN(TestMainWindow)
