@@ -77,6 +77,8 @@ private slots:
     void driveUsageErrors();
     void loopbackRigStreamsAndDrives();
     void hardwareAbsentExits1WithTheReason();
+    void recordSimulatorSession();
+    void recordRefusesAFolderInUse();
 };
 
 void TestCliDevices::initTestCase() {
@@ -443,6 +445,56 @@ void TestCliDevices::hardwareAbsentExits1WithTheReason() {
         runCli({"drive", "--drive", "grbl:///nonexistent/ttyUSB9", "--home", "--timeout", "5"});
     QVERIFY2(grbl.ranNormally() && grbl.exitCode == 1, qPrintable(show(grbl)));
     QVERIFY2(grbl.err.contains("/nonexistent/ttyUSB9"), qPrintable(show(grbl)));
+}
+
+void TestCliDevices::recordSimulatorSession() {
+    // Issue 11: record a session from the simulator for 1.5 s at 2 kHz while estimating.
+    QTemporaryDir tmp;
+    const QString dir = tmp.filePath("s1");
+    const CliResult r = runCli({"record", "--source", "sim://?rate_hz=2000", "--duration", "1.5",
+                                            "--out", dir, "--estimates", "--notes", "cli test"});
+    QVERIFY2(r.ranNormally() && r.exitCode == 0, r.err.constData());
+    const QJsonObject j = lastJsonLine(r.out);
+    QCOMPARE(j.value("dir").toString(), dir);
+    const QJsonObject rows = j.value("rows").toObject();
+    const int wrench = rows.value("wrench").toInt();
+    // 1.5 s at 2 kHz; the simulator starts up within the first 0.5 s.
+    QVERIFY2(wrench > 1800 && wrench < 3300, r.out.constData());
+    QCOMPARE(j.value("lost").toInt(), 0);
+    QCOMPARE(rows.value("estimates").toInt() + j.value("skipped").toInt(), wrench);
+    QVERIFY(rows.value("markers").toInt() > 0);
+    QCOMPARE(rows.value("config").toInt(), 1);  // the simulator at rest: the initial row
+    QVERIFY(j.value("seconds").toDouble() >= 1.5);
+    // The files: as many rows as printed, sequence numbers without a gap.
+    QFile f(dir + "/wrench.csv");
+    QVERIFY(f.open(QIODevice::ReadOnly));
+    const QList<QByteArray> lines = f.readAll().split('\n');
+    QCOMPARE(lines.front(), QByteArray("t,fx,fy,fz,mx,my,mz,seq,flags,t_device"));
+    QCOMPARE(lines.size() - 2, wrench);  // header and the final empty split
+    const qint64 first = lines[1].split(',')[7].toLongLong();
+    for (int k = 1; k <= wrench; ++k) QCOMPARE(lines[k].split(',')[7].toLongLong(), first + k - 1);
+    QFile js(dir + "/session.json");
+    QVERIFY(js.open(QIODevice::ReadOnly));
+    const QJsonObject info = QJsonDocument::fromJson(js.readAll()).object();
+    QCOMPARE(info.value("notes").toString(), QStringLiteral("cli test"));
+    QCOMPARE(info.value("estimator").toObject().value("sample_rate_hz").toDouble(), 2000.0);
+    QCOMPARE(info.value("rig").toObject().value("devices").toArray().size(), 1);
+}
+
+void TestCliDevices::recordRefusesAFolderInUse() {
+    QTemporaryDir tmp;
+    QFile f(tmp.filePath("keep.txt"));
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write("x");
+    f.close();
+    CliResult r = runCli({"record", "--source", "sim://", "--duration", "1", "--out", tmp.path()});
+    QVERIFY(r.ranNormally());
+    QCOMPARE(r.exitCode, 1);
+    QVERIFY2(r.err.contains("exists and is not an empty folder"), r.err.constData());
+    QVERIFY(QFile::exists(tmp.filePath("keep.txt")));
+    r = runCli({"record", "--source", "sim://", "--duration", "1"});
+    QCOMPARE(r.exitCode, 2);
+    QVERIFY2(r.err.contains("--out DIR is required"), r.err.constData());
 }
 
 QTEST_GUILESS_MAIN(TestCliDevices)
