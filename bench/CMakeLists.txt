@@ -22,3 +22,11 @@ if(CTRSENSE_BUILD_TESTS)
   add_test(NAME bench_estimate_smoke COMMAND bench_estimate --benchmark_min_time=0.001)
   set_tests_properties(bench_estimate_smoke PROPERTIES LABELS bench TIMEOUT 120)
 endif()
+
+# Issue 11: a generated 1-hour, 8 kHz session: open with its index, overview and first frame;
+# a seek (one block read). The session is generated once into bench-data/ (about 4 GB).
+add_executable(bench_session bench_session.cpp)
+target_link_libraries(bench_session PRIVATE ctr::core benchmark::benchmark)
+target_include_directories(bench_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(bench_session PRIVATE CTRSENSE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+ctrsense_target_defaults(bench_session)

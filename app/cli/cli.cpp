@@ -517,6 +517,7 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "stream") return runStreamDevices({args.begin() + 1, args.end()}, out, err);
     if (command == "drive") return runDrive({args.begin() + 1, args.end()}, out, err);
     if (command == "record") return runRecord({args.begin() + 1, args.end()}, out, err);
+    if (command == "crop") return runCrop({args.begin() + 1, args.end()}, out);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -620,6 +621,7 @@ std::string mainUsage() {
            "  simulate        the Cosserat model's shape and base wrench for known loads\n"
            "  accuracy-study  Algorithm 1 against the Cosserat model over n = 5..200 links\n"
            "  record          record a session from a rig while estimating\n"
+           "  crop            a time range of a session as a new session\n"
            "  devices         the device plugins found: kind, API version, hardware present\n"
            "  stream          run a rig's devices for a while: rate, loss, last sample\n"
            "  drive           move a drive (home, move, jog) and wait until it is there\n"

@@ -148,6 +148,8 @@ int runAccuracyStudy(const std::vector<std::string>& args, std::ostream& out);
 int runDevices(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int runStreamDevices(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int runDrive(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli crop ..." (cli_session.cpp): a range of a session as a new session.
+int runCrop(const std::vector<std::string>& args, std::ostream& out);
 /// "ctrsense-cli record ..." (cli_devices.cpp): a rig recorded as a session while estimating.
 int runRecord(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 

@@ -16,6 +16,7 @@
 #include "ctr/detail/strict_json.h"
 #include "ctr/estimator.h"
 #include "ctr/file_input.h"
+#include "ctr/markers.h"
 #include "ctr/status.h"
 #include "ctr/text.h"
 
@@ -73,6 +74,27 @@ void appendText(std::string& out, const std::string& text) {
         out += (c == '\n' || c == '\r') ? ' ' : c;
     }
     out += '"';
+}
+
+/// One events.csv row (with its line end): t, the quoted texts, the values or empty cells.
+void appendEventRow(std::string& out, double t, const std::string& kind, const std::string& source,
+                    const std::string& message, const Wrench* values) {
+    char buf[32];
+    auto real = [&](double v) {
+        if (!std::isfinite(v)) return;
+        const auto r = std::to_chars(buf, buf + sizeof buf, v);
+        out.append(buf, static_cast<std::size_t>(r.ptr - buf));
+    };
+    real(t);
+    for (const std::string* text : {&kind, &source, &message}) {
+        out += ',';
+        appendText(out, *text);
+    }
+    for (int k = 0; k < 6; ++k) {
+        out += ',';
+        if (values) real(k < 3 ? values->force[k] : values->moment[k - 3]);
+    }
+    out += '\n';
 }
 
 /// Splits one CSV line with quoted cells ("" inside quotes is a quote).
@@ -518,24 +540,7 @@ bool SessionWriter::appendEvent(std::int64_t hostNs, const std::string& kind, co
                                 const std::string& message, const Wrench* values) noexcept {
     if (failed() || m_closed) return false;
     m_text.clear();
-    char buf[32];
-    auto real = [&](double v) {
-        if (!std::isfinite(v)) return;
-        const auto res = std::to_chars(buf, buf + sizeof buf, v);
-        m_text.append(buf, static_cast<std::size_t>(res.ptr - buf));
-    };
-    real(sessionTime(hostNs));
-    m_text += ',';
-    appendText(m_text, kind);
-    m_text += ',';
-    appendText(m_text, source);
-    m_text += ',';
-    appendText(m_text, message);
-    for (int k = 0; k < 6; ++k) {
-        m_text += ',';
-        if (values) real(k < 3 ? values->force[k] : values->moment[k - 3]);
-    }
-    m_text += '\n';
+    appendEventRow(m_text, sessionTime(hostNs), kind, source, message, values);
     m_events->appendRaw(m_text);
     return check(*m_events);
 }
@@ -701,6 +706,116 @@ std::vector<std::string> Session::warnings() const {
     for (const StreamReader* s : {m_wrench.get(), m_config.get(), m_estimates.get()})
         if (s) all.insert(all.end(), s->warnings().begin(), s->warnings().end());
     return all;
+}
+
+// ---- cropSession ----------------------------------------------------------------------------
+
+namespace {
+
+/// Copies the rows of `in` with from <= t <= to into a new stream at `path`; with keepBefore,
+/// also the last row before `from`. Returns the rows written.
+std::uint64_t cropStream(StreamReader& in, double from, double to, bool keepBefore, const std::string& path) {
+    if (!in.indexComplete()) in.extendIndex({}, false);
+    StreamWriter out(path, in.header(), true);
+    const std::size_t n = in.columns();
+    std::vector<double> rows;
+    if (in.blockCount() == 0) {
+        out.close();
+        return 0;
+    }
+    std::size_t b = in.blockAt(from);
+    if (keepBefore) {
+        // The row in force at `from`: the last one before it (in this block or the one before).
+        rows.clear();
+        in.readBlock(b, rows);
+        const double* last = nullptr;
+        for (std::size_t i = 0; i * n < rows.size() && rows[i * n] < from; ++i) last = &rows[i * n];
+        if (!last && b > 0) {
+            std::vector<double> prev;
+            in.readBlock(b - 1, prev);
+            if (!prev.empty()) {
+                rows.assign(prev.end() - static_cast<std::ptrdiff_t>(n), prev.end());
+                last = rows.data();
+            }
+        }
+        if (last) {
+            const std::vector<double> keep(last, last + n);
+            out.append(keep.data());
+        }
+    }
+    for (; b < in.blockCount() && in.block(b).t0 <= to; ++b) {
+        rows.clear();
+        in.readBlock(b, rows);
+        for (std::size_t i = 0; i * n < rows.size(); ++i) {
+            const double t = rows[i * n];
+            if (t >= from && t <= to) out.append(&rows[i * n]);
+        }
+        if (out.failed()) break;
+    }
+    if (!out.close()) throw SessionError(out.error());
+    return out.rows();
+}
+
+}  // namespace
+
+CropCounts cropSession(const std::string& src, double fromT, double toT, const std::string& dst) {
+    if (!(fromT <= toT)) throw SessionError("crop: the range's start is after its end");
+    Session s(src);
+    if (!s.indexesComplete()) s.buildIndexes({}, false);
+    const double first = s.wrench().firstT(), last = s.wrench().lastT();
+    if (!(toT >= first && fromT <= last)) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "crop: [%g, %g] s lies outside the session's wrench data [%g, %g] s",
+                      fromT, toT, first, last);
+        throw SessionError(src + ": " + buf);
+    }
+    std::error_code ec;
+    if (fs::exists(dst, ec) && (!fs::is_directory(dst, ec) || !fs::is_empty(dst, ec)))
+        throw SessionError(dst + ": exists and is not empty");
+    fs::create_directories(dst, ec);
+    if (ec) throw SessionError(dst + ": cannot create the folder: " + ec.message());
+    SessionInfo info = s.info();
+    char range[160];
+    std::snprintf(range, sizeof range, " [%.17g, %.17g] s", fromT, toT);
+    info.notes += (info.notes.empty() ? "" : "\n") + std::string("cropped from ") + src + range;
+    writeSessionJson(dst, info);
+    CropCounts c;
+    c.wrench = cropStream(s.wrench(), fromT, toT, false, join(dst, kWrenchCsv));
+    if (s.config()) c.config = cropStream(*s.config(), fromT, toT, true, join(dst, kConfigCsv));
+    if (s.estimates()) c.estimates = cropStream(*s.estimates(), fromT, toT, false, join(dst, kEstimatesCsv));
+    const std::string markers = join(src, kMarkersCsv);
+    if (fs::exists(markers, ec)) {
+        MarkerReadOptions o;
+        o.tolerant = true;
+        MarkerSeries all = readMarkerCsv(markers, o);
+        MarkerSeries part;
+        part.names = all.names;
+        for (std::size_t f = 0; f < all.frames(); ++f) {
+            if (all.t[f] < fromT || all.t[f] > toT) continue;
+            part.t.push_back(all.t[f]);
+            for (std::size_t k = 0; k < all.markers(); ++k) part.p.push_back(all.at(f, k));
+        }
+        try {
+            writeMarkerCsvFile(join(dst, kMarkersCsv), part);
+        } catch (const std::exception& e) {
+            throw SessionError(e.what());
+        }
+        c.markers = part.frames() * part.markers();
+    }
+    {
+        StreamWriter ev(join(dst, kEventsCsv), eventsHeader(), false);
+        std::string line;
+        for (const SessionEvent& e : s.readEvents()) {
+            if (e.t < fromT || e.t > toT) continue;
+            line.clear();
+            appendEventRow(line, e.t, e.kind, e.source, e.message, e.values ? &*e.values : nullptr);
+            ev.appendRaw(line);
+        }
+        if (!ev.close()) throw SessionError(ev.error());
+        c.events = ev.rows();
+    }
+    fsyncDir(dst);
+    return c;
 }
 
 }  // namespace ctr::session

@@ -479,6 +479,22 @@ void TestCliDevices::recordSimulatorSession() {
     QCOMPARE(info.value("notes").toString(), QStringLiteral("cli test"));
     QCOMPARE(info.value("estimator").toObject().value("sample_rate_hz").toDouble(), 2000.0);
     QCOMPARE(info.value("rig").toObject().value("devices").toArray().size(), 1);
+    // crop: the rows of [t1, t1 + 0.5 s] as a new session, their lines as they were.
+    const double t1 = lines[1].split(',')[0].toDouble() + 0.25;
+    const QString part = tmp.filePath("part");
+    const CliResult c = runCli({"crop", "--session", dir, "--from", QString::number(t1, 'g', 17), "--to",
+                                QString::number(t1 + 0.5, 'g', 17), "--out", part});
+    QVERIFY2(c.ranNormally() && c.exitCode == 0, c.err.constData());
+    const int cropped = lastJsonLine(c.out).value("rows").toObject().value("wrench").toInt();
+    QVERIFY2(std::abs(cropped - 1000) <= 2, c.out.constData());  // 0.5 s at 2 kHz
+    QFile pf(part + "/wrench.csv");
+    QVERIFY(pf.open(QIODevice::ReadOnly));
+    const QList<QByteArray> partLines = pf.readAll().split('\n');
+    QCOMPARE(partLines.size() - 2, cropped);
+    const int at = static_cast<int>(lines.indexOf(partLines[1]));
+    QVERIFY(at > 0);
+    for (int k = 1; k <= cropped; ++k) QCOMPARE(partLines[k], lines[at + k - 1]);
+    QCOMPARE(runCli({"crop", "--session", dir, "--from", "2", "--to", "1", "--out", part}).exitCode, 2);
 }
 
 void TestCliDevices::recordRefusesAFolderInUse() {

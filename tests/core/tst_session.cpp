@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "ctr/markers.h"
 #include "ctr/session.h"
 #include "test_robots.h"
 
@@ -92,6 +93,7 @@ private slots:
     void removedFolderIsNoticed();
     void folderMustBeNewOrEmpty();
     void configOfAnotherRobotIsRefused();
+    void cropKeepsTheRangeBitForBit();
 };
 
 void TestSession::sessionJsonRoundTrip() {
@@ -553,6 +555,71 @@ void TestSession::configOfAnotherRobotIsRefused() {
         QFAIL("a three-tube config.csv opened with a two-tube robot");
     } catch (const SessionError& e) {
         QVERIFY2(QString::fromUtf8(e.what()).contains("config.csv: column alpha_3: the robot of session.json has only 2 tubes"), e.what());
+    }
+}
+
+void TestSession::cropKeepsTheRangeBitForBit() {
+    QTemporaryDir tmp;
+    const std::string dir = tmp.filePath("full").toStdString();
+    const SessionInfo info = makeInfo();
+    {
+        SessionWriter w(dir, info, SessionWriter::Options{true, false});
+        for (std::int64_t i = 0; i < 8000; ++i) {  // 1 s at 8 kHz
+            const WrenchSample s = wrenchAt(i, info.startSteadyNs);
+            w.appendWrench(s);
+            Pose tip;
+            tip.p = Vec3(1e-4 * static_cast<double>(i), 0, 0);
+            w.appendEstimate(s.hostNs, tip, EstimateStatus::Ok);
+            if (i % 1000 == 0) {
+                Configuration q = Configuration::home(2);
+                q.alpha[0] = 0.001 * static_cast<double>(i);
+                w.appendConfiguration(s.hostNs, i / 1000, q, nullptr);
+            }
+            if (i % 80 == 0) {
+                MarkerFrame f;
+                f.hostNs = s.hostNs;
+                f.count = 2;
+                f.p_W[0] = Vec3(0.001 * static_cast<double>(i), 0, 0);
+                f.p_W[1] = Vec3(0, 0, 1);
+                w.appendMarkers(f);
+            }
+        }
+        w.appendEvent(info.startSteadyNs + 300'000'000, "note", "user", "inside, \"quoted\"");
+        w.appendEvent(info.startSteadyNs + 900'000'000, "note", "user", "outside");
+        w.close();
+    }
+    const std::string out = tmp.filePath("part").toStdString();
+    const CropCounts c = cropSession(dir, 0.25, 0.5, out);
+    // [0.25, 0.5] s at 8 kHz: samples 2000..4000; the configuration of t = 0.125 s in force.
+    QCOMPARE(c.wrench, std::uint64_t{2001});
+    QCOMPARE(c.estimates, std::uint64_t{2001});
+    QCOMPARE(c.config, std::uint64_t{4});  // t = 0.125 (in force at 0.25), 0.25, 0.375, 0.5
+    QCOMPARE(c.events, std::uint64_t{1});
+    QCOMPARE(c.markers, std::uint64_t{2 * 26});
+    Session part(out);
+    QVERIFY(part.indexesComplete());
+    QCOMPARE(part.wrench().rowCount(), std::uint64_t{2001});
+    QCOMPARE(part.wrench().firstT(), 0.25);
+    QCOMPARE(part.wrench().lastT(), 0.5);
+    std::vector<double> rows, original;
+    for (std::size_t b = 0; b < part.wrench().blockCount(); ++b) part.wrench().readBlock(b, rows);
+    Session full(dir);
+    for (std::size_t b = 0; b < full.wrench().blockCount(); ++b) full.wrench().readBlock(b, original);
+    for (std::size_t k = 0; k < rows.size(); ++k) QCOMPARE(rows[k], original[2000 * 10 + k]);
+    std::vector<double> cfg;
+    part.config()->readBlock(0, cfg);
+    QCOMPARE(cfg[0], 0.125);
+    QCOMPARE(cfg[1], 1.0);
+    QVERIFY(QString::fromStdString(part.info().notes).contains("cropped from"));
+    const MarkerSeries m = readMarkerCsv(out + "/markers.csv");
+    QCOMPARE(m.frames(), std::size_t{26});
+    QCOMPARE(m.t.front(), 0.25);
+    QCOMPARE(QString::fromStdString(part.readEvents().at(0).message), QStringLiteral("inside, \"quoted\""));
+    try {
+        cropSession(dir, 5, 6, tmp.filePath("none").toStdString());
+        QFAIL("a range outside the session was cropped");
+    } catch (const SessionError& e) {
+        QVERIFY2(QString::fromUtf8(e.what()).contains("lies outside the session's wrench data"), e.what());
     }
 }
 

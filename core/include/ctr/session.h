@@ -214,4 +214,18 @@ private:
     std::vector<std::string> m_warnings;
 };
 
+/// What cropSession wrote.
+struct CropCounts {
+    std::uint64_t wrench = 0, config = 0, markers = 0, estimates = 0, events = 0;
+};
+
+/// Writes the part [fromT, toT] of session `src` as a new session `dst` (which must not exist
+/// or be empty): session.json as it is (notes gain "cropped from <src> [from, to] s"), and of
+/// each stream the rows with fromT <= t <= toT, bit for bit, t unchanged (the times stay
+/// seconds from the original start, so markers and estimates stay aligned). config.csv also
+/// keeps the last row before fromT (the configuration in force at the start of the range).
+/// Reads one block at a time. Throws SessionError (an unreadable source, fromT > toT, a range
+/// outside the session, a destination that cannot be written, naming the file).
+CropCounts cropSession(const std::string& src, double fromT, double toT, const std::string& dst);
+
 }  // namespace ctr::session

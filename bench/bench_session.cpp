@@ -1,0 +1,185 @@
+// Issue 11's scale targets on a generated 1-hour session at 8 kHz (28.8 M wrench rows):
+//  - BM_OpenSession: open it with its index, draw the whole-session overview (per-pixel min/max
+//    of fz over 1920 columns, from the index alone) and read the first frame's block:
+//    target < 2 s and < 300 MB added to the resident memory;
+//  - BM_Seek: a seek to a random time: one block read (target: within one display frame).
+// The session is generated once into $CTRSENSE_BENCH_DATA (default: bench-data/ beside this
+// binary) and kept for later runs; the benchmark skips when the disk has less than 5 GB free.
+// `--cold` (root only) drops the page cache before each open, so that the open reads the disk.
+#include <benchmark/benchmark.h>
+
+#include <sys/statvfs.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include "ctr/session.h"
+#include "test_robots.h"
+
+namespace fs = std::filesystem;
+using namespace ctr;
+using namespace ctr::session;
+
+namespace {
+
+constexpr std::int64_t kRows = 3600LL * 8000;
+bool g_cold = false;
+
+std::string dataDir() {
+    if (const char* d = std::getenv("CTRSENSE_BENCH_DATA"); d && *d) return d;
+    return (fs::path(CTRSENSE_BENCH_BINARY_DIR) / "bench-data").string();
+}
+
+double rssMb() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    return 0;
+}
+
+double freeGb(const std::string& dir) {
+    struct statvfs s {};
+    if (statvfs(dir.c_str(), &s) != 0) return 0;
+    return static_cast<double>(s.f_bavail) * static_cast<double>(s.f_frsize) / 1e9;
+}
+
+/// The session's folder, generated if missing (empty string: not enough disk).
+std::string session1h(std::string* why) {
+    const std::string base = dataDir();
+    const std::string dir = base + "/session-1h-8khz";
+    const std::string done = dir + "/.complete";
+    if (fs::exists(done)) return dir;
+    fs::create_directories(base);
+    if (freeGb(base) < 5.0) {
+        *why = "needs 5 GB free in " + base;
+        return {};
+    }
+    fs::remove_all(dir);
+    SessionInfo info;
+    info.startUtc = utcNow();
+    info.startSteadyNs = 0;
+    info.robot = test::paperTwoTubeRobot();
+    info.estimator.sampleRateHz = 8000;
+    const auto t0 = std::chrono::steady_clock::now();
+    {
+        SessionWriter w(dir, info, {});
+        std::mt19937_64 rng(1);
+        std::normal_distribution<double> noise(0.0, 0.01);
+        WrenchSample s;
+        for (std::int64_t i = 0; i < kRows; ++i) {
+            const double t = static_cast<double>(i) / 8000.0;
+            s.sequence = i;
+            s.t = t;
+            s.hostNs = i * 125'000;
+            s.raw_S.force = Vec3(0.05 * std::sin(0.1 * t) + noise(rng), noise(rng), -0.2 + noise(rng));
+            s.raw_S.moment = Vec3(1e-3 * noise(rng), 1e-3 * noise(rng), 1e-4 * noise(rng));
+            if (!w.appendWrench(s)) {
+                *why = w.error();
+                return {};
+            }
+            if (i % 80000 == 0) w.pump(s.hostNs);
+        }
+        w.close();
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "generated %s: %lld rows, %.1f GB, in %.0f s\n", dir.c_str(),
+                 static_cast<long long>(kRows), static_cast<double>(fs::file_size(dir + "/wrench.csv")) / 1e9, secs);
+    std::ofstream(done) << "ok\n";
+    return dir;
+}
+
+void dropCaches() {
+    ::sync();
+    std::ofstream f("/proc/sys/vm/drop_caches");
+    f << "3\n";
+}
+
+void BM_OpenSession(benchmark::State& state) {
+    std::string why;
+    const std::string dir = session1h(&why);
+    if (dir.empty()) {
+        state.SkipWithError(why.c_str());
+        return;
+    }
+    double worstS = 0, worstMb = 0;
+    for (auto _ : state) {
+        state.PauseTiming();
+        if (g_cold) dropCaches();
+        const double before = rssMb();
+        state.ResumeTiming();
+        const auto t0 = std::chrono::steady_clock::now();
+        Session s(dir);
+        if (!s.indexesComplete()) state.SkipWithError("the index does not cover the session");
+        const StreamReader& w = s.wrench();
+        // The overview: 1920 columns of fz's min/max, from the index alone.
+        std::vector<double> lo(1920, INFINITY), hi(1920, -INFINITY);
+        const double span = w.lastT() - w.firstT();
+        const std::size_t fz = static_cast<std::size_t>(w.column("fz"));
+        for (std::size_t b = 0; b < w.blockCount(); ++b) {
+            const auto col = std::min<std::size_t>(
+                1919, static_cast<std::size_t>((w.block(b).t0 - w.firstT()) / span * 1920));
+            lo[col] = std::min(lo[col], w.blockMin(b, fz));
+            hi[col] = std::max(hi[col], w.blockMax(b, fz));
+        }
+        // The first frame: the first block's rows.
+        std::vector<double> rows;
+        w.readBlock(0, rows);
+        benchmark::DoNotOptimize(lo.data());
+        benchmark::DoNotOptimize(rows.data());
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        worstS = std::max(worstS, secs);
+        worstMb = std::max(worstMb, rssMb() - before);
+        state.counters["blocks"] = static_cast<double>(w.blockCount());
+        state.counters["rows"] = static_cast<double>(w.rowCount());
+    }
+    state.counters["open_overview_first_frame_s_max"] = worstS;
+    state.counters["rss_added_mb_max"] = worstMb;
+    state.counters["cold_cache"] = g_cold ? 1 : 0;
+}
+BENCHMARK(BM_OpenSession)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_Seek(benchmark::State& state) {
+    std::string why;
+    const std::string dir = session1h(&why);
+    if (dir.empty()) {
+        state.SkipWithError(why.c_str());
+        return;
+    }
+    Session s(dir);
+    const StreamReader& w = s.wrench();
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> at(w.firstT(), w.lastT());
+    std::vector<double> rows;
+    rows.reserve(1000 * w.columns());
+    for (auto _ : state) {
+        rows.clear();
+        w.readBlock(w.blockAt(at(rng)), rows);
+        benchmark::DoNotOptimize(rows.data());
+    }
+    state.counters["block_rows"] = static_cast<double>(rows.size() / w.columns());
+}
+BENCHMARK(BM_Seek)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i)
+        if (std::string(argv[i]) == "--cold") {
+            g_cold = ::geteuid() == 0;
+            for (int k = i; k + 1 < argc; ++k) argv[k] = argv[k + 1];
+            --argc;
+            break;
+        }
+    benchmark::Initialize(&argc, argv);
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
