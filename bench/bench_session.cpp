@@ -120,15 +120,7 @@ void BM_OpenSession(benchmark::State& state) {
         if (!s.indexesComplete()) state.SkipWithError("the index does not cover the session");
         const StreamReader& w = s.wrench();
         // The overview: 1920 columns of fz's min/max, from the index alone.
-        std::vector<double> lo(1920, INFINITY), hi(1920, -INFINITY);
-        const double span = w.lastT() - w.firstT();
-        const std::size_t fz = static_cast<std::size_t>(w.column("fz"));
-        for (std::size_t b = 0; b < w.blockCount(); ++b) {
-            const auto col = std::min<std::size_t>(
-                1919, static_cast<std::size_t>((w.block(b).t0 - w.firstT()) / span * 1920));
-            lo[col] = std::min(lo[col], w.blockMin(b, fz));
-            hi[col] = std::max(hi[col], w.blockMax(b, fz));
-        }
+        const std::vector<OverviewBin> lo = overview(w, static_cast<std::size_t>(w.column("fz")), 1920);
         // The first frame: the first block's rows.
         std::vector<double> rows;
         w.readBlock(0, rows);

@@ -688,4 +688,20 @@ std::size_t StreamReader::readBlock(std::size_t i, std::vector<double>& out) con
     return rows;
 }
 
+std::vector<OverviewBin> overview(const StreamReader& stream, std::size_t c, std::size_t bins) {
+    std::vector<OverviewBin> out(bins, OverviewBin{kNaN, kNaN});
+    if (bins == 0 || stream.blockCount() == 0 || c >= stream.columns()) return out;
+    const double t0 = stream.firstT(), span = stream.lastT() - t0;
+    for (std::size_t b = 0; b < stream.blockCount(); ++b) {
+        const double f = span > 0 ? (stream.block(b).t0 - t0) / span : 0.0;
+        const auto i = std::min(bins - 1, static_cast<std::size_t>(std::max(0.0, f) * static_cast<double>(bins)));
+        const double lo = stream.blockMin(b, c), hi = stream.blockMax(b, c);
+        if (std::isnan(lo)) continue;
+        OverviewBin& o = out[i];
+        if (!(o.min <= lo)) o.min = lo;
+        if (!(o.max >= hi)) o.max = hi;
+    }
+    return out;
+}
+
 }  // namespace ctr::session

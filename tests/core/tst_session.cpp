@@ -406,6 +406,19 @@ void TestSession::blockAtFindsTheBlock() {
     QCOMPARE(r.blockAt(100.0), std::size_t{3});
     QCOMPARE(r.firstT(), 0.0);
     QCOMPARE(r.lastT(), 3999 / 8000.0);
+    // The overview from the index: 4 bins over 4 blocks, each bin its block's min/max of fz;
+    // 8 bins: every other bin a gap (no block starts there).
+    const auto fz = static_cast<std::size_t>(r.column("fz"));
+    const std::vector<OverviewBin> four = overview(r, fz, 4);
+    for (std::size_t b = 0; b < 4; ++b) {
+        QCOMPARE(four[b].min, r.blockMin(b, fz));
+        QCOMPARE(four[b].max, r.blockMax(b, fz));
+        // fz rises by 1e-7 per sample (wrenchAt): block b spans samples 1000 b .. 1000 b + 999.
+        QVERIFY(std::abs(four[b].min - (-0.2 + 1e-7 * 1000.0 * double(b))) < 1e-12);
+    }
+    const std::vector<OverviewBin> eight = overview(r, fz, 8);
+    QCOMPARE(eight[2].min, four[1].min);
+    QVERIFY(std::isnan(eight[1].min) && std::isnan(eight[3].max));
 }
 
 void TestSession::killedRecordingLosesAtMostOneSecond() {

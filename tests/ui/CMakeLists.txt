@@ -1,5 +1,5 @@
 # ui widgets (ctr::ui_widgets), offscreen. tst_chart_painter is registered in tests/CMakeLists.txt.
-foreach(unit wrench_plot tube_controls robot_editor estimator_settings)
+foreach(unit wrench_plot tube_controls robot_editor estimator_settings session_timeline)
   ctrsense_add_test(NAME tst_${unit} SOURCES tst_${unit}.cpp LIBS ctr::ui_widgets LABELS ui)
 endforeach()
 # The Qt-free logic the ui libraries share (ctr::ui_common): ticks, status texts.

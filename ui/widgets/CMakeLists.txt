@@ -12,6 +12,8 @@ add_library(ctr_ui_widgets STATIC
   robot_editor.cpp
   estimator_settings.h
   estimator_settings.cpp
+  session_timeline.h
+  session_timeline.cpp
 )
 add_library(ctr::ui_widgets ALIAS ctr_ui_widgets)
 # Includes read "widgets/wrench_plot.h", like "chart/chart_painter.h".

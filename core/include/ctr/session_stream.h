@@ -186,4 +186,12 @@ private:
     std::unique_ptr<Impl> m_impl;
 };
 
+/// The whole-stream overview of column `c` in `bins` equal time bins over [firstT, lastT], from
+/// the index alone (no data read): bin i holds the min and max of the blocks whose first t
+/// falls in it (NaN, NaN where none does: a gap). The timeline draws it.
+struct OverviewBin {
+    double min = 0, max = 0;
+};
+std::vector<OverviewBin> overview(const StreamReader& stream, std::size_t c, std::size_t bins);
+
 }  // namespace ctr::session
