@@ -27,6 +27,10 @@
 #include <QStatusBar>
 #include <QStorageInfo>
 #include <QStyleFactory>
+#include <QUrl>
+#include <QUrlQuery>
+
+#include <thread>
 #include <stdexcept>
 
 #include "ctr/devices/device.h"
@@ -44,6 +48,7 @@
 #include "view3d/backbone_view.h"
 #include "widgets/estimator_settings.h"
 #include "widgets/robot_editor.h"
+#include "widgets/session_timeline.h"
 #include "widgets/tube_controls.h"
 #include "widgets/wrench_plot.h"
 
@@ -131,7 +136,12 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
                                 ? "software: drawn offscreen and shown as an image"
                                 : "drawn in an OpenGL widget"));
     for (const QString& m : early) addMessage(m);
+    if (!options.sessionPath.isEmpty()) {
+        QString error;
+        if (!prepareSession(options.sessionPath, &error)) addMessage("session: " + error);
+    }
     startPipeline();
+    connectReplay();
     m_frameTimer.setTimerType(Qt::PreciseTimer);
     m_frameTimer.setInterval(FramePacer::kMinIntervalMs);  // up to ~60 Hz; paced in onFrame
     connect(&m_frameTimer, &QTimer::timeout, this, &MainWindow::onFrame);
@@ -154,6 +164,9 @@ void MainWindow::buildUi() {
     };
     m_plot = new ui::WrenchPlot(this);
     dock("Wrench (sensor, base frame)", "dock.wrench", m_plot, Qt::BottomDockWidgetArea);
+    m_timeline = new ui::SessionTimeline(this);
+    m_timelineDock = dock("Session", "dock.timeline", m_timeline, Qt::BottomDockWidgetArea);
+    m_timelineDock->hide();
     m_controls = new ui::TubeControls(this);
     dock("Tubes", "dock.tubes", m_controls, Qt::RightDockWidgetArea);
     m_settingsWidget = new ui::EstimatorSettingsWidget(this);
@@ -304,6 +317,15 @@ void MainWindow::buildMenus() {
     QMenu* file = menuBar()->addMenu("&File");
     file->addAction("&Open robot...", QKeySequence::Open, this, &MainWindow::openRobot);
     file->addAction("Open &rig...", QKeySequence("Ctrl+Shift+O"), this, &MainWindow::openRigDialog);
+    file->addAction("Open s&ession...", QKeySequence("Ctrl+E"), this, [this] {
+        const QString dir = QFileDialog::getExistingDirectory(this, "Open session", sessionsFolder());
+        if (dir.isEmpty()) return;
+        QString error;
+        if (!openSession(dir, &error)) addMessage("session: " + error);
+    });
+    m_recentMenu = file->addMenu("Recent sessions");
+    m_recentMenu->setObjectName("file.recentSessions");
+    updateRecentMenu();
     file->addAction("Save robot &as...", QKeySequence::SaveAs, this, &MainWindow::saveRobotAs);
     file->addAction("Save &screenshot of the 3D view...", QKeySequence("Ctrl+P"), this,
                     &MainWindow::saveScreenshot);
@@ -849,6 +871,10 @@ void MainWindow::onFrame() {
     if (now - m_statusUpdatedNs >= 250'000'000) {
         updateStatus(m_latest);
         updateRecordStatus();
+        if (!m_sessionPath.isEmpty() && m_latest.sequence >= 0) {
+            m_timeline->setCursorTime(m_latest.t);
+            m_timeline->setSkippedEstimates(m_latest.skipped);
+        }
         if (m_rig) m_rig->poll(now);
         refreshDevices();
         m_statusUpdatedNs = now;
@@ -1108,6 +1134,163 @@ void MainWindow::updateRecordStatus() {
                                .arg(freeGb, 0, 'f', 1)
                                .arg(st.lost > 0 ? QString("  %1 LOST").arg(st.lost) : QString()));
     m_recordLabel->setToolTip(st.dir);
+}
+
+// ---- Review: a recorded session through the replay device ----------------------------------
+
+QStringList MainWindow::recentSessions() const {
+    return m_settings ? m_settings->value("sessions/recent").toStringList() : QStringList();
+}
+
+void MainWindow::updateRecentMenu() {
+    if (!m_recentMenu) return;
+    m_recentMenu->clear();
+    const QStringList recent = recentSessions();
+    for (const QString& dir : recent) {
+        m_recentMenu->addAction(dir, this, [this, dir] {
+            QString error;
+            if (!openSession(dir, &error)) addMessage("session: " + error);
+        });
+    }
+    m_recentMenu->setEnabled(!recent.isEmpty());
+}
+
+bool MainWindow::prepareSession(const QString& dir, QString* error) {
+    std::unique_ptr<session::Session> s;
+    try {
+        s = std::make_unique<session::Session>(QFile::encodeName(dir).toStdString());
+    } catch (const std::exception& e) {
+        if (error) *error = QString::fromLocal8Bit(e.what());
+        return false;
+    }
+    const session::SessionInfo& info = s->info();
+    // The estimator as it was recorded (the operator may change it to re-estimate).
+    try {
+        const pipeline::WorkerSettings ws = pipeline::workerSettingsFrom(info.estimator);
+        ui::EstimatorSettings es = m_settingsWidget->settings();
+        es.estimator = ws.estimator;
+        es.model = ws.model;
+        es.filterOn = ws.filterOn;
+        es.filterOrder = ws.filterOrder;
+        es.filterCutoffHz = ws.filterCutoffHz;
+        m_settingsWidget->setSettings(es);
+    } catch (const std::exception& e) {
+        addMessage(QString("session: estimator settings not used: ") + e.what());
+    }
+    m_robot = info.robot;
+    m_robotPath.clear();
+    devices::Rig rig;
+    rig.name = "session " + QFileInfo(dir).fileName();
+    QUrlQuery q;
+    q.addQueryItem("session", QString::fromUtf8(QUrl::toPercentEncoding(QFileInfo(dir).absoluteFilePath())));
+    q.addQueryItem("autoplay", "0");
+    rig.devices.push_back({QStringLiteral("replay"), "replay://?" + q.toString(QUrl::FullyEncoded),
+                           {devices::RigRole::Wrench, devices::RigRole::Drive, devices::RigRole::Tracker}});
+    m_options.rig = rig;
+    m_options.rigPath.clear();
+    m_options.sourceUri.clear();
+    m_sessionPath = dir;
+    // The overview from the indexes; a session without them (a crash, a copy) is indexed in
+    // the background first, with progress in the status bar.
+    auto showOverview = [this, dir](session::Session& ss) {
+        const session::StreamReader& w = ss.wrench();
+        std::vector<ui::TimelineStrip::Band> bands(3);
+        for (int k = 0; k < 3; ++k) {
+            const int c = w.column(k == 0 ? "fx" : k == 1 ? "fy" : "fz");
+            for (const session::OverviewBin& b : session::overview(w, static_cast<std::size_t>(c), 1200))
+                bands[static_cast<std::size_t>(k)].minMax.emplace_back(b.min, b.max);
+        }
+        m_timeline->setOverview(w.firstT(), w.lastT(), std::move(bands));
+        m_timeline->setCursorTime(w.firstT());
+    };
+    if (s->indexesComplete()) {
+        showOverview(*s);
+    } else {
+        statusBar()->showMessage("Indexing " + dir + "...");
+        QPointer<MainWindow> self(this);
+        std::thread([self, dir, showOverview]() mutable {
+            auto ss = std::make_shared<session::Session>(QFile::encodeName(dir).toStdString());
+            ss->buildIndexes([self, dir](double f) {
+                if (self)
+                    QMetaObject::invokeMethod(self, [self, dir, f] {
+                        if (self) self->statusBar()->showMessage(QString("Indexing %1: %2 %").arg(dir).arg(int(f * 100)));
+                    });
+                return static_cast<bool>(self);
+            });
+            QMetaObject::invokeMethod(qApp, [self, ss, showOverview, dir]() mutable {
+                if (!self || self->m_sessionPath != dir) return;
+                showOverview(*ss);
+                for (const std::string& w : ss->warnings()) self->addMessage("session: " + QString::fromStdString(w));
+                self->statusBar()->showMessage("Indexed " + dir, 4000);
+            });
+        }).detach();
+    }
+    for (const std::string& w : s->warnings()) addMessage("session: " + QString::fromStdString(w));
+    m_timelineDock->show();
+    m_timelineDock->setWindowTitle("Session: " + dir);
+    if (m_settings) {
+        QStringList recent = recentSessions();
+        recent.removeAll(dir);
+        recent.prepend(dir);
+        while (recent.size() > 8) recent.removeLast();
+        m_settings->setValue("sessions/recent", recent);
+    }
+    updateRecentMenu();
+    return true;
+}
+
+bool MainWindow::openSession(const QString& dir, QString* error) {
+    if (isRecording()) {
+        if (error) *error = "stop the recording before opening a session";
+        return false;
+    }
+    if (!prepareSession(dir, error)) return false;
+    QString why;
+    if (!setRobot(m_robot, QString(), &why)) {
+        if (error) *error = why;
+        return false;
+    }
+    connectReplay();
+    addMessage("session: opened " + dir);
+    return true;
+}
+
+void MainWindow::connectReplay() {
+    devices::Device* replay = source();
+    if (!replay || replay->kind() != QLatin1String("replay") || !m_timeline) return;
+    // The replay device comes from its plugin: its controls are reached through Qt's
+    // meta-object system by name (as the simulator's setTipMass), never by a cast across the
+    // plugin boundary.
+    QPointer<devices::Device> dev(replay);
+    auto call = [dev](const char* method, auto... args) {
+        if (dev) QMetaObject::invokeMethod(dev, method, Qt::DirectConnection, args...);
+    };
+    QObject* t = m_timeline;
+    disconnect(m_timeline, nullptr, this, nullptr);
+    connect(m_timeline, &ui::SessionTimeline::playRequested, this, [call] { call("play"); });
+    connect(m_timeline, &ui::SessionTimeline::pauseRequested, this, [call] { call("pause"); });
+    connect(m_timeline, &ui::SessionTimeline::seekRequested, this, [call](double s) { call("seek", Q_ARG(double, s)); });
+    connect(m_timeline, &ui::SessionTimeline::stepRequested, this, [call](int d) {
+        call(d > 0 ? "stepForward" : "stepBack");
+    });
+    connect(m_timeline, &ui::SessionTimeline::jumpRequested, this, [call](double s) { call("jump", Q_ARG(double, s)); });
+    connect(m_timeline, &ui::SessionTimeline::speedChanged, this, [call](double v) { call("setSpeedSlot", Q_ARG(double, v)); });
+    connect(m_timeline, &ui::SessionTimeline::loopChanged, this, [call](bool on, double a, double b) {
+        if (on)
+            call("setLoopSlot", Q_ARG(double, a), Q_ARG(double, b));
+        else
+            call("clearLoop");
+    });
+    (void)t;
+    // After a jump the filter starts afresh and the plots clear: no transient from the jump.
+    connect(replay, SIGNAL(seeked(double)), this, SLOT(onReplaySeeked(double)));
+    connect(replay, SIGNAL(playingChanged(bool)), m_timeline, SLOT(setPlaying(bool)));
+}
+
+void MainWindow::onReplaySeeked(double t) {
+    if (m_worker) m_worker->setSettings(m_worker->settings());
+    m_plot->clear();
+    m_timeline->setCursorTime(t);
 }
 
 }  // namespace ctr::gui

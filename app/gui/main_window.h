@@ -20,6 +20,8 @@ class QLabel;
 class QListWidget;
 class QTableWidget;
 class QAction;
+class QDockWidget;
+class QMenu;
 class QSettings;
 
 namespace ctr::devices {
@@ -37,6 +39,7 @@ class WrenchPlot;
 class TubeControls;
 class RobotEditor;
 class EstimatorSettingsWidget;
+class SessionTimeline;
 struct EstimatorSettings;
 }  // namespace ctr::ui
 
@@ -66,6 +69,9 @@ struct MainWindowOptions {
     std::optional<devices::Rig> rig;
     QString rigPath;
     QString sourceUri;
+    /// A recorded session to review (--session): its robot, and a replay device in every role
+    /// (docs/session-format.md). Takes the place of rig and source.
+    QString sessionPath;
     bool realisticNoise = true;   ///< simulated sensor noise, bias and coupling
     /// empty: the user's settings file (userSettingsPath()); else this INI file. Opened once;
     /// one that settingsFileProblem refuses is neither read nor written (a message says so).
@@ -129,9 +135,21 @@ public:
     bool isRecording() const;
     /// The recorder (null before the first recording).
     pipeline::SessionRecorder* recorder() const { return m_recorder.get(); }
+    /// Review (issue 11): opens a session folder: its robot and estimator settings, and a replay
+    /// device (replay://) in every role; the timeline dock shows its overview and drives the
+    /// replay. False with the reason (not a session, a bad file). Remembered in recentSessions().
+    bool openSession(const QString& dir, QString* error = nullptr);
+    /// The session under review (empty when live).
+    QString sessionPath() const { return m_sessionPath; }
+    ui::SessionTimeline* timeline() const { return m_timeline; }
+    /// The sessions opened most recently, newest first (at most 8; File > Recent sessions).
+    QStringList recentSessions() const;
     /// Where new sessions go (remembered; default ~/ctrsense-sessions).
     QString sessionsFolder() const;
     void setSessionsFolder(const QString& dir);
+
+private slots:
+    void onReplaySeeked(double t);
 
 protected:
     void closeEvent(QCloseEvent* event) override;
@@ -165,6 +183,14 @@ private:
     QLabel* m_recordLabel = nullptr;
     QString m_sessionsFolder;
     void updateRecordStatus();
+    // Review.
+    QString m_sessionPath;
+    ui::SessionTimeline* m_timeline = nullptr;
+    QDockWidget* m_timelineDock = nullptr;
+    QMenu* m_recentMenu = nullptr;
+    bool prepareSession(const QString& dir, QString* error);
+    void connectReplay();
+    void updateRecentMenu();
     Snapshot m_latest;
     std::int64_t m_pendingReceivedNs = 0;  ///< the shown snapshot's sample time, for latency
     std::int64_t m_pendingSinceNs = 0;     ///< when that frame was requested
