@@ -5,7 +5,8 @@
 // the global operator new is replaced, and on glibc malloc/calloc/realloc too, which also sees
 // Eigen's allocations (they bypass operator new). The counting window opens after the first
 // estimates (start() allocates, on purpose) and closes when all samples are in; meanwhile this
-// thread only sleeps and reads the snapshot.
+// thread only sleeps and reads the snapshot (and, in the recording row, drains the record tap:
+// issue 11, the tap's pushes on the worker allocate nothing either).
 #include <QtTest>
 
 #include <atomic>
@@ -55,12 +56,17 @@ void TestEstimatorWorkerAlloc::counterWorks() {
 
 void TestEstimatorWorkerAlloc::loopAllocatesNothing_data() {
     QTest::addColumn<int>("model");
-    QTest::newRow("algorithm1") << static_cast<int>(EstimatorModel::Algorithm1);
-    QTest::newRow("both (Cosserat inverse every 1 ms)") << static_cast<int>(EstimatorModel::Both);
+    QTest::addColumn<bool>("record");
+    QTest::newRow("algorithm1") << static_cast<int>(EstimatorModel::Algorithm1) << false;
+    QTest::newRow("both (Cosserat inverse every 1 ms)")
+        << static_cast<int>(EstimatorModel::Both) << false;
+    QTest::newRow("algorithm1, recording (record tap with estimates)")
+        << static_cast<int>(EstimatorModel::Algorithm1) << true;
 }
 
 void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
     QFETCH(int, model);
+    QFETCH(bool, record);
     const Robot robot = test::paperTwoTubeRobot(true);
     const Configuration home = Configuration::home(2);
 
@@ -105,10 +111,26 @@ void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
     settings.tareSamples = 1000;
     EstimatorWorker w(robot, settings);
     QVERIFY(w.attach(&dev));
+    pipeline::RecordTapOptions tapOptions;
+    tapOptions.estimates = true;
+    pipeline::RecordTap tap(tapOptions);  // its queues allocated here, before the window
     QVERIFY(w.start());
     QVERIFY(dev.start());
 
-    auto latest = [&w]() -> const Snapshot& {
+    // The recorder's side, in this thread: pops into records made here (no allocation).
+    std::int64_t popped = 0, firstSequence = -1;
+    pipeline::WrenchRecord wr;
+    pipeline::ConfigurationRecord cr;
+    pipeline::MarkerRecord mr;
+    pipeline::EstimateRecord er;
+    auto latest = [&]() -> const Snapshot& {
+        while (tap.wrenches().tryPop(wr)) {
+            if (firstSequence < 0) firstSequence = wr.sample.sequence;
+            ++popped;
+        }
+        while (tap.configurations().tryPop(cr)) ++popped;
+        while (tap.markers().tryPop(mr)) ++popped;
+        while (tap.estimates().tryPop(er)) ++popped;
         w.output().update();
         return w.output().front();
     };
@@ -116,13 +138,18 @@ void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
     // here (a QTRY macro would allocate).
     while (latest().estimates < 1000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     const long before = g_allocations.load();
+    // Attached and, below, detached inside the window, while the worker runs: the GUI's
+    // record button.
+    if (record) w.setRecordTap(&tap);
     w.requestTare();  // an atomic store; the worker computes the tare (and the weight) in-loop
     while (latest().samples < kSamples) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    if (record) w.setRecordTap(nullptr);
     const long allocations = g_allocations.load() - before;
     const Snapshot& s = latest();
     const std::int64_t estimates = s.estimates, failed = s.failed;
     const int truthCount = s.truth.count, markerCount = s.markers.count;
     const CosseratStatus cosserat = s.cosseratStatus;
+    latest();  // the rest of the records
     w.stop();
 
     QCOMPARE(allocations, 0L);
@@ -131,6 +158,17 @@ void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
     QVERIFY(truthCount > 0);
     QVERIFY(markerCount > 0);
     if (settings.model != EstimatorModel::Algorithm1) QCOMPARE(cosserat, CosseratStatus::Converged);
+    if (record) {
+        // Every wrench sample from the attachment on, and its estimate, all popped.
+        QVERIFY(firstSequence >= 1000);
+        const std::int64_t recorded = kSamples - firstSequence;
+        qInfo("recorded %lld samples while counting", static_cast<long long>(recorded));
+        QCOMPARE(tap.lost(), std::int64_t{0});
+        QCOMPARE(tap.wrenchCounts().offered, recorded);
+        QCOMPARE(tap.estimateCounts().offered, recorded);
+        QCOMPARE(popped, 2 * recorded + tap.configurationCounts().offered +
+                             tap.markerCounts().offered);
+    }
 }
 
 QTEST_APPLESS_MAIN(TestEstimatorWorkerAlloc)

@@ -421,12 +421,6 @@ void TestRecordTap::attachDetachWhileRunning() {
     dev.endless = true;
     dev.stampEndless = true;
     dev.endlessRaw_S = tipLoadWrench(robot, Vec3(0.0, 0.0, -0.05));
-    EstimatorWorker w(robot, WorkerSettings{});
-    QVERIFY(w.attach(&dev));
-    QVERIFY(w.start());
-    QVERIFY(dev.start());
-    QTRY_VERIFY_WITH_TIMEOUT(latest(w).samples > 100, kTimeoutMs);
-
     struct Recording {
         std::unique_ptr<RecordTap> tap;
         std::atomic<bool> done{false};
@@ -455,13 +449,21 @@ void TestRecordTap::attachDetachWhileRunning() {
         }
         void finish() {
             done.store(true, std::memory_order_release);
-            consumer.join();
+            if (consumer.joinable()) consumer.join();
         }
+        ~Recording() { finish(); }
     };
+    // Before the worker: a failed check returns early, and the worker (destroyed first) must
+    // stop before the tap it may still hold goes.
+    std::unique_ptr<Recording> current;
+    EstimatorWorker w(robot, WorkerSettings{});
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QVERIFY(dev.start());
+    QTRY_VERIFY_WITH_TIMEOUT(latest(w).samples > 100, kTimeoutMs);
 
     constexpr int kRounds = 150;
     std::mt19937 rng(7);
-    std::unique_ptr<Recording> current;
     std::int64_t lastSequence = -1, records = 0, swaps = 0, checkedSwaps = 0, late = 0;
     bool lastWasEmpty = true;
     // Finishes a released recording and checks what it holds.
