@@ -50,3 +50,8 @@ target_include_directories(tst_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ctrsense_add_test(NAME tst_record_tap SOURCES tst_record_tap.cpp fake_device.h
                   LIBS ctr::pipeline LABELS ui ENV ${_ctr_test_env})
 target_include_directories(tst_record_tap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Its soak: 60 s at 8 kHz recorded with a stalling recorder, nothing lost (label slow;
+# CTRSENSE_SOAK_SECONDS shortens it).
+ctrsense_add_test(NAME tst_record_soak SOURCES tst_record_soak.cpp LIBS ctr::pipeline
+                  ctr::device_simulator LABELS slow ENV ${_ctr_test_env})
+target_include_directories(tst_record_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
