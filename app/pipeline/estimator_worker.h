@@ -44,8 +44,8 @@
 /// worker looks, and an idle worker costs a few thousand wake-ups a second at first, a thousand
 /// later, instead of a busy core.
 ///
-/// Threads: construct, start(), stop(), attach() and read output() on one thread (the GUI
-/// thread); setConfiguration(), setSettings(), setRobot(), requestTare() from any thread.
+/// Threads: construct, start(), stop(), attach(), setRecordTap() and read output() on one
+/// thread (the GUI thread); setConfiguration(), setSettings(), setRobot(), requestTare() from any thread.
 /// No signal per sample: stateChanged on start/stop, errorOccurred on failures.
 ///
 /// Recording (record_tap.h): setRecordTap() hands every sample the worker takes (wrenches,
