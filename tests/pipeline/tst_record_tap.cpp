@@ -178,6 +178,9 @@ private slots:
     void attachDetachWhileRunning();
     void recordingSurvivesRestart();
     void overflowCountedWhenNotDrained();
+    void pushCost();
+    void throughput_data();
+    void throughput();
 };
 
 void TestRecordTap::optionsChecked() {
@@ -613,6 +616,83 @@ void TestRecordTap::overflowCountedWhenNotDrained() {
     QCOMPARE(drain(tap.configurations()).size(), std::size_t{15});
     QCOMPARE(drain(tap.markers()).size(), std::size_t{7});
     QCOMPARE(drain(tap.estimates()).size(), std::size_t{63});
+    w.stop();
+}
+
+void TestRecordTap::pushCost() {
+    // Not an assertion on speed: what one sample's records cost the worker (a wrench record and
+    // an estimate record), measured here without the worker around it, for the report.
+    RecordTapOptions options;
+    options.estimates = true;
+    RecordTap tap(options);
+    const Pose tip{Vec3(0.01, 0.02, 0.1), Mat3::Identity()};
+    WrenchSample s = FakeDevice::sample(0, Wrench{});
+    constexpr std::int64_t kRecords = 100000;  // fits: nothing lost, every push a copy
+    QElapsedTimer timer;
+    timer.start();
+    for (std::int64_t k = 0; k < kRecords; ++k) {
+        s.sequence = k;
+        tap.pushWrench(s, k, false);
+        tap.pushEstimate(k, s.t, k, EstimateStatus::Ok, tip);
+    }
+    const double ns = static_cast<double>(timer.nsecsElapsed()) / static_cast<double>(kRecords);
+    QCOMPARE(tap.lost(), std::int64_t{0});
+    QCOMPARE(tap.wrenches().size(), static_cast<std::size_t>(kRecords));
+    qInfo("recording costs the worker %.0f ns per sample (a wrench and an estimate record)", ns);
+}
+
+void TestRecordTap::throughput_data() {
+    QTest::addColumn<int>("mode");
+    QTest::newRow("no tap") << 0;
+    QTest::newRow("tap") << 1;
+    QTest::newRow("tap with estimates") << 2;
+}
+
+void TestRecordTap::throughput() {
+    // Not an assertion on speed: what recording costs the worker, for the report (as
+    // tst_estimator_worker's throughput: Algorithm 1, 50 links per segment, filter on), with a
+    // consumer thread draining the tap meanwhile.
+    QFETCH(int, mode);
+    const Robot robot = test::paperTwoTubeRobot(true);
+    constexpr std::int64_t kSamples = 50000;
+    FakeDevice dev(Capability::Wrenches, static_cast<std::size_t>(kSamples));
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.02, 0.03, 0.0));
+    for (std::int64_t k = 0; k < kSamples; ++k)
+        QVERIFY(dev.wrenches().tryPush(FakeDevice::sample(k, w_B)));
+    RecordTapOptions options;
+    options.estimates = mode == 2;
+    RecordTap tap(options);
+    std::atomic<bool> done{false};
+    std::int64_t popped = 0;
+    std::thread consumer([&] {
+        WrenchRecord r;
+        EstimateRecord e;
+        for (;;) {
+            const bool last = done.load(std::memory_order_acquire);
+            while (tap.wrenches().tryPop(r)) ++popped;
+            while (tap.estimates().tryPop(e)) ++popped;
+            if (last) return;
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+    });
+    WorkerSettings settings;
+    settings.maxBacklog = std::numeric_limits<int>::max();
+    EstimatorWorker w(robot, settings);
+    QVERIFY(w.attach(&dev));
+    if (mode > 0) w.setRecordTap(&tap);
+    QElapsedTimer timer;
+    timer.start();
+    QVERIFY(w.start());
+    while (latest(w).samples < kSamples && timer.elapsed() < kTimeoutMs)
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    const double seconds = static_cast<double>(timer.nsecsElapsed()) * 1e-9;
+    w.setRecordTap(nullptr);
+    done.store(true, std::memory_order_release);
+    consumer.join();
+    QCOMPARE(latest(w).estimates, kSamples);
+    QCOMPARE(popped, mode == 0 ? 0 : (mode == 1 ? 1 : 2) * kSamples);
+    qInfo("worker throughput: %.0f samples/s (%.2f us per sample)",
+          static_cast<double>(kSamples) / seconds, seconds / static_cast<double>(kSamples) * 1e6);
     w.stop();
 }
 
