@@ -28,23 +28,26 @@
 ///    1 kHz): a recorder that stalls for 2 s (an fsync on a slow disk) fills at most a quarter
 ///    of any of them, so even the fsyncs of several streams stalling one after another lose
 ///    nothing, and a CSV writer formatting ~10^6 rows/s catches up within a fraction of a
-///    second. Memory: 12.6 MB (wrenches, 96 B each) + 21 MB (configurations, 320 B) + 8.6 MB
-///    (markers, 2.1 kB) + 16.8 MB (estimates, 128 B; only when asked), allocated and touched
-///    (value-initialised) once, in the constructor, so that the worker takes no page fault on
-///    them either;
+///    second (tst_record_soak: 60 s at 8 kHz, the recorder stalled 2 s once: the largest
+///    wrench backlog 16,079 of 131,071, nothing lost). Memory: 12.6 MB (wrenches, 96 B each) + 21
+///    MB (configurations, 320 B) + 8.6 MB (markers, 2.1 kB) + 16.8 MB (estimates, 128 B; only when
+///    asked), allocated and touched (value-initialised) once, in the constructor, so that the
+///    worker takes no page fault on them either;
 ///  - in order: each queue holds its records in the order the worker took the samples, which is
 ///    each device queue's order;
 ///  - the worker side (push*) allocates nothing, never blocks, never throws (noexcept; a
-///    push is a copy into the ring and two relaxed counter stores);
+///    push is a copy into the ring and a counter store: ~10 ns per sample for its wrench and
+///    estimate records, tst_record_tap pushCost, against ~14 us for the estimate itself);
 ///  - attachment (EstimatorWorker::setRecordTap): every sample taken from the moment the worker
 ///    adopts the tap (attachedNs()) until it releases it is recorded; setRecordTap(nullptr)
 ///    returns only once the worker has let go, and after that it never touches the tap again:
-///    the recorder then drains what is left, and the queues and counts() are final. Swapping
+///    the recorder then drains what is left, and the queues and the *Counts() are final. Swapping
 ///    one tap for another directly hands over between two samples: nothing is lost between them
 ///    and nothing is in both.
 ///
 /// Threads: one producer, the estimator thread (push*, while attached); one consumer, the
-/// recorder thread (the queues' tryPop, counts(), attachedNs()). Construct and destroy on any
+/// recorder thread (the queues' tryPop). The *Counts(), attachedNs() and releasedNs() from any
+/// thread. Construct and destroy on any
 /// thread while the tap is not attached. A tap is never shared by two workers.
 
 #include <atomic>

@@ -653,6 +653,9 @@ void TestRecordTap::throughput() {
     // tst_estimator_worker's throughput: Algorithm 1, 50 links per segment, filter on), with a
     // consumer thread draining the tap meanwhile.
     QFETCH(int, mode);
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    QSKIP("a number for the report, meaningless (and slow) under a sanitizer");
+#endif
     const Robot robot = test::paperTwoTubeRobot(true);
     constexpr std::int64_t kSamples = 50000;
     FakeDevice dev(Capability::Wrenches, static_cast<std::size_t>(kSamples));
