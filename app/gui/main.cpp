@@ -12,6 +12,7 @@
 
 #include "gui_settings.h"
 #include "ctr/devices/rig.h"
+#include "ctr/session.h"
 #include "main_window.h"
 #include "run_stats.h"
 #include "view3d/backbone_view.h"
@@ -141,6 +142,8 @@ int main(int argc, char** argv) {
         "rig", "Run the rig FILE: its robot and devices (docs/rig-format.md).", "FILE");
     const QCommandLineOption sourceOption(
         "source", "Run one device URI in every role (e.g. sim://?rate_hz=8000).", "URI");
+    const QCommandLineOption sessionOption(
+        "session", "Review the recorded session DIR (docs/session-format.md): replay, timeline.", "DIR");
     const QCommandLineOption quiet("no-noise", "Simulated sensor without noise, bias, coupling.");
     const QCommandLineOption bench(
         "benchmark", "Run SECONDS, print one JSON line of measurements, exit (8 kHz default).",
@@ -156,7 +159,7 @@ int main(int argc, char** argv) {
         "MODE", "auto");
     const QList<QCommandLineOption> ours = {demo,     robot,      rate,        quiet,
                                             bench,    settings,   screenshot,  presentation,
-                                            rigOption, sourceOption};
+                                            rigOption, sourceOption, sessionOption};
     parser.addOptions(ours);
     // parse(), not process(): process() prints Qt's own message and exits 1 on a usage error;
     // ctrsense, like ctrsense-cli, exits 2 with one line naming the option.
@@ -170,6 +173,10 @@ int main(int argc, char** argv) {
     if (parser.isSet(version)) parser.showVersion();
     if (parser.isSet(rigOption) && parser.isSet(sourceOption))
         return usageError("--rig and --source cannot be combined (a rig names its devices)");
+    if (parser.isSet(sessionOption) && (parser.isSet(rigOption) || parser.isSet(sourceOption)))
+        return usageError("--session cannot be combined with --rig or --source (a session is replayed)");
+    if (parser.isSet(sessionOption) && parser.value(sessionOption).isEmpty())
+        return usageError("--session needs a session folder");
     if (parser.isSet(sourceOption) && parser.value(sourceOption).isEmpty())
         return usageError("--source needs a device URI");
     for (const QCommandLineOption* o : {&robot, &settings, &screenshot, &rigOption}) {
@@ -245,6 +252,15 @@ int main(int argc, char** argv) {
         }
     }
     options.sourceUri = parser.value(sourceOption);
+    if (parser.isSet(sessionOption)) {
+        // Not a session, or a bad session.json: exit 1 with the reason, before any window.
+        options.sessionPath = parser.value(sessionOption);
+        try {
+            ctr::session::Session s(QFile::encodeName(options.sessionPath).toStdString());
+        } catch (const std::exception& e) {
+            return runtimeError(QString::fromLocal8Bit(e.what()));
+        }
+    }
     // BackboneView::defaultPresentation() reads it; auto leaves the environment's choice.
     if (mode != "auto") qputenv("CTRSENSE_3D_PRESENTATION", mode.toLatin1());
 

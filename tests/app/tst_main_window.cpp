@@ -16,8 +16,10 @@
 #include <QTemporaryDir>
 #include <QSignalSpy>
 #include <QDateTime>
+#include <QDockWidget>
 #include <QtTest>
 #include "ctr/session.h"
+#include "widgets/session_timeline.h"
 #include "session_recorder.h"
 #include <sys/stat.h>
 
@@ -62,6 +64,7 @@ private slots:
     void devicesFormRestartsTheDeviceWithNewSettings();
     void tareIsSavedToTheRigFile();
     void recordButtonRecordsTheRigAsASession();
+    void sessionIsReviewedWithTheTimeline();
 
 private:
     /// Writes `text` to a new INI file in the test's directory and returns its path.
@@ -782,6 +785,59 @@ void TestMainWindow::recordButtonRecordsTheRigAsASession() {
     w.close();
     QVERIFY(!w.isRecording());
     QCOMPARE(QDir(sessions.path()).entryList(QDir::Dirs | QDir::NoDotAndDotDot).size(), 2);
+}
+
+void TestMainWindow::sessionIsReviewedWithTheTimeline() {
+    // Issue 11: --session opens a recorded session for review: a replay device in every role,
+    // the timeline with the session's span; play moves the shared cursor; a seek lands on the
+    // recorded sample and restarts the filter; File > Recent sessions remembers it.
+    QTemporaryDir tmp;
+    const QString dir = tmp.filePath("review");
+    {
+        session::SessionInfo info;
+        info.startUtc = session::utcNow();
+        info.robot = loadRobotFile(CTRSENSE_SOURCE_DIR "/resources/robots/robot-paper-two-tube.json");
+        info.estimator.sampleRateHz = 1000;
+        session::SessionWriter w(dir.toStdString(), info, {});
+        for (int i = 0; i < 4000; ++i) {  // 4 s at 1 kHz
+            WrenchSample s;
+            s.sequence = i;
+            s.t = i * 1e-3;
+            s.hostNs = std::int64_t{i} * 1'000'000;
+            s.raw_S.force = Vec3(0, 0, -0.05 - 1e-6 * i);
+            w.appendWrench(s);
+        }
+        w.appendConfiguration(0, 0, Configuration::home(2), nullptr);
+        QVERIFY(w.close());
+    }
+    MainWindowOptions o = options("review.ini");
+    o.sessionPath = dir;
+    MainWindow w(o);
+    w.show();
+    QCOMPARE(w.sessionPath(), dir);
+    QVERIFY(w.source());
+    QCOMPARE(w.source()->kind(), QStringLiteral("replay"));
+    auto* dock = w.findChild<QDockWidget*>("dock.timeline");
+    QVERIFY(dock && dock->isVisible());
+    ui::SessionTimeline* t = w.timeline();
+    QCOMPARE(t->strip()->t0(), 0.0);
+    QCOMPARE(t->strip()->t1(), 3.999);
+    // Paused on the first sample (autoplay off); play: the cursor moves with the samples.
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().sequence >= 0, 10000);
+    emit t->playRequested();
+    QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().t > 0.5, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(t->strip()->cursorTime() > 0.5, 5000);
+    // A seek lands exactly on the recorded sample at or after the target.
+    emit t->pauseRequested();
+    emit t->seekRequested(2.0005);
+    QTRY_COMPARE_WITH_TIMEOUT(w.latestSnapshot().t, 2.001, 5000);
+    QTRY_COMPARE_WITH_TIMEOUT(t->strip()->cursorTime(), 2.001, 5000);
+    emit t->stepRequested(+1);
+    QTRY_COMPARE_WITH_TIMEOUT(w.latestSnapshot().t, 2.002, 5000);
+    emit t->stepRequested(-1);
+    emit t->stepRequested(-1);
+    QTRY_COMPARE_WITH_TIMEOUT(w.latestSnapshot().t, 2.0, 5000);
+    QCOMPARE(w.recentSessions().value(0), dir);
 }
 
 QTEST_MAIN(TestMainWindow)
