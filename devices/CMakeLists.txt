@@ -7,6 +7,8 @@
 #   ctrsense_device_simulator  its Qt plugin (the factory only), in ${PROJECT_BINARY_DIR}/plugins
 #   ctr_device_fakes, ctrsense_device_fakedrive, ctrsense_device_faketracker  the fake drive
 #                           and tracker (devices/fakes/CMakeLists.txt)
+#   ctr_replay_playback, ctr_device_replay, ctrsense_device_replay  a recorded session played
+#                           back (devices/replay/CMakeLists.txt)
 #   test plugins            deliberately broken plugins for the loader test (tests only), in
 #                           ${PROJECT_BINARY_DIR}/test-plugins so the application never sees them
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core)
@@ -88,6 +90,10 @@ add_subdirectory(jr3)
 # The ATI Net F/T sensor: its pure protocol library ctr_netft_protocol
 # (devices/netft/CMakeLists.txt).
 add_subdirectory(netft)
+
+# File replay of a recorded session: its pure playback library ctr_replay_playback
+# (devices/replay/CMakeLists.txt).
+add_subdirectory(replay)
 
 # Every real plugin, for what loads them from ${PROJECT_BINARY_DIR}/plugins (tests, the CLI's).
 add_custom_target(ctrsense_plugins DEPENDS ctrsense_device_simulator ctrsense_device_fakes

@@ -105,3 +105,10 @@ target_include_directories(tst_grbl_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.
 target_compile_definitions(tst_grbl_device PRIVATE
                            CTRSENSE_FAKE_GRBL="$<TARGET_FILE:ctrsense-fake-grbl>")
 add_dependencies(tst_grbl_device ctrsense_device_grbl ctrsense-fake-grbl)
+
+# The session replay (issue 11, "Replay review"): its pure playback library on sessions the test
+# writes (steps, seeks at block boundaries, the side streams in time order, speed, loop), and
+# the device: record -> replay round trip into the estimator worker, timing at 1x and 4x,
+# pause, seek, step, loop, and its plugin from ${PROJECT_BINARY_DIR}/plugins.
+ctrsense_add_test(NAME tst_replay_playback SOURCES tst_replay_playback.cpp replay_sessions.h
+                  LIBS ctr::replay_playback LABELS devices ENV ${_ctr_test_env})
