@@ -31,19 +31,24 @@ function(ctrsense_protocol_library unit)
 endfunction()
 
 # ctrsense_device_plugin(<unit> CLASS <PluginClass> SOURCES a.cpp a.h ... [LIBS lib ...]
-#                        [PRIVATE_LIBS lib ...]): a hardware device beside its protocol library
-# (issue 10), built the same way for every device: static, position-independent
+#                        [PRIVATE_LIBS lib ...] [NO_PROTOCOL]): a hardware device beside its
+# protocol library (issue 10), built the same way for every device: static, position-independent
 # ctr_device_<unit> (alias ctr::device_<unit>) from SOURCES, linking ctr::devices,
 # ctr::<unit>_protocol, ctr::core, Qt6::Core and LIBS (PRIVATE_LIBS privately), which the tests
 # link directly; and its Qt plugin ctrsense_device_<unit> (the factory only: <unit>_plugin.cpp and
-# <unit>.json beside the calling CMakeLists.txt) in ${PROJECT_BINARY_DIR}/plugins.
+# <unit>.json beside the calling CMakeLists.txt) in ${PROJECT_BINARY_DIR}/plugins. NO_PROTOCOL:
+# a device without a wire protocol (file replay, whose pure library is given in LIBS).
 function(ctrsense_device_plugin unit)
-  cmake_parse_arguments(P "" "CLASS" "SOURCES;LIBS;PRIVATE_LIBS" ${ARGN})
+  cmake_parse_arguments(P "NO_PROTOCOL" "CLASS" "SOURCES;LIBS;PRIVATE_LIBS" ${ARGN})
   set(lib ctr_device_${unit})
   add_library(${lib} STATIC ${P_SOURCES})
   add_library(ctr::device_${unit} ALIAS ${lib})
   target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${lib} PUBLIC ctr::devices ctr::${unit}_protocol ctr::core Qt6::Core
+  set(protocol ctr::${unit}_protocol)
+  if(P_NO_PROTOCOL)
+    set(protocol "")
+  endif()
+  target_link_libraries(${lib} PUBLIC ctr::devices ${protocol} ctr::core Qt6::Core
                                       ${P_LIBS} PRIVATE ${P_PRIVATE_LIBS})
   set_target_properties(${lib} PROPERTIES AUTOMOC ON POSITION_INDEPENDENT_CODE ON)
   ctrsense_target_defaults(${lib})

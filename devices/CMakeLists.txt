@@ -98,7 +98,7 @@ add_subdirectory(replay)
 # Every real plugin, for what loads them from ${PROJECT_BINARY_DIR}/plugins (tests, the CLI's).
 add_custom_target(ctrsense_plugins DEPENDS ctrsense_device_simulator ctrsense_device_fakes
                                            ctrsense_device_jr3 ctrsense_device_netft
-                                           ctrsense_device_grbl)
+                                           ctrsense_device_grbl ctrsense_device_replay)
 
 if(CTRSENSE_BUILD_TESTS)
   # Broken on purpose: tests/devices/tst_device_registry expects each to be reported with its

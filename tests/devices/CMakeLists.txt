@@ -112,3 +112,6 @@ add_dependencies(tst_grbl_device ctrsense_device_grbl ctrsense-fake-grbl)
 # pause, seek, step, loop, and its plugin from ${PROJECT_BINARY_DIR}/plugins.
 ctrsense_add_test(NAME tst_replay_playback SOURCES tst_replay_playback.cpp replay_sessions.h
                   LIBS ctr::replay_playback LABELS devices ENV ${_ctr_test_env})
+ctrsense_add_test(NAME tst_replay_device SOURCES tst_replay_device.cpp replay_sessions.h
+                  LIBS ctr::device_replay ctr::pipeline LABELS devices ENV ${_ctr_test_env})
+add_dependencies(tst_replay_device ctrsense_device_replay)

@@ -16,9 +16,9 @@ namespace {
 const QString kPluginDir = QStringLiteral(CTRSENSE_BINARY_DIR "/plugins");
 const QString kTestPluginDir = QStringLiteral(CTRSENSE_BINARY_DIR "/test-plugins");
 /// The plugins the build puts there: the simulator, the fake drive and the fake tracker
-/// (devices/fakes/), the JR3 sensor (devices/jr3/), the ATI Net F/T (devices/netft/) and the
-/// GRBL drive (devices/grbl/).
-constexpr int kBuildPlugins = 6;
+/// (devices/fakes/), the JR3 sensor (devices/jr3/), the ATI Net F/T (devices/netft/), the
+/// GRBL drive (devices/grbl/) and the session replay (devices/replay/).
+constexpr int kBuildPlugins = 7;
 
 class TestFactory : public DeviceFactory {
 public:
