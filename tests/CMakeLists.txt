@@ -98,7 +98,7 @@ ctrsense_add_test(NAME tst_device_settings_form SOURCES app/tst_device_settings_
 # The operator window (offscreen) and its rendering (xvfb).
 ctrsense_add_test(NAME tst_main_window SOURCES app/tst_main_window.cpp LIBS ctr::gui LABELS ui
                   TIMEOUT 600)
-add_dependencies(tst_main_window ctrsense_device_simulator ctrsense_device_fakedrive
+add_dependencies(tst_main_window ctrsense_device_simulator ctrsense_device_replay ctrsense_device_fakedrive
                  ctrsense_device_faketracker)
 if(TARGET ctrsense_test_wrong_iid)
   add_dependencies(tst_main_window ctrsense_test_wrong_iid ctrsense_test_wrong_api

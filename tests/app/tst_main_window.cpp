@@ -830,13 +830,13 @@ void TestMainWindow::sessionIsReviewedWithTheTimeline() {
     // A seek lands exactly on the recorded sample at or after the target.
     emit t->pauseRequested();
     emit t->seekRequested(2.0005);
-    QTRY_COMPARE_WITH_TIMEOUT(w.latestSnapshot().t, 2.001, 5000);
-    QTRY_COMPARE_WITH_TIMEOUT(t->strip()->cursorTime(), 2.001, 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 2001 * 1e-3) < 1e-12, 5000);  // as recorded
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(t->strip()->cursorTime() - 2001 * 1e-3) < 1e-12, 5000);
     emit t->stepRequested(+1);
-    QTRY_COMPARE_WITH_TIMEOUT(w.latestSnapshot().t, 2.002, 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 2002 * 1e-3) < 1e-12, 5000);
     emit t->stepRequested(-1);
     emit t->stepRequested(-1);
-    QTRY_COMPARE_WITH_TIMEOUT(w.latestSnapshot().t, 2.0, 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 2000 * 1e-3) < 1e-12, 5000);
     QCOMPARE(w.recentSessions().value(0), dir);
 }
 
