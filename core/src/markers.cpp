@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string_view>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "ctr/file_input.h"
@@ -165,6 +166,15 @@ std::string lower(std::string_view text) {
     std::string out(text);
     for (char& c : out)
         if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+    return out;
+}
+
+/// "<name> X" for messages: the name as is when it is short (it has no control bytes), else as
+/// an excerpt.
+std::string markerAxis(const std::string& name, int axis) {
+    std::string out = name.size() <= kExcerptBytes ? name : quoteExcerpt(name);
+    out += ' ';
+    out += "XYZ"[axis];
     return out;
 }
 
@@ -332,6 +342,16 @@ MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
         s.column[a] = i;
     }
 
+    if (found.empty()) {
+        // A file of rigid bodies only imports nothing: say so, and where the markers may be.
+        const bool rigid = std::find(typeRow.begin(), typeRow.end(), "Rigid Body Marker") !=
+                           typeRow.end();
+        fail(source, typeLine,
+             std::string("no Marker columns with a Position") +
+                 (rigid && !options.rigidBodyMarkers
+                      ? " (there are Rigid Body Marker columns: ask for those)"
+                      : ""));
+    }
     MarkerSeries series;
     std::unordered_map<std::string, std::size_t> byName;
     for (const Source& s : found) {
@@ -373,10 +393,14 @@ MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
                 for (int a = 0; a < 3; ++a) {
                     const std::size_t c = found[k].column[a];
                     const std::string_view cell = c < cells.size() ? cells[c] : std::string_view();
-                    p[a] = numberCell(cell, series.names[k] + " " + "XYZ"[a]) * unitM;
+                    double v = 0;
+                    if (const char* reason = parseCsvCell(cell, v))
+                        throw LineError{markerAxis(series.names[k], a) + ": " + reason + ": " +
+                                        quoteExcerpt(cell)};
+                    p[a] = v * unitM;
                     if (std::isnan(p[a])) occluded = true;
                     else if (!std::isfinite(p[a]))
-                        throw LineError{series.names[k] + " " + "XYZ"[a] +
+                        throw LineError{markerAxis(series.names[k], a) +
                                         ": out of range in metres: " + quoteExcerpt(cell)};
                 }
                 row[k] = occluded ? Vec3::Constant(kNaN) : p;
@@ -525,6 +549,7 @@ void appendNumber(std::string& out, double value) {
 
 void writeMarkerCsv(std::ostream& out, const MarkerSeries& series) {
     const std::size_t n = series.names.size();
+    std::unordered_set<std::string_view> seen;
     for (std::size_t k = 0; k < n; ++k) {
         const std::string& name = series.names[k];
         const bool bad = name.empty() || trim(name).size() != name.size() ||
@@ -537,9 +562,8 @@ void writeMarkerCsv(std::ostream& out, const MarkerSeries& series) {
                                         quoteExcerpt(name) +
                                         " cannot be written (empty, a comma, a quote, a control "
                                         "byte or surrounding spaces)");
-        for (std::size_t j = 0; j < k; ++j)
-            if (series.names[j] == name)
-                throw std::invalid_argument("two markers named " + quoteExcerpt(name));
+        if (!seen.insert(name).second)
+            throw std::invalid_argument("two markers named " + quoteExcerpt(name));
     }
     if (series.p.size() != series.t.size() * n)
         throw std::invalid_argument("marker series: " + std::to_string(series.p.size()) +

@@ -291,6 +291,13 @@ void TestMarkers::motiveBadFiles_data() {
                               {"Marker", "b", "Position", "Z"}},
                    {0.0}, {{"1", "2", "3"}}),
         "take.csv:7: Marker 'a' has no Position Z column");
+    row("no markers",
+        motiveText("Meters", {{"Rigid Body Marker", "a", "Position", "X"},
+                              {"Rigid Body Marker", "a", "Position", "Y"},
+                              {"Rigid Body Marker", "a", "Position", "Z"}},
+                   {0.0}, {{"1", "2", "3"}}),
+        "take.csv:3: no Marker columns with a Position (there are Rigid Body Marker columns: "
+        "ask for those)");
     row("column twice", replaced(good, "Y,Z,Z,X,Y", "Y,Z,Z,X,X"),
         "take.csv:7: Marker 'm2' Position X twice (columns 22 and 23)");
     row("non-numeric cell", replaced(good, "210.125000", "210.1x"),

@@ -90,7 +90,8 @@ struct MotiveOptions : MarkerReadOptions {
 ///
 /// Throws CsvError "<source>:<line>: <reason>" for: no "Format Version" first, a format other
 /// than 1.2x, no or unknown Length Units, a header row missing (Type, Name, component, axis
-/// row), no "Time (Seconds)" column, a Marker without all of X, Y, Z, a column twice, two
+/// row), no "Time (Seconds)" column, no marker at all, a Marker without all of X, Y, Z, a
+/// column twice, two
 /// markers with the same name, an unterminated quote; and, unless tolerant, for a data row with
 /// more cells than the header, a time or position that is not a finite number, a time that does
 /// not increase.
