@@ -39,6 +39,7 @@ add_library(ctr_core STATIC
   src/markers.cpp
   src/registration.cpp
   src/marker_metrics.cpp
+  src/time_offset.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -14,7 +14,7 @@ ctrsense_add_test(NAME tst_estimator_alloc SOURCES core/tst_estimator_alloc.cpp 
 ctrsense_add_test(NAME tst_truth_slot SOURCES core/tst_truth_slot.cpp LIBS ctr::core LABELS core)
 # Tracked markers: Motive and plain marker files, registration, the paper's error metrics
 # (issue 11).
-foreach(unit markers registration marker_metrics)
+foreach(unit markers registration marker_metrics time_offset)
   ctrsense_add_test(NAME tst_${unit} SOURCES core/tst_${unit}.cpp LIBS ctr::core LABELS core)
 endforeach()
 
