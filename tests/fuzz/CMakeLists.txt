@@ -47,3 +47,7 @@ ctrsense_add_fuzzer(NAME fuzz_netft_response SOURCES fuzz_netft_response.cpp LIB
 # The Net F/T plugin's per-datagram logic (RdtStream: garbage, late, duplicate, restart, positions,
 # ft_sequence unwrapped) on a stream of datagrams (issue 10): the pure protocol library, no Qt.
 ctrsense_add_fuzzer(NAME fuzz_netft_stream SOURCES fuzz_netft_stream.cpp LIBS ctr::netft_protocol)
+# Tracked marker files (issue 11): OptiTrack Motive CSV exports and the plain t,marker,x,y,z
+# CSV (a session's markers.csv), read strictly and tolerantly, written and read back; pure core.
+ctrsense_add_fuzzer(NAME fuzz_motive_csv SOURCES fuzz_motive_csv.cpp LIBS ctr::core)
+ctrsense_add_fuzzer(NAME fuzz_marker_csv SOURCES fuzz_marker_csv.cpp LIBS ctr::core)

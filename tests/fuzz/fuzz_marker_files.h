@@ -1,0 +1,92 @@
+#pragma once
+// What fuzz_motive_csv and fuzz_marker_csv check of a MarkerSeries that parsed, and of the
+// reports the tolerant readers give (ctr/markers.h).
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <unordered_set>
+
+#include "ctr/markers.h"
+#include "fuzz_check.h"
+
+namespace ctr_fuzz {
+
+inline bool sameBits(double a, double b) {
+    return (std::isnan(a) && std::isnan(b)) || std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+/// The documented shape of a series: names non-empty, distinct, writable (no comma, quote,
+/// control byte, surrounding space); frames * markers positions, each all finite or all NaN;
+/// times finite and strictly increasing.
+inline void checkSeries(const ctr::MarkerSeries& s) {
+    std::unordered_set<std::string> names;
+    for (const std::string& name : s.names) {
+        FUZZ_CHECK(!name.empty(), "an empty marker name");
+        FUZZ_CHECK(names.insert(name).second, "marker name twice");
+        FUZZ_CHECK(name.front() != ' ' && name.back() != ' ', "name with surrounding spaces");
+        for (char ch : name) {
+            const auto c = static_cast<unsigned char>(ch);
+            FUZZ_CHECK(ch != ',' && ch != '"' && c >= 0x20 && c != 0x7f, "unwritable name");
+        }
+    }
+    FUZZ_CHECK(s.p.size() == s.t.size() * s.names.size(), "%zu positions, %zu x %zu",
+               s.p.size(), s.t.size(), s.names.size());
+    for (std::size_t f = 0; f < s.t.size(); ++f) {
+        FUZZ_CHECK(std::isfinite(s.t[f]), "frame %zu: time not finite", f);
+        FUZZ_CHECK(f == 0 || s.t[f] > s.t[f - 1], "frame %zu: time does not increase", f);
+    }
+    for (const ctr::Vec3& p : s.p)
+        FUZZ_CHECK(p.allFinite() || p.array().isNaN().all(), "a partly occluded position");
+}
+
+/// writeMarkerCsv accepts the series and parseMarkerCsv reads it back bit for bit. The readers
+/// never give a series without markers; one without frames writes no marker rows, so its
+/// names do not come back.
+inline void checkRoundTrip(const ctr::MarkerSeries& s) {
+    FUZZ_CHECK(s.t.empty() || !s.names.empty(), "%zu frames without markers", s.t.size());
+    std::ostringstream out;
+    try {
+        ctr::writeMarkerCsv(out, s);
+    } catch (const std::invalid_argument& e) {
+        FUZZ_CHECK(false, "writeMarkerCsv refused a parsed series: %s", e.what());
+    }
+    ctr::MarkerSeries back;
+    try {
+        back = ctr::parseMarkerCsv(out.str(), "written");
+    } catch (const ctr::CsvError& e) {
+        FUZZ_CHECK(false, "the written series does not parse: %s", e.what());
+    }
+    FUZZ_CHECK(back.t.size() == s.t.size(), "%zu frames back for %zu", back.t.size(), s.t.size());
+    if (s.t.empty()) return;
+    FUZZ_CHECK(back.names == s.names, "names differ after the round trip");
+    for (std::size_t f = 0; f < s.t.size(); ++f)
+        FUZZ_CHECK(sameBits(back.t[f], s.t[f]), "frame %zu: time differs", f);
+    for (std::size_t i = 0; i < s.p.size(); ++i)
+        for (int a = 0; a < 3; ++a)
+            FUZZ_CHECK(sameBits(back.p[i][a], s.p[i][a]), "position %zu differs", i);
+}
+
+/// Two series are the same, bit for bit.
+inline bool sameSeries(const ctr::MarkerSeries& a, const ctr::MarkerSeries& b) {
+    if (a.names != b.names || a.t.size() != b.t.size() || a.p.size() != b.p.size()) return false;
+    for (std::size_t f = 0; f < a.t.size(); ++f)
+        if (!sameBits(a.t[f], b.t[f])) return false;
+    for (std::size_t i = 0; i < a.p.size(); ++i)
+        for (int k = 0; k < 3; ++k)
+            if (!sameBits(a.p[i][k], b.p[i][k])) return false;
+    return true;
+}
+
+/// A tolerant read's report: at most kMaxMarkerWarnings short lines naming the source.
+inline void checkReport(const ctr::MarkerReadReport& r, const std::string& source) {
+    FUZZ_CHECK(r.warnings.size() <= ctr::kMaxMarkerWarnings, "%zu warnings", r.warnings.size());
+    FUZZ_CHECK(r.warnings.size() == std::min(r.skippedRows, ctr::kMaxMarkerWarnings),
+               "%zu warnings for %zu skipped rows", r.warnings.size(), r.skippedRows);
+    for (const std::string& w : r.warnings) {
+        FUZZ_CHECK(isShortLine(w, 1024), "warning: %s", w.c_str());
+        FUZZ_CHECK(w.rfind(source + ":", 0) == 0, "warning without its source: %s", w.c_str());
+    }
+}
+
+}  // namespace ctr_fuzz

@@ -1,0 +1,74 @@
+// Fuzz target: ctr::parseMotiveCsv (core/src/markers.cpp), OptiTrack Motive CSV exports.
+// Input: one option byte (bit 0: also Rigid Body Marker columns), then the file's text.
+// Properties:
+//  - the only exception that leaves the reader is ctr::CsvError, its message one short
+//    printable line starting with the source's name;
+//  - a series that parsed has the documented shape (fuzz_marker_files.h: names writable and
+//    distinct, positions all finite or all NaN, times strictly increasing), is written by
+//    writeMarkerCsv and read back by parseMarkerCsv bit for bit;
+//  - tolerant mode: never throws for a file that parses strictly, and then gives the same
+//    series with nothing skipped; otherwise its report holds at most kMaxMarkerWarnings short
+//    lines, one per skipped row, each naming the source; a bad header throws in both modes
+//    with the same message.
+#include <cstdint>
+#include <string>
+
+#include "ctr/markers.h"
+#include "fuzz_check.h"
+#include "fuzz_marker_files.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    if (size < 1) return 0;
+    const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
+    const std::string source = "take.csv";
+    ctr::MotiveOptions options;
+    options.rigidBodyMarkers = (data[0] & 1) != 0;
+
+    ctr::MarkerSeries strict;
+    std::string strictError;
+    try {
+        strict = ctr::parseMotiveCsv(text, source, options);
+    } catch (const ctr::CsvError& e) {
+        strictError = e.what();
+        FUZZ_CHECK(ctr_fuzz::isShortLine(strictError, 1024), "CsvError message: %s", e.what());
+        FUZZ_CHECK(strictError.rfind(source + ":", 0) == 0, "message without source: %s",
+                   e.what());
+    }
+    if (strictError.empty()) {
+        ctr_fuzz::checkSeries(strict);
+        ctr_fuzz::checkRoundTrip(strict);
+    }
+
+    options.tolerant = true;
+    ctr::MarkerReadReport report;
+    ctr::MarkerSeries tolerant;
+    std::string tolerantError;
+    try {
+        tolerant = ctr::parseMotiveCsv(text, source, options, &report);
+    } catch (const ctr::CsvError& e) {
+        tolerantError = e.what();
+        FUZZ_CHECK(ctr_fuzz::isShortLine(tolerantError, 1024), "CsvError message: %s", e.what());
+    }
+    if (strictError.empty()) {
+        FUZZ_CHECK(tolerantError.empty(), "tolerant refused what strict read: %s",
+                   tolerantError.c_str());
+        FUZZ_CHECK(report.skippedRows == 0, "tolerant skipped %zu rows strict read",
+                   report.skippedRows);
+        FUZZ_CHECK(ctr_fuzz::sameSeries(strict, tolerant), "strict and tolerant differ");
+        return 0;
+    }
+    if (!tolerantError.empty()) {
+        // Only the header can fail a tolerant read, and then the strict one fails the same way.
+        FUZZ_CHECK(tolerantError == strictError, "tolerant: '%s'\n  strict: '%s'",
+                   tolerantError.c_str(), strictError.c_str());
+        return 0;
+    }
+    FUZZ_CHECK(report.skippedRows > 0, "strict failed (%s), tolerant skipped nothing",
+               strictError.c_str());
+    ctr_fuzz::checkReport(report, source);
+    FUZZ_CHECK(report.warnings[0] == strictError, "first warning '%s', strict error '%s'",
+               report.warnings[0].c_str(), strictError.c_str());
+    ctr_fuzz::checkSeries(tolerant);
+    ctr_fuzz::checkRoundTrip(tolerant);
+    return 0;
+}
