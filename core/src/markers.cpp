@@ -1,6 +1,7 @@
 #include "ctr/markers.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <charconv>
 #include <cmath>
 #include <deque>
@@ -40,22 +41,15 @@ struct LineError {
     throw CsvError(source + ":" + std::to_string(line) + ": " + reason);
 }
 
-/// The physical lines of a text, as an editor numbers them: LF or CRLF ends, the UTF-8 byte
-/// order mark of line 1 dropped (the rules of ctr/csv.h).
+/// The physical lines of an input, as an editor numbers them: LF or CRLF ends, the UTF-8 byte
+/// order mark of line 1 dropped (the rules of ctr/csv.h). A line's view stays valid until the
+/// next call of next().
 class Lines {
 public:
-    explicit Lines(std::string_view text) : m_rest(text) {}
-    /// The next line without its end; false at the end of the text.
+    virtual ~Lines() = default;
+    /// The next line without its end; false at the end of the input.
     bool next(std::string_view& line) {
-        if (m_done) return false;
-        const std::size_t newline = m_rest.find('\n');
-        line = m_rest.substr(0, newline);
-        if (newline == std::string_view::npos) {
-            m_done = true;
-            if (line.empty() && m_number > 0) return false;  // the text ended with a line end
-        } else {
-            m_rest.remove_prefix(newline + 1);
-        }
+        if (!raw(line)) return false;
         ++m_number;
         if (m_number == 1 && line.substr(0, kBom.size()) == kBom) line.remove_prefix(kBom.size());
         if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
@@ -63,10 +57,91 @@ public:
     }
     std::size_t number() const { return m_number; }
 
+protected:
+    /// The next physical line without its LF; false at the end (a last line end ends no line).
+    virtual bool raw(std::string_view& line) = 0;
+
 private:
-    std::string_view m_rest;
     std::size_t m_number = 0;
-    bool m_done = false;
+};
+
+/// The lines of a text in memory (no length limit: the text is already there).
+class TextLines final : public Lines {
+public:
+    explicit TextLines(std::string_view text) : m_rest(text) {}
+
+private:
+    bool raw(std::string_view& line) override {
+        if (m_done) return false;
+        const std::size_t newline = m_rest.find('\n');
+        line = m_rest.substr(0, newline);
+        if (newline == std::string_view::npos) {
+            m_done = true;
+            if (line.empty() && m_started) return false;  // the text ended with a line end
+        } else {
+            m_rest.remove_prefix(newline + 1);
+        }
+        m_started = true;
+        return true;
+    }
+    std::string_view m_rest;
+    bool m_done = false, m_started = false;
+};
+
+/// The lines of a file read in 64 KiB chunks: memory holds one chunk and the longest line,
+/// which may be at most kMaxCsvLineBytes (as CsvReader's).
+class FileLines final : public Lines {
+public:
+    explicit FileLines(const std::string& path) : m_path(path) {
+        try {
+            m_file = openInputFile(path, kMaxMarkerFileBytes);
+        } catch (const InputFileError& e) {
+            throw CsvError(e.what());
+        }
+    }
+
+private:
+    bool raw(std::string_view& line) override {
+        if (m_done) return false;
+        while (true) {
+            const std::size_t newline = m_buffer.find('\n', m_pos);
+            const std::size_t length =
+                (newline == std::string::npos ? m_buffer.size() : newline) - m_pos;
+            if (length > kMaxCsvLineBytes)
+                throw CsvError(m_path + ":" + std::to_string(number() + 1) +
+                               ": line longer than " + std::to_string(kMaxCsvLineBytes) +
+                               " bytes");
+            if (newline != std::string::npos) {
+                line = std::string_view(m_buffer).substr(m_pos, length);
+                m_pos = newline + 1;
+                m_started = true;
+                return true;
+            }
+            if (m_eof) {
+                m_done = true;
+                if (m_pos == m_buffer.size() && m_started) return false;  // ended with a line end
+                line = std::string_view(m_buffer).substr(m_pos);
+                return true;
+            }
+            m_buffer.erase(0, m_pos);
+            m_pos = 0;
+            const std::size_t had = m_buffer.size();
+            m_buffer.resize(had + kChunk);
+            const std::size_t got = std::fread(m_buffer.data() + had, 1, kChunk, m_file.get());
+            m_buffer.resize(had + got);
+            if (got < kChunk) {
+                if (std::ferror(m_file.get()))
+                    throw CsvError(m_path + ": read error after line " + std::to_string(number()));
+                m_eof = true;
+            }
+        }
+    }
+    static constexpr std::size_t kChunk = 64 * 1024;
+    std::string m_path;
+    InputFilePtr m_file;
+    std::string m_buffer;
+    std::size_t m_pos = 0;
+    bool m_eof = false, m_started = false, m_done = false;
 };
 
 bool isBlank(std::string_view line) { return trim(line).empty(); }
@@ -144,14 +219,6 @@ void warn(MarkerReadReport* report, const std::string& source, std::size_t line,
         report->warnings.push_back(source + ":" + std::to_string(line) + ": " + reason);
 }
 
-std::string readWhole(const std::string& path) {
-    try {
-        return readInputFile(path, kMaxMarkerFileBytes);
-    } catch (const InputFileError& e) {
-        throw CsvError(e.what());
-    }
-}
-
 /// A Motive name as a marker name: trimmed, a comma, a double quote or a control byte as '_'.
 std::string markerName(std::string_view name) {
     std::string out(trim(name));
@@ -199,9 +266,10 @@ std::size_t MarkerSeries::frameAtOrAfter(double time) const {
 
 // ---- Motive ---------------------------------------------------------------------------------
 
-MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
-                            const MotiveOptions& options, MarkerReadReport* report) {
-    Lines lines(text);
+namespace {
+
+MarkerSeries parseMotive(Lines& lines, const std::string& source, const MotiveOptions& options,
+                         MarkerReadReport* report) {
     CellSplitter splitter;
     std::string_view line;
     const auto cellsOf = [&](std::string_view l) -> const std::vector<std::string_view>& {
@@ -415,16 +483,26 @@ MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
     return series;
 }
 
+}  // namespace
+
+MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
+                            const MotiveOptions& options, MarkerReadReport* report) {
+    TextLines lines(text);
+    return parseMotive(lines, source, options, report);
+}
+
 MarkerSeries readMotiveCsv(const std::string& path, const MotiveOptions& options,
                            MarkerReadReport* report) {
-    return parseMotiveCsv(readWhole(path), path, options, report);
+    FileLines lines(path);
+    return parseMotive(lines, path, options, report);
 }
 
 // ---- Plain marker CSV -----------------------------------------------------------------------
 
-MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
-                            const MarkerReadOptions& options, MarkerReadReport* report) {
-    Lines lines(text);
+namespace {
+
+MarkerSeries parsePlain(Lines& lines, const std::string& source, const MarkerReadOptions& options,
+                        MarkerReadReport* report) {
     CellSplitter splitter;
     std::string_view line;
 
@@ -460,14 +538,10 @@ MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
         col[c] = static_cast<std::size_t>(it - header.begin());
     }
 
-    // Rows first (frame, marker, position), laid out frame-major at the end, once every marker
-    // is known.
-    struct Entry {
-        std::size_t frame, marker;
-        Vec3 p;
-    };
-    std::vector<Entry> entries;
+    // Frame-major as rows come, with room for `stride` markers per frame: a new marker beyond it
+    // doubles the stride (a copy, a few times per file); compacted to the markers at the end.
     MarkerSeries series;
+    std::size_t stride = 0;
     std::unordered_map<std::string, std::size_t> byName;
     std::vector<std::size_t> lastFrame;  // per marker: 1 + the last frame it had a row in
     while (lines.next(line)) {
@@ -515,26 +589,51 @@ MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
             }
             // Every check passed: commit the row.
             if (it == byName.end()) {
+                if (marker == stride) {
+                    const std::size_t wider = std::max<std::size_t>(4, 2 * stride);
+                    std::vector<Vec3> p2(series.t.size() * wider, Vec3::Constant(kNaN));
+                    for (std::size_t f = 0; f < series.t.size(); ++f)
+                        std::copy_n(series.p.begin() + static_cast<std::ptrdiff_t>(f * stride),
+                                    stride, p2.begin() + static_cast<std::ptrdiff_t>(f * wider));
+                    series.p = std::move(p2);
+                    stride = wider;
+                }
                 byName.emplace(std::string(name), marker);
                 series.names.emplace_back(name);
                 lastFrame.push_back(0);
             }
-            if (newFrame) series.t.push_back(t);
+            if (newFrame) {
+                series.t.push_back(t);
+                series.p.resize(series.t.size() * stride, Vec3::Constant(kNaN));
+            }
             lastFrame[marker] = frame + 1;
-            entries.push_back({frame, marker, p});
+            series.p[frame * stride + marker] = p;
         } catch (const LineError& e) {
             if (!options.tolerant) fail(source, lines.number(), e.reason);
             warn(report, source, lines.number(), e.reason);
         }
     }
-    series.p.assign(series.t.size() * series.names.size(), Vec3::Constant(kNaN));
-    for (const Entry& e : entries) series.p[e.frame * series.names.size() + e.marker] = e.p;
+    // Compact in place: frame f moves from f * stride to f * n <= f * stride.
+    const std::size_t n = series.names.size();
+    for (std::size_t f = 0; f < series.t.size(); ++f)
+        for (std::size_t k = 0; k < n; ++k) series.p[f * n + k] = series.p[f * stride + k];
+    series.p.resize(series.t.size() * n);
+    series.p.shrink_to_fit();
     return series;
+}
+
+}  // namespace
+
+MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
+                            const MarkerReadOptions& options, MarkerReadReport* report) {
+    TextLines lines(text);
+    return parsePlain(lines, source, options, report);
 }
 
 MarkerSeries readMarkerCsv(const std::string& path, const MarkerReadOptions& options,
                            MarkerReadReport* report) {
-    return parseMarkerCsv(readWhole(path), path, options, report);
+    FileLines lines(path);
+    return parsePlain(lines, path, options, report);
 }
 
 namespace {

@@ -188,6 +188,7 @@ private slots:
     void plainTolerant();
     void plainWriterRefusesWhatItCannotWrite();
     void seriesLookups();
+    void fileReadersStreamLikeTextReaders();
 };
 
 void TestMarkers::motiveMillimetres() {
@@ -540,6 +541,56 @@ void TestMarkers::seriesLookups() {
     QCOMPARE(s.frameAtOrAfter(0.5), std::size_t{1});
     QCOMPARE(s.frameAtOrAfter(0.6), std::size_t{2});
     QCOMPARE(s.frameAtOrAfter(2.0), std::size_t{3});
+}
+
+void TestMarkers::fileReadersStreamLikeTextReaders() {
+    // The readers on a path read 64 KiB at a time: files of several chunks, every line end
+    // and chunk boundary somewhere, the same series bit for bit as the readers on text.
+    QTemporaryDir dir;
+    const std::string path = dir.filePath("f.csv").toStdString();
+    std::ostringstream out;
+    writeMarkerCsv(out, randomSeries(3, 15, 400));  // about 400 KB
+    for (const std::string& text : {out.str(), out.str().substr(0, out.str().size() - 1)}) {
+        writeText(QString::fromStdString(path), text);  // with and without the last line end
+        const MarkerSeries a = parseMarkerCsv(text, path), b = readMarkerCsv(path);
+        QVERIFY(text.size() > 6 * 65536);
+        QCOMPARE(b.names, a.names);
+        QCOMPARE(b.t.size(), a.t.size());
+        QVERIFY(std::equal(a.p.begin(), a.p.end(), b.p.begin(), [](const Vec3& x, const Vec3& y) {
+            return sameBits(x[0], y[0]) && sameBits(x[1], y[1]) && sameBits(x[2], y[2]);
+        }));
+    }
+    // A Motive take of 3000 frames.
+    std::string take = scene("Millimeters", false);
+    const std::size_t lastRow = take.rfind("\n3,");
+    std::string rows;
+    for (int f = 4; f < 3000; ++f) {
+        char time[32];
+        std::snprintf(time, sizeof time, "%d,%.6f", f, f / 120.0);
+        rows += time + take.substr(take.find(',', take.find(',', lastRow + 1) + 1),
+                                   take.size() - 1 - take.find(',', take.find(',', lastRow + 1) + 1)) +
+                "\n";
+    }
+    take += rows;
+    writeText(QString::fromStdString(path), take);
+    const MarkerSeries m = readMotiveCsv(path), n = parseMotiveCsv(take, path);
+    QCOMPARE(m.frames(), std::size_t{3000});
+    QVERIFY(m.names == n.names && m.t == n.t && m.p.size() == n.p.size());
+    // The same errors, with the same line numbers, either way.
+    const std::string bad = replaced(take, "\n2000,", "\n2000,x");
+    writeText(QString::fromStdString(path), bad);
+    const QString e = errorOf([&] { readMotiveCsv(path); });
+    QCOMPARE(e, errorOf([&] { parseMotiveCsv(bad, path); }));
+    QVERIFY2(e.startsWith(QString::fromStdString(path) + ":2008: "), qPrintable(e));
+    // A line over 1 MiB is refused by the file reader (bounded memory), named with its line.
+    std::string longLine = "t,marker,x,y,z\n0,a,1,2,3\n0.5,b,1,2," + std::string(kMaxCsvLineBytes, '1') + "\n";
+    writeText(QString::fromStdString(path), longLine);
+    QCOMPARE(errorOf([&] { readMarkerCsv(path); }),
+             QString::fromStdString(path) + ":3: line longer than 1048576 bytes");
+    // An empty file.
+    writeText(QString::fromStdString(path), "");
+    QCOMPARE(errorOf([&] { readMarkerCsv(path); }),
+             QString::fromStdString(path) + ": no header row (the file is empty)");
 }
 
 QTEST_APPLESS_MAIN(TestMarkers)

@@ -1,7 +1,11 @@
 #pragma once
 // What fuzz_motive_csv and fuzz_marker_csv check of a MarkerSeries that parsed, and of the
 // reports the tolerant readers give (ctr/markers.h).
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <sstream>
 #include <string>
@@ -87,6 +91,69 @@ inline void checkReport(const ctr::MarkerReadReport& r, const std::string& sourc
         FUZZ_CHECK(isShortLine(w, 1024), "warning: %s", w.c_str());
         FUZZ_CHECK(w.rfind(source + ":", 0) == 0, "warning without its source: %s", w.c_str());
     }
+}
+
+/// The temporary file the readers on a path read, one per fuzzing process (scratchDir()).
+inline const std::string& scratchFile(const char* name) {
+    static const std::string path = [name] {
+        std::string pattern = scratchDir() + "/" + name + ".XXXXXX";
+        const int fd = ::mkstemp(pattern.data());
+        FUZZ_CHECK(fd >= 0, "mkstemp %s failed", pattern.c_str());
+        ::close(fd);
+        return pattern;
+    }();
+    static const bool registered = [] {
+        std::atexit([] { ::unlink(path.c_str()); });
+        return true;
+    }();
+    (void)registered;
+    return path;
+}
+
+inline void writeScratch(const std::string& path, const std::string& text) {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    FUZZ_CHECK(f != nullptr, "cannot write %s", path.c_str());
+    FUZZ_CHECK(std::fwrite(text.data(), 1, text.size(), f) == text.size(), "short write");
+    FUZZ_CHECK(std::fclose(f) == 0, "close failed");
+}
+
+/// The layout byte of both targets: when byte % 16 == 15 the text comes after a blank line of
+/// spaces that puts the file reader's 64 KiB chunk boundary at text byte (byte / 16) * 17, a
+/// line split across two reads; otherwise the text is as it is.
+inline std::string layoutText(unsigned char layout, const char* data, std::size_t size) {
+    std::string text;
+    if (layout % 16 == 15) {
+        const std::size_t prefix = 65536 - 1 - std::size_t{layout / 16u} * 17;
+        text.assign(prefix - 1, ' ');
+        text += '\n';
+    }
+    text.append(data, size);
+    return text;
+}
+
+/// The reader on a path agrees with the one on text: the same series bit for bit, or the same
+/// message. The only difference allowed is the file reader's line limit, which it must then
+/// name as such.
+template <class Parse, class Read>
+void checkFileAgrees(const std::string& text, const std::string& path, Parse parse, Read read) {
+    writeScratch(path, text);
+    ctr::MarkerSeries fromText, fromFile;
+    std::string textError, fileError;
+    try {
+        fromText = parse(text, path);
+    } catch (const ctr::CsvError& e) {
+        textError = e.what();
+    }
+    try {
+        fromFile = read(path);
+    } catch (const ctr::CsvError& e) {
+        fileError = e.what();
+        FUZZ_CHECK(isShortLine(fileError, 1024), "CsvError message: %s", e.what());
+    }
+    if (fileError.find("line longer than") != std::string::npos) return;
+    FUZZ_CHECK(fileError == textError, "file: '%s'\n  text: '%s'", fileError.c_str(),
+               textError.c_str());
+    if (fileError.empty()) FUZZ_CHECK(sameSeries(fromText, fromFile), "file and text differ");
 }
 
 }  // namespace ctr_fuzz

@@ -13,8 +13,10 @@
 /// tolerant mode (MarkerReadOptions::tolerant) a bad *data* row is skipped instead and reported
 /// in MarkerReadReport as "<source>:<line>: <reason>"; a bad header still throws.
 ///
-/// Files are read whole (minutes at 120-240 Hz: a few MB to a few hundred MB); the readers on a
-/// path refuse a file larger than kMaxMarkerFileBytes before reading it.
+/// Memory: the readers on a path stream the file (64 KiB at a time, lines of at most
+/// kMaxCsvLineBytes) and hold only the series, 24 bytes per marker per frame (an hour at
+/// 240 Hz of 15 markers: 311 MB); they refuse a file larger than kMaxMarkerFileBytes before
+/// reading it. The readers on text hold the text and the series.
 
 #include <cstddef>
 #include <cstdint>
@@ -46,7 +48,7 @@ struct MarkerSeries {
 };
 
 /// Largest marker file readMotiveCsv and readMarkerCsv read (checked before reading).
-inline constexpr std::uint64_t kMaxMarkerFileBytes = std::uint64_t{1} << 30;  // 1 GiB
+inline constexpr std::uint64_t kMaxMarkerFileBytes = std::uint64_t{4} << 30;  // 4 GiB
 /// At most this many warnings are kept in a MarkerReadReport (skippedRows counts them all).
 inline constexpr std::size_t kMaxMarkerWarnings = 100;
 
@@ -97,8 +99,9 @@ struct MotiveOptions : MarkerReadOptions {
 /// not increase.
 MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source = "motive csv",
                             const MotiveOptions& options = {}, MarkerReadReport* report = nullptr);
-/// parseMotiveCsv on a file (ctr::readInputFile: a regular file of at most
-/// kMaxMarkerFileBytes). Throws CsvError "<path>: <reason>" for a file that cannot be read.
+/// parseMotiveCsv on a file (ctr::openInputFile: a regular file of at most
+/// kMaxMarkerFileBytes), streamed. Throws CsvError "<path>: <reason>" for a file that cannot be
+/// read, "<path>:<line>: line longer than 1048576 bytes", and as parseMotiveCsv.
 MarkerSeries readMotiveCsv(const std::string& path, const MotiveOptions& options = {},
                            MarkerReadReport* report = nullptr);
 
@@ -119,7 +122,8 @@ MarkerSeries readMotiveCsv(const std::string& path, const MotiveOptions& options
 MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source = "markers csv",
                             const MarkerReadOptions& options = {},
                             MarkerReadReport* report = nullptr);
-/// parseMarkerCsv on a file (regular, at most kMaxMarkerFileBytes). Throws CsvError.
+/// parseMarkerCsv on a file (regular, at most kMaxMarkerFileBytes), streamed. Throws CsvError
+/// as readMotiveCsv and parseMarkerCsv.
 MarkerSeries readMarkerCsv(const std::string& path, const MarkerReadOptions& options = {},
                            MarkerReadReport* report = nullptr);
 
