@@ -35,6 +35,8 @@ add_library(ctr_core STATIC
   src/sample_gate.cpp
   src/sample_pipeline.cpp
   src/chunk_pipeline.cpp
+  src/session_stream.cpp
+  src/session.cpp
   # Tracked markers, registration and the paper's error metrics (issue 11).
   src/markers.cpp
   src/registration.cpp

@@ -51,3 +51,6 @@ ctrsense_add_fuzzer(NAME fuzz_netft_stream SOURCES fuzz_netft_stream.cpp LIBS ct
 # CSV (a session's markers.csv), read strictly and tolerantly, written and read back; pure core.
 ctrsense_add_fuzzer(NAME fuzz_motive_csv SOURCES fuzz_motive_csv.cpp LIBS ctr::core)
 ctrsense_add_fuzzer(NAME fuzz_marker_csv SOURCES fuzz_marker_csv.cpp LIBS ctr::core)
+# Sessions (issue 11): session.json, the indexed streams with their sidecar, events.csv.
+ctrsense_add_fuzzer(NAME fuzz_session_json SOURCES fuzz_session_json.cpp LIBS ctr::core)
+ctrsense_add_fuzzer(NAME fuzz_session_stream SOURCES fuzz_session_stream.cpp LIBS ctr::core)
