@@ -32,7 +32,7 @@ void checkCorrespondence(const Correspondence& correspondence) {
         if (c.name.empty()) throw std::invalid_argument(where + ": empty name");
         if (!seen.insert(c.name).second)
             throw std::invalid_argument(where + ": name '" + c.name + "' twice");
-        if (!std::isfinite(c.arcFromTip) || c.arcFromTip < 0)
+        if (!std::isfinite(c.sFromTipM) || c.sFromTipM < 0)
             throw std::invalid_argument(where + " ('" + c.name +
                                         "'): arc length from the tip must be finite and >= 0 m");
     }
@@ -41,9 +41,9 @@ void checkCorrespondence(const Correspondence& correspondence) {
 int tipEntry(const Correspondence& correspondence) {
     int best = -1;
     for (std::size_t e = 0; e < correspondence.size(); ++e) {
-        const double a = correspondence[e].arcFromTip;
+        const double a = correspondence[e].sFromTipM;
         if (a <= kTipArcTolerance &&
-            (best < 0 || a < correspondence[static_cast<std::size_t>(best)].arcFromTip))
+            (best < 0 || a < correspondence[static_cast<std::size_t>(best)].sFromTipM))
             best = static_cast<int>(e);
     }
     return best;
@@ -66,7 +66,7 @@ MarkerMatch matchMarkers(const std::vector<std::string>& names,
         std::vector<std::size_t> fromTip(correspondence.size());
         std::iota(fromTip.begin(), fromTip.end(), std::size_t{0});
         std::stable_sort(fromTip.begin(), fromTip.end(), [&](std::size_t a, std::size_t b) {
-            return correspondence[a].arcFromTip < correspondence[b].arcFromTip;
+            return correspondence[a].sFromTipM < correspondence[b].sFromTipM;
         });
         for (std::size_t k = 0; k < names.size() && k < fromTip.size(); ++k)
             m.entryOf[k] = static_cast<int>(fromTip[k]);
@@ -102,7 +102,7 @@ std::vector<Vec3> predictMarkers_W(const Pose& X_WB, const Backbone& b,
         const int e = match.entryOf[k];
         if (e < 0 || static_cast<std::size_t>(e) >= correspondence.size()) continue;
         const auto p_B =
-            pointAtArcLength(b, sTip - correspondence[static_cast<std::size_t>(e)].arcFromTip);
+            pointAtArcLength(b, sTip - correspondence[static_cast<std::size_t>(e)].sFromTipM);
         if (p_B) out[k] = X_WB.apply(*p_B);
     }
     return out;
@@ -127,7 +127,7 @@ void markerErrors(const Pose& X_WB, const Backbone& b, const Pose& X_WT,
         const Vec3& x_T = series.at(frame, k);
         if (!x_T.allFinite()) continue;  // occluded
         const auto p_B =
-            pointAtArcLength(b, sTip - correspondence[static_cast<std::size_t>(e)].arcFromTip);
+            pointAtArcLength(b, sTip - correspondence[static_cast<std::size_t>(e)].sFromTipM);
         if (!p_B) continue;
         errors_m[static_cast<std::size_t>(e)] = (X_WB.apply(*p_B) - X_WT.apply(x_T)).norm();
     }

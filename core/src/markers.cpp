@@ -515,19 +515,8 @@ MarkerSeries parsePlain(Lines& lines, const std::string& source, const MarkerRea
     }
     if (!any) throw CsvError(source + ": no header row (the file is empty)");
     const std::size_t headerLine = lines.number();
-    std::vector<std::string> header;
-    try {
-        for (std::string_view name : splitter.split(line)) header.emplace_back(name);
-    } catch (const LineError& e) {
-        fail(source, headerLine, e.reason);
-    }
-    for (std::size_t i = 0; i < header.size(); ++i) {
-        if (header[i].empty())
-            fail(source, headerLine, "empty column name (column " + std::to_string(i + 1) + ")");
-        for (std::size_t j = 0; j < i; ++j)
-            if (header[j] == header[i])
-                fail(source, headerLine, "duplicate column " + quoteExcerpt(header[i]));
-    }
+    // The header rules of every CSV stream (ctr/csv.h): names trimmed, none empty, none twice.
+    const std::vector<std::string> header = parseCsvHeader(line, source, headerLine);
     std::size_t col[5];
     const char* const known[5] = {"t", "marker", "x", "y", "z"};
     for (int c = 0; c < 5; ++c) {

@@ -51,14 +51,14 @@ void TestMarkerMetrics::defaultCorrespondenceIsThePapers() {
     QCOMPARE(c.size(), std::size_t{15});
     for (std::size_t k = 0; k < 15; ++k) {
         QCOMPARE(c[k].name, "m" + std::to_string(k + 1));
-        QCOMPARE(c[k].arcFromTip, 0.005 * static_cast<double>(k));
+        QCOMPARE(c[k].sFromTipM, 0.005 * static_cast<double>(k));
     }
     QCOMPARE(tipEntry(c), 0);
     // The simulator's markers use the same layout: 15, 5 mm apart from the tip.
     const SimulatorOptions o;
     QCOMPARE(o.markerCount, 15);
     QCOMPARE(o.markerSpacing, 0.005);
-    QCOMPARE(defaultCorrespondence(3, 0.01).back().arcFromTip, 0.02);
+    QCOMPARE(defaultCorrespondence(3, 0.01).back().sFromTipM, 0.02);
     QVERIFY_THROWS_EXCEPTION(std::invalid_argument, defaultCorrespondence(0));
     QVERIFY_THROWS_EXCEPTION(std::invalid_argument, defaultCorrespondence(3, 0));
     QVERIFY_THROWS_EXCEPTION(std::invalid_argument, defaultCorrespondence(3, kNaN));

@@ -26,7 +26,7 @@ namespace ctr {
 /// One marker of the correspondence: its name and where it sits on the robot.
 struct MarkerCorrespondence {
     std::string name;
-    double arcFromTip = 0;  ///< m, arc length from the tip back toward the base, >= 0
+    double sFromTipM = 0;  ///< m, arc length from the tip back toward the base, >= 0
 };
 using Correspondence = std::vector<MarkerCorrespondence>;
 
@@ -36,12 +36,12 @@ using Correspondence = std::vector<MarkerCorrespondence>;
 Correspondence defaultCorrespondence(int count = 15, double spacing = 0.005);
 
 /// Throws std::invalid_argument naming the entry unless every name is non-empty and distinct
-/// and every arcFromTip finite and >= 0.
+/// and every sFromTipM finite and >= 0.
 void checkCorrespondence(const Correspondence& correspondence);
 
 /// Arc lengths within this of 0 count as the tip (tipEntry).
 inline constexpr double kTipArcTolerance = 1e-6;  ///< m
-/// The entry at the tip: the one with the smallest arcFromTip if that is <= kTipArcTolerance,
+/// The entry at the tip: the one with the smallest sFromTipM if that is <= kTipArcTolerance,
 /// else -1 (no tip error then).
 int tipEntry(const Correspondence& correspondence);
 
@@ -58,7 +58,7 @@ struct MarkerMatch {
 ///    unlabelled marker is never taken for a robot marker).
 ///  - In order, when no name matches at all (a tracker's own names, "Unlabeled 1000", or
 ///    numbers): the series' markers, in the series' order (the file's column order), take the
-///    entries from the tip back (increasing arcFromTip, ties in entry order); markers beyond
+///    entries from the tip back (increasing sFromTipM, ties in entry order); markers beyond
 ///    the last entry stay unmatched.
 MarkerMatch matchMarkers(const std::vector<std::string>& names,
                          const Correspondence& correspondence);
@@ -72,14 +72,14 @@ inline constexpr double kArcLengthTolerance = 1e-9;  ///< m
 std::optional<Vec3> pointAtArcLength(const Backbone& b, double s);
 
 /// Where the backbone `b` (in B; X_WB the base pose, robot.X_WB) puts each marker of a
-/// series, in W: marker k at arc length s_tip - arcFromTip of its entry. NaN for a marker that
+/// series, in W: marker k at arc length s_tip - sFromTipM of its entry. NaN for a marker that
 /// is unmatched or beyond the backbone. For the "unloaded" registration (addFramePairs) give
 /// it the unloaded shape. The result has match.entryOf.size() entries.
 std::vector<Vec3> predictMarkers_W(const Pose& X_WB, const Backbone& b,
                                    const Correspondence& correspondence, const MarkerMatch& match);
 
 /// The errors of one marker frame: errors_m[e] (m), for each correspondence entry e, is
-/// |X_WB pointAtArcLength(b, s_tip - arcFromTip_e) - X_WT x_T| for the series marker matched
+/// |X_WB pointAtArcLength(b, s_tip - sFromTipM_e) - X_WT x_T| for the series marker matched
 /// to e in frame `frame`, NaN when no marker is matched to e, it is occluded, or the point lies
 /// beyond the backbone. X_WT is the registration (Registration::X_WT(); identity for markers
 /// already in W). errors_m is resized to correspondence.size(). Throws std::invalid_argument
