@@ -1,6 +1,7 @@
 #include "ctr/markers.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <charconv>
 #include <cmath>
 #include <deque>
@@ -11,6 +12,7 @@
 #include <stdexcept>
 #include <string_view>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "ctr/file_input.h"
@@ -39,22 +41,15 @@ struct LineError {
     throw CsvError(source + ":" + std::to_string(line) + ": " + reason);
 }
 
-/// The physical lines of a text, as an editor numbers them: LF or CRLF ends, the UTF-8 byte
-/// order mark of line 1 dropped (the rules of ctr/csv.h).
+/// The physical lines of an input, as an editor numbers them: LF or CRLF ends, the UTF-8 byte
+/// order mark of line 1 dropped (the rules of ctr/csv.h). A line's view stays valid until the
+/// next call of next().
 class Lines {
 public:
-    explicit Lines(std::string_view text) : m_rest(text) {}
-    /// The next line without its end; false at the end of the text.
+    virtual ~Lines() = default;
+    /// The next line without its end; false at the end of the input.
     bool next(std::string_view& line) {
-        if (m_done) return false;
-        const std::size_t newline = m_rest.find('\n');
-        line = m_rest.substr(0, newline);
-        if (newline == std::string_view::npos) {
-            m_done = true;
-            if (line.empty() && m_number > 0) return false;  // the text ended with a line end
-        } else {
-            m_rest.remove_prefix(newline + 1);
-        }
+        if (!raw(line)) return false;
         ++m_number;
         if (m_number == 1 && line.substr(0, kBom.size()) == kBom) line.remove_prefix(kBom.size());
         if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
@@ -62,10 +57,91 @@ public:
     }
     std::size_t number() const { return m_number; }
 
+protected:
+    /// The next physical line without its LF; false at the end (a last line end ends no line).
+    virtual bool raw(std::string_view& line) = 0;
+
 private:
-    std::string_view m_rest;
     std::size_t m_number = 0;
-    bool m_done = false;
+};
+
+/// The lines of a text in memory (no length limit: the text is already there).
+class TextLines final : public Lines {
+public:
+    explicit TextLines(std::string_view text) : m_rest(text) {}
+
+private:
+    bool raw(std::string_view& line) override {
+        if (m_done) return false;
+        const std::size_t newline = m_rest.find('\n');
+        line = m_rest.substr(0, newline);
+        if (newline == std::string_view::npos) {
+            m_done = true;
+            if (line.empty() && m_started) return false;  // the text ended with a line end
+        } else {
+            m_rest.remove_prefix(newline + 1);
+        }
+        m_started = true;
+        return true;
+    }
+    std::string_view m_rest;
+    bool m_done = false, m_started = false;
+};
+
+/// The lines of a file read in 64 KiB chunks: memory holds one chunk and the longest line,
+/// which may be at most kMaxCsvLineBytes (as CsvReader's).
+class FileLines final : public Lines {
+public:
+    explicit FileLines(const std::string& path) : m_path(path) {
+        try {
+            m_file = openInputFile(path, kMaxMarkerFileBytes);
+        } catch (const InputFileError& e) {
+            throw CsvError(e.what());
+        }
+    }
+
+private:
+    bool raw(std::string_view& line) override {
+        if (m_done) return false;
+        while (true) {
+            const std::size_t newline = m_buffer.find('\n', m_pos);
+            const std::size_t length =
+                (newline == std::string::npos ? m_buffer.size() : newline) - m_pos;
+            if (length > kMaxCsvLineBytes)
+                throw CsvError(m_path + ":" + std::to_string(number() + 1) +
+                               ": line longer than " + std::to_string(kMaxCsvLineBytes) +
+                               " bytes");
+            if (newline != std::string::npos) {
+                line = std::string_view(m_buffer).substr(m_pos, length);
+                m_pos = newline + 1;
+                m_started = true;
+                return true;
+            }
+            if (m_eof) {
+                m_done = true;
+                if (m_pos == m_buffer.size() && m_started) return false;  // ended with a line end
+                line = std::string_view(m_buffer).substr(m_pos);
+                return true;
+            }
+            m_buffer.erase(0, m_pos);
+            m_pos = 0;
+            const std::size_t had = m_buffer.size();
+            m_buffer.resize(had + kChunk);
+            const std::size_t got = std::fread(m_buffer.data() + had, 1, kChunk, m_file.get());
+            m_buffer.resize(had + got);
+            if (got < kChunk) {
+                if (std::ferror(m_file.get()))
+                    throw CsvError(m_path + ": read error after line " + std::to_string(number()));
+                m_eof = true;
+            }
+        }
+    }
+    static constexpr std::size_t kChunk = 64 * 1024;
+    std::string m_path;
+    InputFilePtr m_file;
+    std::string m_buffer;
+    std::size_t m_pos = 0;
+    bool m_eof = false, m_started = false, m_done = false;
 };
 
 bool isBlank(std::string_view line) { return trim(line).empty(); }
@@ -143,14 +219,6 @@ void warn(MarkerReadReport* report, const std::string& source, std::size_t line,
         report->warnings.push_back(source + ":" + std::to_string(line) + ": " + reason);
 }
 
-std::string readWhole(const std::string& path) {
-    try {
-        return readInputFile(path, kMaxMarkerFileBytes);
-    } catch (const InputFileError& e) {
-        throw CsvError(e.what());
-    }
-}
-
 /// A Motive name as a marker name: trimmed, a comma, a double quote or a control byte as '_'.
 std::string markerName(std::string_view name) {
     std::string out(trim(name));
@@ -165,6 +233,15 @@ std::string lower(std::string_view text) {
     std::string out(text);
     for (char& c : out)
         if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+    return out;
+}
+
+/// "<name> X" for messages: the name as is when it is short (it has no control bytes), else as
+/// an excerpt.
+std::string markerAxis(const std::string& name, int axis) {
+    std::string out = name.size() <= kExcerptBytes ? name : quoteExcerpt(name);
+    out += ' ';
+    out += "XYZ"[axis];
     return out;
 }
 
@@ -189,9 +266,10 @@ std::size_t MarkerSeries::frameAtOrAfter(double time) const {
 
 // ---- Motive ---------------------------------------------------------------------------------
 
-MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
-                            const MotiveOptions& options, MarkerReadReport* report) {
-    Lines lines(text);
+namespace {
+
+MarkerSeries parseMotive(Lines& lines, const std::string& source, const MotiveOptions& options,
+                         MarkerReadReport* report) {
     CellSplitter splitter;
     std::string_view line;
     const auto cellsOf = [&](std::string_view l) -> const std::vector<std::string_view>& {
@@ -332,6 +410,16 @@ MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
         s.column[a] = i;
     }
 
+    if (found.empty()) {
+        // A file of rigid bodies only imports nothing: say so, and where the markers may be.
+        const bool rigid = std::find(typeRow.begin(), typeRow.end(), "Rigid Body Marker") !=
+                           typeRow.end();
+        fail(source, typeLine,
+             std::string("no Marker columns with a Position") +
+                 (rigid && !options.rigidBodyMarkers
+                      ? " (there are Rigid Body Marker columns: ask for those)"
+                      : ""));
+    }
     MarkerSeries series;
     std::unordered_map<std::string, std::size_t> byName;
     for (const Source& s : found) {
@@ -373,10 +461,14 @@ MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
                 for (int a = 0; a < 3; ++a) {
                     const std::size_t c = found[k].column[a];
                     const std::string_view cell = c < cells.size() ? cells[c] : std::string_view();
-                    p[a] = numberCell(cell, series.names[k] + " " + "XYZ"[a]) * unitM;
+                    double v = 0;
+                    if (const char* reason = parseCsvCell(cell, v))
+                        throw LineError{markerAxis(series.names[k], a) + ": " + reason + ": " +
+                                        quoteExcerpt(cell)};
+                    p[a] = v * unitM;
                     if (std::isnan(p[a])) occluded = true;
                     else if (!std::isfinite(p[a]))
-                        throw LineError{series.names[k] + " " + "XYZ"[a] +
+                        throw LineError{markerAxis(series.names[k], a) +
                                         ": out of range in metres: " + quoteExcerpt(cell)};
                 }
                 row[k] = occluded ? Vec3::Constant(kNaN) : p;
@@ -391,16 +483,26 @@ MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
     return series;
 }
 
+}  // namespace
+
+MarkerSeries parseMotiveCsv(const std::string& text, const std::string& source,
+                            const MotiveOptions& options, MarkerReadReport* report) {
+    TextLines lines(text);
+    return parseMotive(lines, source, options, report);
+}
+
 MarkerSeries readMotiveCsv(const std::string& path, const MotiveOptions& options,
                            MarkerReadReport* report) {
-    return parseMotiveCsv(readWhole(path), path, options, report);
+    FileLines lines(path);
+    return parseMotive(lines, path, options, report);
 }
 
 // ---- Plain marker CSV -----------------------------------------------------------------------
 
-MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
-                            const MarkerReadOptions& options, MarkerReadReport* report) {
-    Lines lines(text);
+namespace {
+
+MarkerSeries parsePlain(Lines& lines, const std::string& source, const MarkerReadOptions& options,
+                        MarkerReadReport* report) {
     CellSplitter splitter;
     std::string_view line;
 
@@ -413,19 +515,8 @@ MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
     }
     if (!any) throw CsvError(source + ": no header row (the file is empty)");
     const std::size_t headerLine = lines.number();
-    std::vector<std::string> header;
-    try {
-        for (std::string_view name : splitter.split(line)) header.emplace_back(name);
-    } catch (const LineError& e) {
-        fail(source, headerLine, e.reason);
-    }
-    for (std::size_t i = 0; i < header.size(); ++i) {
-        if (header[i].empty())
-            fail(source, headerLine, "empty column name (column " + std::to_string(i + 1) + ")");
-        for (std::size_t j = 0; j < i; ++j)
-            if (header[j] == header[i])
-                fail(source, headerLine, "duplicate column " + quoteExcerpt(header[i]));
-    }
+    // The header rules of every CSV stream (ctr/csv.h): names trimmed, none empty, none twice.
+    const std::vector<std::string> header = parseCsvHeader(line, source, headerLine);
     std::size_t col[5];
     const char* const known[5] = {"t", "marker", "x", "y", "z"};
     for (int c = 0; c < 5; ++c) {
@@ -436,14 +527,10 @@ MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
         col[c] = static_cast<std::size_t>(it - header.begin());
     }
 
-    // Rows first (frame, marker, position), laid out frame-major at the end, once every marker
-    // is known.
-    struct Entry {
-        std::size_t frame, marker;
-        Vec3 p;
-    };
-    std::vector<Entry> entries;
+    // Frame-major as rows come, with room for `stride` markers per frame: a new marker beyond it
+    // doubles the stride (a copy, a few times per file); compacted to the markers at the end.
     MarkerSeries series;
+    std::size_t stride = 0;
     std::unordered_map<std::string, std::size_t> byName;
     std::vector<std::size_t> lastFrame;  // per marker: 1 + the last frame it had a row in
     while (lines.next(line)) {
@@ -491,26 +578,51 @@ MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
             }
             // Every check passed: commit the row.
             if (it == byName.end()) {
+                if (marker == stride) {
+                    const std::size_t wider = std::max<std::size_t>(4, 2 * stride);
+                    std::vector<Vec3> p2(series.t.size() * wider, Vec3::Constant(kNaN));
+                    for (std::size_t f = 0; f < series.t.size(); ++f)
+                        std::copy_n(series.p.begin() + static_cast<std::ptrdiff_t>(f * stride),
+                                    stride, p2.begin() + static_cast<std::ptrdiff_t>(f * wider));
+                    series.p = std::move(p2);
+                    stride = wider;
+                }
                 byName.emplace(std::string(name), marker);
                 series.names.emplace_back(name);
                 lastFrame.push_back(0);
             }
-            if (newFrame) series.t.push_back(t);
+            if (newFrame) {
+                series.t.push_back(t);
+                series.p.resize(series.t.size() * stride, Vec3::Constant(kNaN));
+            }
             lastFrame[marker] = frame + 1;
-            entries.push_back({frame, marker, p});
+            series.p[frame * stride + marker] = p;
         } catch (const LineError& e) {
             if (!options.tolerant) fail(source, lines.number(), e.reason);
             warn(report, source, lines.number(), e.reason);
         }
     }
-    series.p.assign(series.t.size() * series.names.size(), Vec3::Constant(kNaN));
-    for (const Entry& e : entries) series.p[e.frame * series.names.size() + e.marker] = e.p;
+    // Compact in place: frame f moves from f * stride to f * n <= f * stride.
+    const std::size_t n = series.names.size();
+    for (std::size_t f = 0; f < series.t.size(); ++f)
+        for (std::size_t k = 0; k < n; ++k) series.p[f * n + k] = series.p[f * stride + k];
+    series.p.resize(series.t.size() * n);
+    series.p.shrink_to_fit();
     return series;
+}
+
+}  // namespace
+
+MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source,
+                            const MarkerReadOptions& options, MarkerReadReport* report) {
+    TextLines lines(text);
+    return parsePlain(lines, source, options, report);
 }
 
 MarkerSeries readMarkerCsv(const std::string& path, const MarkerReadOptions& options,
                            MarkerReadReport* report) {
-    return parseMarkerCsv(readWhole(path), path, options, report);
+    FileLines lines(path);
+    return parsePlain(lines, path, options, report);
 }
 
 namespace {
@@ -525,6 +637,7 @@ void appendNumber(std::string& out, double value) {
 
 void writeMarkerCsv(std::ostream& out, const MarkerSeries& series) {
     const std::size_t n = series.names.size();
+    std::unordered_set<std::string_view> seen;
     for (std::size_t k = 0; k < n; ++k) {
         const std::string& name = series.names[k];
         const bool bad = name.empty() || trim(name).size() != name.size() ||
@@ -537,9 +650,8 @@ void writeMarkerCsv(std::ostream& out, const MarkerSeries& series) {
                                         quoteExcerpt(name) +
                                         " cannot be written (empty, a comma, a quote, a control "
                                         "byte or surrounding spaces)");
-        for (std::size_t j = 0; j < k; ++j)
-            if (series.names[j] == name)
-                throw std::invalid_argument("two markers named " + quoteExcerpt(name));
+        if (!seen.insert(name).second)
+            throw std::invalid_argument("two markers named " + quoteExcerpt(name));
     }
     if (series.p.size() != series.t.size() * n)
         throw std::invalid_argument("marker series: " + std::to_string(series.p.size()) +
