@@ -765,8 +765,7 @@ int runRecordCommand(const std::vector<std::string>& args, std::ostream& out, st
     }
     info.estimator = pipeline::describeSettings(worker.settings(),
                                                 source ? source->nominalSampleRateHz() : 0.0);
-    for (int k = 0; k < 15; ++k)
-        info.correspondence.push_back({"m" + std::to_string(k + 1), 0.005 * k});
+    info.correspondence = defaultCorrespondence();  // the paper's 15 markers, 5 mm apart
     pipeline::SessionRecorder recorder(worker);
     pipeline::SessionRecorder::Options ro;
     ro.estimates = o.count("--estimates") > 0;

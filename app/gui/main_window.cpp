@@ -1092,7 +1092,7 @@ bool MainWindow::startRecording(const QString& dirIn, QString* error) {
     }
     devices::Device* src = source();
     info.estimator = pipeline::describeSettings(m_worker->settings(), src ? src->nominalSampleRateHz() : 0.0);
-    for (int k = 0; k < 15; ++k) info.correspondence.push_back({"m" + std::to_string(k + 1), 0.005 * k});
+    info.correspondence = defaultCorrespondence();  // the paper's 15 markers, 5 mm apart
     pipeline::SessionRecorder::Options o;
     o.drive = qobject_cast<devices::DriveDevice*>(drive());
     o.initialConfiguration = m_latest.sequence >= 0 ? m_latest.q : m_controls->configuration();

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "ctr/marker_metrics.h"
 #include "ctr/robot.h"
 #include "ctr/samples.h"
 #include "ctr/session_stream.h"
@@ -55,10 +56,8 @@ struct EstimatorDescription {
     double sampleRateHz = 0;  ///< the wrench source's nominal rate, 0 unknown
 };
 
-struct MarkerCorrespondence {
-    std::string name;
-    double sFromTipM = 0;  ///< arc length from the tip back, m
-};
+/// A marker's place on the robot: its name and arc length from the tip (ctr/marker_metrics.h).
+using ctr::MarkerCorrespondence;
 
 /// x_W = R_WT x_T + t_WT.
 struct RegistrationDescription {
