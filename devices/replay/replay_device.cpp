@@ -101,8 +101,8 @@ ReplayDevice::ReplayDevice(const ReplaySettings& settings, QObject* parent)
       m_settings(ReplaySettings::fromJson(settings.toJson())) {  // held to the schema
     m_speed.store(m_settings.speed);
     try {
-        const double rate = session::readSessionJson(m_settings.session.toStdString())
-                                .estimator.sampleRateHz;
+        const double rate =
+            session::readSessionJson(m_settings.session.toStdString()).estimator.sampleRateHz;
         if (rate > 0) m_rateHz.store(rate);
     } catch (const std::exception&) {
         // Not readable yet: start() says why.
@@ -127,8 +127,12 @@ void ReplayDevice::post(Op op, double a, double b) {
     m_mailWake.notify_one();
 }
 
-void ReplayDevice::play() { post(Op::Play); }
-void ReplayDevice::pause() { post(Op::Pause); }
+void ReplayDevice::play() {
+    post(Op::Play);
+}
+void ReplayDevice::pause() {
+    post(Op::Pause);
+}
 
 bool ReplayDevice::setSpeed(double speed, QString* reason) {
     const std::string why = checkReplaySpeed(speed);
@@ -143,19 +147,28 @@ bool ReplayDevice::setSpeed(double speed, QString* reason) {
 void ReplayDevice::seek(double t) {
     if (std::isfinite(t)) post(Op::Seek, t);
 }
-void ReplayDevice::stepForward() { post(Op::StepForward); }
-void ReplayDevice::stepBack() { post(Op::StepBack); }
+void ReplayDevice::stepForward() {
+    post(Op::StepForward);
+}
+void ReplayDevice::stepBack() {
+    post(Op::StepBack);
+}
 void ReplayDevice::jump(double seconds) {
     if (std::isfinite(seconds)) post(Op::Jump, seconds);
 }
-void ReplayDevice::toStart() { post(Op::ToStart); }
-void ReplayDevice::toEnd() { post(Op::ToEnd); }
+void ReplayDevice::toStart() {
+    post(Op::ToStart);
+}
+void ReplayDevice::toEnd() {
+    post(Op::ToEnd);
+}
 
 bool ReplayDevice::setLoop(double t0, double t1, QString* reason) {
     if (!(std::isfinite(t0) && std::isfinite(t1) && t1 > t0)) {
         if (reason)
-            *reason = QStringLiteral("replay: loop: the range must be finite with its end after "
-                                     "its start, got %1..%2 s")
+            *reason = QStringLiteral(
+                          "replay: loop: the range must be finite with its end after "
+                          "its start, got %1..%2 s")
                           .arg(t0)
                           .arg(t1);
         return false;
@@ -164,7 +177,9 @@ bool ReplayDevice::setLoop(double t0, double t1, QString* reason) {
     return true;
 }
 
-void ReplayDevice::clearLoop() { post(Op::ClearLoop); }
+void ReplayDevice::clearLoop() {
+    post(Op::ClearLoop);
+}
 
 bool ReplayDevice::open(QString& error) {
     const std::string dir = m_settings.session.toStdString();
@@ -241,54 +256,77 @@ void ReplayDevice::applyCommands() {
         const Command& c = batch[i];
         const std::int64_t now = steadyNowNs();
         switch (c.op) {
-        case Op::Play: p.play(now); break;
-        case Op::Pause: p.pause(); break;
-        case Op::Speed: p.setSpeed(c.a, now); break;  // checked by setSpeed()
-        case Op::Seek: p.seek(c.a, now); break;
-        case Op::StepForward: p.stepForward(now); break;
-        case Op::StepBack: p.stepBack(now); break;
-        case Op::Jump: p.jump(c.a, now); break;
-        case Op::ToStart: p.toStart(now); break;
-        case Op::ToEnd: p.toEnd(now); break;
-        case Op::Loop:
-            if (const std::string why = p.setLoop(c.a, c.b); !why.empty())
-                reportError(QStringLiteral("replay: ") + qs(why), DeviceState::Running);
-            break;
-        case Op::ClearLoop: p.clearLoop(); break;
+            case Op::Play:
+                p.play(now);
+                break;
+            case Op::Pause:
+                p.pause();
+                break;
+            case Op::Speed:
+                p.setSpeed(c.a, now);
+                break;  // checked by setSpeed()
+            case Op::Seek:
+                p.seek(c.a, now);
+                break;
+            case Op::StepForward:
+                p.stepForward(now);
+                break;
+            case Op::StepBack:
+                p.stepBack(now);
+                break;
+            case Op::Jump:
+                p.jump(c.a, now);
+                break;
+            case Op::ToStart:
+                p.toStart(now);
+                break;
+            case Op::ToEnd:
+                p.toEnd(now);
+                break;
+            case Op::Loop:
+                if (const std::string why = p.setLoop(c.a, c.b); !why.empty())
+                    reportError(QStringLiteral("replay: ") + qs(why), DeviceState::Running);
+                break;
+            case Op::ClearLoop:
+                p.clearLoop();
+                break;
         }
     }
 }
 
 void ReplayDevice::push(const ReplayItem& item) {
     switch (item.kind) {
-    case ReplayItem::Kind::Wrench: {
-        WrenchSample s = item.wrench;
-        s.hostNs = steadyNowNs();
-        if (!wrenches().tryPush(s)) {
+        case ReplayItem::Kind::Wrench: {
             // A file can wait: never drop a sample (the worker may skip estimates, not the
-            // samples it is given). Wait for room; after a long wait the clock resumes here.
-            m_queueWaits.fetch_add(1, std::memory_order_relaxed);
-            const std::int64_t began = s.hostNs;
-            do {
-                if (!sleepUnlessStopped(std::chrono::microseconds(200))) return;
-                s.hostNs = steadyNowNs();
-            } while (!wrenches().tryPush(s));
-            if (s.hostNs - began > kResyncAfterNs && m_player->playing())
-                m_player->play(s.hostNs);  // re-anchored at this sample
+            // samples it is given). The queue has one producer, this thread: once it has room,
+            // the push succeeds. After a long wait the clock resumes from this sample.
+            SpscQueue<WrenchSample>& q = wrenches();
+            if (q.size() >= q.capacity()) {
+                m_queueWaits.fetch_add(1, std::memory_order_relaxed);
+                const std::int64_t began = steadyNowNs();
+                do {
+                    if (!sleepUnlessStopped(std::chrono::microseconds(200))) return;
+                } while (q.size() >= q.capacity());
+                const std::int64_t now = steadyNowNs();
+                if (now - began > kResyncAfterNs && m_player->playing())
+                    m_player->play(now);  // re-anchored at this sample
+            }
+            WrenchSample s = item.wrench;
+            s.hostNs = steadyNowNs();
+            pushWrench(s);  // counted in pushedSamples()
+            break;
         }
-        break;
-    }
-    case ReplayItem::Kind::Configuration: {
-        ConfigurationSample c = item.configuration;
-        c.hostNs = steadyNowNs();
-        pushConfiguration(c);
-        break;
-    }
-    case ReplayItem::Kind::Markers:
-        m_player->markerFrame(item.markerFrame, m_frame);
-        m_frame.hostNs = steadyNowNs();
-        pushMarkers(m_frame);
-        break;
+        case ReplayItem::Kind::Configuration: {
+            ConfigurationSample c = item.configuration;
+            c.hostNs = steadyNowNs();
+            pushConfiguration(c);
+            break;
+        }
+        case ReplayItem::Kind::Markers:
+            m_player->markerFrame(item.markerFrame, m_frame);
+            m_frame.hostNs = steadyNowNs();
+            pushMarkers(m_frame);
+            break;
     }
 }
 

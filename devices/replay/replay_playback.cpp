@@ -52,7 +52,8 @@ void ReplayCursor::load(std::size_t block) {
     m_block = block;
     if (m_blockRows != m_stream->block(block).rows)
         throw session::SessionError(m_stream->path() + ": block " + std::to_string(block) +
-                                    " read " + std::to_string(m_blockRows) + " rows, its index says " +
+                                    " read " + std::to_string(m_blockRows) +
+                                    " rows, its index says " +
                                     std::to_string(m_stream->block(block).rows));
 }
 
@@ -71,8 +72,10 @@ void ReplayCursor::seekRow(std::uint64_t row) {
     std::size_t lo = 0, hi = m_stream->blockCount();
     while (hi - lo > 1) {
         const std::size_t mid = lo + (hi - lo) / 2;
-        if (m_stream->block(mid).firstRow <= row) lo = mid;
-        else hi = mid;
+        if (m_stream->block(mid).firstRow <= row)
+            lo = mid;
+        else
+            hi = mid;
     }
     place(lo, static_cast<std::uint32_t>(row - m_stream->block(lo).firstRow));
 }
@@ -85,8 +88,10 @@ void ReplayCursor::seekTime(double t) {
     }
     const std::size_t b = m_stream->blockAt(t);
     if (t > m_stream->block(b).t1) {  // in the gap after block b: the next block's first row
-        if (b + 1 < m_stream->blockCount()) place(b + 1, 0);
-        else m_row = m_rows;
+        if (b + 1 < m_stream->blockCount())
+            place(b + 1, 0);
+        else
+            m_row = m_rows;
         return;
     }
     load(b);
@@ -95,8 +100,10 @@ void ReplayCursor::seekTime(double t) {
     std::size_t lo = 0, hi = m_blockRows;  // first local row with t >= target in [lo, hi]
     while (lo < hi) {
         const std::size_t mid = lo + (hi - lo) / 2;
-        if (begin[mid * m_columns] < t) lo = mid + 1;
-        else hi = mid;
+        if (begin[mid * m_columns] < t)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     if (lo < m_blockRows) {
         place(b, static_cast<std::uint32_t>(lo));
@@ -173,16 +180,18 @@ ReplayPlayer::ReplayPlayer(session::Session& session)
     : m_session(&session), m_tubes(session.info().tubes()), m_wrench(session.wrench()) {
     const session::StreamReader& w = session.wrench();
     if (!w.indexComplete())
-        throw session::SessionError(w.path() + ": its index does not cover the file (build the "
-                                               "indexes first: Session::buildIndexes)");
+        throw session::SessionError(w.path() +
+                                    ": its index does not cover the file (build the "
+                                    "indexes first: Session::buildIndexes)");
     if (m_wrench.empty()) throw session::SessionError(w.path() + ": no wrench samples");
     m_seqColumn = w.column("seq");
     m_flagsColumn = w.column("flags");
 
     if (session::StreamReader* c = session.config()) {
         if (!c->indexComplete())
-            throw session::SessionError(c->path() + ": its index does not cover the file (build "
-                                                    "the indexes first: Session::buildIndexes)");
+            throw session::SessionError(c->path() +
+                                        ": its index does not cover the file (build "
+                                        "the indexes first: Session::buildIndexes)");
         if (c->rowCount() > 0) {
             m_config.emplace(*c);
             m_configSeqColumn = c->column("seq");
@@ -371,7 +380,9 @@ void ReplayPlayer::jump(double seconds, std::int64_t nowNs) {
 std::string ReplayPlayer::setLoop(double t0, double t1) {
     if (!(std::isfinite(t0) && std::isfinite(t1)))
         return "loop: the range must be finite, got " + number(t0) + ".." + number(t1);
-    if (!(t1 > t0)) return "loop: the end must be after the start, got " + number(t0) + ".." + number(t1) + " s";
+    if (!(t1 > t0))
+        return "loop: the end must be after the start, got " + number(t0) + ".." + number(t1) +
+               " s";
     if (t0 > lastT() || t1 < firstT())
         return "loop: no sample in " + number(t0) + ".." + number(t1) + " s (the session spans " +
                number(firstT()) + ".." + number(lastT()) + " s)";
@@ -407,8 +418,8 @@ bool ReplayPlayer::nextWrenchRow(std::uint64_t& row) const {
     const session::StreamReader& w = m_wrench.stream();
     const std::size_t b = m_wrench.heldBlock();
     const session::IndexBlock& blk = w.block(b);
-    const double tNext = row < blk.firstRow + blk.rows ? m_wrench.cells()[m_wrench.columns()]
-                                                       : w.block(b + 1).t0;
+    const double tNext =
+        row < blk.firstRow + blk.rows ? m_wrench.cells()[m_wrench.columns()] : w.block(b + 1).t0;
     return tNext <= m_loopTo;
 }
 

@@ -83,8 +83,8 @@ inline ReplaySessionData writeReplaySession(const std::string& dir, const Replay
             f.hostNs = kReplayStartNs + spec.markerNs[m];
             f.count = spec.markers;
             for (int k = 0; k < f.count; ++k)
-                f.p_W[static_cast<std::size_t>(k)] =
-                    Vec3(0.001 * static_cast<double>(m), 0.01 * k, 0.1 + 1e-4 * static_cast<double>(k));
+                f.p_W[static_cast<std::size_t>(k)] = Vec3(0.001 * static_cast<double>(m), 0.01 * k,
+                                                          0.1 + 1e-4 * static_cast<double>(k));
             w.appendMarkers(f);
             f.t = w.sessionTime(f.hostNs);
             d.markers.push_back(f);
@@ -106,18 +106,19 @@ inline ReplaySessionData writeReplaySession(const std::string& dir, const Replay
 /// `n` samples `periodNs` apart from `fromNs` on.
 inline void appendRun(std::vector<std::int64_t>& ns, std::int64_t fromNs, std::int64_t periodNs,
                       std::size_t n) {
-    for (std::size_t i = 0; i < n; ++i) ns.push_back(fromNs + static_cast<std::int64_t>(i) * periodNs);
+    for (std::size_t i = 0; i < n; ++i)
+        ns.push_back(fromNs + static_cast<std::int64_t>(i) * periodNs);
 }
 
 /// Varying density over several blocks: 1 kHz, a 0.5 s gap, a 20 kHz burst, 100 Hz, a lone
 /// sample after a 2 s gap, then 8 kHz: 4,321 samples (5 index blocks).
 inline std::vector<std::int64_t> varyingDensity() {
     std::vector<std::int64_t> ns;
-    appendRun(ns, 0, 1'000'000, 1200);                  // 0 .. 1.199 s at 1 kHz
-    appendRun(ns, 1'700'000'000, 50'000, 1500);         // 1.7 s .. a burst at 20 kHz
-    appendRun(ns, 1'800'000'000, 10'000'000, 120);      // 1.8 .. 2.99 s at 100 Hz
-    ns.push_back(5'000'000'000);                        // alone after a 2 s gap
-    appendRun(ns, 5'100'000'000, 125'000, 1500);        // 8 kHz
+    appendRun(ns, 0, 1'000'000, 1200);              // 0 .. 1.199 s at 1 kHz
+    appendRun(ns, 1'700'000'000, 50'000, 1500);     // 1.7 s .. a burst at 20 kHz
+    appendRun(ns, 1'800'000'000, 10'000'000, 120);  // 1.8 .. 2.99 s at 100 Hz
+    ns.push_back(5'000'000'000);                    // alone after a 2 s gap
+    appendRun(ns, 5'100'000'000, 125'000, 1500);    // 8 kHz
     return ns;
 }
 

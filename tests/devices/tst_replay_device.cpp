@@ -37,7 +37,9 @@ bool bitEqual(double a, double b) {
 
 /// raw_S, flags, sequence and t bit for bit (a NaN is the same NaN: the file's empty cell).
 bool sameSample(const WrenchSample& got, const WrenchSample& want) {
-    auto same = [](double x, double y) { return bitEqual(x, y) || (std::isnan(x) && std::isnan(y)); };
+    auto same = [](double x, double y) {
+        return bitEqual(x, y) || (std::isnan(x) && std::isnan(y));
+    };
     for (int k = 0; k < 3; ++k)
         if (!same(got.raw_S.force[k], want.raw_S.force[k]) ||
             !same(got.raw_S.moment[k], want.raw_S.moment[k]))
@@ -84,6 +86,7 @@ private slots:
     void timing_data();
     void timing();
     void pauseStopsPushing();
+    void fullQueueWaitsNeverDrops();
     void seekAndStepPushTheExactSample();
     void loopWraps();
     void endStopsOnTheLastSample();
@@ -144,7 +147,8 @@ void TestReplayDevice::roundTripIntoTheWorker() {
     dev.stop();
     QCOMPARE(got.size(), m_2k.wrench.size());
     for (std::size_t i = 0; i < got.size(); ++i) {
-        QVERIFY2(sameSample(got[i].sample, m_2k.wrench[i]), qPrintable(QStringLiteral("sample %1").arg(i)));
+        QVERIFY2(sameSample(got[i].sample, m_2k.wrench[i]),
+                 qPrintable(QStringLiteral("sample %1").arg(i)));
         QVERIFY(got[i].sample.hostNs > 0);
         QVERIFY(!got[i].skipped);
         if (i > 0) QVERIFY(got[i].sample.hostNs >= got[i - 1].sample.hostNs);
@@ -207,15 +211,16 @@ void TestReplayDevice::timing() {
     const double drift =
         medianOf(std::vector<double>(late.end() - std::ptrdiff_t(tenth), late.end())) -
         medianOf(std::vector<double>(late.begin(), late.begin() + std::ptrdiff_t(tenth)));
-    QVERIFY2(std::abs(drift) < 1e-3, qPrintable(QStringLiteral("drift %1 s over %2 s").arg(drift).arg(want)));
+    QVERIFY2(std::abs(drift) < 1e-3,
+             qPrintable(QStringLiteral("drift %1 s over %2 s").arg(drift).arg(want)));
     const double earliest = *std::min_element(late.begin(), late.end());
     std::sort(late.begin(), late.end());
     const double median = late[late.size() / 2];
     const double p95 = late[late.size() * 95 / 100];
-    qInfo("speed %gx: span %.6f s for %.6f s, drift %.1f us; lateness min %.1f us, median %.1f "
-          "us, p95 %.1f us, max %.1f us",
-          speed, span, want, drift * 1e6, earliest * 1e6, median * 1e6, p95 * 1e6,
-          late.back() * 1e6);
+    qInfo(
+        "speed %gx: span %.6f s for %.6f s, drift %.1f us; lateness min %.1f us, median %.1f "
+        "us, p95 %.1f us, max %.1f us",
+        speed, span, want, drift * 1e6, earliest * 1e6, median * 1e6, p95 * 1e6, late.back() * 1e6);
     QVERIFY(earliest > -2e-4);
     QVERIFY2(median < 5e-4, qPrintable(QString::number(median)));
     // A shared 2-core machine (load 10 while three engineers build) preempts a normal-priority
@@ -248,12 +253,34 @@ void TestReplayDevice::pauseStopsPushing() {
     dev.stop();
 }
 
+void TestReplayDevice::fullQueueWaitsNeverDrops() {
+    // Nobody drains for 0.3 s at 4x (2,400 samples due) a queue of 511: the device waits for
+    // room instead of dropping, then goes on; every sample arrives once, in order.
+    ReplaySettings s = settingsFor(m_dir2k, 4.0);
+    s.queueCapacity = 256;
+    ReplayDevice dev(s);
+    QVERIFY(dev.start());
+    QTest::qWait(300);
+    QCOMPARE(dev.wrenches().size(), dev.wrenches().capacity());
+    QVERIFY(dev.queueWaits() >= 1);
+    const std::vector<WrenchSample> got = collect(dev, m_2k.wrench.size(), 10000);
+    QCOMPARE(got.size(), m_2k.wrench.size());
+    for (std::size_t i = 0; i < got.size(); ++i) QVERIFY(sameSample(got[i], m_2k.wrench[i]));
+    QCOMPARE(dev.drops().wrenches, std::int64_t{0});
+    QTRY_VERIFY_WITH_TIMEOUT(dev.atEnd(), 2000);
+    // Every item counted once: pushed or (the side queues nobody drains here) dropped.
+    QCOMPARE(dev.pushedSamples() + dev.drops().configurations + dev.drops().markers,
+             std::int64_t(m_2k.wrench.size() + m_2k.config.size() + m_2k.markers.size()));
+    dev.stop();
+}
+
 void TestReplayDevice::seekAndStepPushTheExactSample() {
     ReplayDevice dev(settingsFor(m_dir2k, 1.0, /*autoplay=*/false));
     QObject receiver;
     std::vector<double> seeked;
-    connect(&dev, &ReplayDevice::seeked, &receiver, [&](double t) { seeked.push_back(t); },
-            Qt::QueuedConnection);
+    connect(
+        &dev, &ReplayDevice::seeked, &receiver, [&](double t) { seeked.push_back(t); },
+        Qt::QueuedConnection);
     QVERIFY(dev.start());
     // Paused on the first sample, which is pushed (the display shows it).
     QTRY_COMPARE_WITH_TIMEOUT(dev.pushedSamples() >= 1, true, 2000);
@@ -270,7 +297,8 @@ void TestReplayDevice::seekAndStepPushTheExactSample() {
         QTest::qWait(20);
         const std::vector<WrenchSample> one = drainNow(dev);
         QCOMPARE(one.size(), std::size_t{1});
-        QVERIFY2(sameSample(one[0], m_2k.wrench[index]), qPrintable(QStringLiteral("index %1").arg(index)));
+        QVERIFY2(sameSample(one[0], m_2k.wrench[index]),
+                 qPrintable(QStringLiteral("index %1").arg(index)));
         QCOMPARE(dev.positionIndex(), std::uint64_t(index));
         QCOMPARE(dev.position(), m_2k.wrench[index].t);
     };
@@ -322,13 +350,15 @@ void TestReplayDevice::loopWraps() {
     ReplayDevice dev(s);
     QObject receiver;
     int seeks = 0;
-    connect(&dev, &ReplayDevice::seeked, &receiver, [&](double) { ++seeks; }, Qt::QueuedConnection);
+    connect(
+        &dev, &ReplayDevice::seeked, &receiver, [&](double) { ++seeks; }, Qt::QueuedConnection);
     QVERIFY(dev.start());
     const std::vector<WrenchSample> got = collect(dev, 3 * 201 + 10, 5000);
     dev.stop();
     QCOMPARE(got.size(), std::size_t(3 * 201 + 10));
     for (std::size_t k = 0; k < got.size(); ++k)
-        QVERIFY2(sameSample(got[k], m_2k.wrench[2000 + k % 201]), qPrintable(QStringLiteral("k %1").arg(k)));
+        QVERIFY2(sameSample(got[k], m_2k.wrench[2000 + k % 201]),
+                 qPrintable(QStringLiteral("k %1").arg(k)));
     // The wrap keeps the original spacing: it comes when sample 2201 would have, (t_2201 -
     // t_2000) / 2 = 50.25 ms after the loop's first sample, never earlier (the clock's anchor
     // may precede the first push by 0.2 ms), and on a busy machine within 20 ms after.
@@ -350,8 +380,9 @@ void TestReplayDevice::endStopsOnTheLastSample() {
     ReplayDevice dev(settingsFor(dir, 1.0));
     QObject receiver;
     std::vector<bool> playing;
-    connect(&dev, &ReplayDevice::playingChanged, &receiver, [&](bool p) { playing.push_back(p); },
-            Qt::QueuedConnection);
+    connect(
+        &dev, &ReplayDevice::playingChanged, &receiver, [&](bool p) { playing.push_back(p); },
+        Qt::QueuedConnection);
     QVERIFY(dev.start());
     const std::vector<WrenchSample> got = collect(dev, 200, 5000);
     QCOMPARE(got.size(), std::size_t{200});
@@ -421,10 +452,10 @@ void TestReplayDevice::pluginLoadsFromTheBuildTree() {
     DeviceFactory* f = registry.factory(QStringLiteral("replay"));
     QVERIFY2(f, qPrintable(registry.errors().join('\n')));
     const QString dir = QString::fromStdString(m_dir2k);
-    const ResolvedDeviceUri r = parseDeviceUri(
-        QStringLiteral("replay://?session=%1&speed=4&autoplay=0")
-            .arg(QString::fromLatin1(QUrl::toPercentEncoding(dir))),
-        registry);
+    const ResolvedDeviceUri r =
+        parseDeviceUri(QStringLiteral("replay://?session=%1&speed=4&autoplay=0")
+                           .arg(QString::fromLatin1(QUrl::toPercentEncoding(dir))),
+                       registry);
     QCOMPARE(r.factory, f);
     QCOMPARE(r.settings.value("session").toString(), dir);
     QCOMPARE(r.settings.value("speed").toDouble(), 4.0);
@@ -440,9 +471,9 @@ void TestReplayDevice::pluginLoadsFromTheBuildTree() {
     QTRY_VERIFY_WITH_TIMEOUT(d->wrenches().size() == 1, 2000);  // paused on the first sample
     d->stop();
     // Settings the schema refuses, by name.
-    for (const QString& uri : {QStringLiteral("replay://?session=x&speed=20"),
-                               QStringLiteral("replay://?speed=1"),
-                               QStringLiteral("replay://?session=x&loop=1&loop_from_s=2&loop_to_s=1")}) {
+    for (const QString& uri :
+         {QStringLiteral("replay://?session=x&speed=20"), QStringLiteral("replay://?speed=1"),
+          QStringLiteral("replay://?session=x&loop=1&loop_from_s=2&loop_to_s=1")}) {
         try {
             const ResolvedDeviceUri bad = parseDeviceUri(uri, registry);
             std::unique_ptr<Device>(bad.factory->create(bad.settings));
@@ -479,7 +510,8 @@ void TestReplayDevice::badFoldersFailStart() {
         QSignalSpy errors(&dev, &Device::errorOccurred);
         QVERIFY(!dev.start());
         QCOMPARE(int(dev.state()), int(DeviceState::Error));
-        QVERIFY2(dev.lastError().startsWith(QStringLiteral("replay: ") + c.dir), qPrintable(dev.lastError()));
+        QVERIFY2(dev.lastError().startsWith(QStringLiteral("replay: ") + c.dir),
+                 qPrintable(dev.lastError()));
         QVERIFY2(dev.lastError().contains(QLatin1String(c.reason)), qPrintable(dev.lastError()));
         QCOMPARE(errors.size(), 1);
     }

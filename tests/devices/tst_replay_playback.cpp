@@ -30,9 +30,11 @@ bool sameWrench(const WrenchSample& a, const WrenchSample& b) {
         return std::memcmp(&x, &y, sizeof x) == 0 || (std::isnan(x) && std::isnan(y));
     };
     for (int k = 0; k < 3; ++k)
-        if (!same(a.raw_S.force[k], b.raw_S.force[k]) || !same(a.raw_S.moment[k], b.raw_S.moment[k]))
+        if (!same(a.raw_S.force[k], b.raw_S.force[k]) ||
+            !same(a.raw_S.moment[k], b.raw_S.moment[k]))
             return false;
-    return a.sequence == b.sequence && std::memcmp(&a.t, &b.t, sizeof a.t) == 0 && a.flags == b.flags;
+    return a.sequence == b.sequence && std::memcmp(&a.t, &b.t, sizeof a.t) == 0 &&
+           a.flags == b.flags;
 }
 
 QByteArray describe(const WrenchSample& s) {
@@ -99,8 +101,8 @@ void TestReplayPlayback::initTestCase() {
     spec.wrenchNs = test::varyingDensity();
     // Configurations: before the first sample, inside the 1 kHz run, exactly at a sample's time,
     // in the gap, in the burst, and after the last sample (never emitted).
-    spec.configNs = {-10'000'000, 200'000'000, 500'000'000, 1'400'000'000, 1'750'000'000,
-                     2'000'000'000, 5'150'000'000, 9'000'000'000};
+    spec.configNs = {-10'000'000,   200'000'000,   500'000'000,   1'400'000'000,
+                     1'750'000'000, 2'000'000'000, 5'150'000'000, 9'000'000'000};
     test::appendRun(spec.markerNs, 100'000'000, 100'000'000, 30);  // 10 Hz, 0.1 .. 3.0 s
     spec.sampleRateHz = 8000;
     m_data = test::writeReplaySession(m_dir, spec);
@@ -279,8 +281,8 @@ void TestReplayPlayback::sideStreamsInTimeOrder() {
             ++nm;
         }
     }
-    QCOMPARE(nw, m_data.wrench.size());              // every sample once, in order
-    QCOMPARE(nc, m_data.config.size() - 1);          // all but the one after the last sample
+    QCOMPARE(nw, m_data.wrench.size());      // every sample once, in order
+    QCOMPARE(nc, m_data.config.size() - 1);  // all but the one after the last sample
     QCOMPARE(nm, m_data.markers.size());
     // A configuration and a marker frame at exactly a sample's time (0.5 s: row 2, frame 4)
     // come before that sample, the configuration first.
@@ -330,9 +332,11 @@ void TestReplayPlayback::speedRefusedWithAReason() {
                      std::numeric_limits<double>::infinity()}) {
         const std::string why = checkReplaySpeed(v);
         QVERIFY2(!why.empty(), QByteArray::number(v));
-        QVERIFY2(QString::fromStdString(why).startsWith("speed must be in 0.1..10, got"), why.c_str());
+        QVERIFY2(QString::fromStdString(why).startsWith("speed must be in 0.1..10, got"),
+                 why.c_str());
     }
-    QCOMPARE(QString::fromStdString(checkReplaySpeed(20)), QStringLiteral("speed must be in 0.1..10, got 20"));
+    QCOMPARE(QString::fromStdString(checkReplaySpeed(20)),
+             QStringLiteral("speed must be in 0.1..10, got 20"));
     for (double v : {0.1, 1.0, 2.5, 10.0}) QVERIFY(checkReplaySpeed(v).empty());
     session::Session s(m_dir);
     ReplayPlayer p(s);
@@ -372,7 +376,8 @@ void TestReplayPlayback::loopWrapsWithTheOriginalSpacing() {
         const std::int64_t due = p.nextDueNs();
         if (p.index() == 200 && wrapDue == 0) wrapDue = due;
         while (p.takeDue(due, item))
-            if (item.kind == ReplayItem::Kind::Wrench) seen.push_back(std::size_t(item.wrench.sequence - 1000));
+            if (item.kind == ReplayItem::Kind::Wrench)
+                seen.push_back(std::size_t(item.wrench.sequence - 1000));
     }
     // 151..200, then 101..200, then 101..150.
     QCOMPARE(seen.size(), std::size_t{200});
@@ -394,7 +399,8 @@ void TestReplayPlayback::loopRefusals() {
     ReplayPlayer p(s);
     QVERIFY(QString::fromStdString(p.setLoop(2, 1)).contains("end must be after the start"));
     QVERIFY(QString::fromStdString(p.setLoop(std::nan(""), 1)).contains("finite"));
-    QVERIFY(QString::fromStdString(p.setLoop(3.1, 4.9)).contains("no sample in 3.1..4.9 s"));  // the gap
+    QVERIFY(QString::fromStdString(p.setLoop(3.1, 4.9))
+                .contains("no sample in 3.1..4.9 s"));  // the gap
     QVERIFY(QString::fromStdString(p.setLoop(100, 200)).contains("the session spans"));
     QVERIFY(!p.looping());
     QVERIFY(p.setLoop(4.9, 5.05).empty());  // the lone sample at 5 s
@@ -430,9 +436,9 @@ void TestReplayPlayback::jumpAndEnds() {
     p.jump(1.0, 0);       // 1.1 s: sample 1100 (or 1101, as the sum rounds)
     QCOMPARE(p.index(), std::uint64_t(firstAtOrAfter(w, w[100].t + 1.0)));
     QVERIFY(p.index() == 1100 || p.index() == 1101);
-    p.jump(0.5, 0);       // 1.6 s in the gap: the burst's first
+    p.jump(0.5, 0);  // 1.6 s in the gap: the burst's first
     QCOMPARE(p.index(), std::uint64_t{1200});
-    p.jump(-1.0, 0);      // 0.7 s
+    p.jump(-1.0, 0);  // 0.7 s
     QCOMPARE(p.index(), std::uint64_t(firstAtOrAfter(w, w[1200].t - 1.0)));
     QVERIFY(std::abs(p.time() - 0.7) < 1.001e-3);
     p.toEnd(0);
@@ -503,7 +509,7 @@ void TestReplayPlayback::markersInCorrespondenceOrderAndRegistered() {
 void TestReplayPlayback::nominalRateFromTheFirstBlock() {
     const std::string dir = m_tmp.filePath("norate").toStdString();
     ReplaySessionSpec spec;
-    test::appendRun(spec.wrenchNs, 0, 500'000, 600);     // 2 kHz
+    test::appendRun(spec.wrenchNs, 0, 500'000, 600);            // 2 kHz
     test::appendRun(spec.wrenchNs, 400'000'000, 100'000, 100);  // a faster tail in block 0
     spec.sampleRateHz = 0;
     test::writeReplaySession(dir, spec);
@@ -525,7 +531,8 @@ void TestReplayPlayback::incompleteIndexRefused() {
         ReplayPlayer p(s);
         QFAIL("a session whose index does not cover wrench.csv was played");
     } catch (const session::SessionError& e) {
-        QVERIFY2(QString::fromUtf8(e.what()).contains("wrench.csv: its index does not cover"), e.what());
+        QVERIFY2(QString::fromUtf8(e.what()).contains("wrench.csv: its index does not cover"),
+                 e.what());
     }
     QVERIFY(s.buildIndexes({}, false));
     ReplayPlayer p(s);

@@ -49,13 +49,13 @@ namespace ctr::devices {
 
 /// The replay device's settings; JSON keys in brackets (replaySettingsSchema()).
 struct ReplaySettings {
-    QString session;        ///< ["session"] the session folder (required)
-    double speed = 1.0;     ///< ["speed"] 0.1..10
-    bool autoplay = true;   ///< ["autoplay"] play once started (else paused on the first sample)
-    double startS = 0;      ///< ["start_s"] the first position: the first sample at or after it
-    bool loop = false;      ///< ["loop"] loop [loop_from_s, loop_to_s]
-    double loopFromS = 0;   ///< ["loop_from_s"]
-    double loopToS = 0;     ///< ["loop_to_s"] 0: the session's end
+    QString session;       ///< ["session"] the session folder (required)
+    double speed = 1.0;    ///< ["speed"] 0.1..10
+    bool autoplay = true;  ///< ["autoplay"] play once started (else paused on the first sample)
+    double startS = 0;     ///< ["start_s"] the first position: the first sample at or after it
+    bool loop = false;     ///< ["loop"] loop [loop_from_s, loop_to_s]
+    double loopFromS = 0;  ///< ["loop_from_s"]
+    double loopToS = 0;    ///< ["loop_to_s"] 0: the session's end
     std::size_t queueCapacity = 16384;  ///< ["queue_capacity"] 256..1048576 wrench samples
 
     /// replaySettingsSchema().validate(json). Throws DeviceFactory::SettingsError naming the key.
@@ -77,9 +77,7 @@ public:
     QString kind() const override { return QStringLiteral("replay"); }
     /// The session's estimator.sample_rate_hz, or 1 / the median step of the first block (known
     /// once started; 0 before if session.json has no rate).
-    double nominalSampleRateHz() const override {
-        return m_rateHz.load(std::memory_order_acquire);
-    }
+    double nominalSampleRateHz() const override { return m_rateHz.load(std::memory_order_acquire); }
     const ReplaySettings& settings() const { return m_settings; }
 
     // ---- Control: any thread; carried out by the device thread within a wake-up ----
@@ -112,9 +110,13 @@ public:
     double lastT() const noexcept { return m_lastT.load(std::memory_order_acquire); }
     std::uint64_t sampleCount() const noexcept { return m_count.load(std::memory_order_acquire); }
     /// Navigations carried out (seeks, steps, jumps, loop wraps).
-    std::uint64_t navigations() const noexcept { return m_navigations.load(std::memory_order_acquire); }
+    std::uint64_t navigations() const noexcept {
+        return m_navigations.load(std::memory_order_acquire);
+    }
     /// Times the thread waited for room in the wrench queue.
-    std::int64_t queueWaits() const noexcept { return m_queueWaits.load(std::memory_order_relaxed); }
+    std::int64_t queueWaits() const noexcept {
+        return m_queueWaits.load(std::memory_order_relaxed);
+    }
     /// Set at start(): the marker names in the order of the frames' markers, and what the
     /// player could not use (ReplayPlayer::notes()). Read them on the thread that started it.
     const std::vector<std::string>& markerNames() const { return m_markerNames; }
@@ -135,7 +137,17 @@ protected:
 
 private:
     enum class Op : std::uint8_t {
-        Play, Pause, Speed, Seek, StepForward, StepBack, Jump, ToStart, ToEnd, Loop, ClearLoop
+        Play,
+        Pause,
+        Speed,
+        Seek,
+        StepForward,
+        StepBack,
+        Jump,
+        ToStart,
+        ToEnd,
+        Loop,
+        ClearLoop
     };
     struct Command {
         Op op = Op::Play;

@@ -262,11 +262,11 @@ private:
     std::uint64_t m_navigations = 0, m_wraps = 0;
 
     // Emission state.
-    bool m_currentDue = true;        // the current wrench sample is still to be emitted
-    bool m_resendConfig = false;     // m_config's current row is the one in force: resend it
+    bool m_currentDue = true;     // the current wrench sample is still to be emitted
+    bool m_resendConfig = false;  // m_config's current row is the one in force: resend it
     std::optional<std::size_t> m_resendMarkers;
-    std::size_t m_nextMarker = 0;    // the next marker frame to emit in the course of play
-    bool m_configPending = false;    // m_config's current row is still to be emitted
+    std::size_t m_nextMarker = 0;  // the next marker frame to emit in the course of play
+    bool m_configPending = false;  // m_config's current row is still to be emitted
 };
 
 }  // namespace ctr::devices
