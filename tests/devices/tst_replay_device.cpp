@@ -88,6 +88,7 @@ private slots:
     void pauseStopsPushing();
     void fullQueueWaitsNeverDrops();
     void seekAndStepPushTheExactSample();
+    void seekGivesTheWorkerTheConfigurationInForce();
     void loopWraps();
     void endStopsOnTheLastSample();
     void aboveOneTheWorkerSkipsEstimatesNotSamples();
@@ -338,6 +339,50 @@ void TestReplayDevice::seekAndStepPushTheExactSample() {
     QCOMPARE(reason, QStringLiteral("replay: speed must be in 0.1..10, got 20"));
     QVERIFY(!dev.setLoop(2, 1, &reason));
     QVERIFY(reason.contains("end after its start"));
+    dev.stop();
+}
+
+void TestReplayDevice::seekGivesTheWorkerTheConfigurationInForce() {
+    // Paused seeks forward and back, wired as the GUI does (seeked -> setSettings restarts the
+    // filter): each time the worker's newest snapshot is the target sample, estimated at the
+    // configuration recorded in force there (config.csv's last row at or before it; 2.1 s has
+    // a row at the sample's own time).
+    ReplayDevice dev(settingsFor(m_dir2k, 1.0, /*autoplay=*/false));
+    pipeline::WorkerSettings ws;
+    ws.maxBacklog = std::numeric_limits<int>::max();
+    pipeline::EstimatorWorker worker(test::paperTwoTubeRobot(), ws);
+    QObject receiver;
+    int restarts = 0;
+    connect(
+        &dev, &ReplayDevice::seeked, &receiver,
+        [&](double) { restarts += worker.setSettings(worker.settings()) ? 1 : 0; },
+        Qt::QueuedConnection);
+    QVERIFY(worker.attach(&dev));
+    QVERIFY(dev.start());
+    QVERIFY(worker.start());
+    const struct {
+        double target;
+        std::size_t sample, config;
+    } cases[] = {
+        {1.23456, 2470, 12}, {0.15, 300, 1}, {3.95, 7900, 39}, {0.0, 0, 0}, {2.0999, 4200, 21}};
+    int n = 0;
+    for (const auto& c : cases) {
+        dev.seek(c.target);
+        ++n;
+        QTRY_COMPARE_WITH_TIMEOUT(restarts, n, 2000);
+        QTRY_VERIFY_WITH_TIMEOUT((worker.output().update(), worker.output().front().sequence ==
+                                                                m_2k.wrench[c.sample].sequence),
+                                 2000);
+        const Snapshot& o = worker.output().front();
+        QCOMPARE(o.t, m_2k.wrench[c.sample].t);
+        const Configuration& want = m_2k.config[c.config].q;
+        QCOMPARE(o.q.tubeCount, 2);
+        for (std::size_t k = 0; k < 2; ++k) {
+            QCOMPARE(o.q.alpha[k], want.alpha[k]);
+            QCOMPARE(o.q.beta[k], want.beta[k]);
+        }
+    }
+    worker.stop();
     dev.stop();
 }
 
