@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <random>
 
 #include "ctr/devices/replay_playback.h"
 #include "replay_sessions.h"
@@ -87,6 +88,7 @@ private slots:
     void markersInCorrespondenceOrderAndRegistered();
     void nominalRateFromTheFirstBlock();
     void incompleteIndexRefused();
+    void seekAnywhereIsOneBlockRead();
 
 private:
     QTemporaryDir m_tmp;
@@ -537,6 +539,43 @@ void TestReplayPlayback::incompleteIndexRefused() {
     QVERIFY(s.buildIndexes({}, false));
     ReplayPlayer p(s);
     QCOMPARE(p.sampleCount(), std::uint64_t{2500});
+}
+
+void TestReplayPlayback::seekAnywhereIsOneBlockRead() {
+    // 200,000 samples at 8 kHz (25 s, 200 blocks): 2,000 seeks to random times each land on
+    // the first sample at or after the target and read at most one block; the player never
+    // holds more than one block of the wrench stream.
+    const std::string dir = m_tmp.filePath("long").toStdString();
+    ReplaySessionSpec spec;
+    test::appendRun(spec.wrenchNs, 0, 125'000, 200'000);
+    test::appendRun(spec.configNs, 0, 10'000'000, 2500);  // 100 Hz: 3 blocks
+    const ReplaySessionData d = test::writeReplaySession(dir, spec);
+    session::Session s(dir);
+    QCOMPARE(s.wrench().blockCount(), std::size_t{200});
+    ReplayCursor c(s.wrench());
+    ReplayPlayer p(s);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> when(-1.0, 26.0);
+    const std::int64_t began = steadyNowNs();
+    for (int k = 0; k < 2000; ++k) {
+        const double t = when(rng);
+        const std::uint64_t reads = c.blockReads();
+        c.seekTime(t);
+        QVERIFY(c.blockReads() - reads <= 1);
+        const std::size_t want = firstAtOrAfter(d.wrench, t);
+        if (t > d.wrench.back().t)
+            QVERIFY(c.atEnd());
+        else
+            QCOMPARE(c.row(), std::uint64_t(want));
+        p.seek(t, 0);
+        QCOMPARE(p.index(), std::uint64_t(want));
+        std::vector<ReplayItem> items = drain(p, 0);
+        QCOMPARE(int(items.front().kind), int(ReplayItem::Kind::Configuration));
+        QVERIFY(items.front().t <= d.wrench[want].t);
+        QVERIFY(items.front().t > d.wrench[want].t - 0.01);  // the row in force, 100 Hz
+    }
+    const double perSeekUs = double(steadyNowNs() - began) * 1e-3 / 2000.0;
+    qInfo("2000 random seeks over 200 blocks: %.1f us per cursor + player seek", perSeekUs);
 }
 
 QTEST_GUILESS_MAIN(TestReplayPlayback)
