@@ -75,6 +75,17 @@ std::vector<WrenchSample> drainNow(Device& d) {
     return out;
 }
 
+/// Receives seeked(double) by name (SIGNAL/SLOT strings), on the test's thread.
+class SeekedReceiver : public QObject {
+    Q_OBJECT
+
+public:
+    std::vector<double> seeked;
+
+public slots:
+    void onSeeked(double t) { seeked.push_back(t); }
+};
+
 }  // namespace
 
 class TestReplayDevice : public QObject {
@@ -512,8 +523,30 @@ void TestReplayDevice::pluginLoadsFromTheBuildTree() {
     QVERIFY(d->capabilities().testFlag(Capability::Wrenches));
     QVERIFY(d->capabilities().testFlag(Capability::Configurations));
     QVERIFY(d->capabilities().testFlag(Capability::Markers));
+    // Driven by name, as an application that did not link ctr_device_replay would.
+    SeekedReceiver receiver;
+    QVERIFY(connect(d.get(), SIGNAL(seeked(double)), &receiver, SLOT(onSeeked(double)),
+                    Qt::QueuedConnection));
     QVERIFY2(d->start(), qPrintable(d->lastError()));
     QTRY_VERIFY_WITH_TIMEOUT(d->wrenches().size() == 1, 2000);  // paused on the first sample
+    WrenchSample first;
+    QVERIFY(d->wrenches().tryPop(first));
+    QVERIFY(sameSample(first, m_2k.wrench[0]));
+    QVERIFY(QMetaObject::invokeMethod(d.get(), "seek", Qt::DirectConnection, Q_ARG(double, 2.0)));
+    QTRY_VERIFY_WITH_TIMEOUT(d->wrenches().size() == 1, 2000);
+    WrenchSample at;
+    QVERIFY(d->wrenches().tryPop(at));
+    QVERIFY(sameSample(at, m_2k.wrench[4000]));
+    double position = -1;
+    QVERIFY(QMetaObject::invokeMethod(d.get(), "position", Qt::DirectConnection,
+                                      Q_RETURN_ARG(double, position)));
+    QCOMPARE(position, m_2k.wrench[4000].t);
+    bool ok = true;
+    QVERIFY(QMetaObject::invokeMethod(d.get(), "setSpeed", Qt::DirectConnection,
+                                      Q_RETURN_ARG(bool, ok), Q_ARG(double, 12.0)));
+    QVERIFY(!ok);
+    QTRY_COMPARE_WITH_TIMEOUT(receiver.seeked.size(), std::size_t{1}, 2000);
+    QCOMPARE(receiver.seeked[0], m_2k.wrench[4000].t);
     d->stop();
     // Settings the schema refuses, by name.
     for (const QString& uri :

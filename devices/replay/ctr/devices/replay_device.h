@@ -81,10 +81,12 @@ public:
     const ReplaySettings& settings() const { return m_settings; }
 
     // ---- Control: any thread; carried out by the device thread within a wake-up ----
+    // Slots and Q_INVOKABLE, so that a device made by the plugin (whose ReplayDevice
+    // meta-object is the plugin library's) is driven by name: QMetaObject::invokeMethod(dev,
+    // "seek", Q_ARG(double, t)), connect(dev, SIGNAL(seeked(double)), ...).
+public slots:
     void play();
     void pause();
-    /// Refused (false, `reason` set if given) outside 0.1..10; then nothing is queued.
-    bool setSpeed(double speed, QString* reason = nullptr);
     /// To the first sample at or after t (the last if none, the first if t is before it).
     void seek(double t);
     void stepForward();
@@ -92,22 +94,28 @@ public:
     void jump(double seconds);
     void toStart();
     void toEnd();
+    void clearLoop();
+
+public:
+    /// Refused (false, `reason` set if given) outside 0.1..10; then nothing is queued.
+    Q_INVOKABLE bool setSpeed(double speed, QString* reason = nullptr);
     /// Refused (false, `reason`) if the range is not finite or t1 <= t0; a range without a
     /// sample is refused by the thread (errorOccurred with the reason, state stays Running).
-    bool setLoop(double t0, double t1, QString* reason = nullptr);
-    void clearLoop();
+    Q_INVOKABLE bool setLoop(double t0, double t1, QString* reason = nullptr);
 
     // ---- State: thread-safe reads ----
     /// The current sample's session t (the last pushed, or the target of a navigation).
-    double position() const noexcept { return m_position.load(std::memory_order_acquire); }
+    Q_INVOKABLE double position() const noexcept {
+        return m_position.load(std::memory_order_acquire);
+    }
     /// Its index among the session's samples.
     std::uint64_t positionIndex() const noexcept { return m_index.load(std::memory_order_acquire); }
-    bool playing() const noexcept { return m_playing.load(std::memory_order_acquire); }
-    bool atEnd() const noexcept { return m_atEnd.load(std::memory_order_acquire); }
-    double speed() const noexcept { return m_speed.load(std::memory_order_acquire); }
+    Q_INVOKABLE bool playing() const noexcept { return m_playing.load(std::memory_order_acquire); }
+    Q_INVOKABLE bool atEnd() const noexcept { return m_atEnd.load(std::memory_order_acquire); }
+    Q_INVOKABLE double speed() const noexcept { return m_speed.load(std::memory_order_acquire); }
     /// Known once started: the session's span and size.
-    double firstT() const noexcept { return m_firstT.load(std::memory_order_acquire); }
-    double lastT() const noexcept { return m_lastT.load(std::memory_order_acquire); }
+    Q_INVOKABLE double firstT() const noexcept { return m_firstT.load(std::memory_order_acquire); }
+    Q_INVOKABLE double lastT() const noexcept { return m_lastT.load(std::memory_order_acquire); }
     std::uint64_t sampleCount() const noexcept { return m_count.load(std::memory_order_acquire); }
     /// Navigations carried out (seeks, steps, jumps, loop wraps).
     std::uint64_t navigations() const noexcept {
