@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <random>
 
 #include "ctr/devices/replay_playback.h"
 #include "replay_sessions.h"
@@ -30,9 +31,11 @@ bool sameWrench(const WrenchSample& a, const WrenchSample& b) {
         return std::memcmp(&x, &y, sizeof x) == 0 || (std::isnan(x) && std::isnan(y));
     };
     for (int k = 0; k < 3; ++k)
-        if (!same(a.raw_S.force[k], b.raw_S.force[k]) || !same(a.raw_S.moment[k], b.raw_S.moment[k]))
+        if (!same(a.raw_S.force[k], b.raw_S.force[k]) ||
+            !same(a.raw_S.moment[k], b.raw_S.moment[k]))
             return false;
-    return a.sequence == b.sequence && std::memcmp(&a.t, &b.t, sizeof a.t) == 0 && a.flags == b.flags;
+    return a.sequence == b.sequence && std::memcmp(&a.t, &b.t, sizeof a.t) == 0 &&
+           a.flags == b.flags;
 }
 
 QByteArray describe(const WrenchSample& s) {
@@ -85,6 +88,7 @@ private slots:
     void markersInCorrespondenceOrderAndRegistered();
     void nominalRateFromTheFirstBlock();
     void incompleteIndexRefused();
+    void seekAnywhereIsOneBlockRead();
 
 private:
     QTemporaryDir m_tmp;
@@ -99,8 +103,8 @@ void TestReplayPlayback::initTestCase() {
     spec.wrenchNs = test::varyingDensity();
     // Configurations: before the first sample, inside the 1 kHz run, exactly at a sample's time,
     // in the gap, in the burst, and after the last sample (never emitted).
-    spec.configNs = {-10'000'000, 200'000'000, 500'000'000, 1'400'000'000, 1'750'000'000,
-                     2'000'000'000, 5'150'000'000, 9'000'000'000};
+    spec.configNs = {-10'000'000,   200'000'000,   500'000'000,   1'400'000'000,
+                     1'750'000'000, 2'000'000'000, 5'150'000'000, 9'000'000'000};
     test::appendRun(spec.markerNs, 100'000'000, 100'000'000, 30);  // 10 Hz, 0.1 .. 3.0 s
     spec.sampleRateHz = 8000;
     m_data = test::writeReplaySession(m_dir, spec);
@@ -279,8 +283,8 @@ void TestReplayPlayback::sideStreamsInTimeOrder() {
             ++nm;
         }
     }
-    QCOMPARE(nw, m_data.wrench.size());              // every sample once, in order
-    QCOMPARE(nc, m_data.config.size() - 1);          // all but the one after the last sample
+    QCOMPARE(nw, m_data.wrench.size());      // every sample once, in order
+    QCOMPARE(nc, m_data.config.size() - 1);  // all but the one after the last sample
     QCOMPARE(nm, m_data.markers.size());
     // A configuration and a marker frame at exactly a sample's time (0.5 s: row 2, frame 4)
     // come before that sample, the configuration first.
@@ -330,9 +334,11 @@ void TestReplayPlayback::speedRefusedWithAReason() {
                      std::numeric_limits<double>::infinity()}) {
         const std::string why = checkReplaySpeed(v);
         QVERIFY2(!why.empty(), QByteArray::number(v));
-        QVERIFY2(QString::fromStdString(why).startsWith("speed must be in 0.1..10, got"), why.c_str());
+        QVERIFY2(QString::fromStdString(why).startsWith("speed must be in 0.1..10, got"),
+                 why.c_str());
     }
-    QCOMPARE(QString::fromStdString(checkReplaySpeed(20)), QStringLiteral("speed must be in 0.1..10, got 20"));
+    QCOMPARE(QString::fromStdString(checkReplaySpeed(20)),
+             QStringLiteral("speed must be in 0.1..10, got 20"));
     for (double v : {0.1, 1.0, 2.5, 10.0}) QVERIFY(checkReplaySpeed(v).empty());
     session::Session s(m_dir);
     ReplayPlayer p(s);
@@ -372,7 +378,8 @@ void TestReplayPlayback::loopWrapsWithTheOriginalSpacing() {
         const std::int64_t due = p.nextDueNs();
         if (p.index() == 200 && wrapDue == 0) wrapDue = due;
         while (p.takeDue(due, item))
-            if (item.kind == ReplayItem::Kind::Wrench) seen.push_back(std::size_t(item.wrench.sequence - 1000));
+            if (item.kind == ReplayItem::Kind::Wrench)
+                seen.push_back(std::size_t(item.wrench.sequence - 1000));
     }
     // 151..200, then 101..200, then 101..150.
     QCOMPARE(seen.size(), std::size_t{200});
@@ -394,7 +401,8 @@ void TestReplayPlayback::loopRefusals() {
     ReplayPlayer p(s);
     QVERIFY(QString::fromStdString(p.setLoop(2, 1)).contains("end must be after the start"));
     QVERIFY(QString::fromStdString(p.setLoop(std::nan(""), 1)).contains("finite"));
-    QVERIFY(QString::fromStdString(p.setLoop(3.1, 4.9)).contains("no sample in 3.1..4.9 s"));  // the gap
+    QVERIFY(QString::fromStdString(p.setLoop(3.1, 4.9))
+                .contains("no sample in 3.1..4.9 s"));  // the gap
     QVERIFY(QString::fromStdString(p.setLoop(100, 200)).contains("the session spans"));
     QVERIFY(!p.looping());
     QVERIFY(p.setLoop(4.9, 5.05).empty());  // the lone sample at 5 s
@@ -430,9 +438,9 @@ void TestReplayPlayback::jumpAndEnds() {
     p.jump(1.0, 0);       // 1.1 s: sample 1100 (or 1101, as the sum rounds)
     QCOMPARE(p.index(), std::uint64_t(firstAtOrAfter(w, w[100].t + 1.0)));
     QVERIFY(p.index() == 1100 || p.index() == 1101);
-    p.jump(0.5, 0);       // 1.6 s in the gap: the burst's first
+    p.jump(0.5, 0);  // 1.6 s in the gap: the burst's first
     QCOMPARE(p.index(), std::uint64_t{1200});
-    p.jump(-1.0, 0);      // 0.7 s
+    p.jump(-1.0, 0);  // 0.7 s
     QCOMPARE(p.index(), std::uint64_t(firstAtOrAfter(w, w[1200].t - 1.0)));
     QVERIFY(std::abs(p.time() - 0.7) < 1.001e-3);
     p.toEnd(0);
@@ -503,7 +511,7 @@ void TestReplayPlayback::markersInCorrespondenceOrderAndRegistered() {
 void TestReplayPlayback::nominalRateFromTheFirstBlock() {
     const std::string dir = m_tmp.filePath("norate").toStdString();
     ReplaySessionSpec spec;
-    test::appendRun(spec.wrenchNs, 0, 500'000, 600);     // 2 kHz
+    test::appendRun(spec.wrenchNs, 0, 500'000, 600);            // 2 kHz
     test::appendRun(spec.wrenchNs, 400'000'000, 100'000, 100);  // a faster tail in block 0
     spec.sampleRateHz = 0;
     test::writeReplaySession(dir, spec);
@@ -525,11 +533,49 @@ void TestReplayPlayback::incompleteIndexRefused() {
         ReplayPlayer p(s);
         QFAIL("a session whose index does not cover wrench.csv was played");
     } catch (const session::SessionError& e) {
-        QVERIFY2(QString::fromUtf8(e.what()).contains("wrench.csv: its index does not cover"), e.what());
+        QVERIFY2(QString::fromUtf8(e.what()).contains("wrench.csv: its index does not cover"),
+                 e.what());
     }
     QVERIFY(s.buildIndexes({}, false));
     ReplayPlayer p(s);
     QCOMPARE(p.sampleCount(), std::uint64_t{2500});
+}
+
+void TestReplayPlayback::seekAnywhereIsOneBlockRead() {
+    // 200,000 samples at 8 kHz (25 s, 200 blocks): 2,000 seeks to random times each land on
+    // the first sample at or after the target and read at most one block; the player never
+    // holds more than one block of the wrench stream.
+    const std::string dir = m_tmp.filePath("long").toStdString();
+    ReplaySessionSpec spec;
+    test::appendRun(spec.wrenchNs, 0, 125'000, 200'000);
+    test::appendRun(spec.configNs, 0, 10'000'000, 2500);  // 100 Hz: 3 blocks
+    const ReplaySessionData d = test::writeReplaySession(dir, spec);
+    session::Session s(dir);
+    QCOMPARE(s.wrench().blockCount(), std::size_t{200});
+    ReplayCursor c(s.wrench());
+    ReplayPlayer p(s);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> when(-1.0, 26.0);
+    const std::int64_t began = steadyNowNs();
+    for (int k = 0; k < 2000; ++k) {
+        const double t = when(rng);
+        const std::uint64_t reads = c.blockReads();
+        c.seekTime(t);
+        QVERIFY(c.blockReads() - reads <= 1);
+        const std::size_t want = firstAtOrAfter(d.wrench, t);
+        if (t > d.wrench.back().t)
+            QVERIFY(c.atEnd());
+        else
+            QCOMPARE(c.row(), std::uint64_t(want));
+        p.seek(t, 0);
+        QCOMPARE(p.index(), std::uint64_t(want));
+        std::vector<ReplayItem> items = drain(p, 0);
+        QCOMPARE(int(items.front().kind), int(ReplayItem::Kind::Configuration));
+        QVERIFY(items.front().t <= d.wrench[want].t);
+        QVERIFY(items.front().t > d.wrench[want].t - 0.01);  // the row in force, 100 Hz
+    }
+    const double perSeekUs = double(steadyNowNs() - began) * 1e-3 / 2000.0;
+    qInfo("2000 random seeks over 200 blocks: %.1f us per cursor + player seek", perSeekUs);
 }
 
 QTEST_GUILESS_MAIN(TestReplayPlayback)

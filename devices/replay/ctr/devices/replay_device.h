@@ -49,13 +49,13 @@ namespace ctr::devices {
 
 /// The replay device's settings; JSON keys in brackets (replaySettingsSchema()).
 struct ReplaySettings {
-    QString session;        ///< ["session"] the session folder (required)
-    double speed = 1.0;     ///< ["speed"] 0.1..10
-    bool autoplay = true;   ///< ["autoplay"] play once started (else paused on the first sample)
-    double startS = 0;      ///< ["start_s"] the first position: the first sample at or after it
-    bool loop = false;      ///< ["loop"] loop [loop_from_s, loop_to_s]
-    double loopFromS = 0;   ///< ["loop_from_s"]
-    double loopToS = 0;     ///< ["loop_to_s"] 0: the session's end
+    QString session;       ///< ["session"] the session folder (required)
+    double speed = 1.0;    ///< ["speed"] 0.1..10
+    bool autoplay = true;  ///< ["autoplay"] play once started (else paused on the first sample)
+    double startS = 0;     ///< ["start_s"] the first position: the first sample at or after it
+    bool loop = false;     ///< ["loop"] loop [loop_from_s, loop_to_s]
+    double loopFromS = 0;  ///< ["loop_from_s"]
+    double loopToS = 0;    ///< ["loop_to_s"] 0: the session's end
     std::size_t queueCapacity = 16384;  ///< ["queue_capacity"] 256..1048576 wrench samples
 
     /// replaySettingsSchema().validate(json). Throws DeviceFactory::SettingsError naming the key.
@@ -77,16 +77,16 @@ public:
     QString kind() const override { return QStringLiteral("replay"); }
     /// The session's estimator.sample_rate_hz, or 1 / the median step of the first block (known
     /// once started; 0 before if session.json has no rate).
-    double nominalSampleRateHz() const override {
-        return m_rateHz.load(std::memory_order_acquire);
-    }
+    double nominalSampleRateHz() const override { return m_rateHz.load(std::memory_order_acquire); }
     const ReplaySettings& settings() const { return m_settings; }
 
     // ---- Control: any thread; carried out by the device thread within a wake-up ----
+    // Slots and Q_INVOKABLE, so that a device made by the plugin (whose ReplayDevice
+    // meta-object is the plugin library's) is driven by name: QMetaObject::invokeMethod(dev,
+    // "seek", Q_ARG(double, t)), connect(dev, SIGNAL(seeked(double)), ...).
+public slots:
     void play();
     void pause();
-    /// Refused (false, `reason` set if given) outside 0.1..10; then nothing is queued.
-    bool setSpeed(double speed, QString* reason = nullptr);
     /// To the first sample at or after t (the last if none, the first if t is before it).
     void seek(double t);
     void stepForward();
@@ -94,27 +94,37 @@ public:
     void jump(double seconds);
     void toStart();
     void toEnd();
+    void clearLoop();
+
+public:
+    /// Refused (false, `reason` set if given) outside 0.1..10; then nothing is queued.
+    Q_INVOKABLE bool setSpeed(double speed, QString* reason = nullptr);
     /// Refused (false, `reason`) if the range is not finite or t1 <= t0; a range without a
     /// sample is refused by the thread (errorOccurred with the reason, state stays Running).
-    bool setLoop(double t0, double t1, QString* reason = nullptr);
-    void clearLoop();
+    Q_INVOKABLE bool setLoop(double t0, double t1, QString* reason = nullptr);
 
     // ---- State: thread-safe reads ----
     /// The current sample's session t (the last pushed, or the target of a navigation).
-    double position() const noexcept { return m_position.load(std::memory_order_acquire); }
+    Q_INVOKABLE double position() const noexcept {
+        return m_position.load(std::memory_order_acquire);
+    }
     /// Its index among the session's samples.
     std::uint64_t positionIndex() const noexcept { return m_index.load(std::memory_order_acquire); }
-    bool playing() const noexcept { return m_playing.load(std::memory_order_acquire); }
-    bool atEnd() const noexcept { return m_atEnd.load(std::memory_order_acquire); }
-    double speed() const noexcept { return m_speed.load(std::memory_order_acquire); }
+    Q_INVOKABLE bool playing() const noexcept { return m_playing.load(std::memory_order_acquire); }
+    Q_INVOKABLE bool atEnd() const noexcept { return m_atEnd.load(std::memory_order_acquire); }
+    Q_INVOKABLE double speed() const noexcept { return m_speed.load(std::memory_order_acquire); }
     /// Known once started: the session's span and size.
-    double firstT() const noexcept { return m_firstT.load(std::memory_order_acquire); }
-    double lastT() const noexcept { return m_lastT.load(std::memory_order_acquire); }
+    Q_INVOKABLE double firstT() const noexcept { return m_firstT.load(std::memory_order_acquire); }
+    Q_INVOKABLE double lastT() const noexcept { return m_lastT.load(std::memory_order_acquire); }
     std::uint64_t sampleCount() const noexcept { return m_count.load(std::memory_order_acquire); }
     /// Navigations carried out (seeks, steps, jumps, loop wraps).
-    std::uint64_t navigations() const noexcept { return m_navigations.load(std::memory_order_acquire); }
+    std::uint64_t navigations() const noexcept {
+        return m_navigations.load(std::memory_order_acquire);
+    }
     /// Times the thread waited for room in the wrench queue.
-    std::int64_t queueWaits() const noexcept { return m_queueWaits.load(std::memory_order_relaxed); }
+    std::int64_t queueWaits() const noexcept {
+        return m_queueWaits.load(std::memory_order_relaxed);
+    }
     /// Set at start(): the marker names in the order of the frames' markers, and what the
     /// player could not use (ReplayPlayer::notes()). Read them on the thread that started it.
     const std::vector<std::string>& markerNames() const { return m_markerNames; }
@@ -150,7 +160,17 @@ protected:
 
 private:
     enum class Op : std::uint8_t {
-        Play, Pause, Speed, Seek, StepForward, StepBack, Jump, ToStart, ToEnd, Loop, ClearLoop
+        Play,
+        Pause,
+        Speed,
+        Seek,
+        StepForward,
+        StepBack,
+        Jump,
+        ToStart,
+        ToEnd,
+        Loop,
+        ClearLoop
     };
     struct Command {
         Op op = Op::Play;
