@@ -1267,19 +1267,19 @@ void MainWindow::connectReplay() {
     };
     QObject* t = m_timeline;
     disconnect(m_timeline, nullptr, this, nullptr);
-    connect(m_timeline, &ui::SessionTimeline::playRequested, this, [call] { call("invokePlay"); });
-    connect(m_timeline, &ui::SessionTimeline::pauseRequested, this, [call] { call("invokePause"); });
-    connect(m_timeline, &ui::SessionTimeline::seekRequested, this, [call](double s) { call("invokeSeek", Q_ARG(double, s)); });
+    connect(m_timeline, &ui::SessionTimeline::playRequested, this, [call] { call("play"); });
+    connect(m_timeline, &ui::SessionTimeline::pauseRequested, this, [call] { call("pause"); });
+    connect(m_timeline, &ui::SessionTimeline::seekRequested, this, [call](double s) { call("seek", Q_ARG(double, s)); });
     connect(m_timeline, &ui::SessionTimeline::stepRequested, this, [call](int d) {
-        call(d > 0 ? "invokeStepForward" : "invokeStepBack");
+        call(d > 0 ? "stepForward" : "stepBack");
     });
-    connect(m_timeline, &ui::SessionTimeline::jumpRequested, this, [call](double s) { call("invokeJump", Q_ARG(double, s)); });
-    connect(m_timeline, &ui::SessionTimeline::speedChanged, this, [call](double v) { call("invokeSetSpeed", Q_ARG(double, v)); });
+    connect(m_timeline, &ui::SessionTimeline::jumpRequested, this, [call](double s) { call("jump", Q_ARG(double, s)); });
+    connect(m_timeline, &ui::SessionTimeline::speedChanged, this, [call](double v) { call("setSpeed", Q_ARG(double, v)); });
     connect(m_timeline, &ui::SessionTimeline::loopChanged, this, [call](bool on, double a, double b) {
         if (on)
-            call("invokeSetLoop", Q_ARG(double, a), Q_ARG(double, b));
+            call("setLoop", Q_ARG(double, a), Q_ARG(double, b));
         else
-            call("invokeClearLoop");
+            call("clearLoop");
     });
     (void)t;
     // After a jump the filter starts afresh and the plots clear: no transient from the jump.

@@ -130,21 +130,6 @@ public:
     const std::vector<std::string>& markerNames() const { return m_markerNames; }
     const std::vector<std::string>& notes() const { return m_notes; }
 
-    // ---- The controls by name, for callers across the plugin boundary ----
-    // A device made by the plugin has the plugin's copy of this class: the application reaches
-    // its controls through Qt's meta-object system (QMetaObject::invokeMethod(device,
-    // "invokeSeek", Q_ARG(double, t))), as it does the simulator's setTipMass.
-    Q_INVOKABLE void invokePlay() { play(); }
-    Q_INVOKABLE void invokePause() { pause(); }
-    Q_INVOKABLE bool invokeSetSpeed(double speed) { return setSpeed(speed); }
-    Q_INVOKABLE void invokeSeek(double t) { seek(t); }
-    Q_INVOKABLE void invokeStepForward() { stepForward(); }
-    Q_INVOKABLE void invokeStepBack() { stepBack(); }
-    Q_INVOKABLE void invokeJump(double seconds) { jump(seconds); }
-    Q_INVOKABLE bool invokeSetLoop(double t0, double t1) { return setLoop(t0, t1); }
-    Q_INVOKABLE void invokeClearLoop() { clearLoop(); }
-    Q_INVOKABLE double invokePosition() const { return position(); }
-
 signals:
     /// After each navigation (seek, step, jump, start, end, a loop's wrap) once its sample is
     /// pushed: `t` its session time. From the device thread (queued to the GUI).
