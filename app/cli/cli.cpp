@@ -518,6 +518,9 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "drive") return runDrive({args.begin() + 1, args.end()}, out, err);
     if (command == "record") return runRecord({args.begin() + 1, args.end()}, out, err);
     if (command == "crop") return runCrop({args.begin() + 1, args.end()}, out);
+    if (command == "import") return runImport({args.begin() + 1, args.end()}, out, err);
+    if (command == "evaluate") return runEvaluate({args.begin() + 1, args.end()}, out, err);
+    if (command == "register") return runRegister({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -622,6 +625,9 @@ std::string mainUsage() {
            "  accuracy-study  Algorithm 1 against the Cosserat model over n = 5..200 links\n"
            "  record          record a session from a rig while estimating\n"
            "  crop            a time range of a session as a new session\n"
+           "  import          tracked markers (Motive or plain CSV) as a session's markers.csv\n"
+           "  register        the tracker frame's registration into W, saved in the session\n"
+           "  evaluate        a session's estimate against its markers (the paper's Table 5)\n"
            "  devices         the device plugins found: kind, API version, hardware present\n"
            "  stream          run a rig's devices for a while: rate, loss, last sample\n"
            "  drive           move a drive (home, move, jog) and wait until it is there\n"

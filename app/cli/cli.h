@@ -150,6 +150,16 @@ int runStreamDevices(const std::vector<std::string>& args, std::ostream& out, st
 int runDrive(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// "ctrsense-cli crop ..." (cli_session.cpp): a range of a session as a new session.
 int runCrop(const std::vector<std::string>& args, std::ostream& out);
+/// "ctrsense-cli import ..." and "ctrsense-cli evaluate ..." (cli_markers.cpp): tracked markers
+/// into a session, and the session's estimate against them (the paper's Table 5 figures).
+/// Skipped rows are reported on `err`.
+int runImport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli register ...": the tracker frame's registration X_WT into session.json.
+int runRegister(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".
+/// Throws UsageError naming `what` (cli_session.cpp).
+double parseSessionTime(std::string_view text, const std::string& what);
 /// "ctrsense-cli record ..." (cli_devices.cpp): a rig recorded as a session while estimating.
 int runRecord(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 

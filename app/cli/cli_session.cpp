@@ -17,17 +17,6 @@ using Options = std::map<std::string, std::string>;
 
 Options toMap(const std::vector<std::pair<std::string, std::string>>& v) { return {v.begin(), v.end()}; }
 
-/// Seconds from the session's start: a finite number, "S" or "Ss".
-double parseSeconds(std::string_view text, const std::string& what) {
-    std::string_view number = text;
-    if (!number.empty() && number.back() == 's') number.remove_suffix(1);
-    double v = 0;
-    const auto [end, ec] = std::from_chars(number.data(), number.data() + number.size(), v);
-    if (number.empty() || ec != std::errc() || end != number.data() + number.size() || !std::isfinite(v))
-        throw UsageError(what + ": expected seconds from the session's start, got " + quoteExcerpt(text));
-    return v;
-}
-
 std::string cropUsage() {
     return "Usage: ctrsense-cli crop --session DIR --from T0 --to T1 --out DIR2\n"
            "\n"
@@ -40,6 +29,16 @@ std::string cropUsage() {
 }
 
 }  // namespace
+
+double parseSessionTime(std::string_view text, const std::string& what) {
+    std::string_view number = text;
+    if (!number.empty() && number.back() == 's') number.remove_suffix(1);
+    double v = 0;
+    const auto [end, ec] = std::from_chars(number.data(), number.data() + number.size(), v);
+    if (number.empty() || ec != std::errc() || end != number.data() + number.size() || !std::isfinite(v))
+        throw UsageError(what + ": expected seconds from the session's start, got " + quoteExcerpt(text));
+    return v;
+}
 
 int runCrop(const std::vector<std::string>& args, std::ostream& out) {
     const Options o = toMap(parseOptions(args,
@@ -56,8 +55,8 @@ int runCrop(const std::vector<std::string>& args, std::ostream& out) {
     }
     for (const char* required : {"--session", "--from", "--to", "--out"})
         if (!o.count(required)) throw UsageError(std::string("crop: ") + required + " is required");
-    const double from = parseSeconds(o.at("--from"), "--from");
-    const double to = parseSeconds(o.at("--to"), "--to");
+    const double from = parseSessionTime(o.at("--from"), "--from");
+    const double to = parseSessionTime(o.at("--to"), "--to");
     if (from > to) throw UsageError("crop: --from is after --to");
     const session::CropCounts c = session::cropSession(o.at("--session"), from, to, o.at("--out"));
     std::string text = "{\"dir\":\"";
