@@ -116,3 +116,8 @@ ctrsense_add_test(NAME tst_run_stats SOURCES app/tst_run_stats.cpp LIBS ctr::gui
 # It also runs the ctrsense executable for its command-line errors.
 target_compile_definitions(tst_run_stats PRIVATE CTRSENSE_GUI="$<TARGET_FILE:ctrsense>")
 add_dependencies(tst_run_stats ctrsense)
+
+# ctrsense-cli import and evaluate (issue 11, "Markers"), on sessions the test records.
+ctrsense_add_test(NAME tst_cli_markers SOURCES app/tst_cli_markers.cpp LIBS ctr::core Qt6::Core LABELS app)
+target_compile_definitions(tst_cli_markers PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_markers ctrsense-cli)
