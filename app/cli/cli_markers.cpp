@@ -110,8 +110,8 @@ std::string evaluateUsage() {
            "\"mae_backbone_mm\" (mean over every matched marker of every frame), \"std_backbone_mm\"\n"
            "(sample std), \"max_backbone_mm\", \"mae_tip_mm\", \"std_tip_mm\", \"max_tip_mm\" (the\n"
            "marker at the tip), \"backbone_count\", \"tip_count\", \"frames\" (in range),\n"
-           "\"frames_without_estimate\", \"wrench_samples\", \"model\", \"scheme\", \"links\"}; null where\n"
-           "there is no data.\n"
+           "\"frames_without_estimate\", \"no_estimate\" ({status: frames}), \"wrench_samples\",\n"
+           "\"model\", \"scheme\", \"links\"}; null where there is no data.\n"
            "Exit codes: 0 done, 1 a file or session problem, 2 usage.\n";
 }
 
@@ -218,11 +218,11 @@ SamplePipelineOptions sessionPipelineOptions(const session::Session& s, std::opt
 /// Re-estimates the session's wrench stream: every sample in order through the pipeline's
 /// calibration, gate and filter (the configuration in force from config.csv), and, for each
 /// query time times[i] (non-decreasing), the model on the newest sample at or before it:
-/// at(i, backbone in B) or at(i, nullptr) when that sample has no estimate (refused by the
-/// gate, the model failed, or no sample yet). The model runs only at the query times. Returns
+/// at(i, backbone in B, nullptr) or at(i, nullptr, why) when that sample has no estimate
+/// (why: the gate's or the model's status name, or "no wrench sample yet"). The model runs only at the query times. Returns
 /// the wrench samples conditioned (reading stops after the last query time).
 std::size_t reestimateAt(session::Session& s, SamplePipelineOptions po, const std::vector<double>& times,
-                         const std::function<void(std::size_t, const Backbone*)>& at) {
+                         const std::function<void(std::size_t, const Backbone*, const char*)>& at) {
     const session::SessionInfo& info = s.info();
     ConfigTrack configs = readConfigs(s);
 
@@ -263,22 +263,24 @@ std::size_t reestimateAt(session::Session& s, SamplePipelineOptions po, const st
 
     std::size_t samples = 0;
     // The newest conditioned sample so far.
-    bool haveLast = false, lastOk = false;
+    bool haveLast = false;
     Configuration lastQ;
     Wrench lastFiltered;
     std::size_t frame = 0;
+    EstimateStatus lastStatus = EstimateStatus::Ok;
     const auto evaluateFrame = [&](std::size_t f) {
-        const Backbone* b = nullptr;
-        if (lastOk) {
-            if (cosserat) {
-                const CosseratSolution& sol = pipeline.solveCosserat(lastQ, lastFiltered, *cws);
-                if (sol.converged && resampleCentreline(sol, 0.001, cosseratBackbone) > 0) b = &cosseratBackbone;
-            } else if (pipeline.estimateAlgorithm1(lastQ, lastFiltered, ws).ok()) {
-                b = &ws.backbone;
-            }
+        if (lastStatus != EstimateStatus::Ok) return at(f, nullptr, toString(lastStatus));
+        if (cosserat) {
+            const CosseratSolution& sol = pipeline.solveCosserat(lastQ, lastFiltered, *cws);
+            if (sol.converged && resampleCentreline(sol, 0.001, cosseratBackbone) > 0)
+                return at(f, &cosseratBackbone, nullptr);
+            return at(f, nullptr, toString(sol.status));
         }
-        at(f, b);
+        const EstimateResult e = pipeline.estimateAlgorithm1(lastQ, lastFiltered, ws);
+        if (e.ok()) return at(f, &ws.backbone, nullptr);
+        at(f, nullptr, toString(e.status));
     };
+    const char* const noSample = "no wrench sample yet";
     const auto frameDue = [&](double t) { return frame < times.size() && times[frame] < t; };
     for (std::size_t blk = 0; blk < w.blockCount(); ++blk) {
         if (blk > 0) {
@@ -294,7 +296,7 @@ std::size_t reestimateAt(session::Session& s, SamplePipelineOptions po, const st
                 if (haveLast)
                     evaluateFrame(frame);
                 else
-                    at(frame, nullptr);
+                    at(frame, nullptr, noSample);
                 ++frame;
             }
             const Configuration& q = configs.at(t);
@@ -304,7 +306,7 @@ std::size_t reestimateAt(session::Session& s, SamplePipelineOptions po, const st
             const ConditionedSample& c = pipeline.condition(raw, q, flags);
             ++samples;
             haveLast = true;
-            lastOk = c.status == EstimateStatus::Ok;
+            lastStatus = c.status;
             lastQ = q;
             lastFiltered = c.filtered_B;
         }
@@ -315,7 +317,7 @@ std::size_t reestimateAt(session::Session& s, SamplePipelineOptions po, const st
         if (haveLast)
             evaluateFrame(frame);
         else
-            at(frame, nullptr);
+            at(frame, nullptr, noSample);
     }
     return samples;
 }
@@ -357,7 +359,7 @@ double findOffset(session::Session& s, const MarkerSeries& series, const MarkerM
     SamplePipelineOptions po = sessionPipelineOptions(s, EstimatorModel::Algorithm1, std::nullopt, std::nullopt);
     const double nan = std::numeric_limits<double>::quiet_NaN();
     std::vector<Vec3> pe(grid.size(), Vec3(nan, nan, nan));
-    reestimateAt(s, po, grid, [&](std::size_t i, const Backbone* b) {
+    reestimateAt(s, po, grid, [&](std::size_t i, const Backbone* b, const char*) {
         if (b) pe[i] = b->tip_B().p;
     });
     const std::vector<double> ve = speeds(pe);
@@ -550,9 +552,11 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
     MarkerErrorAccumulator acc(correspondence);
     std::vector<double> errors;
     std::size_t framesNoEstimate = 0;
-    const std::size_t samples = reestimateAt(s, po, times, [&](std::size_t i, const Backbone* b) {
+    std::map<std::string, std::size_t> why;  // frames without an estimate, by reason
+    const std::size_t samples = reestimateAt(s, po, times, [&](std::size_t i, const Backbone* b, const char* reason) {
         if (!b) {
             ++framesNoEstimate;
+            ++why[reason];
             return;
         }
         markerErrors(robot.X_WB, *b, X_WT, correspondence, match, series, first + i, errors);
@@ -569,8 +573,10 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
                        ",\"max_tip_mm\":" + jsonNumber(r.max_tip_mm) +
                        ",\"backbone_count\":" + std::to_string(r.backbone_count) +
                        ",\"tip_count\":" + std::to_string(r.tip_count) + ",\"frames\":" + std::to_string(framesInRange) +
-                       ",\"frames_without_estimate\":" + std::to_string(framesNoEstimate) +
-                       ",\"wrench_samples\":" + std::to_string(samples) + ",\"model\":\"" +
+                       ",\"frames_without_estimate\":" + std::to_string(framesNoEstimate) + ",\"no_estimate\":{";
+    for (auto it = why.begin(); it != why.end(); ++it)
+        text += (it == why.begin() ? "" : ",") + jsonString(it->first) + ":" + std::to_string(it->second);
+    text += std::string("}") + ",\"wrench_samples\":" + std::to_string(samples) + ",\"model\":\"" +
                        (use == EstimatorModel::Cosserat ? "cosserat" : "algorithm1") + "\",\"scheme\":\"" +
                        toString(po.estimator.scheme) +
                        "\",\"links\":" + std::to_string(po.estimator.linksPerSegment) + "}\n";

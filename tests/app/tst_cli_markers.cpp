@@ -56,7 +56,7 @@ using MarkerSource = std::function<void(double t, MarkerFrame& frame)>;
 /// A session of a constant hold with 25 g at the tip, no sensor noise, markers at 100 Hz from
 /// kSettle on, from `markers`.
 SessionInfo recordSession(const std::string& dir, RobotSimulator& sim, const MarkerSource& markers,
-                          double duration = kDuration) {
+                          double duration = kDuration, std::uint32_t markerSampleFlags = 0) {
     SessionInfo info;
     info.ctrsenseVersion = "test";
     info.startUtc = utcNow();
@@ -80,9 +80,11 @@ SessionInfo recordSession(const std::string& dir, RobotSimulator& sim, const Mar
             q = now;
             w.appendConfiguration(s.hostNs, configs++, q, nullptr);
         }
-        w.appendWrench(s);
         // Every 10th sample (100 Hz at 1 kHz) from kSettle on, on the sample's own t.
-        if (sample++ % 10 == 0 && s.t + 1e-9 >= kSettle) {
+        const bool markerHere = sample++ % 10 == 0 && s.t + 1e-9 >= kSettle;
+        if (markerHere) s.flags = markerSampleFlags;
+        w.appendWrench(s);
+        if (markerHere) {
             MarkerFrame f;
             f.sequence = seq++;
             f.t = s.t;
@@ -131,6 +133,7 @@ private slots:
     void importMotive();
     void registerUnloaded();
     void importFindsOffset();
+    void evaluateSampleAtOrBefore();
     void usageErrors();
     void badFiles();
 };
@@ -436,6 +439,34 @@ void TestCliMarkers::importFindsOffset() {
                                       "--session", QString::fromStdString(dir2)});
     QCOMPARE(n.exitCode, 1);
     QVERIFY2(n.err.contains("--offset"), n.err.constData());
+}
+
+void TestCliMarkers::evaluateSampleAtOrBefore() {
+    // Each marker frame shares its t with a wrench sample that the device flagged: the newest
+    // sample at or before the frame is that one, which has no estimate, so no frame has one
+    // (taking the sample before it would give every frame an estimate).
+    QTemporaryDir tmp;
+    const Robot robot = testRobot();
+    RobotSimulator sim(robot, SimulationScript::constant(testConfiguration(), kTipForce_W), quietOptions());
+    const std::string dir = tmp.filePath("s").toStdString();
+    recordSession(dir, sim, [&](double t, MarkerFrame& f) { QVERIFY(sim.markersAt(t, f)); }, kDuration,
+                  SampleFlag::DeviceError);
+    const test::CliResult r = runCli({"evaluate", "--session", QString::fromStdString(dir), "--json"});
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    const QJsonObject j = parseLine(r.out);
+    qInfo("%s", r.out.trimmed().constData());
+    QCOMPARE(j["samples"].toInt(), 0);
+    QCOMPARE(j["frames_without_estimate"].toInt(), 101);
+    QVERIFY(j["mae_backbone_mm"].isNull());  // no data: null, never 0
+    const QJsonObject why = j["no_estimate"].toObject();
+    QCOMPARE(why.size(), 1);
+    QCOMPARE(why.begin().value().toInt(), 101);
+
+    // A scheme and link count beyond its turn bound: every frame refused, with the status.
+    const test::CliResult b = runCli({"evaluate", "--session", QString::fromStdString(dir), "--json", "--scheme",
+                                      "paper", "--links", "2"});
+    QVERIFY2(b.exitCode == 0, b.err.constData());
+    QCOMPARE(parseLine(b.out)["frames_without_estimate"].toInt(), 101);
 }
 
 void TestCliMarkers::usageErrors() {
