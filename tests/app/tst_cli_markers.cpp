@@ -65,7 +65,7 @@ SessionInfo recordSession(const std::string& dir, RobotSimulator& sim, const Mar
     info.rigName = "sim";
     info.estimator.sampleRateHz = kRate;
     info.correspondence.clear();
-    for (const ctr::MarkerCorrespondence& m : defaultCorrespondence()) info.correspondence.push_back({m.name, m.arcFromTip});
+    info.correspondence = defaultCorrespondence();
     SessionWriter w(dir, info, {});
     const auto ns = [&](double t) { return info.startSteadyNs + std::llround(t * 1e9); };
     Configuration q = sim.configurationAt(0);
@@ -221,7 +221,7 @@ void TestCliMarkers::evaluateDisplacedAndOccluded() {
         f.count = 15;
         for (int k = 0; k < 15; ++k) {
             const auto i = static_cast<std::size_t>(k);
-            const auto p = pointAtArcLength(b, sTip - c[i].arcFromTip);
+            const auto p = pointAtArcLength(b, sTip - c[i].sFromTipM);
             f.p_W[i] = robot.X_WB.apply(*p) + Vec3(1e-3, 0, 0);
         }
         f.p_W[4] = Vec3(nan, nan, nan);

@@ -725,8 +725,11 @@ void TestMainWindow::tareIsSavedToTheRigFile() {
 void TestMainWindow::recordButtonRecordsTheRigAsASession() {
     // Issue 11: File > Record (Ctrl+R) records the running rig into a new folder of the
     // sessions folder; the status bar shows the recording; a tare and a drive move land in it.
-    const MainWindowOptions o = rigOptions(
-        "record.ini", CTRSENSE_SOURCE_DIR "/resources/rigs/sim-fake-drive-tracker.json");
+    // A copy of the example rig: the tare below is saved into the rig file.
+    QTemporaryDir rigDir;
+    const QString rigPath = copyExampleRig(rigDir);
+    QVERIFY(!rigPath.isEmpty());
+    const MainWindowOptions o = rigOptions("record.ini", rigPath);
     MainWindow w(o);
     w.show();
     QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().estimates > 10, 20000);
