@@ -141,7 +141,6 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
         if (!prepareSession(options.sessionPath, &error)) addMessage("session: " + error);
     }
     startPipeline();
-    connectReplay();
     m_frameTimer.setTimerType(Qt::PreciseTimer);
     m_frameTimer.setInterval(FramePacer::kMinIntervalMs);  // up to ~60 Hz; paced in onFrame
     connect(&m_frameTimer, &QTimer::timeout, this, &MainWindow::onFrame);
@@ -497,6 +496,9 @@ void MainWindow::startPipeline() {
     m_motionLabel->setText(driveDevice ? "  drive: idle" : "  drive: simulator");
     m_worker->start();
     m_rig->startAll();
+    // A replay source (a session under review) is driven by the timeline, whatever restarted
+    // the pipeline (a session opened, the robot edited, settings applied).
+    connectReplay();
     showForm();
 }
 
@@ -1250,14 +1252,19 @@ bool MainWindow::openSession(const QString& dir, QString* error) {
         if (error) *error = why;
         return false;
     }
-    connectReplay();
     addMessage("session: opened " + dir);
     return true;
 }
 
 void MainWindow::connectReplay() {
     devices::Device* replay = source();
-    if (!replay || replay->kind() != QLatin1String("replay") || !m_timeline) return;
+    if (!m_timeline) return;
+    if (!replay || replay->kind() != QLatin1String("replay")) {
+        // A live rig again (File > Open rig after a review): no session, no timeline.
+        m_sessionPath.clear();
+        m_timelineDock->hide();
+        return;
+    }
     // The replay device comes from its plugin: its controls are reached through Qt's
     // meta-object system by name (as the simulator's setTipMass), never by a cast across the
     // plugin boundary.
@@ -1265,7 +1272,6 @@ void MainWindow::connectReplay() {
     auto call = [dev](const char* method, auto... args) {
         if (dev) QMetaObject::invokeMethod(dev, method, Qt::DirectConnection, args...);
     };
-    QObject* t = m_timeline;
     disconnect(m_timeline, nullptr, this, nullptr);
     connect(m_timeline, &ui::SessionTimeline::playRequested, this, [call] { call("play"); });
     connect(m_timeline, &ui::SessionTimeline::pauseRequested, this, [call] { call("pause"); });
@@ -1281,7 +1287,6 @@ void MainWindow::connectReplay() {
         else
             call("clearLoop");
     });
-    (void)t;
     // After a jump the filter starts afresh and the plots clear: no transient from the jump.
     connect(replay, SIGNAL(seeked(double)), this, SLOT(onReplaySeeked(double)));
     connect(replay, SIGNAL(playingChanged(bool)), m_timeline, SLOT(setPlaying(bool)));

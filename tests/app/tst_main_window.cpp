@@ -841,6 +841,16 @@ void TestMainWindow::sessionIsReviewedWithTheTimeline() {
     emit t->stepRequested(-1);
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 2000 * 1e-3) < 1e-12, 5000);
     QCOMPARE(w.recentSessions().value(0), dir);
+    // A pipeline restart (the robot applied again) keeps the timeline driving the new replay.
+    QString error;
+    QVERIFY2(w.setRobot(w.robot(), QString(), &error), qPrintable(error));
+    QCOMPARE(w.source()->kind(), QStringLiteral("replay"));
+    emit t->seekRequested(1.0);
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 1000 * 1e-3) < 1e-12, 5000);
+    // A live rig again: no session, no timeline.
+    QVERIFY2(w.openRig(CTRSENSE_SOURCE_DIR "/resources/rigs/sim.json", &error), qPrintable(error));
+    QVERIFY(w.sessionPath().isEmpty());
+    QVERIFY(!dock->isVisible());
 }
 
 QTEST_MAIN(TestMainWindow)
