@@ -407,9 +407,13 @@ void TestFakeDrive::disconnectsAndReconnects() {
     d.moveTo(config(0.1, 0, 0, 0));
     QCOMPARE(rejected.count(), 1);
     QVERIFY(rejected.at(0).at(1).toString().contains("reconnecting"));
-    QVERIFY(w.waitFor([&] { return d.state() == DeviceState::Running; }));
+    // The state is read at once, its stateChanged signal arrives queued: wait for both (under
+    // ASan on a loaded machine the signal came after the state, and the compare failed).
+    QVERIFY(w.waitFor([&] {
+        return d.state() == DeviceState::Running && !w.states.isEmpty() &&
+               w.states.back() == DeviceState::Running;
+    }));
     QVERIFY(w.states.contains(DeviceState::Reconnecting));
-    QCOMPARE(w.states.back(), DeviceState::Running);
     w.collect(100);
     // No report while the link was down: a gap of at least reconnect_after_s.
     const double gap = seconds(largestGapNs(w.samples));
