@@ -679,11 +679,14 @@ std::size_t StreamReader::readBlock(std::size_t i, std::vector<double>& out) con
         out.insert(out.end(), row.begin(), row.end());
         ++rows;
     }
-    if (rows != b.rows) {
+    // The rows must be the indexed ones: the count, and the first and last t (a sidecar that
+    // passed the structural checks but does not describe this file is an error, never rows
+    // under the wrong time).
+    if (rows != b.rows || out[base] != b.t0 || out[out.size() - n] != b.t1) {
         out.resize(base);
-        throw SessionError(d.path + ": block " + std::to_string(i) + " holds " +
-                           std::to_string(rows) + " rows, its index says " +
-                           std::to_string(b.rows) + " (the file changed while open?)");
+        throw SessionError(d.path + ": block " + std::to_string(i) + " is not what its index says (" +
+                           std::to_string(rows) + " rows, the index " + std::to_string(b.rows) +
+                           "; the file or its index changed?)");
     }
     return rows;
 }
