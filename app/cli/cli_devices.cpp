@@ -134,6 +134,16 @@ void appendJsonString(std::string& out, std::string_view text) {
     out += '"';
 }
 
+/// --drive URI: the drive role goes to a device made from `uri`; a device left without roles
+/// leaves the rig (the stream and record commands).
+void replaceDrive(devices::Rig& rig, const std::string& uri) {
+    for (qsizetype i = rig.devices.size() - 1; i >= 0; --i) {
+        rig.devices[i].roles.removeAll(RigRole::Drive);
+        if (rig.devices[i].roles.isEmpty()) rig.devices.removeAt(i);
+    }
+    rig.devices.push_back({QStringLiteral("drive"), qs(uri), {RigRole::Drive}});
+}
+
 /// "sensor", "drive", "tracker": what a device's capabilities make it.
 std::vector<std::string> kindsOf(const Device& d) {
     std::vector<std::string> kinds;
@@ -430,13 +440,7 @@ int runDeviceStream(const std::vector<std::string>& args, std::ostream& out, std
         rig.name = QStringLiteral("command line");
         rig.devices.push_back({QStringLiteral("source"), qs(o.at("--source")), {RigRole::Wrench}});
     }
-    if (o.count("--drive")) {
-        for (qsizetype i = rig.devices.size() - 1; i >= 0; --i) {
-            rig.devices[i].roles.removeAll(RigRole::Drive);
-            if (rig.devices[i].roles.isEmpty()) rig.devices.removeAt(i);
-        }
-        rig.devices.push_back({QStringLiteral("drive"), qs(o.at("--drive")), {RigRole::Drive}});
-    }
+    if (o.count("--drive")) replaceDrive(rig, o.at("--drive"));
 
     StreamRun run;
     int failed = 0;
@@ -722,13 +726,7 @@ int runRecordCommand(const std::vector<std::string>& args, std::ostream& out, st
         if (!o.count("--drive")) roles << RigRole::Drive;
         rig.devices.push_back({QStringLiteral("source"), qs(o.at("--source")), roles});
     }
-    if (o.count("--drive")) {
-        for (qsizetype i = rig.devices.size() - 1; i >= 0; --i) {
-            rig.devices[i].roles.removeAll(RigRole::Drive);
-            if (rig.devices[i].roles.isEmpty()) rig.devices.removeAt(i);
-        }
-        rig.devices.push_back({QStringLiteral("drive"), qs(o.at("--drive")), {RigRole::Drive}});
-    }
+    if (o.count("--drive")) replaceDrive(rig, o.at("--drive"));
     if (!robot) robot = bundledRobot();
 
     pipeline::RigRunner runner(registry, rig, *robot);
