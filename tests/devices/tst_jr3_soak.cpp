@@ -58,10 +58,9 @@ void TestJr3Soak::eightKilohertzForSixtySeconds() {
     // stops a virtual CPU for 0.5-2 ms some 15-20 times in 10 s whenever the other one is busy
     // (a bare 20-line poller spinning to 8 kHz deadlines misses 0.19 % beside any other load,
     // 0.012 % on an idle machine; docs/hardware.md), and the estimator worker keeps the other
-    // one busy. Measured here: 0.16-0.22 %, and 0.39 % in one CI run of issue 11 (the floor moves
-    // with the host). The bound below catches a pacing that regresses (sleeping at normal
-    // priority missed 1.5-16 % on this machine) with room for that spread.
-    QVERIFY2(st.missedFraction() < 0.01, "missed deadlines at or above 1 %");
+    // one busy. Measured here: 0.16-0.22 %. The bound below catches a pacing that regresses
+    // (sleeping at normal priority missed 1.5-16 % on this machine).
+    QVERIFY2(st.missedFraction() < 0.005, "missed deadlines at or above 0.5 %");
     QCOMPARE(st.readErrors, std::int64_t{0});
     QCOMPARE(jr3.drops().wrenches, std::int64_t{0});
     QCOMPARE(o.skipped, std::int64_t{0});
