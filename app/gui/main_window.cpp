@@ -30,7 +30,6 @@
 #include <QUrl>
 #include <QUrlQuery>
 
-#include <thread>
 #include <stdexcept>
 
 #include "ctr/devices/device.h"
@@ -1205,28 +1204,20 @@ bool MainWindow::prepareSession(const QString& dir, QString* error) {
         m_timeline->setOverview(w.firstT(), w.lastT(), std::move(bands));
         m_timeline->setCursorTime(w.firstT());
     };
-    if (s->indexesComplete()) {
-        showOverview(*s);
-    } else {
+    if (!s->indexesComplete()) {
+        // Indexed here, once: the replay device's start() would otherwise index it again, and a
+        // background pass beside it would write the same sidecar twice at once.
         statusBar()->showMessage("Indexing " + dir + "...");
-        QPointer<MainWindow> self(this);
-        std::thread([self, dir, showOverview]() mutable {
-            auto ss = std::make_shared<session::Session>(QFile::encodeName(dir).toStdString());
-            ss->buildIndexes([self, dir](double f) {
-                if (self)
-                    QMetaObject::invokeMethod(self, [self, dir, f] {
-                        if (self) self->statusBar()->showMessage(QString("Indexing %1: %2 %").arg(dir).arg(int(f * 100)));
-                    });
-                return static_cast<bool>(self);
-            });
-            QMetaObject::invokeMethod(qApp, [self, ss, showOverview, dir]() mutable {
-                if (!self || self->m_sessionPath != dir) return;
-                showOverview(*ss);
-                for (const std::string& w : ss->warnings()) self->addMessage("session: " + QString::fromStdString(w));
-                self->statusBar()->showMessage("Indexed " + dir, 4000);
-            });
-        }).detach();
+        QApplication::processEvents();
+        try {
+            s->buildIndexes();
+        } catch (const std::exception& e) {
+            if (error) *error = QString::fromLocal8Bit(e.what());
+            return false;
+        }
+        statusBar()->showMessage("Indexed " + dir, 4000);
     }
+    showOverview(*s);
     for (const std::string& w : s->warnings()) addMessage("session: " + QString::fromStdString(w));
     m_timelineDock->show();
     m_timelineDock->setWindowTitle("Session: " + dir);
