@@ -1,0 +1,129 @@
+#pragma once
+/// Re-estimation of a recorded session (issue 11): the session's raw wrench stream through the
+/// one per-sample pipeline (SamplePipeline: calibration, tare, flags, gate, filter, model) with
+/// the configuration in force from config.csv, on every core (ChunkPipeline: conditioning is
+/// one Serial stage, the model a Parallel one, so N threads give the same bytes as one), with
+/// progress and cancel. One engine serves every consumer: `ctrsense-cli evaluate`, `reestimate`,
+/// `export-backbone`, `study table5`, the GUI's re-estimate dialog and its comparison of two
+/// estimates.
+///
+/// The API below is the contract between the engine (core/src/reestimate.cpp) and its
+/// consumers; see docs/session-format.md "Re-estimates" for the files.
+
+#include <atomic>
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ctr/marker_metrics.h"
+#include "ctr/registration.h"
+#include "ctr/robot.h"
+#include "ctr/sample_pipeline.h"
+#include "ctr/status.h"
+
+namespace ctr::session {
+
+class Session;
+
+/// How the wrench is filtered before the model.
+enum class FilterMode {
+    Causal,     ///< the live pipeline's Butterworth low-pass (what the operator saw)
+    ZeroPhase,  ///< forward-backward (filtfilt) over the range: no lag; offline only
+};
+
+/// What a re-estimation runs. settingsOf() gives the session's own; a consumer changes fields.
+struct ReestimateSettings {
+    /// model, scheme, links, gravity, gate, full scale, filter order and cutoff.
+    /// pipeline.filter.sampleRateHz 0: session.json's nominal rate, else the median step of the
+    /// wrench stream's first block. pipeline.calibrate is forced true (wrench.csv is raw, S).
+    SamplePipelineOptions pipeline;
+    FilterMode filterMode = FilterMode::Causal;
+    /// The sensor calibration to use instead of the session robot's (R_BS, p_BS, tare_S).
+    std::optional<SensorCalibration> sensor;
+    /// Apply the tares recorded in events.csv at the times they were applied live, so a
+    /// re-estimation with the session's settings reproduces the live estimate.
+    bool recordedTares = true;
+    /// The range, s from the session's start (inclusive). Samples before fromT still pass the
+    /// conditioning (the filter and the gate are warm at fromT); only the range is estimated
+    /// and output.
+    double fromT = -std::numeric_limits<double>::infinity();
+    double toT = std::numeric_limits<double>::infinity();
+    int threads = 0;  ///< 0: hardwareThreads()
+};
+
+/// The session's own settings (session.json's estimator, the one mapping of
+/// describeSettings/workerSettingsFrom). Throws SessionError naming session.json.
+ReestimateSettings settingsOf(const Session& s);
+
+/// Progress and cancel for a long run. progress(done, total) is called on the calling thread
+/// between chunks (done, total: wrench samples of the range); a cancel flag that becomes true
+/// stops the run at the next chunk (the result says cancelled; what was written so far is a
+/// valid prefix, then removed by the writers below).
+struct RunControl {
+    std::function<void(std::size_t done, std::size_t total)> progress;
+    const std::atomic<bool>* cancel = nullptr;
+};
+
+struct ReestimateSummary {
+    std::size_t samples = 0;   ///< wrench samples estimated (in the range)
+    StatusCounts counts;       ///< by status
+    double seconds = 0;        ///< wall time of the run
+    int threads = 1;
+    bool cancelled = false;
+    std::vector<std::string> warnings;  ///< the tolerant reader's, "<file>:<line>: <reason>"
+};
+
+/// Every wrench sample of the range, estimated, written to `path` in estimates.csv's columns
+/// (t, the tip pose, status) followed by the filtered base wrench (ffx..fmz) it was estimated
+/// from, with a sidecar index (session_stream.h), atomically (a temporary name, renamed when
+/// complete; nothing is left on error or cancel). Throws SessionError / std::runtime_error
+/// naming the file.
+ReestimateSummary writeEstimates(Session& s, const ReestimateSettings& settings,
+                                 const std::string& path, const RunControl& control = {});
+
+/// The backbone of every sample of the range as CSV `t,joint,s,x,y,z` (B, m; s from the base;
+/// joint 0 at the base), atomically as writeEstimates.
+ReestimateSummary writeBackbones(Session& s, const ReestimateSettings& settings,
+                                 const std::string& path, const RunControl& control = {});
+
+/// Evaluation against the session's markers (markers.csv), at each marker frame with the newest
+/// wrench sample at or before it (`ctrsense-cli evaluate`; the GUI's table and error plot).
+struct SessionEvaluation {
+    Correspondence correspondence;
+    std::vector<double> t;         ///< s, one per marker frame in the range
+    std::vector<double> errors_m;  ///< t.size() x correspondence.size(), NaN = no error
+    std::vector<FrameError> frames;  ///< one per marker frame (frameError())
+    MarkerErrorSummary summary;      ///< Table 5's figures
+    ReestimateSummary run;
+    double error(std::size_t frame, std::size_t entry) const {
+        return errors_m[frame * correspondence.size() + entry];
+    }
+};
+/// X_WT: the session's registration (session.json) unless given. Throws naming the file when
+/// the session has no markers.
+SessionEvaluation evaluateSession(Session& s, const ReestimateSettings& settings,
+                                  const Correspondence& correspondence,
+                                  const std::optional<Pose>& X_WT = std::nullopt,
+                                  const RunControl& control = {});
+
+/// An estimate set written by writeEstimates, opened for random access (the GUI's second
+/// estimate): the backbone at any time, from the row at or before it, by re-running the model
+/// on that row's filtered wrench (microseconds), so no backbone is stored.
+class EstimateSet {
+public:
+    /// `path` from writeEstimates; `settings` the ones it was written with. Throws SessionError.
+    EstimateSet(Session& s, const std::string& path, const ReestimateSettings& settings);
+    ~EstimateSet();
+    /// The sample at or before t: false if none; status set either way when a row exists.
+    bool backboneAt(double t, Backbone& out, EstimateStatus& status, double& sampleT);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m;
+};
+
+}  // namespace ctr::session
