@@ -1,5 +1,6 @@
 #include "ctr/session.h"
 
+#include <algorithm>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -638,6 +639,15 @@ bool Session::buildIndexes(const std::function<bool(double)>& progress, bool wri
         if (!ok) return false;
     }
     return true;
+}
+
+std::vector<RecordedTare> recordedTares(const std::vector<SessionEvent>& events) {
+    std::vector<RecordedTare> out;
+    for (const SessionEvent& e : events)
+        if (e.kind == "tare" && e.values) out.push_back({e.t, *e.values});
+    std::stable_sort(out.begin(), out.end(),
+                     [](const RecordedTare& a, const RecordedTare& b) { return a.t < b.t; });
+    return out;
 }
 
 std::vector<SessionEvent> Session::readEvents() {

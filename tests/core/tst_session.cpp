@@ -94,6 +94,7 @@ private slots:
     void folderMustBeNewOrEmpty();
     void configOfAnotherRobotIsRefused();
     void cropKeepsTheRangeBitForBit();
+    void recordedTaresAreTheTareEventsInTimeOrder();
 };
 
 void TestSession::sessionJsonRoundTrip() {
@@ -634,6 +635,39 @@ void TestSession::cropKeepsTheRangeBitForBit() {
     } catch (const SessionError& e) {
         QVERIFY2(QString::fromUtf8(e.what()).contains("lies outside the session's wrench data"), e.what());
     }
+}
+
+void TestSession::recordedTaresAreTheTareEventsInTimeOrder() {
+    QTemporaryDir tmp;
+    const std::string dir = tmp.filePath("s").toStdString();
+    const SessionInfo info = makeInfo();
+    Wrench a, b, c;
+    a.force = Vec3(0.5, -0.25, 1.0 / 3.0);
+    a.moment = Vec3(1e-3, 2e-3, -3e-3);
+    b.force = Vec3(-1, 2, 3);
+    c.moment = Vec3(0, 0, 0.125);
+    {
+        SessionWriter w(dir, info, SessionWriter::Options{true, false});
+        w.appendWrench(wrenchAt(0, info.startSteadyNs));
+        // Out of time order on purpose (events come from several threads), one tare without values
+        // (refused), other kinds between them.
+        QVERIFY(w.appendEvent(info.startSteadyNs + 500'000'000, "tare", "estimator", "second", &b));
+        QVERIFY(w.appendEvent(info.startSteadyNs + 100'000'000, "tare", "estimator", "first", &a));
+        QVERIFY(w.appendEvent(info.startSteadyNs + 200'000'000, "tare", "estimator", "refused"));
+        QVERIFY(w.appendEvent(info.startSteadyNs + 300'000'000, "note", "user", "between", &c));
+        QVERIFY(w.appendEvent(info.startSteadyNs + 500'000'000, "tare", "estimator", "third", &c));
+        w.close();
+    }
+    Session s(dir);
+    const std::vector<RecordedTare> tares = recordedTares(s.readEvents());
+    QCOMPARE(tares.size(), std::size_t(3));
+    QCOMPARE(tares[0].t, 0.1);
+    QCOMPARE(tares[1].t, 0.5);
+    QCOMPARE(tares[2].t, 0.5);
+    // Values read back exactly (shortest round-trip text); ties keep their order (the later wins).
+    QVERIFY(tares[0].tare_B.force == a.force && tares[0].tare_B.moment == a.moment);
+    QVERIFY(tares[1].tare_B.force == b.force && tares[1].tare_B.moment == b.moment);
+    QVERIFY(tares[2].tare_B.force == c.force && tares[2].tare_B.moment == c.moment);
 }
 
 QTEST_GUILESS_MAIN(TestSession)

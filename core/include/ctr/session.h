@@ -176,6 +176,18 @@ struct SessionEvent {
     std::optional<Wrench> values;
 };
 
+/// A tare applied during the recording: from the sample at time t on, the estimator subtracted
+/// tare_B (base frame, N and N·m; SamplePipeline::setTare) until the next one.
+struct RecordedTare {
+    double t = 0;
+    Wrench tare_B;
+};
+/// The tares of an events list (kind "tare" with values), in time order (a stable sort: two at
+/// one time keep their order, the later wins). Events of other kinds, and tare rows without
+/// values (a refused tare), are left out. Replay and re-estimation apply these, so that both
+/// reproduce what the operator saw.
+std::vector<RecordedTare> recordedTares(const std::vector<SessionEvent>& events);
+
 /// An opened session: its description, its indexed streams (wrench always; config, estimates
 /// where present) and its small streams (events; markers as rows, read whole: they are
 /// minutes at a tracker's rate). Opening reads session.json, the streams' headers and their
