@@ -117,16 +117,23 @@ std::string evaluateUsage() {
 }
 
 std::string registerUsage() {
-    return "Usage: ctrsense-cli register --session DIR [--method unloaded] [--from T0] [--to T1]\n"
+    return "Usage: ctrsense-cli register --session DIR [--method unloaded|fiducials]\n"
+           "                            [--fiducials FILE.json] [--from T0] [--to T1]\n"
            "\n"
            "Computes the registration X_WT of the tracker frame T into W (x_W = R_WT x_T + t_WT;\n"
            "Eigen::umeyama, no scaling) from the session's markers (markers.csv, in T) and saves\n"
-           "it in session.json. --method unloaded (the default, the only one so far): each marker\n"
-           "frame in [T0, T1] (default all) pairs every matched marker (see 'import --help') with\n"
-           "where the robot file's unloaded shape (Algorithm 1, no load, no gravity) at the\n"
-           "configuration in force puts it in W. Use frames where the robot carries no load.\n"
+           "it in session.json.\n"
+           "  --method unloaded (the default): each marker frame in [T0, T1] (default all) pairs\n"
+           "    every matched marker (see 'import --help') with where the robot file's unloaded\n"
+           "    shape (Algorithm 1, no load, no gravity) at the configuration in force puts it in\n"
+           "    W. Use frames where the robot carries no load.\n"
+           "  --method fiducials: each fiducial (a named point of known position in W) is paired\n"
+           "    with the marker of the same name, averaged over the frames of [T0, T1] where it is\n"
+           "    seen. The fiducials are --fiducials FILE.json ({\"fiducials\": [{\"name\": \"f1\",\n"
+           "    \"p_W_m\": [x, y, z]}, ...]}, metres in W; saved into session.json) or, without it,\n"
+           "    session.json's markers.fiducials. At least three, not collinear.\n"
            "Refused (exit 1, with the figures) when the markers are degenerate: a straight robot\n"
-           "needs two or more configurations in the window.\n"
+           "needs two or more configurations in the window (unloaded).\n"
            "\n"
            "Prints one JSON line: {\"rotation\" (R_WT, row-major 3x3), \"translation_m\" (t_WT),\n"
            "\"rms_residual_mm\", \"pairs\", \"frames\", \"residual_mm\": {marker: rms}}.\n"
@@ -591,6 +598,7 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
                                           {"-h", false},
                                           {"--session", true},
                                           {"--method", true},
+                                          {"--fiducials", true},
                                           {"--from", true},
                                           {"--to", true}},
                                          "register"));
@@ -600,8 +608,10 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
     }
     if (!o.count("--session")) throw UsageError("register: --session is required");
     const std::string method = o.count("--method") ? o.at("--method") : "unloaded";
-    if (method != "unloaded")
-        throw UsageError("--method: expected unloaded (fiducials is not implemented yet), got " + quoteExcerpt(method));
+    if (method != "unloaded" && method != "fiducials")
+        throw UsageError("--method: expected unloaded or fiducials, got " + quoteExcerpt(method));
+    if (o.count("--fiducials") && method != "fiducials")
+        throw UsageError("register: --fiducials needs --method fiducials");
     const double from = o.count("--from") ? parseSessionTime(o.at("--from"), "--from") : -std::numeric_limits<double>::infinity();
     const double to = o.count("--to") ? parseSessionTime(o.at("--to"), "--to") : std::numeric_limits<double>::infinity();
     if (from > to) throw UsageError("register: --from is after --to");
@@ -615,28 +625,42 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
     MarkerReadReport report;
     const MarkerSeries series = readMarkerCsv(s.dir() + "/" + session::kMarkersCsv, mo, &report);
     printWarnings(report.warnings, report.skippedRows, err);
-    const Correspondence correspondence = correspondenceOf(info);
-    const MarkerMatch match = matchMarkers(series.names, correspondence);
-    ConfigTrack configs = readConfigs(s);
-
-    EstimatorOptions unloaded;  // the robot file's unloaded shape: no load, no gravity
-    unloaded.gravity = false;
-    EstimatorWorkspace ws(robot, unloaded);
     RegistrationPairs pairs;
-    std::vector<Vec3> predicted;
-    std::optional<Configuration> shapeOf;  // the configuration ws.backbone is the shape of
-    bool shapeOk = false;
     std::size_t frames = 0;
-    for (std::size_t f = series.frameAtOrAfter(from); f < series.frames() && series.t[f] <= to; ++f) {
-        const Configuration& q = configs.at(series.t[f]);
-        if (!shapeOf || !sameConfiguration(q, *shapeOf)) {
-            shapeOk = estimate(robot, q, Wrench{}, ws).ok();
-            shapeOf = q;
-            if (shapeOk) predicted = predictMarkers_W(robot.X_WB, ws.backbone, correspondence, match);
+    const std::size_t frameBegin = series.frameAtOrAfter(from);
+    std::size_t frameEnd = frameBegin;
+    while (frameEnd < series.frames() && series.t[frameEnd] <= to) ++frameEnd;
+    if (method == "fiducials") {
+        if (o.count("--fiducials")) info.fiducials = session::readFiducialsFile(o.at("--fiducials"));
+        if (info.fiducials.empty())
+            throw std::runtime_error(s.dir() + "/" + session::kSessionJson +
+                                     ": no fiducials (give --fiducials FILE.json)");
+        std::vector<std::string> missing;
+        pairs = fiducialPairs(series, frameBegin, frameEnd, info.fiducials, &missing);
+        for (const std::string& name : missing)
+            err << "warning: fiducial " << quoteExcerpt(name) << " has no marker seen in the window\n";
+        frames = frameEnd - frameBegin;
+    } else {
+        const Correspondence correspondence = correspondenceOf(info);
+        const MarkerMatch match = matchMarkers(series.names, correspondence);
+        ConfigTrack configs = readConfigs(s);
+        EstimatorOptions unloaded;  // the robot file's unloaded shape: no load, no gravity
+        unloaded.gravity = false;
+        EstimatorWorkspace ws(robot, unloaded);
+        std::vector<Vec3> predicted;
+        std::optional<Configuration> shapeOf;  // the configuration ws.backbone is the shape of
+        bool shapeOk = false;
+        for (std::size_t f = frameBegin; f < frameEnd; ++f) {
+            const Configuration& q = configs.at(series.t[f]);
+            if (!shapeOf || !sameConfiguration(q, *shapeOf)) {
+                shapeOk = estimate(robot, q, Wrench{}, ws).ok();
+                shapeOf = q;
+                if (shapeOk) predicted = predictMarkers_W(robot.X_WB, ws.backbone, correspondence, match);
+            }
+            if (!shapeOk) continue;
+            addFramePairs(pairs, series, f, predicted);
+            ++frames;
         }
-        if (!shapeOk) continue;
-        addFramePairs(pairs, series, f, predicted);
-        ++frames;
     }
     const Registration r = registerRigid(pairs);
     const std::vector<double> perMarker = residualPerMarker(pairs, r, series.markers());

@@ -128,6 +128,36 @@ std::vector<std::string> splitQuoted(std::string_view line) {
 
 // ---- session.json ---------------------------------------------------------------------------
 
+namespace {
+
+Json fiducialsJson(const std::vector<Fiducial>& fiducials) {
+    Json a = Json::array();
+    for (const Fiducial& f : fiducials) a.push_back({{"name", f.name}, {"p_W_m", {f.p_W.x(), f.p_W.y(), f.p_W.z()}}});
+    return a;
+}
+
+/// The fiducials array at `path` (session.json's markers.fiducials, a fiducials file's fiducials).
+std::vector<Fiducial> readFiducials(const JsonReader& in, const Json& a, const std::string& path) {
+    if (!a.is_array()) in.fail(path, "an array expected");
+    std::vector<Fiducial> out;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string at = detail::indexPath(path, i);
+        static const char* const keys[] = {"name", "p_W_m"};
+        in.checkObject(a[i], at, keys);
+        Fiducial f;
+        f.name = in.string(in.require(a[i], at, "name"), at + ".name");
+        if (f.name.empty()) in.fail(at + ".name", "must not be empty");
+        for (const Fiducial& g : out)
+            if (g.name == f.name) in.fail(at + ".name", "repeats " + quoteExcerpt(f.name));
+        f.p_W = in.vector<3>(in.require(a[i], at, "p_W_m"), at + ".p_W_m");
+        if (!f.p_W.allFinite()) in.fail(at + ".p_W_m", "must be finite");
+        out.push_back(std::move(f));
+    }
+    return out;
+}
+
+}  // namespace
+
 std::string sessionToJson(const SessionInfo& info) {
     Json j;
     j["format"] = "ctrsense-session";
@@ -165,6 +195,7 @@ std::string sessionToJson(const SessionInfo& info) {
                                    {"from", r.fromT},
                                    {"to", r.toT}};
     }
+    if (!info.fiducials.empty()) markers["fiducials"] = fiducialsJson(info.fiducials);
     j["markers"] = markers;
     return j.dump(2) + "\n";
 }
@@ -264,7 +295,7 @@ SessionInfo readInfo(const Json& root, const std::string& source) {
     }
     if (root.contains("markers")) {
         const Json& m = root["markers"];
-        static const char* const keys[] = {"frame", "correspondence", "registration"};
+        static const char* const keys[] = {"frame", "correspondence", "registration", "fiducials"};
         in.checkObject(m, "markers", keys);
         if (m.contains("frame")) {
             info.markerFrame = in.string(m["frame"], "markers.frame");
@@ -308,6 +339,7 @@ SessionInfo readInfo(const Json& root, const std::string& source) {
             if (r.contains("to")) d.toT = in.number(r["to"], path + ".to");
             info.registration = std::move(d);
         }
+        if (m.contains("fiducials")) info.fiducials = readFiducials(in, m["fiducials"], "markers.fiducials");
     }
     return info;
 }
@@ -373,6 +405,33 @@ SessionInfo readSessionJson(const std::string& dir) {
                                 : ""));
     }
     return parseSessionJson(text, path);
+}
+
+std::vector<Fiducial> parseFiducialsJson(const std::string& text, const std::string& source) {
+    const std::size_t end = std::min(text.find('\0'), text.size());
+    try {
+        if (end < text.size()) throw JsonFieldError("", detail::nulByteReason(text, end));
+        const Json root = detail::parseStrict(text.data(), text.data() + end, 16);
+        const JsonReader in;
+        if (!root.is_object()) in.fail("", "a JSON object expected");
+        static const char* const keys[] = {"fiducials"};
+        in.checkObject(root, "", keys);
+        return readFiducials(in, in.require(root, "", "fiducials"), "fiducials");
+    } catch (const JsonFieldError& e) {
+        throw SessionError(source + ": " + e.what());
+    } catch (const Json::exception& e) {
+        throw SessionError(source + ": invalid JSON: " +
+                           detail::printableMessage(detail::withoutExceptionId(e), 200,
+                                                    detail::EscapeBytes::ControlAndNonAscii));
+    }
+}
+
+std::vector<Fiducial> readFiducialsFile(const std::string& path) {
+    try {
+        return parseFiducialsJson(readInputFile(path), path);
+    } catch (const InputFileError& e) {
+        throw SessionError(e.what());
+    }
 }
 
 std::vector<std::string> wrenchHeader() {

@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -132,6 +134,7 @@ private slots:
     void evaluateDisplacedAndOccluded();
     void importMotive();
     void registerUnloaded();
+    void registerFiducials();
     void importFindsOffset();
     void evaluateSampleAtOrBefore();
     void usageErrors();
@@ -367,7 +370,93 @@ void TestCliMarkers::registerUnloaded() {
     const test::CliResult e = runCli({"evaluate", "--session", QString::fromStdString(dir), "--json"});
     QVERIFY2(e.exitCode == 0, e.err.constData());
     QVERIFY(parseLine(e.out)["mae_backbone_mm"].toDouble() < 0.02);
-    QCOMPARE(runCli({"register", "--session", QString::fromStdString(dir), "--method", "fiducials"}).exitCode, 2);
+    QCOMPARE(runCli({"register", "--session", QString::fromStdString(dir), "--method", "sideways"}).exitCode, 2);
+}
+
+void TestCliMarkers::registerFiducials() {
+    // Four fiducials at known places in W, seen by the tracker in T = X_WT^-1 W, with noise;
+    // one more fiducial in the file that the tracker never sees (a warning, not an error).
+    QTemporaryDir tmp;
+    const std::string dir = tmp.filePath("s").toStdString();
+    RobotSimulator sim(testRobot(), SimulationScript::constant(testConfiguration()), quietOptions());
+    recordSession(dir, sim, [&](double time, MarkerFrame& f) { QVERIFY(sim.markersAt(time, f)); }, 0.6);
+    const Mat3 R = Eigen::AngleAxisd(0.7, Vec3(-0.2, 1, 0.4).normalized()).toRotationMatrix();
+    const Vec3 t(0.3, -0.2, 0.9);
+    const std::vector<Vec3> p_W{Vec3(0, 0, 0), Vec3(0.1, 0, 0), Vec3(0, 0.08, 0), Vec3(0.02, 0.03, 0.05)};
+    MarkerSeries series;
+    series.names = {"f1", "f2", "f3", "f4"};
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.0001);  // 0.1 mm per axis
+    const int frames = 50;
+    for (int k = 0; k < frames; ++k) {
+        series.t.push_back(0.1 + 0.01 * k);
+        for (std::size_t m = 0; m < p_W.size(); ++m) {
+            Vec3 x_T = R.transpose() * (p_W[m] - t);
+            x_T += Vec3(noise(rng), noise(rng), noise(rng));
+            if (m == 3 && k % 5 == 0) x_T = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+            series.p.push_back(x_T);
+        }
+    }
+    writeMarkerCsvFile(dir + "/markers.csv", series);
+    SessionInfo info = readSessionJson(dir);
+    info.markerFrame = "tracker";
+    writeSessionJson(dir, info);
+    const std::string fid = write(tmp.filePath("fid.json").toStdString(),
+                                  R"({"fiducials": [{"name": "f1", "p_W_m": [0, 0, 0]},
+                                      {"name": "f2", "p_W_m": [0.1, 0, 0]},
+                                      {"name": "f3", "p_W_m": [0, 0.08, 0]},
+                                      {"name": "f4", "p_W_m": [0.02, 0.03, 0.05]},
+                                      {"name": "f5", "p_W_m": [1, 1, 1]}]})");
+    const QString d = QString::fromStdString(dir), f = QString::fromStdString(fid);
+    const test::CliResult r = runCli({"register", "--session", d, "--method", "fiducials", "--fiducials", f});
+    QVERIFY2(r.exitCode == 0, r.err.constData());
+    QVERIFY2(r.err.contains("fiducial 'f5' has no marker"), r.err.constData());
+    const QJsonObject j = parseLine(r.out);
+    const QJsonArray rot = j["rotation"].toArray(), tr = j["translation_m"].toArray();
+    // Averaging 50 frames brings the noise to 0.1 mm / sqrt(50) = 0.014 mm per axis. The found
+    // transform maps the fiducials' true tracker positions onto their places in W within 0.05 mm
+    // (about 3.5 sigma); t_WT itself is off by up to the rotation error times the ~1 m from T's
+    // origin to the fiducials, so it is checked only to 1 mm.
+    Mat3 Rf;
+    Vec3 tf;
+    for (int i = 0; i < 9; ++i) Rf(i / 3, i % 3) = rot.at(i).toDouble();
+    for (int i = 0; i < 3; ++i) tf[i] = tr.at(i).toDouble();
+    QVERIFY((Rf - R).norm() < 2e-3);
+    QVERIFY((tf - t).norm() < 1e-3);
+    for (const Vec3& p : p_W) {
+        const double e = (Rf * (R.transpose() * (p - t)) + tf - p).norm();
+        QVERIFY2(e < 5e-5, QByteArray::number(e * 1e3) + " mm");
+    }
+    QCOMPARE(j["pairs"].toInt(), 4);
+    QVERIFY(j["rms_residual_mm"].toDouble() < 0.1);
+    // Saved: the registration and the fiducials, so a second run needs no file.
+    const SessionInfo back = readSessionJson(dir);
+    QVERIFY(back.registration.has_value());
+    QCOMPARE(QString::fromStdString(back.registration->method), QString("fiducials"));
+    QCOMPARE(back.fiducials.size(), std::size_t(5));
+    QVERIFY((back.fiducials[1].p_W - Vec3(0.1, 0, 0)).norm() == 0);
+    const test::CliResult again = runCli({"register", "--session", d, "--method", "fiducials"});
+    QVERIFY2(again.exitCode == 0, again.err.constData());
+    QCOMPARE(parseLine(again.out)["translation_m"].toArray(), tr);
+    // Collinear fiducials are refused with the reason; a bad file names the field.
+    const std::string line = write(tmp.filePath("line.json").toStdString(),
+                                   R"({"fiducials": [{"name": "f1", "p_W_m": [0, 0, 0]},
+                                       {"name": "f2", "p_W_m": [0.1, 0, 0]}, {"name": "f3", "p_W_m": [0.2, 0, 0]}]})");
+    const std::vector<Vec3> onLine{Vec3(0, 0, 0), Vec3(0.1, 0, 0), Vec3(0.2, 0, 0)};
+    for (std::size_t k = 0; k < series.frames(); ++k)
+        for (std::size_t m = 0; m < 3; ++m) series.p[k * 4 + m] = R.transpose() * (onLine[m] - t);
+    writeMarkerCsvFile(dir + "/markers.csv", series);
+    const test::CliResult c = runCli({"register", "--session", d, "--method", "fiducials", "--fiducials",
+                                      QString::fromStdString(line)});
+    QCOMPARE(c.exitCode, 1);
+    QVERIFY2(c.err.contains("collinear"), c.err.constData());
+    const std::string bad = write(tmp.filePath("bad.json").toStdString(),
+                                  R"({"fiducials": [{"name": "f1", "p_W_m": [0, 0]}]})");
+    const test::CliResult b = runCli({"register", "--session", d, "--method", "fiducials", "--fiducials",
+                                      QString::fromStdString(bad)});
+    QCOMPARE(b.exitCode, 1);
+    QVERIFY2(b.err.contains("bad.json: fiducials[0].p_W_m: array of 3 numbers expected"), b.err.constData());
+    QCOMPARE(runCli({"register", "--session", d, "--fiducials", f}).exitCode, 2);
 }
 
 void TestCliMarkers::importFindsOffset() {

@@ -107,6 +107,7 @@ void TestSession::sessionJsonRoundTrip() {
     reg.residualsM = {{"m1", 1e-4}, {"m2", 3e-4}};
     info.registration = reg;
     info.markerFrame = "tracker";
+    info.fiducials = {{"f1", Vec3(0.1, 0.2, -0.3)}, {"base divot", Vec3(1.0 / 3.0, 0, 1e-3)}};
     const SessionInfo back = parseSessionJson(sessionToJson(info));
     QCOMPARE(back.formatVersion, kFormatVersion);
     QCOMPARE(back.startSteadyNs, info.startSteadyNs);
@@ -122,6 +123,9 @@ void TestSession::sessionJsonRoundTrip() {
     QCOMPARE(back.registration->t_WT.y(), -0.2);
     QCOMPARE(back.registration->residualsM.size(), std::size_t{2});
     QCOMPARE(QString::fromStdString(back.markerFrame), QStringLiteral("tracker"));
+    QCOMPARE(back.fiducials.size(), std::size_t{2});
+    QCOMPARE(QString::fromStdString(back.fiducials[1].name), QStringLiteral("base divot"));
+    QVERIFY(back.fiducials[1].p_W == info.fiducials[1].p_W);  // exact
 }
 
 void TestSession::sessionJsonRefusals() {
@@ -146,6 +150,26 @@ void TestSession::sessionJsonRefusals() {
     QVERIFY2(error(badModel).contains("estimator.model"), qPrintable(error(badModel)));
     QVERIFY2(error("{").startsWith("s.json: invalid JSON"), qPrintable(error("{")));
     QVERIFY(error(std::string("{}\0x", 4)).contains("NUL"));
+    // A fiducials file is read by the same entries' code as markers.fiducials.
+    auto fiducialError = [](const std::string& text) -> QString {
+        try {
+            parseFiducialsJson(text, "f.json");
+        } catch (const SessionError& e) {
+            return QString::fromUtf8(e.what());
+        }
+        return {};
+    };
+    QVERIFY(fiducialError(R"({"fiducials": [{"name": "a", "p_W_m": [0, 0, 0]}]})").isEmpty());
+    QCOMPARE(fiducialError(R"({"fiducials": [{"name": "a", "p_W_m": [0, 0, 0]}, {"name": "a", "p_W_m": [1, 0, 0]}]})"),
+             QStringLiteral("f.json: fiducials[1].name: repeats 'a'"));
+    QCOMPARE(fiducialError(R"({"fiducials": [{"name": "", "p_W_m": [0, 0, 0]}]})"),
+             QStringLiteral("f.json: fiducials[0].name: must not be empty"));
+    QVERIFY(fiducialError(R"({"fiducials": [{"name": "a", "p_W_m": [0, 0]}]})").startsWith("f.json: fiducials[0].p_W_m:"));
+    QVERIFY(fiducialError(R"({"fiducial": []})").contains("fiducial"));
+    QVERIFY(fiducialError(R"({})").contains("missing required field"));
+    std::string badFid = good;
+    badFid.replace(badFid.find("\"markers\": {"), 12, "\"markers\": {\"fiducials\": 3,");
+    QVERIFY2(error(badFid).contains("markers.fiducials: an array expected"), qPrintable(error(badFid)));
 }
 
 void TestSession::writeThenReadIsExact() {

@@ -3,7 +3,9 @@
 //  - the only exception that leaves it is SessionError, with a message of one short printable
 //    line;
 //  - a description that parsed writes (sessionToJson) a text that parses again to the same text
-//    (the writer and the reader agree on every field).
+//    (the writer and the reader agree on every field);
+//  - the same text as a fiducials file (parseFiducialsJson, whose entries session.json's
+//    markers.fiducials shares) leaves only SessionError too.
 #include <cstdint>
 #include <string>
 
@@ -12,6 +14,11 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     const std::string text(reinterpret_cast<const char*>(data), size);
+    try {
+        (void)ctr::session::parseFiducialsJson(text, "fiducials.json");
+    } catch (const ctr::session::SessionError& e) {
+        FUZZ_CHECK(ctr_fuzz::isShortLine(e.what(), 1024), "SessionError message: %s", e.what());
+    }
     ctr::session::SessionInfo info;
     try {
         info = ctr::session::parseSessionJson(text, "fuzz.json");

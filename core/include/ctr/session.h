@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "ctr/marker_metrics.h"
+#include "ctr/registration.h"
 #include "ctr/robot.h"
 #include "ctr/samples.h"
 #include "ctr/session_stream.h"
@@ -82,6 +83,8 @@ struct SessionInfo {
     std::string markerFrame = "world";  ///< "world" or "tracker" (then registration maps it)
     std::vector<MarkerCorrespondence> correspondence;
     std::optional<RegistrationDescription> registration;
+    /// Named points of known position in W (`register --method fiducials`), markers.fiducials.
+    std::vector<Fiducial> fiducials;
     int tubes() const { return robot.tubeCount(); }
 };
 
@@ -94,6 +97,12 @@ SessionInfo parseSessionJson(const std::string& text, const std::string& source 
 /// Throws SessionError naming the file.
 void writeSessionJson(const std::string& dir, const SessionInfo& info);
 SessionInfo readSessionJson(const std::string& dir);
+
+/// A fiducials file, `{"fiducials": [{"name": "f1", "p_W_m": [x, y, z]}, ...]}` (m, in W; the
+/// same entries as session.json's markers.fiducials, read by the same code): names non-empty
+/// and distinct, positions finite. Throws SessionError "<source>: <field>: <reason>".
+std::vector<Fiducial> parseFiducialsJson(const std::string& text, const std::string& source);
+std::vector<Fiducial> readFiducialsFile(const std::string& path);
 
 /// The stream headers for a robot of `tubes` tubes.
 std::vector<std::string> wrenchHeader();
