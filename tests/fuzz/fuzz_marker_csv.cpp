@@ -30,52 +30,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         [](const std::string& t, const std::string& src) { return ctr::parseMarkerCsv(t, src); },
         [](const std::string& path) { return ctr::readMarkerCsv(path); });
 
-    ctr::MarkerSeries strict;
-    std::string strictError;
-    try {
-        strict = ctr::parseMarkerCsv(text, source);
-    } catch (const ctr::CsvError& e) {
-        strictError = e.what();
-        FUZZ_CHECK(ctr_fuzz::isShortLine(strictError, 1024), "CsvError message: %s", e.what());
-        FUZZ_CHECK(strictError.rfind(source + ":", 0) == 0, "message without source: %s",
-                   e.what());
-    }
-    if (strictError.empty()) {
-        ctr_fuzz::checkSeries(strict);
-        ctr_fuzz::checkRoundTrip(strict);
+    const auto strict = ctr_fuzz::checkStrictAndTolerant(
+        text, source,
+        [](const std::string& t, const std::string& src, bool tolerant, ctr::MarkerReadReport* report) {
+            ctr::MarkerReadOptions options;
+            options.tolerant = tolerant;
+            return ctr::parseMarkerCsv(t, src, options, report);
+        });
+    if (strict) {
         std::ostringstream once, twice;
-        ctr::writeMarkerCsv(once, strict);
+        ctr::writeMarkerCsv(once, *strict);
         ctr::writeMarkerCsv(twice, ctr::parseMarkerCsv(once.str(), "written"));
         FUZZ_CHECK(once.str() == twice.str(), "the written form is not a fixed point");
     }
-
-    ctr::MarkerReadOptions options;
-    options.tolerant = true;
-    ctr::MarkerReadReport report;
-    ctr::MarkerSeries tolerant;
-    std::string tolerantError;
-    try {
-        tolerant = ctr::parseMarkerCsv(text, source, options, &report);
-    } catch (const ctr::CsvError& e) {
-        tolerantError = e.what();
-    }
-    if (strictError.empty()) {
-        FUZZ_CHECK(tolerantError.empty() && report.skippedRows == 0 &&
-                       ctr_fuzz::sameSeries(strict, tolerant),
-                   "tolerant differs from strict on a good file");
-        return 0;
-    }
-    if (!tolerantError.empty()) {
-        FUZZ_CHECK(tolerantError == strictError, "tolerant: '%s'\n  strict: '%s'",
-                   tolerantError.c_str(), strictError.c_str());
-        return 0;
-    }
-    FUZZ_CHECK(report.skippedRows > 0, "strict failed (%s), tolerant skipped nothing",
-               strictError.c_str());
-    ctr_fuzz::checkReport(report, source);
-    FUZZ_CHECK(report.warnings[0] == strictError, "first warning '%s', strict error '%s'",
-               report.warnings[0].c_str(), strictError.c_str());
-    ctr_fuzz::checkSeries(tolerant);
-    ctr_fuzz::checkRoundTrip(tolerant);
     return 0;
 }

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#include <optional>
 #include <string>
 #include <unordered_set>
 
@@ -154,6 +155,63 @@ void checkFileAgrees(const std::string& text, const std::string& path, Parse par
     FUZZ_CHECK(fileError == textError, "file: '%s'\n  text: '%s'", fileError.c_str(),
                textError.c_str());
     if (fileError.empty()) FUZZ_CHECK(sameSeries(fromText, fromFile), "file and text differ");
+}
+
+/// The properties both marker readers share, on `text` read as `source`: the strict read's
+/// only exception is a short CsvError naming the source, and a series it gives has the
+/// documented shape and round-trips; the tolerant read gives the same series with nothing
+/// skipped for a file that parses strictly, fails the same way on a bad header, and otherwise
+/// reports short lines (the first the strict error) beside a series of the documented shape.
+/// parse(text, source, tolerant, report) reads either way (report null for strict). Returns the
+/// strict series, or nothing when the strict read failed.
+template <class Parse>
+std::optional<ctr::MarkerSeries> checkStrictAndTolerant(const std::string& text,
+                                                         const std::string& source, Parse parse) {
+    std::optional<ctr::MarkerSeries> strict;
+    std::string strictError;
+    try {
+        strict = parse(text, source, false, nullptr);
+    } catch (const ctr::CsvError& e) {
+        strictError = e.what();
+        FUZZ_CHECK(isShortLine(strictError, 1024), "CsvError message: %s", e.what());
+        FUZZ_CHECK(strictError.rfind(source + ":", 0) == 0, "message without source: %s",
+                   e.what());
+    }
+    if (strict) {
+        checkSeries(*strict);
+        checkRoundTrip(*strict);
+    }
+    ctr::MarkerReadReport report;
+    ctr::MarkerSeries tolerant;
+    std::string tolerantError;
+    try {
+        tolerant = parse(text, source, true, &report);
+    } catch (const ctr::CsvError& e) {
+        tolerantError = e.what();
+        FUZZ_CHECK(isShortLine(tolerantError, 1024), "CsvError message: %s", e.what());
+    }
+    if (strict) {
+        FUZZ_CHECK(tolerantError.empty(), "tolerant refused what strict read: %s",
+                   tolerantError.c_str());
+        FUZZ_CHECK(report.skippedRows == 0, "tolerant skipped %zu rows strict read",
+                   report.skippedRows);
+        FUZZ_CHECK(sameSeries(*strict, tolerant), "strict and tolerant differ");
+        return strict;
+    }
+    if (!tolerantError.empty()) {
+        // Only the header can fail a tolerant read, and then the strict one fails the same way.
+        FUZZ_CHECK(tolerantError == strictError, "tolerant: '%s'\n  strict: '%s'",
+                   tolerantError.c_str(), strictError.c_str());
+        return strict;
+    }
+    FUZZ_CHECK(report.skippedRows > 0, "strict failed (%s), tolerant skipped nothing",
+               strictError.c_str());
+    checkReport(report, source);
+    FUZZ_CHECK(report.warnings[0] == strictError, "first warning '%s', strict error '%s'",
+               report.warnings[0].c_str(), strictError.c_str());
+    checkSeries(tolerant);
+    checkRoundTrip(tolerant);
+    return strict;
 }
 
 }  // namespace ctr_fuzz

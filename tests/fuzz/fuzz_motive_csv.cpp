@@ -34,51 +34,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         },
         [&](const std::string& path) { return ctr::readMotiveCsv(path, options); });
 
-    ctr::MarkerSeries strict;
-    std::string strictError;
-    try {
-        strict = ctr::parseMotiveCsv(text, source, options);
-    } catch (const ctr::CsvError& e) {
-        strictError = e.what();
-        FUZZ_CHECK(ctr_fuzz::isShortLine(strictError, 1024), "CsvError message: %s", e.what());
-        FUZZ_CHECK(strictError.rfind(source + ":", 0) == 0, "message without source: %s",
-                   e.what());
-    }
-    if (strictError.empty()) {
-        ctr_fuzz::checkSeries(strict);
-        ctr_fuzz::checkRoundTrip(strict);
-    }
-
-    options.tolerant = true;
-    ctr::MarkerReadReport report;
-    ctr::MarkerSeries tolerant;
-    std::string tolerantError;
-    try {
-        tolerant = ctr::parseMotiveCsv(text, source, options, &report);
-    } catch (const ctr::CsvError& e) {
-        tolerantError = e.what();
-        FUZZ_CHECK(ctr_fuzz::isShortLine(tolerantError, 1024), "CsvError message: %s", e.what());
-    }
-    if (strictError.empty()) {
-        FUZZ_CHECK(tolerantError.empty(), "tolerant refused what strict read: %s",
-                   tolerantError.c_str());
-        FUZZ_CHECK(report.skippedRows == 0, "tolerant skipped %zu rows strict read",
-                   report.skippedRows);
-        FUZZ_CHECK(ctr_fuzz::sameSeries(strict, tolerant), "strict and tolerant differ");
-        return 0;
-    }
-    if (!tolerantError.empty()) {
-        // Only the header can fail a tolerant read, and then the strict one fails the same way.
-        FUZZ_CHECK(tolerantError == strictError, "tolerant: '%s'\n  strict: '%s'",
-                   tolerantError.c_str(), strictError.c_str());
-        return 0;
-    }
-    FUZZ_CHECK(report.skippedRows > 0, "strict failed (%s), tolerant skipped nothing",
-               strictError.c_str());
-    ctr_fuzz::checkReport(report, source);
-    FUZZ_CHECK(report.warnings[0] == strictError, "first warning '%s', strict error '%s'",
-               report.warnings[0].c_str(), strictError.c_str());
-    ctr_fuzz::checkSeries(tolerant);
-    ctr_fuzz::checkRoundTrip(tolerant);
+    ctr_fuzz::checkStrictAndTolerant(
+        text, source,
+        [&](const std::string& t, const std::string& src, bool tolerant, ctr::MarkerReadReport* report) {
+            ctr::MotiveOptions o = options;
+            o.tolerant = tolerant;
+            return ctr::parseMotiveCsv(t, src, o, report);
+        });
     return 0;
 }
