@@ -12,6 +12,8 @@ add_library(ctr_ui_common STATIC
   common/status_text.h
   common/status_text.cpp
   common/estimator_settings.h
+  common/marker_error_figures.h
+  common/marker_error_figures.cpp
 )
 add_library(ctr::ui_common ALIAS ctr_ui_common)
 target_include_directories(ctr_ui_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,3 +6,5 @@ endforeach()
 foreach(unit ticks status_text)
   ctrsense_add_test(NAME tst_${unit} SOURCES tst_${unit}.cpp LIBS ctr::ui_common LABELS ui)
 endforeach()
+# Issue 11 (gui-eval): the marker error table and the error-vs-time plot.
+ctrsense_add_test(NAME tst_marker_error_table SOURCES tst_marker_error_table.cpp LIBS ctr::ui_widgets LABELS ui)

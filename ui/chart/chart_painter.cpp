@@ -68,6 +68,18 @@ QString tickLabel(const AxisTicks& a, double v) {
 
 }  // namespace
 
+QFont chartFont(const QFont& base, const QRectF& area) {
+    QFont font = base;
+    font.setPixelSize(std::max(10, static_cast<int>(area.height() / 40)));
+    return font;
+}
+
+QRectF chartPlotRect(const QRectF& area, const QFont& base) {
+    const double line = QFontMetricsF(chartFont(base, area)).height();
+    return {area.left() + 4.5 * line, area.top() + 2.0 * line, area.width() - 6.0 * line,
+            area.height() - 5.0 * line};
+}
+
 AxisTicks chartAxis(const Chart& c, bool xAxis) {
     return makeScale(xAxis ? c.xAxis : c.yAxis, dataRange(c, xAxis));
 }
@@ -76,13 +88,12 @@ void paintChart(QPainter& p, const QRectF& area, const Chart& c) {
     p.save();
     p.setRenderHint(QPainter::Antialiasing, true);
     p.fillRect(area, Qt::white);
-    QFont font = p.font();
-    font.setPixelSize(std::max(10, static_cast<int>(area.height() / 40)));
+    const QFont base = p.font();
+    const QFont font = chartFont(base, area);
     p.setFont(font);
     const QFontMetricsF fm(font);
     const double line = fm.height();
-    const QRectF plot(area.left() + 4.5 * line, area.top() + 2.0 * line, area.width() - 6.0 * line,
-                      area.height() - 5.0 * line);
+    const QRectF plot = chartPlotRect(area, base);
 
     const AxisTicks sx = chartAxis(c, true);
     const AxisTicks sy = chartAxis(c, false);

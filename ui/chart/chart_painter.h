@@ -4,6 +4,7 @@
 /// Charts is GPL-only (see README).
 
 #include <QColor>
+#include <QFont>
 #include <QRectF>
 #include <QString>
 #include <QVector>
@@ -42,6 +43,12 @@ struct Chart {
 /// Paints the chart into `area` (device coordinates). Never throws; an empty chart shows its
 /// axes and "no data".
 void paintChart(QPainter& painter, const QRectF& area, const Chart& chart);
+
+/// The font paintChart uses in `area`: `base` scaled to the area's height.
+QFont chartFont(const QFont& base, const QRectF& area);
+/// The data rectangle paintChart draws into `area` with the painter's font `base` (device
+/// coordinates), so a widget can map a click or a cursor time onto the chart.
+QRectF chartPlotRect(const QRectF& area, const QFont& base);
 
 /// The range and ticks paintChart uses for the x axis (xAxis true) or the y axis, in plot units
 /// (log10 of the values on a log axis): counted ticks, at most kMaxTicks, for any limits.

@@ -14,6 +14,10 @@ add_library(ctr_ui_widgets STATIC
   estimator_settings.cpp
   session_timeline.h
   session_timeline.cpp
+  marker_error_table.h
+  marker_error_table.cpp
+  error_time_plot.h
+  error_time_plot.cpp
 )
 add_library(ctr::ui_widgets ALIAS ctr_ui_widgets)
 # Includes read "widgets/wrench_plot.h", like "chart/chart_painter.h".
