@@ -41,6 +41,7 @@ add_library(ctr_core STATIC
   src/markers.cpp
   src/registration.cpp
   src/marker_metrics.cpp
+  src/session_registration.cpp
   src/time_offset.cpp
 )
 add_library(ctr::core ALIAS ctr_core)

@@ -121,3 +121,9 @@ add_dependencies(tst_run_stats ctrsense)
 ctrsense_add_test(NAME tst_cli_markers SOURCES app/tst_cli_markers.cpp LIBS ctr::core Qt6::Core LABELS app)
 target_compile_definitions(tst_cli_markers PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_cli_markers ctrsense-cli)
+
+# Issue 11 (gui-eval): the session review's evaluation GUI (correspondence, registration,
+# evaluation in the background, the comparison of two estimates), offscreen.
+ctrsense_add_test(NAME tst_session_evaluation_gui SOURCES app/tst_session_evaluation_gui.cpp LIBS ctr::gui
+                  LABELS app ui)
+set_target_properties(tst_session_evaluation_gui PROPERTIES AUTOMOC ON)
