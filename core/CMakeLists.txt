@@ -42,6 +42,8 @@ add_library(ctr_core STATIC
   src/registration.cpp
   src/marker_metrics.cpp
   src/time_offset.cpp
+  # Re-estimation of a recorded session on every core (issue 11).
+  src/reestimate.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -594,20 +594,6 @@ std::string shapeCsv(const Robot& robot, const Backbone& b, OutputFrame frame) {
     return text;
 }
 
-double medianStep(const std::vector<double>& t) {
-    if (t.size() < 2) throw std::invalid_argument("medianStep: needs at least two times");
-    std::vector<double> dt(t.size() - 1);
-    for (std::size_t i = 0; i + 1 < t.size(); ++i) dt[i] = t[i + 1] - t[i];
-    const std::size_t mid = dt.size() / 2;
-    std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(mid), dt.end());
-    const double upper = dt[mid];
-    if (dt.size() % 2) return upper;
-    // nth_element leaves the smaller half in front: its largest is the other middle value.
-    const double lower =
-        *std::max_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(mid));
-    return 0.5 * (lower + upper);
-}
-
 void appendNumber(std::string& out, double v) {
     char buf[32];
     const auto result = std::to_chars(buf, buf + sizeof buf, v);

@@ -12,6 +12,7 @@
 
 #include "ctr/configuration.h"
 #include "ctr/cosserat.h"
+#include "ctr/csv.h"
 #include "ctr/snapshot.h"
 #include "ctr/estimator.h"
 #include "ctr/sample_gate.h"
@@ -114,9 +115,8 @@ struct EstimateArgs {
 /// a stray argument, a bad value or a mix of single-estimate and stream options.
 EstimateArgs parseEstimateArgs(const std::vector<std::string>& args);
 
-/// Median of the steps t[i+1] - t[i] (mean of the two middle ones for an even count), s.
-/// Throws std::invalid_argument for fewer than two times.
-double medianStep(const std::vector<double>& t);
+/// The median step of a time column (ctr/csv.h: one definition, shared with the session engine).
+using ctr::medianStep;
 
 /// Appends v in the shortest form that reads back to the same double (std::to_chars); NaN and
 /// infinity never reach here (failed samples are written as empty cells).

@@ -16,12 +16,11 @@
 #include "cli.h"
 #include "ctr/marker_metrics.h"
 #include "ctr/markers.h"
+#include "ctr/reestimate.h"
 #include "ctr/registration.h"
 #include "ctr/sample_pipeline.h"
 #include "ctr/session.h"
 #include "ctr/text.h"
-#include "estimator_worker.h"
-#include "session_recorder.h"
 
 namespace ctr::cli {
 
@@ -139,188 +138,19 @@ void printWarnings(const std::vector<std::string>& warnings, std::size_t total, 
         err << "ctrsense-cli: warning: " << (total - warnings.size()) << " more rows skipped\n";
 }
 
-/// config.csv held in memory (a drive's rate: small): the configuration in force at t is the
-/// last row with t_row <= t, the first row before them all.
-struct ConfigTrack {
-    std::vector<double> t;
-    std::vector<Configuration> q;
-    std::size_t next = 0;
-    const Configuration& at(double time) {
-        while (next < t.size() && t[next] <= time) ++next;
-        return q[next == 0 ? 0 : next - 1];
-    }
-};
-
 bool sameConfiguration(const Configuration& a, const Configuration& b) {
     return a.tubeCount == b.tubeCount && a.alpha == b.alpha && a.beta == b.beta;
 }
 
-ConfigTrack readConfigs(session::Session& s) {
-    session::StreamReader* r = s.config();
-    if (!r) throw std::runtime_error(s.dir() + "/" + session::kConfigCsv + ": missing (evaluate needs the configurations)");
-    const int tubes = s.info().tubes();
-    const int tCol = r->column("t");
-    std::vector<int> aCol, bCol;
-    for (int i = 1; i <= tubes; ++i) {
-        aCol.push_back(r->column("alpha_" + std::to_string(i)));
-        bCol.push_back(r->column("beta_" + std::to_string(i)));
-        if (aCol.back() < 0 || bCol.back() < 0)
-            throw std::runtime_error(r->path() + ": no alpha_" + std::to_string(i) + " or beta_" + std::to_string(i) + " column");
-    }
-    if (tCol < 0) throw std::runtime_error(r->path() + ": no t column");
-    ConfigTrack track;
-    std::vector<double> cells;
-    const std::size_t cols = r->columns();
-    for (std::size_t b = 0; b < r->blockCount(); ++b) {
-        cells.clear();
-        const std::size_t rows = r->readBlock(b, cells);
-        for (std::size_t i = 0; i < rows; ++i) {
-            const double* row = cells.data() + i * cols;
-            Configuration q;
-            q.tubeCount = tubes;
-            for (std::size_t k = 0; k < static_cast<std::size_t>(tubes); ++k) {
-                q.alpha[k] = row[aCol[k]];
-                q.beta[k] = row[bCol[k]];
-            }
-            track.t.push_back(row[tCol]);
-            track.q.push_back(q);
-        }
-    }
-    if (track.t.empty()) throw std::runtime_error(r->path() + ": no configuration rows");
-    return track;
-}
-
-
-/// The estimator settings of a re-estimation: session.json's (workerSettingsFrom, the one
-/// mapping; model "both" runs Algorithm 1), then the command line's. The filter's rate is set
-/// by reestimateAt.
-SamplePipelineOptions sessionPipelineOptions(const session::Session& s, std::optional<EstimatorModel> model,
-                                             std::optional<Scheme> scheme, std::optional<int> links) {
-    const session::SessionInfo& info = s.info();
-    pipeline::WorkerSettings settings;
-    try {
-        settings = pipeline::workerSettingsFrom(info.estimator);
-    } catch (const std::invalid_argument& e) {
-        throw std::runtime_error(s.dir() + "/" + session::kSessionJson + ": estimator: " + e.what());
-    }
-    SamplePipelineOptions po;
-    po.estimator = settings.estimator;
-    if (scheme) po.estimator.scheme = *scheme;
-    if (links) po.estimator.linksPerSegment = *links;
-    po.model = model.value_or(settings.model == EstimatorModel::Cosserat ? EstimatorModel::Cosserat
-                                                                         : EstimatorModel::Algorithm1);
-    po.calibrate = true;  // wrench.csv is the raw sensor frame
-    po.filter.on = settings.filterOn;
-    po.filter.order = settings.filterOrder;
-    po.filter.cutoffHz = settings.filterCutoffHz;
-    return po;
-}
-
-/// Re-estimates the session's wrench stream: every sample in order through the pipeline's
-/// calibration, gate and filter (the configuration in force from config.csv), and, for each
-/// query time times[i] (non-decreasing), the model on the newest sample at or before it:
-/// at(i, backbone in B, nullptr) or at(i, nullptr, why) when that sample has no estimate
-/// (why: the gate's or the model's status name, or "no wrench sample yet"). The model runs only at the query times. Returns
-/// the wrench samples conditioned (reading stops after the last query time).
-std::size_t reestimateAt(session::Session& s, SamplePipelineOptions po, const std::vector<double>& times,
-                         const std::function<void(std::size_t, const Backbone*, const char*)>& at) {
-    const session::SessionInfo& info = s.info();
-    ConfigTrack configs = readConfigs(s);
-
-    session::StreamReader& w = s.wrench();
-    if (w.blockCount() == 0) throw std::runtime_error(w.path() + ": no wrench rows");
-    const std::size_t cols = w.columns();
-    const int tCol = w.column("t");
-    const int flagsCol = w.column("flags");
-    std::array<int, 6> wCol{};
-    {
-        const std::array<const char*, 6> names{"fx", "fy", "fz", "mx", "my", "mz"};
-        for (std::size_t k = 0; k < 6; ++k) {
-            wCol[k] = w.column(names[k]);
-            if (wCol[k] < 0) throw std::runtime_error(w.path() + ": no " + names[k] + " column");
-        }
-    }
-    if (tCol < 0) throw std::runtime_error(w.path() + ": no t column");
-    std::vector<double> cells;
-    cells.reserve(cols * 1024);
-    w.readBlock(0, cells);
-    // The filter's rate: session.json's nominal rate, else the first block's median step.
-    double rate = info.estimator.sampleRateHz;  // the filter's
-    if (!(rate > 0)) {
-        std::vector<double> t;
-        for (std::size_t i = 0; i * cols < cells.size(); ++i) t.push_back(cells[i * cols + static_cast<std::size_t>(tCol)]);
-        if (t.size() < 2) throw std::runtime_error(w.path() + ": too few rows to measure the sample rate");
-        rate = 1.0 / medianStep(t);
-    }
-    po.filter.sampleRateHz = rate;
-    if (const std::string why = SamplePipeline::validate(po); !why.empty())
-        throw UsageError(why);
-    SamplePipeline pipeline(info.robot, po);
-    EstimatorWorkspace ws = pipeline.makeEstimatorWorkspace();
-    std::optional<CosseratWorkspace> cws;
-    const bool cosserat = po.model == EstimatorModel::Cosserat;
-    if (cosserat) cws.emplace(pipeline.makeCosseratWorkspace());
-    Backbone cosseratBackbone;
-
-    std::size_t samples = 0;
-    // The newest conditioned sample so far.
-    bool haveLast = false;
-    Configuration lastQ;
-    Wrench lastFiltered;
-    std::size_t frame = 0;
-    EstimateStatus lastStatus = EstimateStatus::Ok;
-    const auto evaluateFrame = [&](std::size_t f) {
-        if (lastStatus != EstimateStatus::Ok) return at(f, nullptr, toString(lastStatus));
-        if (cosserat) {
-            const CosseratSolution& sol = pipeline.solveCosserat(lastQ, lastFiltered, *cws);
-            if (sol.converged && resampleCentreline(sol, 0.001, cosseratBackbone) > 0)
-                return at(f, &cosseratBackbone, nullptr);
-            return at(f, nullptr, toString(sol.status));
-        }
-        const EstimateResult e = pipeline.estimateAlgorithm1(lastQ, lastFiltered, ws);
-        if (e.ok()) return at(f, &ws.backbone, nullptr);
-        at(f, nullptr, toString(e.status));
-    };
-    const char* const noSample = "no wrench sample yet";
-    const auto frameDue = [&](double t) { return frame < times.size() && times[frame] < t; };
-    for (std::size_t blk = 0; blk < w.blockCount(); ++blk) {
-        if (blk > 0) {
-            cells.clear();
-            w.readBlock(blk, cells);
-        }
-        const std::size_t rows = cells.size() / cols;
-        for (std::size_t i = 0; i < rows; ++i) {
-            const double* row = cells.data() + i * cols;
-            const double t = row[tCol];
-            // Frames before this sample take the previous one (the newest at or before them).
-            while (frameDue(t)) {
-                if (haveLast)
-                    evaluateFrame(frame);
-                else
-                    at(frame, nullptr, noSample);
-                ++frame;
-            }
-            const Configuration& q = configs.at(t);
-            const Wrench raw{Vec3(row[wCol[0]], row[wCol[1]], row[wCol[2]]), Vec3(row[wCol[3]], row[wCol[4]], row[wCol[5]])};
-            const double fl = flagsCol >= 0 ? row[flagsCol] : 0.0;
-            const auto flags = std::isfinite(fl) && fl >= 0 ? static_cast<std::uint32_t>(fl) : 0u;
-            const ConditionedSample& c = pipeline.condition(raw, q, flags);
-            ++samples;
-            haveLast = true;
-            lastStatus = c.status;
-            lastQ = q;
-            lastFiltered = c.filtered_B;
-        }
-        if (frame >= times.size()) break;  // nothing left to estimate
-    }
-    // Times after the last sample: the last sample is the newest before them.
-    for (; frame < times.size(); ++frame) {
-        if (haveLast)
-            evaluateFrame(frame);
-        else
-            at(frame, nullptr, noSample);
-    }
-    return samples;
+/// The settings of a re-estimation: the session's (session::settingsOf), then the command
+/// line's.
+session::ReestimateSettings commandSettings(const session::Session& s, std::optional<EstimatorModel> model,
+                                            std::optional<Scheme> scheme, std::optional<int> links) {
+    session::ReestimateSettings r = session::settingsOf(s);
+    if (model) r.pipeline.model = *model;
+    if (scheme) r.pipeline.estimator.scheme = *scheme;
+    if (links) r.pipeline.estimator.linksPerSegment = *links;
+    return r;
 }
 
 /// The least correlation findOffset accepts.
@@ -357,10 +187,10 @@ double findOffset(session::Session& s, const MarkerSeries& series, const MarkerM
     if (!(t1 - t0 > 20 * dt)) throw std::runtime_error(s.wrench().path() + ": too short to find the offset" + give);
     std::vector<double> grid;
     for (double t = t0; t <= t1; t = t0 + dt * static_cast<double>(grid.size())) grid.push_back(t);
-    SamplePipelineOptions po = sessionPipelineOptions(s, EstimatorModel::Algorithm1, std::nullopt, std::nullopt);
+    const session::ReestimateSettings settings = commandSettings(s, EstimatorModel::Algorithm1, std::nullopt, std::nullopt);
     const double nan = std::numeric_limits<double>::quiet_NaN();
     std::vector<Vec3> pe(grid.size(), Vec3(nan, nan, nan));
-    reestimateAt(s, po, grid, [&](std::size_t i, const Backbone* b, const char*) {
+    session::reestimateAt(s, settings, grid, [&](std::size_t i, const Backbone* b, const char*) {
         if (b) pe[i] = b->tip_B().p;
     });
     const std::vector<double> ve = speeds(pe);
@@ -521,51 +351,23 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
 
     session::Session s(o.at("--session"));
     if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar written
-    const session::SessionInfo& info = s.info();
-    const Robot& robot = info.robot;
-
-    const SamplePipelineOptions po = sessionPipelineOptions(s, model, scheme, links);
+    session::ReestimateSettings settings = commandSettings(s, model, scheme, links);
+    settings.fromT = from;
+    settings.toT = to;
+    const SamplePipelineOptions& po = settings.pipeline;
     const EstimatorModel use = po.model;
-
-    // The markers and where they are.
-    const std::string markersPath = s.dir() + "/" + session::kMarkersCsv;
-    MarkerReadOptions mo;
-    mo.tolerant = true;
-    MarkerReadReport report;
-    const MarkerSeries series = readMarkerCsv(markersPath, mo, &report);
-    printWarnings(report.warnings, report.skippedRows, err);
-    Pose X_WT;
-    if (info.markerFrame == "tracker") {
-        if (!info.registration)
-            throw std::runtime_error(s.dir() + "/" + session::kSessionJson +
-                                     ": the markers are in the tracker frame but there is no registration "
-                                     "(run 'ctrsense-cli register')");
-        X_WT = Pose{info.registration->t_WT, info.registration->R_WT};
-    } else if (info.markerFrame != "world") {
-        throw std::runtime_error(s.dir() + "/" + session::kSessionJson + ": markers frame " +
-                                 quoteExcerpt(info.markerFrame) + " is neither world nor tracker");
+    session::SessionEvaluation ev;
+    try {
+        ev = session::evaluateSession(s, settings, correspondenceOf(s.info()));
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());  // an option the session's rate does not allow
     }
-    const Correspondence correspondence = correspondenceOf(info);
-    const MarkerMatch match = matchMarkers(series.names, correspondence);
-    std::vector<double> times;
-    const std::size_t first = series.frameAtOrAfter(from);
-    for (std::size_t f = first; f < series.frames() && series.t[f] <= to; ++f) times.push_back(series.t[f]);
-    MarkerErrorAccumulator acc(correspondence);
-    std::vector<double> errors;
-    std::size_t framesNoEstimate = 0;
-    std::map<std::string, std::size_t> why;  // frames without an estimate, by reason
-    const std::size_t samples = reestimateAt(s, po, times, [&](std::size_t i, const Backbone* b, const char* reason) {
-        if (!b) {
-            ++framesNoEstimate;
-            ++why[reason];
-            return;
-        }
-        markerErrors(robot.X_WB, *b, X_WT, correspondence, match, series, first + i, errors);
-        acc.add(errors);
-    });
-    const std::size_t framesInRange = times.size();
-
-    const MarkerErrorSummary r = acc.summary();
+    for (const std::string& w : ev.run.warnings) err << "ctrsense-cli: warning: " << w << '\n';
+    const std::size_t framesInRange = ev.t.size();
+    const std::size_t framesNoEstimate = ev.framesWithoutEstimate;
+    const std::map<std::string, std::size_t>& why = ev.noEstimate;
+    const std::size_t samples = ev.run.samples;
+    const MarkerErrorSummary& r = ev.summary;
     std::string text = "{\"samples\":" + std::to_string(r.samples) +
                        ",\"mae_backbone_mm\":" + jsonNumber(r.mae_backbone_mm) +
                        ",\"std_backbone_mm\":" + jsonNumber(r.std_backbone_mm) +
@@ -617,7 +419,7 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
     printWarnings(report.warnings, report.skippedRows, err);
     const Correspondence correspondence = correspondenceOf(info);
     const MarkerMatch match = matchMarkers(series.names, correspondence);
-    ConfigTrack configs = readConfigs(s);
+    const session::ConfigurationTrack configs = session::ConfigurationTrack::read(s);
 
     EstimatorOptions unloaded;  // the robot file's unloaded shape: no load, no gravity
     unloaded.gravity = false;

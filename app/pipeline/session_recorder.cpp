@@ -7,6 +7,7 @@
 #include <chrono>
 
 #include "ctr/devices/drive.h"
+#include "ctr/reestimate.h"
 #include "estimator_worker.h"
 #include "record_tap.h"
 
@@ -30,22 +31,15 @@ session::EstimatorDescription describeSettings(const WorkerSettings& s, double s
 }
 
 WorkerSettings workerSettingsFrom(const session::EstimatorDescription& d) {
+    const SamplePipelineOptions po = session::pipelineOptionsOf(d);  // the one mapping of the names
     WorkerSettings s;
-    if (d.model == "algorithm1")
-        s.model = EstimatorModel::Algorithm1;
-    else if (d.model == "cosserat")
-        s.model = EstimatorModel::Cosserat;
-    else if (d.model == "both")
-        s.model = EstimatorModel::Both;
-    else
-        throw std::invalid_argument("unknown estimator model '" + d.model + "'");
-    if (!parseScheme(d.scheme, s.estimator.scheme))
-        throw std::invalid_argument("unknown scheme '" + d.scheme + "'");
-    s.estimator.linksPerSegment = d.links;
-    s.estimator.gravity = d.gravity;
-    s.filterOn = d.filterOn;
-    s.filterOrder = d.filterOrder;
-    s.filterCutoffHz = d.filterCutoffHz;
+    s.model = po.model;
+    s.estimator.scheme = po.estimator.scheme;
+    s.estimator.linksPerSegment = po.estimator.linksPerSegment;
+    s.estimator.gravity = po.estimator.gravity;
+    s.filterOn = po.filter.on;
+    s.filterOrder = po.filter.order;
+    s.filterCutoffHz = po.filter.cutoffHz;
     return s;
 }
 

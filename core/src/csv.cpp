@@ -345,4 +345,17 @@ const char* parseCsvCell(std::string_view cell, double& value) {
     return parseNumber(cell, value);
 }
 
+double medianStep(const std::vector<double>& t) {
+    if (t.size() < 2) throw std::invalid_argument("medianStep: needs at least two times");
+    std::vector<double> dt(t.size() - 1);
+    for (std::size_t i = 0; i + 1 < t.size(); ++i) dt[i] = t[i + 1] - t[i];
+    const std::size_t mid = dt.size() / 2;
+    std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(mid), dt.end());
+    const double upper = dt[mid];
+    if (dt.size() % 2) return upper;
+    // nth_element leaves the smaller half in front: its largest is the other middle value.
+    const double lower = *std::max_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(mid));
+    return 0.5 * (lower + upper);
+}
+
 }  // namespace ctr

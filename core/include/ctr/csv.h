@@ -130,4 +130,8 @@ private:
 /// range"), which the caller puts in its "<source>:<line>: ..." message.
 const char* parseCsvCell(std::string_view cell, double& value);
 
+/// Median of the steps t[i+1] - t[i] (mean of the two middle ones for an even count), s: a
+/// stream's nominal sample step. Throws std::invalid_argument for fewer than two times.
+double medianStep(const std::vector<double>& t);
+
 }  // namespace ctr

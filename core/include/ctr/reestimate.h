@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -28,6 +29,7 @@
 namespace ctr::session {
 
 class Session;
+struct EstimatorDescription;
 
 /// How the wrench is filtered before the model.
 enum class FilterMode {
@@ -55,14 +57,40 @@ struct ReestimateSettings {
     int threads = 0;  ///< 0: hardwareThreads()
 };
 
-/// The session's own settings (session.json's estimator, the one mapping of
-/// describeSettings/workerSettingsFrom). Throws SessionError naming session.json.
+/// session.json's estimator block as pipeline options: model (algorithm1, cosserat, both),
+/// scheme, links, gravity, filter on/order/cutoff and the nominal rate (filter.sampleRateHz, 0
+/// unknown). The one mapping of the names: the app's workerSettingsFrom() calls it. Throws
+/// std::invalid_argument "unknown estimator model 'x'" / "unknown scheme 'x'".
+SamplePipelineOptions pipelineOptionsOf(const EstimatorDescription& d);
+
+/// The session's own settings (session.json's estimator through pipelineOptionsOf; model
+/// "both" re-estimates with Algorithm 1; calibrate true). Throws SessionError naming
+/// session.json.
 ReestimateSettings settingsOf(const Session& s);
 
-/// Progress and cancel for a long run. progress(done, total) is called on the calling thread
-/// between chunks (done, total: wrench samples of the range); a cancel flag that becomes true
-/// stops the run at the next chunk (the result says cancelled; what was written so far is a
-/// valid prefix, then removed by the writers below).
+/// config.csv held in memory (a drive's rate: small): the configuration in force at t is the
+/// last row with t_row <= t, the first row before them all.
+class ConfigurationTrack {
+public:
+    /// Throws SessionError naming config.csv: missing ("re-estimation needs the
+    /// configurations"), a missing alpha_i/beta_i/t column, no rows.
+    static ConfigurationTrack read(Session& s);
+    /// O(log rows).
+    const Configuration& at(double t) const;
+    std::size_t size() const { return m_t.size(); }
+    const std::vector<double>& times() const { return m_t; }
+
+private:
+    std::vector<double> m_t;
+    std::vector<Configuration> m_q;
+};
+
+/// Progress and cancel for a long run. progress(done, total) is called after each chunk is
+/// written, one call at a time and in order, from the run's serial writing stage (on one of the
+/// run's threads, not necessarily the calling one: a GUI posts it to its own thread); done and
+/// total count wrench samples of the range, and the last call has done == total. A cancel flag
+/// that becomes true stops the run at the next chunk (the result says cancelled, and the
+/// writers below remove what they wrote).
 struct RunControl {
     std::function<void(std::size_t done, std::size_t total)> progress;
     const std::atomic<bool>* cancel = nullptr;
@@ -76,6 +104,10 @@ struct ReestimateSummary {
     bool cancelled = false;
     std::vector<std::string> warnings;  ///< the tolerant reader's, "<file>:<line>: <reason>"
 };
+
+/// The columns of an estimate set: estimates.csv's (t, x..r33, status), then the filtered base
+/// wrench the model was given, ffx,ffy,ffz (N), fmx,fmy,fmz (N·m), in B.
+std::vector<std::string> estimateSetHeader();
 
 /// Every wrench sample of the range, estimated, written to `path` in estimates.csv's columns
 /// (t, the tip pose, status) followed by the filtered base wrench (ffx..fmz) it was estimated
@@ -98,6 +130,11 @@ struct SessionEvaluation {
     std::vector<double> errors_m;  ///< t.size() x correspondence.size(), NaN = no error
     std::vector<FrameError> frames;  ///< one per marker frame (frameError())
     MarkerErrorSummary summary;      ///< Table 5's figures
+    /// Frames whose sample has no estimate, by reason: the status word (toString) of the gate's
+    /// or the model's verdict, or "no wrench sample yet".
+    std::map<std::string, std::size_t> noEstimate;
+    std::size_t framesWithoutEstimate = 0;
+    /// run.samples: the wrench samples conditioned (up to the last marker frame's time).
     ReestimateSummary run;
     double error(std::size_t frame, std::size_t entry) const {
         return errors_m[frame * correspondence.size() + entry];
@@ -109,6 +146,19 @@ SessionEvaluation evaluateSession(Session& s, const ReestimateSettings& settings
                                   const Correspondence& correspondence,
                                   const std::optional<Pose>& X_WT = std::nullopt,
                                   const RunControl& control = {});
+
+/// The model at given times: every wrench sample in order through the conditioning (the
+/// configuration in force, the recorded tares when settings.recordedTares), and for each query
+/// time times[i] (non-decreasing) the model on the newest sample at or before it:
+/// at(i, backbone in B, nullptr), or at(i, nullptr, why) when that sample has no estimate (why:
+/// the gate's or the model's status word, or "no wrench sample yet"). The model runs only at
+/// the query times (Cosserat: one inverse solve each, warm started from the previous); the
+/// range fields of `settings` are not used. Reading stops after the last query time. Returns
+/// the wrench samples conditioned. Single-threaded (evaluate, import's offset search).
+/// Throws SessionError naming the file, std::invalid_argument naming the option.
+std::size_t reestimateAt(Session& s, const ReestimateSettings& settings,
+                         const std::vector<double>& times,
+                         const std::function<void(std::size_t, const Backbone*, const char*)>& at);
 
 /// An estimate set written by writeEstimates, opened for random access (the GUI's second
 /// estimate): the backbone at any time, from the row at or before it, by re-running the model
