@@ -20,6 +20,7 @@
 #include "ctr/registration.h"
 #include "ctr/sample_pipeline.h"
 #include "ctr/session.h"
+#include "ctr/session_registration.h"
 #include "ctr/text.h"
 
 namespace ctr::cli {
@@ -51,14 +52,7 @@ std::string jsonNumber(double v) {
     return out;
 }
 
-/// session.json's correspondence for the metrics library; an empty one is the paper's default.
-Correspondence correspondenceOf(const session::SessionInfo& info) {
-    if (info.correspondence.empty()) return defaultCorrespondence();
-    Correspondence c;
-    for (const session::MarkerCorrespondence& m : info.correspondence) c.push_back({m.name, m.sFromTipM});
-    checkCorrespondence(c);
-    return c;
-}
+using session::correspondenceOf;  // session.json's, or the paper's default (one rule, in core)
 
 std::string importUsage() {
     return "Usage: ctrsense-cli import (--motive FILE | --markers FILE) --session DIR [--offset S]\n"
@@ -136,10 +130,6 @@ void printWarnings(const std::vector<std::string>& warnings, std::size_t total, 
     for (const std::string& w : warnings) err << "ctrsense-cli: warning: " << w << '\n';
     if (total > warnings.size())
         err << "ctrsense-cli: warning: " << (total - warnings.size()) << " more rows skipped\n";
-}
-
-bool sameConfiguration(const Configuration& a, const Configuration& b) {
-    return a.tubeCount == b.tubeCount && a.alpha == b.alpha && a.beta == b.beta;
 }
 
 /// The settings of a re-estimation: the session's (session::settingsOf), then the command
@@ -417,44 +407,16 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
     MarkerReadReport report;
     const MarkerSeries series = readMarkerCsv(s.dir() + "/" + session::kMarkersCsv, mo, &report);
     printWarnings(report.warnings, report.skippedRows, err);
-    const Correspondence correspondence = correspondenceOf(info);
-    const MarkerMatch match = matchMarkers(series.names, correspondence);
     const session::ConfigurationTrack configs = session::ConfigurationTrack::read(s);
-
-    EstimatorOptions unloaded;  // the robot file's unloaded shape: no load, no gravity
-    unloaded.gravity = false;
-    EstimatorWorkspace ws(robot, unloaded);
-    RegistrationPairs pairs;
-    std::vector<Vec3> predicted;
-    std::optional<Configuration> shapeOf;  // the configuration ws.backbone is the shape of
-    bool shapeOk = false;
-    std::size_t frames = 0;
-    for (std::size_t f = series.frameAtOrAfter(from); f < series.frames() && series.t[f] <= to; ++f) {
-        const Configuration& q = configs.at(series.t[f]);
-        if (!shapeOf || !sameConfiguration(q, *shapeOf)) {
-            shapeOk = estimate(robot, q, Wrench{}, ws).ok();
-            shapeOf = q;
-            if (shapeOk) predicted = predictMarkers_W(robot.X_WB, ws.backbone, correspondence, match);
-        }
-        if (!shapeOk) continue;
-        addFramePairs(pairs, series, f, predicted);
-        ++frames;
-    }
-    const Registration r = registerRigid(pairs);
-    const std::vector<double> perMarker = residualPerMarker(pairs, r, series.markers());
-
-    session::RegistrationDescription d;
-    d.method = method;
-    d.R_WT = r.R_WT;
-    d.t_WT = r.t_WT;
-    d.rmsResidualM = r.rmsResidual;
-    for (std::size_t k = 0; k < series.markers(); ++k)
-        if (std::isfinite(perMarker[k])) d.residualsM.emplace_back(series.names[k], perMarker[k]);
-    d.fromT = std::isfinite(from) ? from : series.t.front();
-    d.toT = std::isfinite(to) ? to : series.t.back();
-    info.registration = d;
-    info.markerFrame = "tracker";
-    session::writeSessionJson(s.dir(), info);
+    session::RegistrationRequest request;  // the unloaded pose (the only method here so far)
+    request.fromT = from;
+    request.toT = to;
+    const session::RegistrationOutcome outcome = session::registerMarkers(
+        robot, series, correspondenceOf(info), request, [&configs](double t) { return configs.at(t); });
+    const Registration& r = outcome.registration;
+    const session::RegistrationDescription& d = outcome.description;
+    const std::size_t frames = outcome.frames;
+    session::saveRegistration(s.dir(), d);
 
     std::string text = "{\"rotation\":[";
     for (int i = 0; i < 9; ++i) text += (i ? "," : "") + jsonNumber(r.R_WT(i / 3, i % 3));
