@@ -127,3 +127,4 @@ add_dependencies(tst_cli_markers ctrsense-cli)
 ctrsense_add_test(NAME tst_session_evaluation_gui SOURCES app/tst_session_evaluation_gui.cpp LIBS ctr::gui
                   LABELS app ui)
 set_target_properties(tst_session_evaluation_gui PROPERTIES AUTOMOC ON)
+add_dependencies(tst_session_evaluation_gui ctrsense_device_replay)

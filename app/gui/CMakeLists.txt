@@ -9,7 +9,7 @@ target_include_directories(ctr_gui_settings PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_gui_settings PUBLIC ctr::core ctr::ui_common Qt6::Core)
 ctrsense_target_defaults(ctr_gui_settings)
 
-add_library(ctr_gui STATIC main_window.cpp device_settings_form.cpp run_stats.cpp session_dialogs.cpp
+add_library(ctr_gui STATIC main_window.cpp device_settings_form.cpp run_stats.cpp session_dialogs.cpp session_evaluation.cpp
             ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 add_library(ctr::gui ALIAS ctr_gui)
 set_target_properties(ctr_gui PROPERTIES AUTOMOC ON AUTORCC ON)

@@ -44,6 +44,7 @@
 #include "session_recorder.h"
 #include "gui_settings.h"
 #include "run_stats.h"
+#include "session_evaluation.h"
 #include "view3d/backbone_view.h"
 #include "widgets/estimator_settings.h"
 #include "widgets/robot_editor.h"
@@ -165,6 +166,13 @@ void MainWindow::buildUi() {
     m_timeline = new ui::SessionTimeline(this);
     m_timelineDock = dock("Session", "dock.timeline", m_timeline, Qt::BottomDockWidgetArea);
     m_timelineDock->hide();
+    // The evaluation against markers follows the timeline's shared cursor; its plot seeks.
+    m_markersPanel = new SessionEvaluationPanel(this);
+    m_markersDock = dock("Markers", "dock.markers", m_markersPanel, Qt::BottomDockWidgetArea);
+    m_markersDock->hide();
+    connect(m_timeline, &ui::SessionTimeline::cursorMoved, m_markersPanel, &SessionEvaluationPanel::setCursorTime);
+    connect(m_markersPanel, &SessionEvaluationPanel::seekRequested, m_timeline, &ui::SessionTimeline::seekRequested);
+    connect(m_markersPanel, &SessionEvaluationPanel::showRequested, m_markersDock, &QDockWidget::show);
     m_controls = new ui::TubeControls(this);
     dock("Tubes", "dock.tubes", m_controls, Qt::RightDockWidgetArea);
     m_settingsWidget = new ui::EstimatorSettingsWidget(this);
@@ -352,6 +360,7 @@ void MainWindow::buildMenus() {
     file->addSeparator();
     file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
 
+    menuBar()->addMenu(m_markersPanel->menu());  // Session: markers, registration, correspondence
     QMenu* view = menuBar()->addMenu("&View");
     struct Preset {
         const char* name;
@@ -1219,6 +1228,8 @@ bool MainWindow::prepareSession(const QString& dir, QString* error) {
     }
     showOverview(*s);
     for (const std::string& w : s->warnings()) addMessage("session: " + QString::fromStdString(w));
+    m_markersPanel->setSession(dir);  // evaluated in the background when it has markers
+    m_markersDock->setVisible(QFileInfo::exists(dir + "/" + session::kMarkersCsv));
     m_timelineDock->show();
     m_timelineDock->setWindowTitle("Session: " + dir);
     if (m_settings) {
@@ -1254,6 +1265,8 @@ void MainWindow::connectReplay() {
         // A live rig again (File > Open rig after a review): no session, no timeline.
         m_sessionPath.clear();
         m_timelineDock->hide();
+        m_markersPanel->setSession({});
+        m_markersDock->hide();
         return;
     }
     // The replay device comes from its plugin: its controls are reached through Qt's

@@ -47,6 +47,7 @@ namespace ctr::gui {
 
 struct GuiSettings;
 class DeviceSettingsForm;
+class SessionEvaluationPanel;
 
 /// The status bar's counters: "skipped 0 | failed 4 (outlier 3 · saturated 1)", then
 /// " | plot gaps N" when the plot missed samples. The failures are s.failed; the parenthesis
@@ -142,6 +143,8 @@ public:
     /// The session under review (empty when live).
     QString sessionPath() const { return m_sessionPath; }
     ui::SessionTimeline* timeline() const { return m_timeline; }
+    /// The Markers dock (issue 11): the evaluation of the reviewed session against its markers.
+    SessionEvaluationPanel* markersPanel() const { return m_markersPanel; }
     /// The sessions opened most recently, newest first (at most 8; File > Recent sessions).
     QStringList recentSessions() const;
     /// Where new sessions go (remembered; default ~/ctrsense-sessions).
@@ -188,6 +191,8 @@ private:
     ui::SessionTimeline* m_timeline = nullptr;
     QDockWidget* m_timelineDock = nullptr;
     QMenu* m_recentMenu = nullptr;
+    SessionEvaluationPanel* m_markersPanel = nullptr;
+    QDockWidget* m_markersDock = nullptr;
     bool prepareSession(const QString& dir, QString* error);
     void connectReplay();
     void updateRecentMenu();

@@ -6,7 +6,9 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include <QSignalSpy>
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -14,8 +16,22 @@
 #include "ctr/marker_metrics.h"
 #include "ctr/session.h"
 #include "ctr/session_registration.h"
+#include "ctr/reestimate.h"
+#include "ctr/robot.h"
+#include "main_window.h"
 #include "session_dialogs.h"
+#include "session_evaluation.h"
 #include "test_robots.h"
+#include "widgets/error_time_plot.h"
+#include "widgets/marker_error_table.h"
+#include "widgets/session_timeline.h"
+
+#include <QDockWidget>
+#include <QMenuBar>
+#include <QProgressBar>
+#include <QPushButton>
+
+#include "ctr/devices/device.h"
 
 using namespace ctr;
 using namespace ctr::session;
@@ -106,6 +122,45 @@ std::string recordFiducials(const QTemporaryDir& tmp) {
     return dir;
 }
 
+/// A session to evaluate: 2 s of wrench at 1 kHz (a slowly growing load), one configuration,
+/// and the 15 markers in W at 20 Hz, 1 mm off the unloaded shape along z.
+std::string recordEvaluated(const QTemporaryDir& tmp) {
+    const std::string dir = tmp.filePath("e").toStdString();
+    SessionInfo info;
+    info.startUtc = utcNow();
+    info.robot = loadRobotFile(CTRSENSE_SOURCE_DIR "/resources/robots/robot-paper-two-tube.json");
+    info.estimator.sampleRateHz = 1000;
+    info.correspondence = defaultCorrespondence();
+    SessionWriter w(dir, info, {});
+    const Configuration q = configAt(0);
+    w.appendConfiguration(0, 0, q, nullptr);
+    EstimatorOptions unloaded;
+    unloaded.gravity = false;
+    EstimatorWorkspace ws(info.robot, unloaded);
+    [&] { QVERIFY(estimate(info.robot, q, Wrench{}, ws).ok()); }();
+    std::vector<std::string> names;
+    for (const auto& m : info.correspondence) names.push_back(m.name);
+    const std::vector<Vec3> p_W =
+        predictMarkers_W(info.robot.X_WB, ws.backbone, info.correspondence, matchMarkers(names, info.correspondence));
+    for (int i = 0; i < 2000; ++i) {
+        WrenchSample s;
+        s.sequence = i;
+        s.t = i * 1e-3;
+        s.hostNs = std::int64_t{i} * 1'000'000;
+        s.raw_S.force = Vec3(0, 0, -0.05 - 1e-5 * i);
+        w.appendWrench(s);
+        if (i % 50 == 25) {
+            MarkerFrame f;
+            f.hostNs = s.hostNs;
+            f.count = 15;
+            for (std::size_t k = 0; k < 15; ++k) f.p_W[k] = p_W[k] + Vec3(0, 0, 1e-3);
+            w.appendMarkers(f);
+        }
+    }
+    w.close();
+    return dir;
+}
+
 }  // namespace
 
 class TestSessionEvaluationGui : public QObject {
@@ -115,6 +170,8 @@ private slots:
     void correspondenceIsEditedCheckedAndSaved();
     void registrationUnloadedRecoversTheTransform();
     void registrationFromFiducialsAndRefusals();
+    void panelEvaluatesInTheBackground();
+    void windowFollowsTheSharedCursor();
 };
 
 void TestSessionEvaluationGui::correspondenceIsEditedCheckedAndSaved() {
@@ -218,6 +275,86 @@ void TestSessionEvaluationGui::registrationFromFiducialsAndRefusals() {
     QVERIFY(!d.compute());
     QVERIFY2(d.errorText().contains("collinear"), qPrintable(d.errorText()));
     QVERIFY(!d.outcome().has_value());
+}
+
+void TestSessionEvaluationGui::panelEvaluatesInTheBackground() {
+    QTemporaryDir tmp;
+    const std::string dir = recordEvaluated(tmp);
+    // The engine's own result, on this thread, to compare the panel's with.
+    Session s(dir);
+    const SessionEvaluation direct = evaluateSession(s, settingsOf(s), correspondenceOf(s.info()));
+    QCOMPARE(direct.t.size(), std::size_t(40));
+
+    gui::SessionEvaluationPanel p;
+    QSignalSpy done(&p, &gui::SessionEvaluationPanel::evaluationFinished);
+    p.setSession(QString::fromStdString(dir));
+    QVERIFY(p.isRunning());  // on its own thread: setSession returned at once
+    QVERIFY(p.progressBar()->isVisibleTo(&p) && p.cancelButton()->isVisibleTo(&p));
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 15000);
+    QVERIFY2(p.evaluation(), qPrintable(p.statusText()));
+    QVERIFY(!p.progressBar()->isVisibleTo(&p));
+    const SessionEvaluation& e = *p.evaluation();
+    QCOMPARE(e.t, direct.t);
+    QCOMPARE(e.errors_m.size(), direct.errors_m.size());
+    for (std::size_t i = 0; i < e.errors_m.size(); ++i) QCOMPARE(e.errors_m[i], direct.errors_m[i]);
+    QCOMPARE(e.summary.mae_backbone_mm, direct.summary.mae_backbone_mm);
+    QVERIFY(std::isfinite(e.summary.mae_backbone_mm));
+    QCOMPARE(e.summary.backbone_count, std::size_t(40 * 15));
+    QVERIFY(p.statusText().contains("40 marker frames"));
+    // The table: 15 markers and the tip row; the cursor picks the frame at or before it.
+    QCOMPARE(p.table()->table()->rowCount(), 16);
+    p.setCursorTime(1.0);  // frames at 0.025 + 0.05 k: 0.975 is frame 19
+    QCOMPARE(p.table()->table()->item(0, ui::MarkerErrorTable::AtCursor)->text(),
+             QString::number(direct.error(19, 0) * 1e3, 'f', 3));
+    QCOMPARE(p.plot()->cursorTime(), 1.0);
+    QCOMPARE(p.plot()->chart().series.size(), 2);
+    // Cancel: a run stopped at once keeps nothing new and says so.
+    p.evaluate();
+    p.cancel();
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 2, 15000);
+    QVERIFY2(p.statusText().contains("cancelled") || p.statusText().contains("marker frames"), qPrintable(p.statusText()));
+    // A session without markers: nothing runs, the reason is shown.
+    QTemporaryDir tmp2;
+    const std::string bare = recordFiducials(tmp2);
+    std::filesystem::remove(bare + "/markers.csv");
+    p.setSession(QString::fromStdString(bare));
+    QVERIFY(!p.isRunning());
+    QVERIFY(p.statusText().contains("no tracked markers"));
+    QCOMPARE(p.table()->table()->rowCount(), 0);
+}
+
+void TestSessionEvaluationGui::windowFollowsTheSharedCursor() {
+    qputenv("CTRSENSE_PLUGIN_PATH", CTRSENSE_BINARY_DIR "/plugins");
+    QTemporaryDir tmp;
+    const std::string dir = recordEvaluated(tmp);
+    gui::MainWindowOptions o;
+    o.settingsPath = tmp.filePath("w.ini");
+    o.realisticNoise = false;
+    o.sessionPath = QString::fromStdString(dir);
+    gui::MainWindow w(o);
+    w.show();
+    QCOMPARE(w.source()->kind(), QStringLiteral("replay"));
+    gui::SessionEvaluationPanel* p = w.markersPanel();
+    QVERIFY(w.findChild<QDockWidget*>("dock.markers")->isVisible());
+    QTRY_VERIFY_WITH_TIMEOUT(p->evaluation() != nullptr, 15000);
+    // Session > Markers / Registration / Correspondence / Re-evaluate, in the menu bar.
+    QVERIFY(w.menuBar()->actions().contains(p->menu()->menuAction()));
+    QVERIFY(p->menu()->isEnabled());
+    for (const char* name : {"session.markers", "session.registration", "session.correspondence", "session.evaluate"})
+        QVERIFY2(p->menu()->findChild<QAction*>(name), name);
+    // A seek on the timeline moves the shared cursor: the table reads the frame at or before.
+    emit w.timeline()->seekRequested(1.0);
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(p->table()->cursorTime() - 1.0) < 1e-9, 5000);
+    QVERIFY2(p->table()->cursorText().contains("frame at 0.975 s"), qPrintable(p->table()->cursorText()));
+    // A click on the error plot seeks the replay there (to a pixel's worth).
+    ui::ErrorTimePlot* plot = p->plot();
+    plot->resize(600, 300);
+    const double x = plot->xAtTime(0.5);
+    QTest::mouseClick(plot, Qt::LeftButton, {}, QPoint(static_cast<int>(std::lround(x)), 100));
+    const auto [t0, t1] = plot->timeRange();
+    const double pixel = (t1 - t0) / plot->plotRect().width();
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 0.5) < pixel + 1e-3, 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(p->table()->cursorTime() - 0.5) < pixel + 1e-3, 5000);
 }
 
 QTEST_MAIN(TestSessionEvaluationGui)

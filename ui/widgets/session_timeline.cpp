@@ -194,6 +194,7 @@ void SessionTimeline::setOverview(double t0, double t1, std::vector<TimelineStri
 void SessionTimeline::setCursorTime(double t) {
     m_strip->setCursorTime(t);
     m_time->setText(QString("%1 s / %2 s").arg(t, 0, 'f', 3).arg(m_strip->t1(), 0, 'f', 3));
+    emit cursorMoved(t);
 }
 
 void SessionTimeline::setSkippedEstimates(long long skipped) {

@@ -92,6 +92,9 @@ signals:
     void speedChanged(double speed);
     /// loop on a range (on) or off.
     void loopChanged(bool on, double from, double to);
+    /// The shared cursor moved (setCursorTime: a seek, the replay's position), s; the error
+    /// read-outs and the error-vs-time plot follow it.
+    void cursorMoved(double t);
 
 protected:
     void keyPressEvent(QKeyEvent*) override;
