@@ -169,6 +169,23 @@ typename ButterworthFilter<K>::Sample ButterworthFilter<K>::process(const Sample
 template class ButterworthFilter<1>;
 template class ButterworthFilter<6>;
 
+std::size_t ButterworthDesign::settlingSamples(double tolerance) const {
+    if (!(tolerance > 0 && tolerance < 1))
+        throw std::invalid_argument("settlingSamples: tolerance must be in (0, 1)");
+    double slowest = 0;
+    for (const std::complex<double>& p : poles()) slowest = std::max(slowest, std::abs(p));
+    // |p|^n < tolerance from n = log(tolerance) / log|p| on; 4x that covers the residues'
+    // factor (the error is then below tolerance^4 times it).
+    const double envelope = std::ceil(std::log(tolerance) / std::log(slowest));
+    const auto horizon = static_cast<std::size_t>(4 * envelope) + 16;
+    ButterworthFilter<1> f(*this);
+    (void)f.process(ButterworthFilter<1>::Sample::Zero());  // primed at 0
+    std::size_t last = 0;
+    for (std::size_t n = 1; n <= horizon; ++n)
+        if (std::abs(f.process(ButterworthFilter<1>::Sample::Ones())(0) - 1.0) > tolerance) last = n;
+    return last + 1;
+}
+
 std::vector<double> filtfilt(const ButterworthDesign& design, const std::vector<double>& x) {
     const std::size_t n = x.size();
     if (n < 2) return x;  // nothing to filter: empty, or a single value (a constant record)

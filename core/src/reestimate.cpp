@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -364,6 +366,478 @@ SessionEvaluation evaluateSession(Session& s, const ReestimateSettings& settings
     addReaderWarnings(s.wrench(), ev.run.warnings);
     ev.run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return ev;
+}
+
+// ---- every sample of a range, on every core ----------------------------------------------
+
+namespace {
+
+/// The zero-phase filter's edge transient at a chunk's end, relative (reestimate.h).
+constexpr double kZeroPhaseTolerance = 1e-9;
+
+/// Shortest text that reads back to the same double (as the session streams write numbers).
+void appendShortest(std::string& out, double v) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    out.append(buf, r.ptr);
+}
+
+/// One conditioned sample on its way to the model.
+struct RunSample {
+    double t = 0;
+    const Configuration* q = nullptr;
+    EstimateStatus status = EstimateStatus::Ok;
+    Wrench filtered_B;  ///< Causal: the pipeline's output; ZeroPhase: the forward pass's
+    bool restart = false;  ///< the forward filter restarted here (a tare): a record boundary
+};
+
+enum class Output { Estimates, Backbones };
+
+constexpr std::size_t kEstimateCells = 20;  // estimateSetHeader()
+
+struct Slot {
+    std::size_t block = 0;
+    bool flush = false;
+    std::vector<double> cells;      ///< the wrench block's rows
+    std::vector<RunSample> rows;    ///< [0, outRows) to estimate, then the zero-phase tail
+    std::size_t outRows = 0;
+    std::vector<Wrench> zeroPhase;  ///< per row, the backward pass's output
+    std::vector<double> out;        ///< Estimates: outRows x kEstimateCells
+    std::string text;               ///< Backbones
+    StatusCounts counts;
+};
+
+/// Per thread: the model's workspaces, the backward filter.
+struct ThreadState {
+    std::optional<EstimatorWorkspace> ws0, ws1;
+    std::optional<CosseratWorkspace> cws;
+    std::optional<WrenchFilter> backward;
+    Backbone cosseratBackbone;
+};
+
+std::string rangeText(double fromT, double toT) {
+    std::string r = "[";
+    appendShortest(r, fromT);
+    r += ", ";
+    appendShortest(r, toT);
+    return r + "] s";
+}
+
+/// Where the run's rows go (the Serial writing stage).
+class Sink {
+public:
+    virtual ~Sink() = default;
+    virtual void write(const Slot& slot) = 0;
+};
+
+ReestimateSummary runRange(Session& s, const ReestimateSettings& settings, const RunControl& control, Output kind,
+                           Sink& sink) {
+    const auto start = std::chrono::steady_clock::now();
+    StreamReader& w = s.wrench();
+    if (w.blockCount() == 0) throw SessionError(w.path() + ": no wrench rows");
+    const double fromT = settings.fromT, toT = settings.toT;
+    if (!(fromT <= toT)) throw SessionError("re-estimation: the range " + rangeText(fromT, toT) + " is empty (from after to)");
+    const bool zeroPhase = settings.filterMode == FilterMode::ZeroPhase && settings.pipeline.filter.on;
+    Conditioner cond(s, settings, !zeroPhase);
+    const WrenchColumns& wc = cond.columns();
+    const std::size_t cols = w.columns();
+
+    // The range's samples, exactly: whole blocks from the index, the blocks at its ends read.
+    std::size_t total = 0;
+    {
+        std::vector<double> cells;
+        for (std::size_t b = 0; b < w.blockCount(); ++b) {
+            const IndexBlock& blk = w.block(b);
+            if (blk.t1 < fromT) continue;
+            if (blk.t0 > toT) break;
+            if (blk.t0 >= fromT && blk.t1 <= toT) {
+                total += blk.rows;
+                continue;
+            }
+            cells.clear();
+            const std::size_t rows = w.readBlock(b, cells);
+            for (std::size_t i = 0; i < rows; ++i) {
+                const double t = cells[i * cols + wc.t];
+                if (t >= fromT && t <= toT) ++total;
+            }
+        }
+    }
+    if (total == 0)
+        throw SessionError(w.path() + ": no wrench sample in " + rangeText(fromT, toT) + " (the stream has " +
+                           rangeText(w.firstT(), w.lastT()) + ")");
+
+    // Zero phase: the forward pass runs here, in order (exact, from the session's start); the
+    // backward pass per chunk, from `overlap` samples past the chunk's last one (or the end
+    // of the data), so that its start transient has decayed below kZeroPhaseTolerance there.
+    std::optional<ButterworthDesign> design;
+    std::optional<WrenchFilter> forward;
+    std::size_t overlap = 0;
+    if (zeroPhase) {
+        const PipelineFilter& f = settings.pipeline.filter;
+        design.emplace(f.order, f.cutoffHz, cond.rate());
+        forward.emplace(*design);
+        overlap = design->settlingSamples(kZeroPhaseTolerance);
+    }
+
+    const int threads = settings.threads > 0 ? settings.threads : hardwareThreads();
+    const ChunkPipeline chunks(threads, threads + 2);
+    std::vector<Slot> slots(static_cast<std::size_t>(chunks.slotCount()));
+    std::vector<ThreadState> perThread(static_cast<std::size_t>(threads));
+    SamplePipeline& pipeline = cond.pipeline();
+    const bool cosserat = pipeline.options().model == EstimatorModel::Cosserat;
+
+    ReestimateSummary summary;
+    summary.threads = threads;
+    // Source: every block from the session's start (the conditioning is warm at fromT) to
+    // the one past toT that completes the zero-phase tail, then one flush chunk.
+    std::size_t nextBlock = 0, rowsAfter = 0;
+    bool flushed = false;
+    const ChunkPipeline::Source source = [&](std::size_t, std::size_t slot, int) {
+        if (control.cancel && control.cancel->load(std::memory_order_relaxed)) {
+            summary.cancelled = true;
+            return false;
+        }
+        if (flushed) return false;
+        Slot& c = slots[slot];
+        if (nextBlock < w.blockCount()) {
+            const IndexBlock& blk = w.block(nextBlock);
+            if (!(blk.t0 > toT && rowsAfter >= overlap)) {
+                if (blk.t0 > toT) rowsAfter += blk.rows;
+                c.block = nextBlock++;
+                c.flush = false;
+                return true;
+            }
+        }
+        c.flush = true;
+        flushed = true;
+        return true;
+    };
+    const auto read = [&](std::size_t, std::size_t slot, int) {
+        Slot& c = slots[slot];
+        c.cells.clear();
+        if (!c.flush) w.readBlock(c.block, c.cells);
+    };
+    // Conditioning (Serial): calibration, tares, gate, filter (Causal) or the forward pass.
+    std::deque<RunSample> pending;  // in range (then the zero-phase tail), not yet handed on
+    std::size_t kept = 0;           // of them past toT
+    const auto condition = [&](std::size_t, std::size_t slot, int) {
+        Slot& c = slots[slot];
+        const std::size_t rows = c.cells.size() / cols;
+        for (std::size_t i = 0; i < rows; ++i) {
+            const double* row = c.cells.data() + i * cols;
+            RunSample r;
+            r.t = row[wc.t];
+            const ConditionedSample& cs = cond.row(row, r.q, r.restart);
+            r.status = cs.status;
+            r.filtered_B = cs.filtered_B;
+            if (forward) {
+                if (r.restart) forward->reset();
+                // Non-finite only before any accepted sample (nothing held): not filtered.
+                if (r.filtered_B.allFinite()) r.filtered_B = Wrench::fromVec6(forward->process(r.filtered_B.toVec6()));
+            }
+            if (r.t < fromT) continue;
+            if (r.t > toT) {
+                if (kept >= overlap) continue;
+                ++kept;
+            }
+            pending.push_back(r);
+        }
+        // Hand on the in-range samples that have `overlap` samples after them (all at the end).
+        std::size_t inRange = 0;
+        for (const RunSample& r : pending) {
+            if (r.t > toT) break;
+            ++inRange;
+        }
+        const std::size_t ready = c.flush ? inRange : std::min(inRange, pending.size() > overlap ? pending.size() - overlap : 0);
+        c.outRows = ready;
+        c.rows.assign(pending.begin(), pending.end());
+        if (!forward) c.rows.resize(ready);
+        pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(ready));
+    };
+    // The model and the formatting (Parallel), each thread with its own workspaces.
+    const auto estimateChunk = [&](std::size_t, std::size_t slot, int thread) {
+        Slot& c = slots[slot];
+        ThreadState& ts = perThread[static_cast<std::size_t>(thread)];
+        c.counts = StatusCounts{};
+        c.out.clear();
+        c.text.clear();
+        if (c.outRows == 0) return;
+        if (forward) {
+            // The backward pass, from the tail's end; a record boundary (a restart of the
+            // forward pass) restarts it too.
+            if (!ts.backward) ts.backward.emplace(*design);
+            ts.backward->reset();
+            c.zeroPhase.resize(c.rows.size());
+            for (std::size_t j = c.rows.size(); j-- > 0;) {
+                if (j + 1 < c.rows.size() && c.rows[j + 1].restart) ts.backward->reset();
+                const Wrench& x = c.rows[j].filtered_B;
+                c.zeroPhase[j] = x.allFinite() ? Wrench::fromVec6(ts.backward->process(x.toVec6())) : x;
+            }
+        }
+        if (!ts.ws0) ts.ws0.emplace(pipeline.makeEstimatorWorkspace());
+        if (!ts.ws1) ts.ws1.emplace(pipeline.makeEstimatorWorkspace());
+        if (cosserat) {
+            if (!ts.cws) ts.cws.emplace(pipeline.makeCosseratWorkspace());
+            ts.cws->clearWarmStart();  // cold at each chunk's first sample: any thread count
+        }
+        const auto input = [&](std::size_t i) -> const Wrench& { return forward ? c.zeroPhase[i] : c.rows[i].filtered_B; };
+        if (kind == Output::Estimates) c.out.resize(c.outRows * kEstimateCells);
+        // One sample's output: its status and, when ok, its backbone (Backbones) or tip.
+        const auto emit = [&](std::size_t i, EstimateStatus status, const Backbone* b, const Pose* tip) {
+            const RunSample& r = c.rows[i];
+            c.counts.add(status);
+            if (kind == Output::Estimates) {
+                double* o = c.out.data() + i * kEstimateCells;
+                const double nan = std::numeric_limits<double>::quiet_NaN();
+                o[0] = r.t;
+                for (int k = 0; k < 3; ++k) o[1 + k] = tip ? tip->p[k] : nan;
+                for (int a = 0; a < 3; ++a)
+                    for (int bb = 0; bb < 3; ++bb) o[4 + 3 * a + bb] = tip ? tip->R(a, bb) : nan;
+                o[13] = static_cast<double>(static_cast<int>(status));
+                const Vec6 f = input(i).toVec6();
+                for (int k = 0; k < 6; ++k) o[14 + k] = f[k];
+                return;
+            }
+            if (!b) return;  // Backbones: only samples with an estimate
+            for (int j = 0; j < b->count; ++j) {
+                appendShortest(c.text, r.t);
+                c.text += ',';
+                c.text += std::to_string(j);
+                c.text += ',';
+                appendShortest(c.text, b->s[static_cast<std::size_t>(j)]);
+                for (int k = 0; k < 3; ++k) {
+                    c.text += ',';
+                    appendShortest(c.text, b->p_B[static_cast<std::size_t>(j)][k]);
+                }
+                c.text += '\n';
+            }
+        };
+        for (std::size_t i = 0; i < c.outRows; ++i) {
+            const RunSample& r = c.rows[i];
+            if (r.status != EstimateStatus::Ok) {
+                emit(i, r.status, nullptr, nullptr);
+            } else if (cosserat) {
+                const CosseratSolution& sol = pipeline.solveCosserat(*r.q, input(i), *ts.cws);
+                const EstimateStatus st = toEstimateStatus(sol.status);
+                const bool ok = st == EstimateStatus::Ok;
+                const bool haveBackbone = ok && kind == Output::Backbones && resampleCentreline(sol, 0.001, ts.cosseratBackbone) > 0;
+                emit(i, st, haveBackbone ? &ts.cosseratBackbone : nullptr, ok ? &sol.tipPose_B : nullptr);
+            } else if (i + 1 < c.outRows && c.rows[i + 1].status == EstimateStatus::Ok) {
+                // Two at a time (estimatePair: bit for bit the single estimates, in about the
+                // time of one); pairs start at each chunk's first sample, whatever the threads.
+                const std::array<EstimateResult, 2> e = pipeline.estimateAlgorithm1Pair(
+                    *r.q, input(i), *ts.ws0, *c.rows[i + 1].q, input(i + 1), *ts.ws1);
+                for (std::size_t a = 0; a < 2; ++a) {
+                    const Backbone& b = a == 0 ? ts.ws0->backbone : ts.ws1->backbone;
+                    const Pose tip = e[a].ok() ? b.tip_B() : Pose{};
+                    emit(i + a, e[a].status, e[a].ok() ? &b : nullptr, e[a].ok() ? &tip : nullptr);
+                }
+                ++i;
+            } else {
+                const EstimateResult e = pipeline.estimateAlgorithm1(*r.q, input(i), *ts.ws0);
+                const Pose tip = e.ok() ? ts.ws0->backbone.tip_B() : Pose{};
+                emit(i, e.status, e.ok() ? &ts.ws0->backbone : nullptr, e.ok() ? &tip : nullptr);
+            }
+        }
+    };
+    std::size_t done = 0;
+    const auto write = [&](std::size_t, std::size_t slot, int) {
+        Slot& c = slots[slot];
+        if (c.outRows == 0) return;
+        sink.write(c);
+        for (int i = 0; i < kEstimateStatusCount; ++i) {
+            const auto st = static_cast<EstimateStatus>(i);
+            summary.counts.add(st, c.counts[st]);
+        }
+        done += c.outRows;
+        if (control.progress) control.progress(done, total);
+    };
+    using Order = ChunkPipeline::Order;
+    chunks.run(source, {{Order::Parallel, read},
+                        {Order::Serial, condition},
+                        {Order::Parallel, estimateChunk},
+                        {Order::Serial, write}});
+    summary.samples = done;
+    addReaderWarnings(w, summary.warnings);
+    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return summary;
+}
+
+/// A file written under a temporary name and renamed when complete; removed (with its index)
+/// unless committed.
+class TemporaryOutput {
+public:
+    explicit TemporaryOutput(std::string path) : m_path(std::move(path)), m_tmp(m_path + ".partial") {
+        std::error_code ec;
+        fs::remove(m_tmp, ec);  // a run killed before
+        fs::remove(m_tmp + ".index", ec);
+    }
+    ~TemporaryOutput() {
+        if (m_committed) return;
+        std::error_code ec;
+        fs::remove(m_tmp, ec);
+        fs::remove(m_tmp + ".index", ec);
+    }
+    const std::string& tmp() const { return m_tmp; }
+    /// Renames the index (if any) first, then the file: a crash between leaves a file whose
+    /// index the reader finds stale and rebuilds.
+    void commit(bool indexed) {
+        std::error_code ec;
+        if (indexed) {
+            fs::rename(m_tmp + ".index", m_path + ".index", ec);
+            if (ec) throw SessionError(m_path + ".index: cannot be written: " + ec.message());
+        } else {
+            fs::remove(m_path + ".index", ec);  // an older estimate set's, stale now
+        }
+        fs::rename(m_tmp, m_path, ec);
+        if (ec) throw SessionError(m_path + ": cannot be written: " + ec.message());
+        m_committed = true;
+    }
+
+private:
+    std::string m_path, m_tmp;
+    bool m_committed = false;
+};
+
+class EstimateSink final : public Sink {
+public:
+    explicit EstimateSink(const std::string& path) : m_writer(path, estimateSetHeader(), true) {}
+    void write(const Slot& c) override {
+        for (std::size_t i = 0; i < c.outRows; ++i) m_writer.append(c.out.data() + i * kEstimateCells);
+        if (m_writer.failed()) throw SessionError(m_writer.error());
+    }
+    void close() {
+        if (!m_writer.close()) throw SessionError(m_writer.error());
+    }
+
+private:
+    StreamWriter m_writer;
+};
+
+class TextSink final : public Sink {
+public:
+    TextSink(const std::string& path, const std::string& header) : m_path(path), m_file(std::fopen(path.c_str(), "wb")) {
+        if (!m_file) throw SessionError(path + ": cannot be written: " + std::generic_category().message(errno));
+        put(header);
+    }
+    ~TextSink() override {
+        if (m_file) std::fclose(m_file);
+    }
+    void write(const Slot& c) override { put(c.text); }
+    void close() {
+        std::FILE* f = m_file;
+        m_file = nullptr;
+        if (std::fclose(f) != 0) throw SessionError(m_path + ": cannot be written: " + std::generic_category().message(errno));
+    }
+
+private:
+    void put(const std::string& text) {
+        if (std::fwrite(text.data(), 1, text.size(), m_file) != text.size())
+            throw SessionError(m_path + ": cannot be written: " + std::generic_category().message(errno));
+    }
+    std::string m_path;
+    std::FILE* m_file;
+};
+
+}  // namespace
+
+std::vector<std::string> estimateSetHeader() {
+    std::vector<std::string> h = estimatesHeader();
+    for (const char* c : {"ffx", "ffy", "ffz", "fmx", "fmy", "fmz"}) h.emplace_back(c);
+    return h;
+}
+
+ReestimateSummary writeEstimates(Session& s, const ReestimateSettings& settings, const std::string& path,
+                                 const RunControl& control) {
+    TemporaryOutput out(path);
+    ReestimateSummary summary;
+    {
+        EstimateSink sink(out.tmp());
+        summary = runRange(s, settings, control, Output::Estimates, sink);
+        if (summary.cancelled) return summary;  // out removes the partial file
+        sink.close();
+    }
+    out.commit(true);
+    return summary;
+}
+
+ReestimateSummary writeBackbones(Session& s, const ReestimateSettings& settings, const std::string& path,
+                                 const RunControl& control) {
+    TemporaryOutput out(path);
+    ReestimateSummary summary;
+    {
+        TextSink sink(out.tmp(), "t,joint,s,x,y,z\n");
+        summary = runRange(s, settings, control, Output::Backbones, sink);
+        if (summary.cancelled) return summary;
+        sink.close();
+    }
+    out.commit(false);
+    return summary;
+}
+
+// ---- an estimate set, opened for random access ---------------------------------------------
+
+struct EstimateSet::Impl {
+    Impl(Session& s, const std::string& path, const ReestimateSettings& settings)
+        : reader(path), configs(ConfigurationTrack::read(s)), pipeline(runRobot(s, settings), modelOnly(settings)),
+          ws(pipeline.makeEstimatorWorkspace()) {
+        if (reader.header() != estimateSetHeader())
+            throw SessionError(path + ": not an estimate set (its columns are not " + std::to_string(kEstimateCells) +
+                               " of writeEstimates')");
+        if (!reader.indexComplete()) reader.extendIndex({}, false);
+        if (pipeline.options().model == EstimatorModel::Cosserat) cws.emplace(pipeline.makeCosseratWorkspace());
+    }
+    static SamplePipelineOptions modelOnly(const ReestimateSettings& settings) {
+        SamplePipelineOptions po = settings.pipeline;
+        po.filter.on = false;  // the rows hold the filtered wrench: only the model runs here
+        if (po.model == EstimatorModel::Both) po.model = EstimatorModel::Algorithm1;
+        return po;
+    }
+    StreamReader reader;
+    ConfigurationTrack configs;
+    SamplePipeline pipeline;
+    EstimatorWorkspace ws;
+    std::optional<CosseratWorkspace> cws;
+    std::size_t cachedBlock = static_cast<std::size_t>(-1);
+    std::vector<double> cells;
+};
+
+EstimateSet::EstimateSet(Session& s, const std::string& path, const ReestimateSettings& settings)
+    : m(std::make_unique<Impl>(s, path, settings)) {}
+
+EstimateSet::~EstimateSet() = default;
+
+bool EstimateSet::backboneAt(double t, Backbone& out, EstimateStatus& status, double& sampleT) {
+    StreamReader& r = m->reader;
+    if (r.blockCount() == 0 || !(t >= r.firstT())) return false;
+    const std::size_t b = r.blockAt(t);
+    if (b != m->cachedBlock) {
+        m->cells.clear();
+        r.readBlock(b, m->cells);
+        m->cachedBlock = b;
+    }
+    const std::size_t cols = r.columns(), rows = m->cells.size() / cols;
+    std::size_t i = rows;  // the last row with t_row <= t
+    while (i > 0 && m->cells[(i - 1) * cols] > t) --i;
+    if (i == 0) return false;
+    const double* row = m->cells.data() + (i - 1) * cols;
+    sampleT = row[0];
+    status = static_cast<EstimateStatus>(static_cast<int>(row[13]));
+    out.count = 0;
+    if (status != EstimateStatus::Ok) return false;
+    const Wrench w_B{Vec3(row[14], row[15], row[16]), Vec3(row[17], row[18], row[19])};
+    const Configuration& q = m->configs.at(sampleT);
+    if (m->cws) {
+        m->cws->clearWarmStart();  // the same answer whatever was asked before
+        const CosseratSolution& sol = m->pipeline.solveCosserat(q, w_B, *m->cws);
+        status = toEstimateStatus(sol.status);
+        return status == EstimateStatus::Ok && resampleCentreline(sol, 0.001, out) > 0;
+    }
+    const EstimateResult e = m->pipeline.estimateAlgorithm1(q, w_B, m->ws);
+    status = e.status;
+    if (!e.ok()) return false;
+    out = m->ws.backbone;
+    return true;
 }
 
 }  // namespace ctr::session

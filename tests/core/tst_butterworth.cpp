@@ -120,6 +120,8 @@ private slots:
     void filtfiltConstant_data() { addDesignRows(); }
     void filtfiltConstant();
     void matchesScipy();
+    void settlingSamples_data() { addDesignRows(); }
+    void settlingSamples();
     void invalidArguments_data();
     void invalidArguments();
 };
@@ -557,6 +559,30 @@ void TestButterworth::invalidArguments() {
         const QString message = QString::fromUtf8(e.what());
         QVERIFY2(message.contains(name) && message.contains(value), qPrintable(message));
     }
+}
+
+// The zero-phase re-estimation's chunk overlap (reestimate.h): from settlingSamples(tol) on, a
+// start transient stays below tol; one sample earlier it does not.
+void TestButterworth::settlingSamples() {
+    QFETCH(int, order);
+    QFETCH(double, cutoffHz);
+    QFETCH(double, sampleRateHz);
+    const ButterworthDesign d(order, cutoffHz, sampleRateHz);
+    for (const double tol : {1e-6, 1e-9, 1e-12}) {
+        const std::size_t n = d.settlingSamples(tol);
+        ButterworthFilter<1> f(d);
+        (void)f.process(ButterworthFilter<1>::Sample::Zero());
+        double lastAbove = 0, worstAfter = 0;
+        for (std::size_t k = 1; k < 8 * n + 100; ++k) {
+            const double e = std::abs(f.process(ButterworthFilter<1>::Sample::Ones())(0) - 1.0);
+            if (k + 1 == n) lastAbove = e;
+            if (k >= n) worstAfter = std::max(worstAfter, e);
+        }
+        QVERIFY2(worstAfter <= tol, qPrintable(QString("tol %1: %2 after %3").arg(tol).arg(worstAfter).arg(n)));
+        QVERIFY2(lastAbove > tol, qPrintable(QString("tol %1: %2 at %3").arg(tol).arg(lastAbove).arg(n - 1)));
+    }
+    QVERIFY_THROWS_EXCEPTION(std::invalid_argument, (void)d.settlingSamples(0));
+    QVERIFY_THROWS_EXCEPTION(std::invalid_argument, (void)d.settlingSamples(1));
 }
 
 QTEST_APPLESS_MAIN(TestButterworth)

@@ -33,6 +33,13 @@ public:
     std::complex<double> response(double frequencyHz) const;
     /// Poles of the digital filter (z-plane), one per order.
     std::vector<std::complex<double>> poles() const;
+    /// Samples after which a start transient has decayed below `tolerance` (relative): the
+    /// step response of the filter primed at 0 stays within tolerance of 1 from this sample on.
+    /// Found by running the filter over a horizon of 4 x log(tolerance) / log(max |pole|)
+    /// samples (past it the error is below tolerance^4 by the slowest pole's envelope). The
+    /// zero-phase re-estimation's chunk overlap (reestimate.h). Throws std::invalid_argument
+    /// unless 0 < tolerance < 1.
+    std::size_t settlingSamples(double tolerance) const;
 
 private:
     int m_order;
