@@ -124,3 +124,7 @@ add_dependencies(tst_cli_markers ctrsense-cli)
 
 # The session re-estimation engine (issue 11, "Re-estimate a session ... on all cores").
 ctrsense_add_test(NAME tst_reestimate SOURCES core/tst_reestimate.cpp LIBS ctr::core LABELS core)
+# ctrsense-cli reestimate and export-backbone (issue 11), against the engine in process.
+ctrsense_add_test(NAME tst_cli_reestimate SOURCES app/tst_cli_reestimate.cpp LIBS ctr::core Qt6::Core LABELS app)
+target_compile_definitions(tst_cli_reestimate PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_reestimate ctrsense-cli)

@@ -521,6 +521,8 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "import") return runImport({args.begin() + 1, args.end()}, out, err);
     if (command == "evaluate") return runEvaluate({args.begin() + 1, args.end()}, out, err);
     if (command == "register") return runRegister({args.begin() + 1, args.end()}, out, err);
+    if (command == "reestimate") return runReestimate({args.begin() + 1, args.end()}, out, err);
+    if (command == "export-backbone") return runExportBackbone({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -614,6 +616,8 @@ std::string mainUsage() {
            "  import          tracked markers (Motive or plain CSV) as a session's markers.csv\n"
            "  register        the tracker frame's registration into W, saved in the session\n"
            "  evaluate        a session's estimate against its markers (the paper's Table 5)\n"
+           "  reestimate      a session re-estimated with other settings, on every core\n"
+           "  export-backbone the backbone of every sample of a session's range as CSV\n"
            "  devices         the device plugins found: kind, API version, hardware present\n"
            "  stream          run a rig's devices for a while: rate, loss, last sample\n"
            "  drive           move a drive (home, move, jog) and wait until it is there\n"

@@ -157,6 +157,10 @@ int runImport(const std::vector<std::string>& args, std::ostream& out, std::ostr
 int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// "ctrsense-cli register ...": the tracker frame's registration X_WT into session.json.
 int runRegister(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli reestimate ..." and "ctrsense-cli export-backbone ..." (cli_reestimate.cpp): a
+/// session re-estimated on every core, as an estimate set or as every sample's backbone.
+int runReestimate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int runExportBackbone(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".
 /// Throws UsageError naming `what` (cli_session.cpp).
 double parseSessionTime(std::string_view text, const std::string& what);
