@@ -1,6 +1,10 @@
 #include "session_dialogs.h"
 
+#include <QCheckBox>
 #include <QComboBox>
+#include <QLineEdit>
+#include <QRegularExpression>
+#include <QSpinBox>
 #include <QDialogButtonBox>
 #include <QDoubleSpinBox>
 #include <QFormLayout>
@@ -301,6 +305,125 @@ bool RegistrationDialog::save() {
     }
     emit saved();
     return true;
+}
+
+// ---- ReestimateDialog ----------------------------------------------------------------------
+
+ReestimateDialog::ReestimateDialog(const session::ReestimateSettings& base, double t0, double t1, QWidget* parent)
+    : QDialog(parent), m_base(base) {
+    setWindowTitle(tr("Re-estimate the session"));
+    auto* layout = new QVBoxLayout(this);
+    auto* form = new QFormLayout;
+    const SamplePipelineOptions& po = base.pipeline;
+    m_model = new QComboBox(this);
+    m_model->addItem("Algorithm 1", int(EstimatorModel::Algorithm1));
+    m_model->addItem("Cosserat (inverse)", int(EstimatorModel::Cosserat));
+    m_model->setCurrentIndex(po.model == EstimatorModel::Cosserat ? 1 : 0);
+    form->addRow(tr("Model"), m_model);
+    m_scheme = new QComboBox(this);
+    for (Scheme sc : {Scheme::Paper, Scheme::Midpoint, Scheme::Midpoint2}) m_scheme->addItem(toString(sc), int(sc));
+    m_scheme->setCurrentIndex(m_scheme->findData(int(po.estimator.scheme)));
+    form->addRow(tr("Scheme"), m_scheme);
+    m_links = new QSpinBox(this);
+    m_links->setRange(1, kMaxLinksPerSegment);
+    m_links->setValue(po.estimator.linksPerSegment);
+    form->addRow(tr("Links per segment"), m_links);
+    m_filterOn = new QCheckBox(tr("Butterworth low-pass"), this);
+    m_filterOn->setChecked(po.filter.on);
+    form->addRow(tr("Filter"), m_filterOn);
+    m_order = new QSpinBox(this);
+    m_order->setRange(1, 8);
+    m_order->setValue(po.filter.order);
+    form->addRow(tr("Order"), m_order);
+    m_cutoff = new QDoubleSpinBox(this);
+    m_cutoff->setRange(0.1, 1e5);
+    m_cutoff->setSuffix(" Hz");
+    m_cutoff->setValue(po.filter.cutoffHz);
+    form->addRow(tr("Cutoff"), m_cutoff);
+    m_zeroPhase = new QCheckBox(tr("zero phase (forward-backward, offline)"), this);
+    m_zeroPhase->setChecked(base.filterMode == session::FilterMode::ZeroPhase);
+    form->addRow(QString(), m_zeroPhase);
+    m_tares = new QCheckBox(tr("apply the recorded tares (events.csv)"), this);
+    m_tares->setChecked(base.recordedTares);
+    form->addRow(tr("Tares"), m_tares);
+    auto timeBox = [this](double v) {
+        auto* b = new QDoubleSpinBox(this);
+        b->setRange(-1e7, 1e7);
+        b->setDecimals(3);
+        b->setSuffix(" s");
+        b->setValue(v);
+        return b;
+    };
+    m_from = timeBox(std::isfinite(base.fromT) ? std::max(base.fromT, t0) : t0);
+    m_to = timeBox(std::isfinite(base.toT) ? std::min(base.toT, t1) : t1);
+    auto* range = new QHBoxLayout;
+    range->addWidget(m_from);
+    range->addWidget(new QLabel(tr("to"), this));
+    range->addWidget(m_to);
+    form->addRow(tr("Range"), range);
+    m_label = new QLineEdit(this);
+    form->addRow(tr("Label"), m_label);
+    layout->addLayout(form);
+    auto* box = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, this);
+    box->button(QDialogButtonBox::Ok)->setText(tr("Run"));
+    layout->addWidget(box);
+    connect(box, &QDialogButtonBox::accepted, this, &QDialog::accept);
+    connect(box, &QDialogButtonBox::rejected, this, &QDialog::reject);
+    auto relabel = [this] {
+        if (!m_labelEdited) m_label->setText(defaultLabel());
+        const bool on = m_filterOn->isChecked();
+        m_order->setEnabled(on);
+        m_cutoff->setEnabled(on);
+        m_zeroPhase->setEnabled(on);
+        m_scheme->setEnabled(m_model->currentData().toInt() == int(EstimatorModel::Algorithm1));
+    };
+    connect(m_model, &QComboBox::currentIndexChanged, this, relabel);
+    connect(m_scheme, &QComboBox::currentIndexChanged, this, relabel);
+    connect(m_links, &QSpinBox::valueChanged, this, relabel);
+    connect(m_filterOn, &QCheckBox::toggled, this, relabel);
+    connect(m_order, &QSpinBox::valueChanged, this, relabel);
+    connect(m_cutoff, &QDoubleSpinBox::valueChanged, this, relabel);
+    connect(m_zeroPhase, &QCheckBox::toggled, this, relabel);
+    connect(m_tares, &QCheckBox::toggled, this, relabel);
+    connect(m_label, &QLineEdit::textEdited, this, [this] { m_labelEdited = true; });
+    relabel();
+}
+
+session::ReestimateSettings ReestimateDialog::settings() const {
+    session::ReestimateSettings s = m_base;
+    s.pipeline.model = static_cast<EstimatorModel>(m_model->currentData().toInt());
+    s.pipeline.estimator.scheme = static_cast<Scheme>(m_scheme->currentData().toInt());
+    s.pipeline.estimator.linksPerSegment = m_links->value();
+    s.pipeline.filter.on = m_filterOn->isChecked();
+    s.pipeline.filter.order = m_order->value();
+    s.pipeline.filter.cutoffHz = m_cutoff->value();
+    s.filterMode = m_filterOn->isChecked() && m_zeroPhase->isChecked() ? session::FilterMode::ZeroPhase
+                                                                        : session::FilterMode::Causal;
+    s.recordedTares = m_tares->isChecked();
+    s.fromT = m_from->value();
+    s.toT = m_to->value();
+    return s;
+}
+
+QString ReestimateDialog::defaultLabel() const {
+    const session::ReestimateSettings s = settings();
+    QString l = s.pipeline.model == EstimatorModel::Cosserat
+                    ? QString("cosserat")
+                    : QString("algorithm1-%1-%2").arg(toString(s.pipeline.estimator.scheme)).arg(s.pipeline.estimator.linksPerSegment);
+    if (!s.pipeline.filter.on)
+        l += "-unfiltered";
+    else
+        l += QString("-%1-%2hz%3").arg(s.pipeline.filter.order).arg(s.pipeline.filter.cutoffHz).arg(
+            s.filterMode == session::FilterMode::ZeroPhase ? "-zero-phase" : "");
+    if (!s.recordedTares) l += "-no-tares";
+    return l;
+}
+
+QString ReestimateDialog::label() const {
+    // A file name: letters, digits, '.', '-', '_' only.
+    QString l = m_label->text().trimmed();
+    l.replace(QRegularExpression("[^A-Za-z0-9._-]"), "_");
+    return l.isEmpty() ? defaultLabel() : l;
 }
 
 }  // namespace ctr::gui

@@ -12,10 +12,14 @@
 #include <optional>
 #include <string>
 
+#include "ctr/reestimate.h"
 #include "ctr/session.h"
 #include "ctr/session_registration.h"
 
+class QCheckBox;
 class QComboBox;
+class QLineEdit;
+class QSpinBox;
 class QDoubleSpinBox;
 class QLabel;
 class QPushButton;
@@ -91,6 +95,48 @@ private:
     QLabel* m_result = nullptr;
     QLabel* m_error = nullptr;
     QPushButton* m_save = nullptr;
+};
+
+/// Re-estimate (issue 11, "Re-estimate a session with other settings"): the model, scheme,
+/// links, the filter (order, cutoff, off, zero-phase), the recorded tares on or off and the
+/// range, starting from the session's own settings (settingsOf), and a label naming the
+/// estimate set (<session>/reestimates/<label>.csv). The run itself is the Markers panel's.
+class ReestimateDialog : public QDialog {
+    Q_OBJECT
+
+public:
+    /// `base`: the session's settings; [t0, t1] the session's span, s.
+    ReestimateDialog(const session::ReestimateSettings& base, double t0, double t1, QWidget* parent = nullptr);
+    session::ReestimateSettings settings() const;
+    /// A file-name-safe label ("algorithm1-midpoint2-50-zero-phase" by default).
+    QString label() const;
+
+    QComboBox* model() const { return m_model; }
+    QComboBox* scheme() const { return m_scheme; }
+    QSpinBox* links() const { return m_links; }
+    QCheckBox* filterOn() const { return m_filterOn; }
+    QSpinBox* filterOrder() const { return m_order; }
+    QDoubleSpinBox* cutoffHz() const { return m_cutoff; }
+    QCheckBox* zeroPhase() const { return m_zeroPhase; }
+    QCheckBox* tares() const { return m_tares; }
+    QLineEdit* labelEdit() const { return m_label; }
+
+private:
+    QString defaultLabel() const;
+
+    session::ReestimateSettings m_base;
+    QComboBox* m_model = nullptr;
+    QComboBox* m_scheme = nullptr;
+    QSpinBox* m_links = nullptr;
+    QCheckBox* m_filterOn = nullptr;
+    QSpinBox* m_order = nullptr;
+    QDoubleSpinBox* m_cutoff = nullptr;
+    QCheckBox* m_zeroPhase = nullptr;
+    QCheckBox* m_tares = nullptr;
+    QDoubleSpinBox* m_from = nullptr;
+    QDoubleSpinBox* m_to = nullptr;
+    QLineEdit* m_label = nullptr;
+    bool m_labelEdited = false;
 };
 
 }  // namespace ctr::gui

@@ -11,9 +11,11 @@
 #include <QSplitter>
 #include <QThread>
 #include <QVBoxLayout>
+#include <filesystem>
 #include <limits>
 #include <mutex>
 
+#include "ctr/estimator.h"
 #include "ctr/session.h"
 #include "ctr/session_registration.h"
 #include "session_dialogs.h"
@@ -28,8 +30,23 @@ namespace ctr::gui {
 struct SessionEvaluationPanel::Run {
     std::atomic<bool> cancel{false};
     std::atomic<std::size_t> done{0}, total{0};
+    std::function<void(Run&)> work;  ///< on the worker thread
     std::shared_ptr<session::SessionEvaluation> result;
     std::string error;
+    // A comparison: its settings, label and estimate set.
+    bool comparison = false;
+    session::ReestimateSettings settings;
+    QString label;
+    std::string path;
+    session::RunControl control() {
+        session::RunControl c;
+        c.cancel = &cancel;
+        c.progress = [this](std::size_t d, std::size_t t) {
+            done = d;
+            total = t;
+        };
+        return c;
+    }
 };
 
 SessionEvaluationPanel::SessionEvaluationPanel(QWidget* parent)
@@ -64,6 +81,8 @@ SessionEvaluationPanel::SessionEvaluationPanel(QWidget* parent)
         ->setObjectName("session.registration");
     m_menu->addAction(tr("&Correspondence..."), this, &SessionEvaluationPanel::openCorrespondence)
         ->setObjectName("session.correspondence");
+    m_menu->addAction(tr("Re-e&stimate..."), this, &SessionEvaluationPanel::openReestimate)
+        ->setObjectName("session.reestimate");
     m_menu->addAction(tr("Re-&evaluate"), this, &SessionEvaluationPanel::evaluate)->setObjectName("session.evaluate");
     m_menu->setEnabled(false);
 }
@@ -79,6 +98,9 @@ SessionEvaluationPanel::~SessionEvaluationPanel() {
 void SessionEvaluationPanel::setSession(const QString& dir) {
     m_dir = dir;
     m_evaluation.reset();
+    m_comparison.reset();
+    m_comparisonSet.reset();
+    m_comparisonSession.reset();
     m_table->setEvaluation(nullptr, {});
     m_plot->setEvaluation(nullptr, {});
     m_menu->setEnabled(!dir.isEmpty());
@@ -97,34 +119,34 @@ void SessionEvaluationPanel::setSession(const QString& dir) {
 
 void SessionEvaluationPanel::evaluate() {
     if (m_dir.isEmpty()) return;
+    auto run = std::make_shared<Run>();
+    const std::string dir = QFile::encodeName(m_dir).toStdString();
+    run->work = [dir](Run& r) {
+        session::Session s(dir);
+        if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar
+        r.result = std::make_shared<session::SessionEvaluation>(session::evaluateSession(
+            s, session::settingsOf(s), session::correspondenceOf(s.info()), std::nullopt, r.control()));
+    };
+    startRun(run, tr("Evaluating against the markers..."));
+}
+
+void SessionEvaluationPanel::startRun(std::shared_ptr<Run> run, const QString& what) {
     if (m_thread) {
-        // One run at a time: the old one is told to stop; its thread ends on its own and is
-        // reaped in onThreadFinished, which starts nothing for a superseded run.
+        // One run at a time: the old one is told to stop and reaped here.
         m_run->cancel = true;
         m_thread->wait();
         onThreadFinished();
     }
-    auto run = std::make_shared<Run>();
     m_run = run;
-    const std::string dir = QFile::encodeName(m_dir).toStdString();
-    m_thread = QThread::create([run, dir] {
+    m_thread = QThread::create([run] {
         try {
-            session::Session s(dir);
-            if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar
-            session::RunControl control;
-            control.cancel = &run->cancel;
-            control.progress = [run](std::size_t done, std::size_t total) {
-                run->done = done;
-                run->total = total;
-            };
-            run->result = std::make_shared<session::SessionEvaluation>(session::evaluateSession(
-                s, session::settingsOf(s), session::correspondenceOf(s.info()), std::nullopt, control));
+            run->work(*run);
         } catch (const std::exception& e) {
             run->error = e.what();
         }
     });
     m_thread->setObjectName("session-evaluation");
-    // Only the current run's end is handled: a superseded one was reaped by evaluate().
+    // Only the current run's end is handled: a superseded one was reaped above.
     QThread* thread = m_thread;
     connect(thread, &QThread::finished, this, [this, thread] {
         if (thread == m_thread) onThreadFinished();
@@ -132,7 +154,7 @@ void SessionEvaluationPanel::evaluate() {
     m_progress->setValue(0);
     m_progress->setVisible(true);
     m_cancel->setVisible(true);
-    m_status->setText(tr("Evaluating against the markers..."));
+    m_status->setText(what);
     m_poll.start();
     m_thread->start(QThread::LowPriority);
 }
@@ -160,6 +182,22 @@ void SessionEvaluationPanel::onThreadFinished() {
         m_status->setText(tr("Evaluation failed: %1").arg(QString::fromStdString(run->error)));
     } else if (run->result && run->result->run.cancelled) {
         m_status->setText(tr("Evaluation cancelled."));
+    } else if (run->result && run->comparison) {
+        try {
+            m_comparisonSession = std::make_unique<session::Session>(QFile::encodeName(m_dir).toStdString());
+            m_comparisonSet = std::make_unique<session::EstimateSet>(*m_comparisonSession, run->path, run->settings);
+        } catch (const std::exception& e) {
+            m_comparisonSet.reset();
+            m_status->setText(tr("Estimate set not opened: %1").arg(QString::fromStdString(e.what())));
+        }
+        m_comparison = run->result;
+        m_comparisonLabel = run->label;
+        m_comparisonPath = QString::fromStdString(run->path);
+        m_table->setComparison(m_comparison, run->label);
+        m_plot->setComparison(m_comparison, run->label);
+        m_table->setCursorTime(m_cursorT);
+        if (m_comparisonSet)
+            m_status->setText(tr("%1: %2 samples re-estimated into %3").arg(run->label).arg(run->total.load()).arg(m_comparisonPath));
     } else if (run->result) {
         m_evaluation = run->result;
         const session::SessionEvaluation& e = *m_evaluation;
@@ -207,6 +245,52 @@ void SessionEvaluationPanel::openCorrespondence() {
     } catch (const std::exception& e) {
         QMessageBox::warning(this, tr("Correspondence"), QString::fromStdString(e.what()));
     }
+}
+
+void SessionEvaluationPanel::openReestimate() {
+    if (m_dir.isEmpty()) return;
+    try {
+        session::Session s(QFile::encodeName(m_dir).toStdString());
+        ReestimateDialog d(session::settingsOf(s), s.wrench().firstT(), s.wrench().lastT(), this);
+        if (d.exec() == QDialog::Accepted) startComparison(d.settings(), d.label());
+    } catch (const std::exception& e) {
+        QMessageBox::warning(this, tr("Re-estimate"), QString::fromStdString(e.what()));
+    }
+}
+
+void SessionEvaluationPanel::startComparison(const session::ReestimateSettings& settings, const QString& label) {
+    if (m_dir.isEmpty()) return;
+    auto run = std::make_shared<Run>();
+    run->comparison = true;
+    run->settings = settings;
+    run->label = label;
+    const std::string dir = QFile::encodeName(m_dir).toStdString();
+    run->path = dir + "/reestimates/" + QFile::encodeName(label).toStdString() + ".csv";
+    m_comparisonSet.reset();  // its file is about to be replaced
+    m_comparisonSession.reset();
+    run->work = [dir](Run& r) {
+        session::Session s(dir);
+        if (!s.indexesComplete()) s.buildIndexes({}, false);
+        std::filesystem::create_directories(dir + "/reestimates");
+        const session::ReestimateSummary sum = session::writeEstimates(s, r.settings, r.path, r.control());
+        if (sum.cancelled) {
+            r.result = std::make_shared<session::SessionEvaluation>();
+            r.result->run.cancelled = true;
+            return;
+        }
+        const std::size_t samples = sum.samples;
+        r.result = std::make_shared<session::SessionEvaluation>(session::evaluateSession(
+            s, r.settings, session::correspondenceOf(s.info()), std::nullopt, r.control()));
+        r.total = samples;  // the status line's count
+    };
+    startRun(run, tr("Re-estimating (%1)...").arg(label));
+}
+
+bool SessionEvaluationPanel::comparisonBackboneAt(double t, Backbone& out) {
+    if (!m_comparisonSet) return false;
+    EstimateStatus status = EstimateStatus::Ok;
+    double sampleT = 0;
+    return m_comparisonSet->backboneAt(t, out, status, sampleT) && status == EstimateStatus::Ok;
 }
 
 }  // namespace ctr::gui

@@ -66,6 +66,20 @@ public:
     QMenu* menu() const { return m_menu; }
     void openRegistration();
     void openCorrespondence();
+    /// Session > Re-estimate...: the ReestimateDialog, then startComparison with its settings.
+    void openReestimate();
+    /// Re-estimates the session with `settings` on a worker thread: writeEstimates into
+    /// <session>/reestimates/<label>.csv, then evaluateSession with the same settings; when
+    /// done the table and the plot gain the second estimate's columns and series (named
+    /// `label`), and comparisonBackboneAt() answers from the estimate set. Needs an evaluation
+    /// running or done (the first estimate); a running run is cancelled first.
+    void startComparison(const session::ReestimateSettings& settings, const QString& label);
+    std::shared_ptr<const session::SessionEvaluation> comparison() const { return m_comparison; }
+    QString comparisonLabel() const { return m_comparisonLabel; }
+    QString comparisonPath() const { return m_comparisonPath; }
+    /// The second estimate's backbone (B) at time t (the row at or before it): false without a
+    /// comparison or a row with an estimate (EstimateSet::backboneAt).
+    bool comparisonBackboneAt(double t, Backbone& out);
 
 signals:
     /// An evaluation ended (done, cancelled or failed: statusText() says which).
@@ -77,6 +91,7 @@ signals:
 
 private:
     struct Run;  // what the worker thread shares with the GUI thread
+    void startRun(std::shared_ptr<Run> run, const QString& what);
     void onThreadFinished();
     void pollProgress();
 
@@ -84,7 +99,10 @@ private:
     std::shared_ptr<Run> m_run;
     QThread* m_thread = nullptr;
     QTimer m_poll;
-    std::shared_ptr<const session::SessionEvaluation> m_evaluation;
+    std::shared_ptr<const session::SessionEvaluation> m_evaluation, m_comparison;
+    QString m_comparisonLabel, m_comparisonPath;
+    std::unique_ptr<session::Session> m_comparisonSession;  ///< the estimate set reads through it
+    std::unique_ptr<session::EstimateSet> m_comparisonSet;
     double m_cursorT;
     ui::MarkerErrorTable* m_table = nullptr;
     ui::ErrorTimePlot* m_plot = nullptr;

@@ -25,11 +25,15 @@
 #include "widgets/error_time_plot.h"
 #include "widgets/marker_error_table.h"
 #include "widgets/session_timeline.h"
+#include "common/marker_error_figures.h"
 
 #include <QDockWidget>
 #include <QMenuBar>
 #include <QProgressBar>
+#include <QCheckBox>
+#include <QLineEdit>
 #include <QPushButton>
+#include <QSpinBox>
 
 #include "ctr/devices/device.h"
 
@@ -172,6 +176,7 @@ private slots:
     void registrationFromFiducialsAndRefusals();
     void panelEvaluatesInTheBackground();
     void windowFollowsTheSharedCursor();
+    void reestimateComparesTwoEstimates();
 };
 
 void TestSessionEvaluationGui::correspondenceIsEditedCheckedAndSaved() {
@@ -355,6 +360,68 @@ void TestSessionEvaluationGui::windowFollowsTheSharedCursor() {
     const double pixel = (t1 - t0) / plot->plotRect().width();
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 0.5) < pixel + 1e-3, 5000);
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(p->table()->cursorTime() - 0.5) < pixel + 1e-3, 5000);
+}
+
+void TestSessionEvaluationGui::reestimateComparesTwoEstimates() {
+    QTemporaryDir tmp;
+    const std::string dir = recordEvaluated(tmp);
+    Session s(dir);
+    const ReestimateSettings base = settingsOf(s);
+    // The dialog: the session's settings first, then the operator's changes.
+    gui::ReestimateDialog d(base, s.wrench().firstT(), s.wrench().lastT());
+    QCOMPARE(d.links()->value(), base.pipeline.estimator.linksPerSegment);
+    QCOMPARE(d.filterOn()->isChecked(), base.pipeline.filter.on);
+    d.links()->setValue(30);
+    d.filterOn()->setChecked(false);
+    d.tares()->setChecked(false);
+    const ReestimateSettings changed = d.settings();
+    QCOMPARE(changed.pipeline.estimator.linksPerSegment, 30);
+    QVERIFY(!changed.pipeline.filter.on);
+    QVERIFY(!changed.recordedTares);
+    QVERIFY(changed.filterMode == FilterMode::Causal);
+    QCOMPARE(changed.toT, 1.999);
+    QCOMPARE(d.label(), QString("algorithm1-midpoint2-30-unfiltered-no-tares"));
+    d.filterOn()->setChecked(true);
+    d.zeroPhase()->setChecked(true);
+    QVERIFY(d.settings().filterMode == FilterMode::ZeroPhase);
+    QVERIFY(d.label().endsWith("-zero-phase-no-tares"));
+    d.labelEdit()->setText("my run/2");
+    QCOMPARE(d.label(), QString("my_run_2"));  // a file name
+
+    gui::SessionEvaluationPanel p;
+    QSignalSpy done(&p, &gui::SessionEvaluationPanel::evaluationFinished);
+    p.setSession(QString::fromStdString(dir));
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 15000);
+    QVERIFY(p.evaluation());
+    p.startComparison(changed, "thirty-links");
+    QVERIFY(p.isRunning());
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 2, 30000);
+    QVERIFY2(p.comparison(), qPrintable(p.statusText()));
+    const std::string path = dir + "/reestimates/thirty-links.csv";
+    QCOMPARE(p.comparisonPath(), QString::fromStdString(path));
+    QVERIFY(std::filesystem::exists(path));
+    // The second estimate's figures are the engine's with the same settings, bit for bit.
+    const SessionEvaluation direct = evaluateSession(s, changed, correspondenceOf(s.info()));
+    QCOMPARE(p.comparison()->summary.mae_backbone_mm, direct.summary.mae_backbone_mm);
+    QVERIFY(p.comparison()->summary.mae_backbone_mm != p.evaluation()->summary.mae_backbone_mm);
+    // The table: a second set of error columns; the plot: two more series.
+    QCOMPARE(p.table()->table()->columnCount(), ui::MarkerErrorTable::kColumns + ui::MarkerErrorTable::kComparisonColumns);
+    QCOMPARE(p.table()->table()->item(0, ui::MarkerErrorTable::kColumns + 1)->text(),
+             QString::fromStdString(ui::formatMm(direct.summary.mae_marker_mm[0])));
+    QCOMPARE(p.plot()->chart().series.size(), 4);
+    // The backbone of the second estimate at a time: the estimate set's, 30 links per segment.
+    EstimateSet set(s, path, changed);
+    Backbone ref;
+    EstimateStatus st{};
+    double sampleT = 0;
+    const bool refOk = set.backboneAt(1.0, ref, st, sampleT);
+    QVERIFY2(refOk, toString(st));
+    Backbone b;
+    QVERIFY2(p.comparisonBackboneAt(1.0, b), qPrintable(p.statusText()));
+    QCOMPARE(sampleT, 1.0);
+    QCOMPARE(b.count, ref.count);
+    QVERIFY((b.p_B[static_cast<std::size_t>(b.count - 1)] - ref.p_B[static_cast<std::size_t>(ref.count - 1)]).norm() == 0);
+    QVERIFY(!p.comparisonBackboneAt(-1.0, b));  // before the first sample
 }
 
 QTEST_MAIN(TestSessionEvaluationGui)
