@@ -41,7 +41,10 @@ add_library(ctr_core STATIC
   src/markers.cpp
   src/registration.cpp
   src/marker_metrics.cpp
+  src/session_registration.cpp
   src/time_offset.cpp
+  # Re-estimation of a recorded session on every core (issue 11).
+  src/reestimate.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -121,3 +121,17 @@ add_dependencies(tst_run_stats ctrsense)
 ctrsense_add_test(NAME tst_cli_markers SOURCES app/tst_cli_markers.cpp LIBS ctr::core Qt6::Core LABELS app)
 target_compile_definitions(tst_cli_markers PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_cli_markers ctrsense-cli)
+
+# The session re-estimation engine (issue 11, "Re-estimate a session ... on all cores").
+ctrsense_add_test(NAME tst_reestimate SOURCES core/tst_reestimate.cpp LIBS ctr::core LABELS core)
+# ctrsense-cli reestimate and export-backbone (issue 11), against the engine in process.
+ctrsense_add_test(NAME tst_cli_reestimate SOURCES app/tst_cli_reestimate.cpp LIBS ctr::core Qt6::Core LABELS app)
+target_compile_definitions(tst_cli_reestimate PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_reestimate ctrsense-cli)
+
+# Issue 11 (gui-eval): the session review's evaluation GUI (correspondence, registration,
+# evaluation in the background, the comparison of two estimates), offscreen.
+ctrsense_add_test(NAME tst_session_evaluation_gui SOURCES app/tst_session_evaluation_gui.cpp LIBS ctr::gui
+                  LABELS app ui)
+set_target_properties(tst_session_evaluation_gui PROPERTIES AUTOMOC ON)
+add_dependencies(tst_session_evaluation_gui ctrsense_device_replay)

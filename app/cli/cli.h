@@ -12,6 +12,7 @@
 
 #include "ctr/configuration.h"
 #include "ctr/cosserat.h"
+#include "ctr/csv.h"
 #include "ctr/snapshot.h"
 #include "ctr/estimator.h"
 #include "ctr/sample_gate.h"
@@ -114,9 +115,8 @@ struct EstimateArgs {
 /// a stray argument, a bad value or a mix of single-estimate and stream options.
 EstimateArgs parseEstimateArgs(const std::vector<std::string>& args);
 
-/// Median of the steps t[i+1] - t[i] (mean of the two middle ones for an even count), s.
-/// Throws std::invalid_argument for fewer than two times.
-double medianStep(const std::vector<double>& t);
+/// The median step of a time column (ctr/csv.h: one definition, shared with the session engine).
+using ctr::medianStep;
 
 /// Appends v in the shortest form that reads back to the same double (std::to_chars); NaN and
 /// infinity never reach here (failed samples are written as empty cells).
@@ -157,6 +157,10 @@ int runImport(const std::vector<std::string>& args, std::ostream& out, std::ostr
 int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// "ctrsense-cli register ...": the tracker frame's registration X_WT into session.json.
 int runRegister(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli reestimate ..." and "ctrsense-cli export-backbone ..." (cli_reestimate.cpp): a
+/// session re-estimated on every core, as an estimate set or as every sample's backbone.
+int runReestimate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int runExportBackbone(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".
 /// Throws UsageError naming `what` (cli_session.cpp).
 double parseSessionTime(std::string_view text, const std::string& what);
