@@ -2,7 +2,11 @@
 //  - BM_OpenSession: open it with its index, draw the whole-session overview (per-pixel min/max
 //    of fz over 1920 columns, from the index alone) and read the first frame's block:
 //    target < 2 s and < 300 MB added to the resident memory;
-//  - BM_Seek: a seek to a random time: one block read (target: within one display frame).
+//  - BM_Seek: a seek to a random time: one block read (target: within one display frame);
+//  - BM_Reestimate/threads: the re-estimation engine (ctr/reestimate.h; Algorithm 1, midpoint2,
+//    50 links, the 5th-order 30 Hz filter: the session's settings) over the session's first
+//    kReestimateSeconds (3 M samples), written as an estimate set: samples/s on 1 and 2
+//    threads (targets >= 80,000 per core and >= 1.7x that on two), with the load average.
 // The session is generated once into $CTRSENSE_BENCH_DATA (default: bench-data/ beside this
 // binary) and kept for later runs; the benchmark skips when the disk has less than 5 GB free.
 // `--cold` (root only) drops the page cache before each open, so that the open reads the disk.
@@ -20,6 +24,7 @@
 #include <random>
 #include <string>
 
+#include "ctr/reestimate.h"
 #include "ctr/session.h"
 #include "test_robots.h"
 
@@ -55,7 +60,9 @@ double freeGb(const std::string& dir) {
 std::string session1h(std::string* why) {
     const std::string base = dataDir();
     const std::string dir = base + "/session-1h-8khz";
-    const std::string done = dir + "/.complete";
+    // v2: with a config.csv row at t = 0 (re-estimation needs the configuration); a session
+    // generated before it is generated again.
+    const std::string done = dir + "/.complete-v2";
     if (fs::exists(done)) return dir;
     fs::create_directories(base);
     if (freeGb(base) < 5.0) {
@@ -71,6 +78,9 @@ std::string session1h(std::string* why) {
     const auto t0 = std::chrono::steady_clock::now();
     {
         SessionWriter w(dir, info, {});
+        Configuration q = Configuration::home(2);
+        q.alpha[0] = q.alpha[1] = 0.3;
+        w.appendConfiguration(0, 0, q, nullptr);
         std::mt19937_64 rng(1);
         std::normal_distribution<double> noise(0.0, 0.01);
         WrenchSample s;
@@ -159,6 +169,47 @@ void BM_Seek(benchmark::State& state) {
     state.counters["block_rows"] = static_cast<double>(rows.size() / w.columns());
 }
 BENCHMARK(BM_Seek)->Unit(benchmark::kMicrosecond);
+
+constexpr double kReestimateSeconds = 375;  // 3 M samples at 8 kHz
+
+std::string loadAverage() {
+    std::ifstream in("/proc/loadavg");
+    std::string a, b, c;
+    in >> a >> b >> c;
+    return a + " " + b + " " + c;
+}
+
+void BM_Reestimate(benchmark::State& state) {
+    std::string why;
+    const std::string dir = session1h(&why);
+    if (dir.empty()) {
+        state.SkipWithError(why.c_str());
+        return;
+    }
+    Session s(dir);
+    ReestimateSettings settings = settingsOf(s);
+    settings.fromT = 0;
+    settings.toT = kReestimateSeconds - 1e-9;
+    settings.threads = static_cast<int>(state.range(0));
+    const std::string out = dataDir() + "/reestimate-bench.csv";
+    ReestimateSummary r;
+    const std::string loadBefore = loadAverage();
+    for (auto _ : state) {
+        r = writeEstimates(s, settings, out);
+        state.SetIterationTime(r.seconds);
+    }
+    std::fprintf(stderr, "reestimate threads=%d: %zu samples in %.2f s = %.0f samples/s (%.0f per thread); ok %lld; load average %s -> %s\n",
+                 r.threads, r.samples, r.seconds, static_cast<double>(r.samples) / r.seconds,
+                 static_cast<double>(r.samples) / r.seconds / r.threads, static_cast<long long>(r.counts[EstimateStatus::Ok]),
+                 loadBefore.c_str(), loadAverage().c_str());
+    state.counters["samples"] = static_cast<double>(r.samples);
+    state.counters["samples_per_s"] = static_cast<double>(r.samples) / r.seconds;
+    state.counters["samples_per_s_per_thread"] = static_cast<double>(r.samples) / r.seconds / r.threads;
+    std::error_code ec;
+    fs::remove(out, ec);
+    fs::remove(out + ".index", ec);
+}
+BENCHMARK(BM_Reestimate)->Arg(1)->Arg(2)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
 }  // namespace
 

@@ -109,6 +109,14 @@ struct ReestimateSummary {
 /// wrench the model was given, ffx,ffy,ffz (N), fmx,fmy,fmz (N·m), in B.
 std::vector<std::string> estimateSetHeader();
 
+/// The run, for writeEstimates and writeBackbones: every wrench sample from the session's start
+/// through the conditioning in order (so the filter and the gate are warm at fromT), the model
+/// on the range's samples only. Chunks are the wrench index's blocks (not the thread count), so
+/// any settings.threads gives the same bytes. A range with no sample, fromT > toT, no wrench
+/// rows, no config.csv: SessionError naming the file and the range. Options the pipeline
+/// refuses (a cutoff at or above half the rate): std::invalid_argument naming the field.
+/// FilterMode::ZeroPhase with the filter off runs unfiltered.
+///
 /// Every wrench sample of the range, estimated, written to `path` in estimates.csv's columns
 /// (t, the tip pose, status) followed by the filtered base wrench (ffx..fmz) it was estimated
 /// from, with a sidecar index (session_stream.h), atomically (a temporary name, renamed when
@@ -118,7 +126,8 @@ ReestimateSummary writeEstimates(Session& s, const ReestimateSettings& settings,
                                  const std::string& path, const RunControl& control = {});
 
 /// The backbone of every sample of the range as CSV `t,joint,s,x,y,z` (B, m; s from the base;
-/// joint 0 at the base), atomically as writeEstimates.
+/// joint 0 at the base; one row per joint of every sample with an estimate, none for a sample
+/// without; Cosserat: its centreline every 1 mm), atomically as writeEstimates (no index).
 ReestimateSummary writeBackbones(Session& s, const ReestimateSettings& settings,
                                  const std::string& path, const RunControl& control = {});
 
@@ -168,7 +177,11 @@ public:
     /// `path` from writeEstimates; `settings` the ones it was written with. Throws SessionError.
     EstimateSet(Session& s, const std::string& path, const ReestimateSettings& settings);
     ~EstimateSet();
-    /// The sample at or before t: false if none; status set either way when a row exists.
+    /// The sample at or before t: true when `out` holds its backbone (B). False when there is
+    /// no such row (t before the set's first) or the row has no estimate; status and sampleT
+    /// are set whenever a row exists. Algorithm 1 gives the backbone writeEstimates' row was
+    /// estimated with, bit for bit; Cosserat solves cold (the set was warm started within a
+    /// chunk: the same solution within the solver's tolerance). Not thread-safe (one reader).
     bool backboneAt(double t, Backbone& out, EstimateStatus& status, double& sampleT);
 
 private:
