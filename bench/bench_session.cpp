@@ -12,6 +12,7 @@
 // `--cold` (root only) drops the page cache before each open, so that the open reads the disk.
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
@@ -194,14 +195,29 @@ void BM_Reestimate(benchmark::State& state) {
     const std::string out = dataDir() + "/reestimate-bench.csv";
     ReestimateSummary r;
     const std::string loadBefore = loadAverage();
+    // The process's CPU time (every thread's): on a shared machine the wall time says how
+    // much of the CPU the run got, this says what the run costs.
+    const auto cpuSeconds = [] {
+        rusage u{};
+        getrusage(RUSAGE_SELF, &u);
+        return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+               1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    };
+    double cpu = 0;
     for (auto _ : state) {
+        const double c0 = cpuSeconds();
         r = writeEstimates(s, settings, out);
+        cpu = cpuSeconds() - c0;
         state.SetIterationTime(r.seconds);
     }
-    std::fprintf(stderr, "reestimate threads=%d: %zu samples in %.2f s = %.0f samples/s (%.0f per thread); ok %lld; load average %s -> %s\n",
+    std::fprintf(stderr,
+                 "reestimate threads=%d: %zu samples in %.2f s wall = %.0f samples/s (%.0f per thread); CPU %.2f s = %.0f "
+                 "samples per CPU-second; ok %lld; load average %s -> %s\n",
                  r.threads, r.samples, r.seconds, static_cast<double>(r.samples) / r.seconds,
-                 static_cast<double>(r.samples) / r.seconds / r.threads, static_cast<long long>(r.counts[EstimateStatus::Ok]),
-                 loadBefore.c_str(), loadAverage().c_str());
+                 static_cast<double>(r.samples) / r.seconds / r.threads, cpu, static_cast<double>(r.samples) / cpu,
+                 static_cast<long long>(r.counts[EstimateStatus::Ok]), loadBefore.c_str(), loadAverage().c_str());
+    state.counters["cpu_s"] = cpu;
+    state.counters["samples_per_cpu_s"] = static_cast<double>(r.samples) / cpu;
     state.counters["samples"] = static_cast<double>(r.samples);
     state.counters["samples_per_s"] = static_cast<double>(r.samples) / r.seconds;
     state.counters["samples_per_s_per_thread"] = static_cast<double>(r.samples) / r.seconds / r.threads;

@@ -16,6 +16,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -403,7 +404,8 @@ struct Slot {
     std::size_t outRows = 0;
     std::vector<Wrench> zeroPhase;  ///< per row, the backward pass's output
     std::vector<double> out;        ///< Estimates: outRows x kEstimateCells
-    std::string text;               ///< Backbones
+    std::string text;               ///< Backbones; Estimates: out's rows as text
+    std::vector<std::size_t> lineEnds;  ///< Estimates: where each row's text ends
     StatusCounts counts;
 };
 
@@ -485,6 +487,7 @@ ReestimateSummary runRange(Session& s, const ReestimateSettings& settings, const
     std::vector<ThreadState> perThread(static_cast<std::size_t>(threads));
     SamplePipeline& pipeline = cond.pipeline();
     const bool cosserat = pipeline.options().model == EstimatorModel::Cosserat;
+    const std::vector<ColumnKind> kinds = columnKinds(estimateSetHeader());
 
     ReestimateSummary summary;
     summary.threads = threads;
@@ -596,7 +599,7 @@ ReestimateSummary runRange(Session& s, const ReestimateSettings& settings, const
                 o[13] = static_cast<double>(static_cast<int>(status));
                 const Vec6 f = input(i).toVec6();
                 for (int k = 0; k < 6; ++k) o[14 + k] = f[k];
-                return;
+                return;  // formatted below, in row order
             }
             if (!b) return;  // Backbones: only samples with an estimate
             for (int j = 0; j < b->count; ++j) {
@@ -637,6 +640,15 @@ ReestimateSummary runRange(Session& s, const ReestimateSettings& settings, const
                 const EstimateResult e = pipeline.estimateAlgorithm1(*r.q, input(i), *ts.ws0);
                 const Pose tip = e.ok() ? ts.ws0->backbone.tip_B() : Pose{};
                 emit(i, e.status, e.ok() ? &ts.ws0->backbone : nullptr, e.ok() ? &tip : nullptr);
+            }
+        }
+        if (kind == Output::Estimates) {
+            // The text too (StreamWriter's own formatting, formatRow), here on any thread: the
+            // writing stage only copies it.
+            c.lineEnds.resize(c.outRows);
+            for (std::size_t i = 0; i < c.outRows; ++i) {
+                formatRow(c.text, kinds, c.out.data() + i * kEstimateCells);
+                c.lineEnds[i] = c.text.size();
             }
         }
     };
@@ -703,7 +715,12 @@ class EstimateSink final : public Sink {
 public:
     explicit EstimateSink(const std::string& path) : m_writer(path, estimateSetHeader(), true) {}
     void write(const Slot& c) override {
-        for (std::size_t i = 0; i < c.outRows; ++i) m_writer.append(c.out.data() + i * kEstimateCells);
+        const std::string_view text = c.text;
+        std::size_t begin = 0;
+        for (std::size_t i = 0; i < c.outRows; ++i) {
+            m_writer.appendFormatted(text.substr(begin, c.lineEnds[i] - begin), c.out.data() + i * kEstimateCells);
+            begin = c.lineEnds[i];
+        }
         if (m_writer.failed()) throw SessionError(m_writer.error());
     }
     void close() {

@@ -185,25 +185,44 @@ bool StreamWriter::writeAll(int fd, const std::string& data, const std::string& 
     return true;
 }
 
+void formatRow(std::string& out, const std::vector<ColumnKind>& kinds, const double* cells) {
+    for (std::size_t c = 0; c < kinds.size(); ++c) {
+        if (c) out += ',';
+        appendCell(out, kinds[c], cells[c]);
+    }
+    out += '\n';
+}
+
 bool StreamWriter::append(const double* cells) noexcept {
     if (failed() || m_closed) return false;
     if (m_buffer.size() + m_maxRowBytes > kWriteBufferBytes && !flush()) return false;
+    formatRow(m_buffer, m_kinds, cells);  // the buffer is reserved: no allocation
+    account(cells);
+    return true;
+}
+
+bool StreamWriter::appendFormatted(std::string_view line, const double* cells) noexcept {
+    if (failed() || m_closed) return false;
+    if (m_buffer.size() + line.size() > kWriteBufferBytes && !flush()) return false;
+    m_buffer.append(line);
+    account(cells);
+    return true;
+}
+
+/// The index's bookkeeping of one appended row.
+void StreamWriter::account(const double* cells) noexcept {
     for (std::size_t c = 0; c < m_header.size(); ++c) {
-        if (c) m_buffer += ',';
-        appendCell(m_buffer, m_kinds[c], cells[c]);
         const double v = cells[c];
         if (std::isfinite(v)) {
             if (!(m_min[c] <= v)) m_min[c] = v;
             if (!(m_max[c] >= v)) m_max[c] = v;
         }
     }
-    m_buffer += '\n';
     if (m_blockRows == 0) m_blockT0 = cells[0];
     m_blockT1 = cells[0];
     ++m_blockRows;
     ++m_rows;
     if (m_indexFd >= 0 && m_blockRows == kIndexBlockRows) closeBlock();
-    return true;
 }
 
 bool StreamWriter::appendRaw(const std::string& line) noexcept {

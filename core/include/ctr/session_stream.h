@@ -55,6 +55,10 @@ enum class ColumnKind : std::uint8_t { Real, Integer, Status };
 /// `source` integers, everything else real.
 std::vector<ColumnKind> columnKinds(const std::vector<std::string>& header);
 
+/// Appends one row's text as StreamWriter::append writes it (cells[0 .. kinds.size()), the
+/// line end included) to `out`: for formatting on other threads (StreamWriter::appendFormatted).
+void formatRow(std::string& out, const std::vector<ColumnKind>& kinds, const double* cells);
+
 /// Appends rows to a new stream file and its index (if indexed). Built and used on one thread
 /// (the recorder's). append() formats into a buffer reserved at construction and never
 /// allocates; flush() writes the buffered rows (complete lines only) and then the index rows of
@@ -76,6 +80,10 @@ public:
     /// written empty. False once the writer has failed. Flushes by itself when the buffer is
     /// full (256 KiB).
     bool append(const double* cells) noexcept;
+    /// append() of a row whose text formatRow(kinds(), cells) made (on any thread): `line` is
+    /// that text, `cells` the row (for the index's t and min/max). The same bytes as append().
+    bool appendFormatted(std::string_view line, const double* cells) noexcept;
+    const std::vector<ColumnKind>& kinds() const { return m_kinds; }
     /// Appends one complete line (ending in '\n') formatted by the caller, for the unindexed
     /// streams with text cells (markers, events). Only for a writer made without an index.
     bool appendRaw(const std::string& line) noexcept;
@@ -96,6 +104,7 @@ private:
     bool fail(const std::string& file, const char* what, int error) noexcept;
     bool writeAll(int fd, const std::string& data, const std::string& file) noexcept;
     void closeBlock() noexcept;
+    void account(const double* cells) noexcept;
 
     std::string m_path, m_indexPath, m_error;
     std::vector<std::string> m_header;
