@@ -900,6 +900,9 @@ void TestRobot::maxStrainExamples_data() {
     // Nylon (PA12) yields at about 4-5 % strain: 3 % leaves a margin. Superelastic NiTi
     // recovers about 8 %; 6 % is the usual design limit for repeated bending.
     QTest::newRow("paper two-tube") << "robot-paper-two-tube.json" << 0.03;
+    // Table 1's shorter outer tubes (issue 11, study table5).
+    QTest::newRow("paper two-tube, 75 mm") << "robot-paper-two-tube-75.json" << 0.03;
+    QTest::newRow("paper two-tube, 50 mm") << "robot-paper-two-tube-50.json" << 0.03;
     QTest::newRow("paper single tube") << "robot-paper-single-tube-140.json" << 0.03;
     QTest::newRow("NiTi three-tube") << "robot-nitinol-three-tube.json" << 0.06;
 }
