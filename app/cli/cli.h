@@ -3,6 +3,9 @@
 /// UsageError, so that each rule can be exercised on its own; run() maps every exception to a
 /// one-line message on stderr and an exit code (0 ok, 1 runtime error, 2 usage error).
 
+#include <cstddef>
+#include <limits>
+#include <map>
 #include <optional>
 #include <ostream>
 #include <stdexcept>
@@ -14,8 +17,13 @@
 #include "ctr/cosserat.h"
 #include "ctr/snapshot.h"
 #include "ctr/estimator.h"
+#include "ctr/marker_metrics.h"
 #include "ctr/sample_gate.h"
 #include "ctr/types.h"
+
+namespace ctr::session {
+class Session;
+}
 
 namespace ctr::cli {
 
@@ -155,6 +163,36 @@ int runCrop(const std::vector<std::string>& args, std::ostream& out);
 /// Skipped rows are reported on `err`.
 int runImport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// What `evaluate` is asked: the model, scheme and links instead of session.json's (absent: the
+/// session's), and the range of marker frames, s from the session's start (inclusive).
+struct EvaluateRequest {
+    std::optional<EstimatorModel> model;
+    std::optional<Scheme> scheme;
+    std::optional<int> links;
+    double fromT = -std::numeric_limits<double>::infinity();
+    double toT = std::numeric_limits<double>::infinity();
+};
+/// What `evaluate --json` prints: the paper's Table 5 figures and the counts behind them.
+struct EvaluateResult {
+    MarkerErrorSummary summary;
+    std::size_t frames = 0;                 ///< marker frames in the range
+    std::size_t framesWithoutEstimate = 0;  ///< of those, frames whose sample has no estimate
+    std::map<std::string, std::size_t> noEstimate;  ///< those frames by reason (status word)
+    std::size_t wrenchSamples = 0;          ///< wrench samples conditioned
+    EstimatorModel model = EstimatorModel::Algorithm1;
+    Scheme scheme = Scheme::Midpoint2;
+    int links = 50;
+};
+/// The evaluation behind `ctrsense-cli evaluate` (cli_markers.cpp; `study table5` calls it
+/// too): the session re-estimated in order and compared with its markers at each marker
+/// frame. Bad marker rows are reported on `err`. Throws std::runtime_error (a file or session
+/// problem, naming the file) or UsageError (settings the pipeline refuses). When
+/// ctr::session::evaluateSession (ctr/reestimate.h) lands, this becomes a call to it.
+EvaluateResult evaluateSessionMarkers(session::Session& s, const EvaluateRequest& request,
+                                      std::ostream& err);
+/// "ctrsense-cli study table5 ..." (cli_study.cpp): the paper's Table 5 on the simulated rig,
+/// written as sessions and evaluated with evaluateSessionMarkers. Warnings go to `err`.
+int runStudy(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// "ctrsense-cli register ...": the tracker frame's registration X_WT into session.json.
 int runRegister(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".

@@ -407,6 +407,59 @@ double findOffset(session::Session& s, const MarkerSeries& series, const MarkerM
 
 }  // namespace
 
+EvaluateResult evaluateSessionMarkers(session::Session& s, const EvaluateRequest& request, std::ostream& err) {
+    if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar written
+    const session::SessionInfo& info = s.info();
+    const Robot& robot = info.robot;
+    const double from = request.fromT, to = request.toT;
+
+    const SamplePipelineOptions po = sessionPipelineOptions(s, request.model, request.scheme, request.links);
+
+    // The markers and where they are.
+    const std::string markersPath = s.dir() + "/" + session::kMarkersCsv;
+    MarkerReadOptions mo;
+    mo.tolerant = true;
+    MarkerReadReport report;
+    const MarkerSeries series = readMarkerCsv(markersPath, mo, &report);
+    printWarnings(report.warnings, report.skippedRows, err);
+    Pose X_WT;
+    if (info.markerFrame == "tracker") {
+        if (!info.registration)
+            throw std::runtime_error(s.dir() + "/" + session::kSessionJson +
+                                     ": the markers are in the tracker frame but there is no registration "
+                                     "(run 'ctrsense-cli register')");
+        X_WT = Pose{info.registration->t_WT, info.registration->R_WT};
+    } else if (info.markerFrame != "world") {
+        throw std::runtime_error(s.dir() + "/" + session::kSessionJson + ": markers frame " +
+                                 quoteExcerpt(info.markerFrame) + " is neither world nor tracker");
+    }
+    const Correspondence correspondence = correspondenceOf(info);
+    const MarkerMatch match = matchMarkers(series.names, correspondence);
+    std::vector<double> times;
+    const std::size_t first = series.frameAtOrAfter(from);
+    for (std::size_t f = first; f < series.frames() && series.t[f] <= to; ++f) times.push_back(series.t[f]);
+    MarkerErrorAccumulator acc(correspondence);
+    std::vector<double> errors;
+    EvaluateResult result;
+    result.model = po.model;
+    result.scheme = po.estimator.scheme;
+    result.links = po.estimator.linksPerSegment;
+    std::size_t& framesNoEstimate = result.framesWithoutEstimate;
+    std::map<std::string, std::size_t>& why = result.noEstimate;  // frames without an estimate, by reason
+    result.wrenchSamples = reestimateAt(s, po, times, [&](std::size_t i, const Backbone* b, const char* reason) {
+        if (!b) {
+            ++framesNoEstimate;
+            ++why[reason];
+            return;
+        }
+        markerErrors(robot.X_WB, *b, X_WT, correspondence, match, series, first + i, errors);
+        acc.add(errors);
+    });
+    result.frames = times.size();
+    result.summary = acc.summary();
+    return result;
+}
+
 int runImport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     const Options o = toMap(parseOptions(args,
                                          {{"--help", false},
@@ -520,52 +573,12 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
     if (from > to) throw UsageError("evaluate: --from is after --to");
 
     session::Session s(o.at("--session"));
-    if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar written
-    const session::SessionInfo& info = s.info();
-    const Robot& robot = info.robot;
+    const EvaluateResult e = evaluateSessionMarkers(s, {model, scheme, links, from, to}, err);
+    const EstimatorModel use = e.model;
+    const std::size_t framesInRange = e.frames, framesNoEstimate = e.framesWithoutEstimate, samples = e.wrenchSamples;
+    const std::map<std::string, std::size_t>& why = e.noEstimate;
 
-    const SamplePipelineOptions po = sessionPipelineOptions(s, model, scheme, links);
-    const EstimatorModel use = po.model;
-
-    // The markers and where they are.
-    const std::string markersPath = s.dir() + "/" + session::kMarkersCsv;
-    MarkerReadOptions mo;
-    mo.tolerant = true;
-    MarkerReadReport report;
-    const MarkerSeries series = readMarkerCsv(markersPath, mo, &report);
-    printWarnings(report.warnings, report.skippedRows, err);
-    Pose X_WT;
-    if (info.markerFrame == "tracker") {
-        if (!info.registration)
-            throw std::runtime_error(s.dir() + "/" + session::kSessionJson +
-                                     ": the markers are in the tracker frame but there is no registration "
-                                     "(run 'ctrsense-cli register')");
-        X_WT = Pose{info.registration->t_WT, info.registration->R_WT};
-    } else if (info.markerFrame != "world") {
-        throw std::runtime_error(s.dir() + "/" + session::kSessionJson + ": markers frame " +
-                                 quoteExcerpt(info.markerFrame) + " is neither world nor tracker");
-    }
-    const Correspondence correspondence = correspondenceOf(info);
-    const MarkerMatch match = matchMarkers(series.names, correspondence);
-    std::vector<double> times;
-    const std::size_t first = series.frameAtOrAfter(from);
-    for (std::size_t f = first; f < series.frames() && series.t[f] <= to; ++f) times.push_back(series.t[f]);
-    MarkerErrorAccumulator acc(correspondence);
-    std::vector<double> errors;
-    std::size_t framesNoEstimate = 0;
-    std::map<std::string, std::size_t> why;  // frames without an estimate, by reason
-    const std::size_t samples = reestimateAt(s, po, times, [&](std::size_t i, const Backbone* b, const char* reason) {
-        if (!b) {
-            ++framesNoEstimate;
-            ++why[reason];
-            return;
-        }
-        markerErrors(robot.X_WB, *b, X_WT, correspondence, match, series, first + i, errors);
-        acc.add(errors);
-    });
-    const std::size_t framesInRange = times.size();
-
-    const MarkerErrorSummary r = acc.summary();
+    const MarkerErrorSummary& r = e.summary;
     std::string text = "{\"samples\":" + std::to_string(r.samples) +
                        ",\"mae_backbone_mm\":" + jsonNumber(r.mae_backbone_mm) +
                        ",\"std_backbone_mm\":" + jsonNumber(r.std_backbone_mm) +
@@ -579,8 +592,8 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
         text += (it == why.begin() ? "" : ",") + jsonString(it->first) + ":" + std::to_string(it->second);
     text += std::string("}") + ",\"wrench_samples\":" + std::to_string(samples) + ",\"model\":\"" +
                        (use == EstimatorModel::Cosserat ? "cosserat" : "algorithm1") + "\",\"scheme\":\"" +
-                       toString(po.estimator.scheme) +
-                       "\",\"links\":" + std::to_string(po.estimator.linksPerSegment) + "}\n";
+                       toString(e.scheme) +
+                       "\",\"links\":" + std::to_string(e.links) + "}\n";
     out << text;
     return kExitOk;
 }
