@@ -18,7 +18,7 @@ target_include_directories(ctr_ui_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_common PUBLIC ctr::core)
 ctrsense_target_defaults(ctr_ui_common)
 
-add_library(ctr_ui_chart STATIC chart/chart_painter.cpp)
+add_library(ctr_ui_chart STATIC chart/chart_painter.cpp chart/bar_chart.cpp)
 add_library(ctr::ui_chart ALIAS ctr_ui_chart)
 target_include_directories(ctr_ui_chart PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_chart PUBLIC ctr::core ctr::ui_common Qt6::Gui)
