@@ -8,6 +8,7 @@ ctrsense_target_defaults(ctrsense_cli_parse)
 # cli_devices.cpp: the device commands (devices, stream, drive) over the device plugins.
 # The bundled robot (resources/ctrsense.qrc): `record --source sim://` needs no robot file.
 add_executable(ctrsense-cli cli/main.cpp cli/cli.cpp cli/cli_model.cpp cli/cli_devices.cpp cli/cli_session.cpp cli/cli_markers.cpp
+               cli/cli_study.cpp
                ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 set_target_properties(ctrsense-cli PROPERTIES AUTORCC ON)
 target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart ctr::devices ctr::pipeline

@@ -521,6 +521,7 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "import") return runImport({args.begin() + 1, args.end()}, out, err);
     if (command == "evaluate") return runEvaluate({args.begin() + 1, args.end()}, out, err);
     if (command == "register") return runRegister({args.begin() + 1, args.end()}, out, err);
+    if (command == "study") return runStudy({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -628,6 +629,7 @@ std::string mainUsage() {
            "  import          tracked markers (Motive or plain CSV) as a session's markers.csv\n"
            "  register        the tracker frame's registration into W, saved in the session\n"
            "  evaluate        a session's estimate against its markers (the paper's Table 5)\n"
+           "  study table5    the paper's Table 5 on the simulated rig, beside the printed one\n"
            "  devices         the device plugins found: kind, API version, hardware present\n"
            "  stream          run a rig's devices for a while: rate, loss, last sample\n"
            "  drive           move a drive (home, move, jog) and wait until it is there\n"
