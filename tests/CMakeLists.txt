@@ -121,3 +121,8 @@ add_dependencies(tst_run_stats ctrsense)
 ctrsense_add_test(NAME tst_cli_markers SOURCES app/tst_cli_markers.cpp LIBS ctr::core Qt6::Core LABELS app)
 target_compile_definitions(tst_cli_markers PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_cli_markers ctrsense-cli)
+
+# ctrsense-cli study table5 (issue 11, "The paper's Table 5, on the simulated rig"): coarse grids.
+ctrsense_add_test(NAME tst_cli_study SOURCES app/tst_cli_study.cpp LIBS ctr::core Qt6::Gui LABELS app)
+target_compile_definitions(tst_cli_study PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_study ctrsense-cli)

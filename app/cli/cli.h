@@ -179,6 +179,10 @@ struct EvaluateResult {
     std::size_t framesWithoutEstimate = 0;  ///< of those, frames whose sample has no estimate
     std::map<std::string, std::size_t> noEstimate;  ///< those frames by reason (status word)
     std::size_t wrenchSamples = 0;          ///< wrench samples conditioned
+    /// Per marker frame in the range: its time (s) and figures (frameError(); matched 0 and
+    /// NaN figures when its sample has no estimate), as in ctr::session::SessionEvaluation.
+    std::vector<double> t;
+    std::vector<FrameError> perFrame;
     EstimatorModel model = EstimatorModel::Algorithm1;
     Scheme scheme = Scheme::Midpoint2;
     int links = 50;

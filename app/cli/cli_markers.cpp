@@ -439,6 +439,8 @@ EvaluateResult evaluateSessionMarkers(session::Session& s, const EvaluateRequest
     const std::size_t first = series.frameAtOrAfter(from);
     for (std::size_t f = first; f < series.frames() && series.t[f] <= to; ++f) times.push_back(series.t[f]);
     MarkerErrorAccumulator acc(correspondence);
+    const int tip = tipEntry(correspondence);
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
     std::vector<double> errors;
     EvaluateResult result;
     result.model = po.model;
@@ -447,13 +449,16 @@ EvaluateResult evaluateSessionMarkers(session::Session& s, const EvaluateRequest
     std::size_t& framesNoEstimate = result.framesWithoutEstimate;
     std::map<std::string, std::size_t>& why = result.noEstimate;  // frames without an estimate, by reason
     result.wrenchSamples = reestimateAt(s, po, times, [&](std::size_t i, const Backbone* b, const char* reason) {
+        result.t.push_back(times[i]);
         if (!b) {
             ++framesNoEstimate;
             ++why[reason];
+            result.perFrame.push_back({0, kNaN, kNaN, kNaN});
             return;
         }
         markerErrors(robot.X_WB, *b, X_WT, correspondence, match, series, first + i, errors);
         acc.add(errors);
+        result.perFrame.push_back(frameError(errors, tip));
     });
     result.frames = times.size();
     result.summary = acc.summary();

@@ -74,7 +74,7 @@ Robot tableOneRobot(int outerMm) {
 std::string studyUsage() {
     return "Usage: ctrsense-cli study table5 --out DIR [--outer 100,75,50] [--masses 15,25]\n"
            "                                 [--step-deg 9] [--threads N] [--seed N]\n"
-           "                                 [--marker-noise-mm 0.235] [--no-sensor-noise]\n"
+           "                                 [--marker-noise-mm 0.235] [--no-sensor-noise] [--links 50]\n"
            "\n"
            "The paper's multi-tube experiment (its section 3.3, Table 5) on the simulated rig:\n"
            "for each outer tube of Table 1 (--outer, mm: the bundled robot files\n"
@@ -89,12 +89,17 @@ std::string studyUsage() {
            "The holds are written as sessions, DIR/sessions/outer<mm>-<g>g (one wrench, config and\n"
            "marker row per hold at t = hold index s; filter off in session.json: each row is already\n"
            "a 1 s mean), then each session is evaluated as 'ctrsense-cli evaluate' does it, with\n"
-           "Algorithm 1 (schemes paper, midpoint, midpoint2; 50 links) and the Cosserat inverse.\n"
+           "Algorithm 1 (schemes paper, midpoint, midpoint2; --links per segment, default the paper's\n"
+           "50) and the Cosserat inverse. table5.md also splits the mean backbone error by the\n"
+           "tubes' relative rotation |alpha_2 - alpha_1| (Algorithm 1 is torsionally rigid).\n"
            "\n"
            "Writes DIR/table5.csv (outer_mm,tip_g,model,scheme,holds,mae_backbone_mm,\n"
            "std_backbone_mm,max_backbone_mm,mae_tip_mm,std_tip_mm,max_tip_mm; model algorithm1 or\n"
            "cosserat, scheme empty for cosserat; holds: marker frames with an estimate),\n"
-           "DIR/table5.md (beside the paper's Table 5) and DIR/table5.png, then one JSON line:\n"
+           "DIR/table5.md (beside the paper's Table 5), DIR/table5.png, and DIR/table5-rotation.csv\n"
+           "(the mean backbone error per row by relative rotation: outer_mm,tip_g,model,scheme,\n"
+           "relative_above_deg (empty: exactly 0),relative_to_deg,holds,mae_backbone_mm), then one\n"
+           "JSON line:\n"
            "{\"rows\", \"holds\", \"holds_failed\", \"seconds\", \"simulate_seconds\",\n"
            "\"evaluate_seconds\", \"threads\", \"out\"}. DIR must not exist or be empty. Every figure is\n"
            "the same for any --threads (0 or absent: all cores) with the same --seed.\n"
@@ -127,6 +132,7 @@ struct StudyOptions {
     std::uint64_t seed = 1;
     double markerNoiseM = 0.235e-3;
     bool sensorNoise = true;
+    int links = 50;  ///< Algorithm 1's links per segment: the paper's n = 50
 };
 
 /// The holds of one line: the outer tube at alpha_2 = angles[line], the inner tube sweeping
@@ -333,6 +339,7 @@ StudyOptions parseStudyOptions(const Options& o) {
         s.markerNoiseM = mm * 1e-3;  // the option's unit is mm
     }
     s.sensorNoise = !o.count("--no-sensor-noise");
+    if (o.count("--links")) s.links = parseInt(o.at("--links"), 1, kMaxLinksPerSegment, "--links");
     return s;
 }
 
@@ -371,7 +378,8 @@ int runStudy(const std::vector<std::string>& args, std::ostream& out, std::ostre
                                      {"--threads", true},
                                      {"--seed", true},
                                      {"--marker-noise-mm", true},
-                                     {"--no-sensor-noise", false}},
+                                     {"--no-sensor-noise", false},
+                                     {"--links", true}},
                                     "study table5");
         return Options(v.begin(), v.end());
     }();
@@ -444,7 +452,10 @@ int runStudy(const std::vector<std::string>& args, std::ostream& out, std::ostre
         session::Session s(p.dir);
         EvaluateRequest request;
         request.model = run.estimator;
-        if (run.estimator == EstimatorModel::Algorithm1) request.scheme = run.algorithm1Scheme;
+        if (run.estimator == EstimatorModel::Algorithm1) {
+            request.scheme = run.algorithm1Scheme;
+            request.links = so.links;
+        }
         rows[i] = {p.outerMm, p.massG, &run, evaluateSessionMarkers(s, request, warnings[i])};
     });
     for (const std::ostringstream& w : warnings) err << w.str();
@@ -475,7 +486,7 @@ int runStudy(const std::vector<std::string>& args, std::ostream& out, std::ostre
         (so.sensorNoise ? std::string("with the simulated sensor's white noise") : std::string("no sensor noise")) +
         "), 15 markers 5 mm apart from the tip with " + formatShort(so.markerNoiseM * 1e3) +
         " mm Gaussian noise per axis; seed " + std::to_string(so.seed) + ". Evaluated as "
-        "`ctrsense-cli evaluate` does it (50 links per segment, gravity on). Errors are Euclidean "
+        "`ctrsense-cli evaluate` does it (Algorithm 1: " + std::to_string(so.links) + " links per segment; gravity on). Errors are Euclidean "
         "distances in mm: mean, sample standard deviation and maximum over every marker of every "
         "hold (backbone) and over the tip marker (tip). The paper's \"MAE\" is such a mean; it "
         "prints no maxima. Holds: marker frames with an estimate.\n\n"
@@ -505,6 +516,53 @@ int runStudy(const std::vector<std::string>& args, std::ostream& out, std::ostre
                   mdCell(m.std_tip_mm) + " | " + mdCell(m.max_tip_mm) + " |\n";
         }
     }
+    // By relative rotation: Algorithm 1 leaves out the tubes' torsion, which grows with the
+    // angle between their curvatures.
+    constexpr int kBins = 5;
+    const char* const binLabels[kBins] = {"0", "(0, 45]", "(45, 90]", "(90, 135]", "(135, 180]"};
+    md += "\nMean backbone error (mm) by the tubes' relative rotation |alpha_2 - alpha_1| (deg), "
+          "holds with an estimate in brackets. Algorithm 1 is torsionally rigid; at 0 the tubes' "
+          "curvatures are aligned and do not twist each other.\n\n| outer / tip | source |";
+    for (const char* b : binLabels) md += std::string(" ") + b + " |";
+    md += "\n|---|---|";
+    for (int b = 0; b < kBins; ++b) md += "---|";
+    md += "\n";
+    const double binLo[kBins] = {0, 0, 45, 90, 135}, binHi[kBins] = {0, 45, 90, 135, 180};
+    std::string byRotation =
+        "outer_mm,tip_g,model,scheme,relative_above_deg,relative_to_deg,holds,mae_backbone_mm\n";
+    for (std::size_t pi = 0; pi < plans.size(); ++pi) {
+        const SessionPlan& p = plans[pi];
+        for (std::size_t k = 0; k < kRunCount; ++k) {
+            const Row& r = rows[pi * kRunCount + k];
+            double sum[kBins] = {}, count[kBins] = {};
+            for (std::size_t f = 0; f < r.result.perFrame.size(); ++f) {
+                const FrameError& fe = r.result.perFrame[f];
+                const auto h = static_cast<std::size_t>(std::lround(r.result.t[f]));
+                if (fe.matched == 0 || h >= p.holds.size()) continue;
+                const Configuration& q = p.holds[h].q;
+                const double rel = std::abs(q.alpha[1] - q.alpha[0]) * 180 / M_PI;
+                const int bin = rel < 1e-6 ? 0 : std::clamp(static_cast<int>(std::ceil(rel / 45 - 1e-9)), 1, kBins - 1);
+                sum[bin] += fe.mean_m * 1e3;
+                count[bin] += 1;
+            }
+            md += "| " + groupLabel(p.outerMm, p.massG).toStdString() + " | " +
+                  (r.run->estimator == EstimatorModel::Cosserat ? std::string("Cosserat inverse")
+                                                                : "Algorithm 1, " + std::string(r.run->scheme)) +
+                  " |";
+            for (int b = 0; b < kBins; ++b) {
+                const double mean = count[b] > 0 ? sum[b] / count[b] : NAN;
+                md += " " + mdCell(mean) + " (" + std::to_string(static_cast<long>(count[b])) + ") |";
+                byRotation += std::to_string(p.outerMm) + "," + formatShort(p.massG) + "," +
+                              r.run->model + "," + r.run->scheme + "," +
+                              (b == 0 ? std::string() : formatShort(binLo[b])) + "," +
+                              formatShort(binHi[b]) + "," + std::to_string(static_cast<long>(count[b])) +
+                              "," + cell(mean) + "\n";
+            }
+            md += "\n";
+        }
+    }
+
+    writeText(byRotation, dir + "/table5-rotation.csv", out);
     std::string missing;
     for (const Row& r : rows) {
         if (r.result.framesWithoutEstimate == 0) continue;
