@@ -125,6 +125,20 @@ void TestCliStudy::coarseGridWritesTheTableAndSessions() {
         QCOMPARE(readAll(QString::fromStdString(dir) + "/markers.csv").count('\n'), 1 + 25 * 15);
     }
 
+    // A study session is a session like any other: `evaluate` on it gives the table's row
+    // (table5.csv has 6 significant digits).
+    {
+        const CliResult e = runCli({"evaluate", "--session", out + "/sessions/outer100-25g", "--scheme",
+                                    "midpoint", "--json"});
+        QVERIFY2(e.ranNormally() && e.exitCode == 0, e.err.constData());
+        const QJsonObject j = QJsonDocument::fromJson(e.out.trimmed()).object();
+        QCOMPARE(j["samples"].toInt(), 25);
+        for (const char* column : {"mae_backbone_mm", "std_backbone_mm", "max_tip_mm"}) {
+            const double table = t.at("100,25,algorithm1,midpoint", column);
+            QVERIFY2(std::abs(j[column].toDouble() - table) <= 1e-5 * table, column);
+        }
+    }
+
     // The report beside the paper's Table 5 (100 mm / 15 g: 1.39, 1.68, 4.47, 2.94).
     const QByteArray md = readAll(out + "/table5.md");
     QVERIFY(md.contains("| 100 mm / 15 g | **paper, Table 5** | | 1.39 | 1.68 | - | 4.47 | 2.94 | - |"));
