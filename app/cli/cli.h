@@ -21,6 +21,8 @@
 #include "ctr/sample_gate.h"
 #include "ctr/types.h"
 
+class QGuiApplication;
+
 namespace ctr::session {
 class Session;
 }
@@ -215,6 +217,13 @@ struct OptionDef {
 std::vector<std::pair<std::string, std::string>> parseOptions(
     const std::vector<std::string>& args, const std::vector<OptionDef>& defs,
     const std::string& command);
+
+/// A JSON string literal of s (quotes and backslashes escaped, control characters as spaces)
+/// (cli_markers.cpp).
+std::string jsonString(const std::string& s);
+/// A Qt GUI application for painting text into images without a display (the PNG reports):
+/// the offscreen platform unless the caller chose one (cli_model.cpp).
+QGuiApplication& guiForPainting();
 
 /// The usage texts.
 std::string mainUsage();

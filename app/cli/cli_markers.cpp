@@ -25,12 +25,6 @@
 
 namespace ctr::cli {
 
-namespace {
-
-using Options = std::map<std::string, std::string>;
-
-Options toMap(const std::vector<std::pair<std::string, std::string>>& v) { return {v.begin(), v.end()}; }
-
 std::string jsonString(const std::string& s) {
     std::string out = "\"";
     for (char ch : s) {
@@ -43,6 +37,12 @@ std::string jsonString(const std::string& s) {
     }
     return out + '"';
 }
+
+namespace {
+
+using Options = std::map<std::string, std::string>;
+
+Options toMap(const std::vector<std::pair<std::string, std::string>>& v) { return {v.begin(), v.end()}; }
 
 /// A number for a JSON line: null for NaN (no data), never "nan".
 std::string jsonNumber(double v) {

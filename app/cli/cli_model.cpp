@@ -155,6 +155,8 @@ std::string describeSolution(const CosseratSolution& sol, const CosseratOptions&
     }
 }
 
+}  // namespace
+
 /// A Qt GUI application for painting text into images without a display: the offscreen
 /// platform unless the caller chose one.
 QGuiApplication& guiForPainting() {
@@ -166,8 +168,6 @@ QGuiApplication& guiForPainting() {
     static QGuiApplication app(argc, argv);
     return app;
 }
-
-}  // namespace
 
 Backbone solveCosseratInverse(const Robot& robot, const Configuration& q, const Wrench& w_B,
                               bool gravity) {

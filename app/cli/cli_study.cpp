@@ -1,7 +1,6 @@
 // ctrsense-cli study table5 (issue 11, "The paper's Table 5, on the simulated rig"): the paper's
 // multi-tube experiment (its section 3.3) on the simulator, written as sessions and evaluated
 // through `evaluate`'s code (evaluateSessionMarkers), beside the paper's printed Table 5.
-#include <QDir>
 #include <QFile>
 #include <QGuiApplication>
 #include <QImage>
@@ -15,7 +14,6 @@
 #include <cstdint>
 #include <exception>
 #include <filesystem>
-#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -343,16 +341,6 @@ StudyOptions parseStudyOptions(const Options& o) {
     return s;
 }
 
-/// A Qt GUI application for painting text into images without a display (as accuracy-study).
-void guiForPainting() {
-    if (qobject_cast<QGuiApplication*>(QCoreApplication::instance())) return;
-    if (qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM")) qputenv("QT_QPA_PLATFORM", "offscreen");
-    static int argc = 1;
-    static char name[] = "ctrsense-cli";
-    static char* argv[] = {name, nullptr};
-    static QGuiApplication app(argc, argv);
-}
-
 QString groupLabel(int outerMm, double massG) {
     return QString("%1 mm / %2 g").arg(outerMm).arg(massG);
 }
@@ -641,12 +629,7 @@ int runStudy(const std::vector<std::string>& args, std::ostream& out, std::ostre
                   "{\"rows\":%zu,\"holds\":%zu,\"holds_failed\":%zu,\"seconds\":%.3f,"
                   "\"simulate_seconds\":%.3f,\"evaluate_seconds\":%.3f,\"threads\":%d,\"out\":",
                   rows.size(), holds, failed, seconds, simulateSeconds, evaluateSeconds, threads);
-    std::string quoted = "\"";
-    for (char ch : dir) {
-        if (ch == '"' || ch == '\\') quoted += '\\';
-        quoted += static_cast<unsigned char>(ch) < 0x20 ? ' ' : ch;
-    }
-    out << json << quoted << "\"}\n";
+    out << json << jsonString(dir) << "}\n";
     return kExitOk;
 }
 
