@@ -135,3 +135,7 @@ ctrsense_add_test(NAME tst_session_evaluation_gui SOURCES app/tst_session_evalua
                   LABELS app ui)
 set_target_properties(tst_session_evaluation_gui PROPERTIES AUTOMOC ON)
 add_dependencies(tst_session_evaluation_gui ctrsense_device_replay)
+# ctrsense-cli study table5 (issue 11, "The paper's Table 5, on the simulated rig"): coarse grids.
+ctrsense_add_test(NAME tst_cli_study SOURCES app/tst_cli_study.cpp LIBS ctr::core Qt6::Gui LABELS app)
+target_compile_definitions(tst_cli_study PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_study ctrsense-cli)

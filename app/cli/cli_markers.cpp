@@ -25,12 +25,6 @@
 
 namespace ctr::cli {
 
-namespace {
-
-using Options = std::map<std::string, std::string>;
-
-Options toMap(const std::vector<std::pair<std::string, std::string>>& v) { return {v.begin(), v.end()}; }
-
 std::string jsonString(const std::string& s) {
     std::string out = "\"";
     for (char ch : s) {
@@ -43,6 +37,13 @@ std::string jsonString(const std::string& s) {
     }
     return out + '"';
 }
+
+namespace {
+
+using Options = std::map<std::string, std::string>;
+
+Options toMap(const std::vector<std::pair<std::string, std::string>>& v) { return {v.begin(), v.end()}; }
+
 
 /// A number for a JSON line: null for NaN (no data), never "nan".
 std::string jsonNumber(double v) {
@@ -234,6 +235,32 @@ double findOffset(session::Session& s, const MarkerSeries& series, const MarkerM
 
 }  // namespace
 
+EvaluateResult evaluateSessionMarkers(session::Session& s, const EvaluateRequest& request, std::ostream& err) {
+    if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar written
+    session::ReestimateSettings settings = commandSettings(s, request.model, request.scheme, request.links);
+    settings.fromT = request.fromT;
+    settings.toT = request.toT;
+    session::SessionEvaluation ev;
+    try {
+        ev = session::evaluateSession(s, settings, correspondenceOf(s.info()));
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());  // an option the session's rate does not allow
+    }
+    for (const std::string& w : ev.run.warnings) err << "ctrsense-cli: warning: " << w << '\n';
+    EvaluateResult result;
+    result.summary = ev.summary;
+    result.frames = ev.t.size();
+    result.framesWithoutEstimate = ev.framesWithoutEstimate;
+    result.noEstimate = ev.noEstimate;
+    result.wrenchSamples = ev.run.samples;
+    result.t = ev.t;
+    result.perFrame = ev.frames;
+    result.model = settings.pipeline.model;
+    result.scheme = settings.pipeline.estimator.scheme;
+    result.links = settings.pipeline.estimator.linksPerSegment;
+    return result;
+}
+
 int runImport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     const Options o = toMap(parseOptions(args,
                                          {{"--help", false},
@@ -347,24 +374,11 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
     if (from > to) throw UsageError("evaluate: --from is after --to");
 
     session::Session s(o.at("--session"));
-    if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar written
-    session::ReestimateSettings settings = commandSettings(s, model, scheme, links);
-    settings.fromT = from;
-    settings.toT = to;
-    const SamplePipelineOptions& po = settings.pipeline;
-    const EstimatorModel use = po.model;
-    session::SessionEvaluation ev;
-    try {
-        ev = session::evaluateSession(s, settings, correspondenceOf(s.info()));
-    } catch (const std::invalid_argument& e) {
-        throw UsageError(e.what());  // an option the session's rate does not allow
-    }
-    for (const std::string& w : ev.run.warnings) err << "ctrsense-cli: warning: " << w << '\n';
-    const std::size_t framesInRange = ev.t.size();
-    const std::size_t framesNoEstimate = ev.framesWithoutEstimate;
-    const std::map<std::string, std::size_t>& why = ev.noEstimate;
-    const std::size_t samples = ev.run.samples;
-    const MarkerErrorSummary& r = ev.summary;
+    const EvaluateResult e = evaluateSessionMarkers(s, {model, scheme, links, from, to}, err);
+    const EstimatorModel use = e.model;
+    const std::size_t framesInRange = e.frames, framesNoEstimate = e.framesWithoutEstimate, samples = e.wrenchSamples;
+    const std::map<std::string, std::size_t>& why = e.noEstimate;
+    const MarkerErrorSummary& r = e.summary;
     std::string text = "{\"samples\":" + std::to_string(r.samples) +
                        ",\"mae_backbone_mm\":" + jsonNumber(r.mae_backbone_mm) +
                        ",\"std_backbone_mm\":" + jsonNumber(r.std_backbone_mm) +
@@ -378,8 +392,8 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
         text += (it == why.begin() ? "" : ",") + jsonString(it->first) + ":" + std::to_string(it->second);
     text += std::string("}") + ",\"wrench_samples\":" + std::to_string(samples) + ",\"model\":\"" +
                        (use == EstimatorModel::Cosserat ? "cosserat" : "algorithm1") + "\",\"scheme\":\"" +
-                       toString(po.estimator.scheme) +
-                       "\",\"links\":" + std::to_string(po.estimator.linksPerSegment) + "}\n";
+                       toString(e.scheme) +
+                       "\",\"links\":" + std::to_string(e.links) + "}\n";
     out << text;
     return kExitOk;
 }
