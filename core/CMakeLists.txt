@@ -42,6 +42,8 @@ add_library(ctr_core STATIC
   src/registration.cpp
   src/marker_metrics.cpp
   src/time_offset.cpp
+  # The sweep plan of the paper's experiment on the real rig (issue 11, part 2).
+  src/sweep_plan.cpp
 )
 add_library(ctr::core ALIAS ctr_core)
 target_include_directories(ctr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -345,12 +345,13 @@ bool EstimatorWorker::Loop::step(EstimatorWorker& w) {
     WrenchSample s;
     if (waiting > static_cast<std::size_t>(engine->settings.maxBacklog)) {
         // Behind: take all but the newest without estimating them.
-        const std::int64_t taken = tap ? nowNs() : 0;
+        const std::int64_t taken = nowNs();
         for (std::size_t i = 0; i + 1 < waiting && queue.tryPop(s); ++i) {
             ++samples;
             ++skipped;
             checkOrder(s.sequence);
             if (tap) tap->pushWrench(s, taken, true);  // recorded all the same
+            w.m_windows.skip(s.hostNs != 0 ? s.hostNs : taken);
         }
     }
     if (!queue.tryPop(s)) return false;
@@ -484,6 +485,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     // in the one order every consumer uses (ctr/sample_pipeline.h).
     const PipelineSample& r = e.pipeline.process(s.raw_S, q, s.flags);
     const ConditionedSample& c = r.conditioned;
+    w.m_windows.add(acquired, c.status, c.input_B);
     o.filtered_B = c.filtered_B;
     o.status = r.status;
     statusCounts.add(r.status);

@@ -72,6 +72,7 @@
 #include "ctr/sample_gate.h"
 #include "ctr/snapshot.h"
 #include "record_tap.h"
+#include "wrench_window.h"
 
 namespace ctr::pipeline {
 
@@ -189,6 +190,10 @@ public:
     /// The tap last given to setRecordTap() (null: none).
     RecordTap* recordTap() const noexcept { return m_tapRequest.load(std::memory_order_relaxed); }
 
+    /// Averaging windows over the conditioned base wrench (wrench_window.h; the sweep's holds):
+    /// every sample taken is offered to them, skipped ones counted. One controlling thread.
+    WrenchWindows& wrenchWindows() noexcept { return m_windows; }
+
 signals:
     void stateChanged(bool running);
     void errorOccurred(const QString& message);
@@ -204,6 +209,7 @@ private:
     void reserveAllSlots(int joints);
 
     TripleBuffer<Snapshot> m_output;
+    WrenchWindows m_windows;
     SpscQueue<PlotSample> m_plotSamples{(1 << 16) - 1};  // 8 s at 8 kHz
     std::unique_ptr<Loop> m_loop;  // the worker thread's state (between start and stop)
 

@@ -85,6 +85,12 @@ struct SessionInfo {
     int tubes() const { return robot.tubeCount(); }
 };
 
+/// A stream row's t: seconds from the session's start (startSteadyNs) of a host steady-clock
+/// time. The one formula of every writer (SessionWriter, the sweep's holds.csv).
+inline double sessionTime(std::int64_t hostNs, std::int64_t startSteadyNs) {
+    return static_cast<double>(hostNs - startSteadyNs) * 1e-9;
+}
+
 /// session.json's text (pretty, SI units).
 std::string sessionToJson(const SessionInfo& info);
 /// Reads session.json's text strictly: unknown fields, wrong types and a format version newer
@@ -125,9 +131,7 @@ public:
     const std::string& dir() const { return m_dir; }
     const SessionInfo& info() const { return m_info; }
     /// t in seconds from the session's start, from a host steady-clock time.
-    double sessionTime(std::int64_t hostNs) const {
-        return static_cast<double>(hostNs - m_info.startSteadyNs) * 1e-9;
-    }
+    double sessionTime(std::int64_t hostNs) const { return session::sessionTime(hostNs, m_info.startSteadyNs); }
 
     bool appendWrench(const WrenchSample& s) noexcept;
     /// `commanded` may be null (no set-point known: empty cmd_ cells).
