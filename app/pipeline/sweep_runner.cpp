@@ -223,22 +223,19 @@ bool SweepRunner::start(QString* error) {
     connect(d, &devices::DriveDevice::setpointCancelled, ctx,
             [this](devices::SetpointId id, const QString& reason) {
                 if (id != m_activeId || !isRunning()) return;
-                if (m_state == State::Moving || m_pausedWhileMoving)
-                    abort(holdLabel() + QStringLiteral(": the move was cancelled: ") + reason);
+                if (m_state == State::Moving || m_pausedWhileMoving) {
+                    const QString trouble = driveTrouble();
+                    abort(!trouble.isEmpty() ? trouble
+                                             : holdLabel() + QStringLiteral(": the move was cancelled: ") + reason);
+                }
             });
-    connect(d, &devices::DriveDevice::motionStateChanged, ctx, [this](devices::MotionState s) {
-        if (s == devices::MotionState::Alarm && isRunning()) {
-            const QString last = m_drive ? m_drive->lastError() : QString();
-            abort(QStringLiteral("the drive is in alarm") +
-                  (last.isEmpty() ? QString() : QStringLiteral(": ") + last));
-        }
-    });
-    connect(d, &devices::Device::stateChanged, ctx, [this](devices::DeviceState s) {
-        if (s == devices::DeviceState::Running || !isRunning()) return;
-        const QString last = m_drive ? m_drive->lastError() : QString();
-        abort(QStringLiteral("the drive is %1").arg(QString::fromLatin1(devices::toString(s))) +
-              (last.isEmpty() ? QString() : QStringLiteral(": ") + last));
-    });
+    // The drive's state or motion state went wrong (an alarm, an error, a disconnect).
+    const auto check = [this] {
+        if (!isRunning()) return;
+        if (const QString trouble = driveTrouble(); !trouble.isEmpty()) abort(trouble);
+    };
+    connect(d, &devices::DriveDevice::motionStateChanged, ctx, check);
+    connect(d, &devices::Device::stateChanged, ctx, check);
     connect(d, &QObject::destroyed, ctx, [this] {
         if (isRunning()) abort(QStringLiteral("the drive was removed"));
     });
@@ -253,6 +250,16 @@ bool SweepRunner::start(QString* error) {
                              .arg(m_plan.averageS));
     beginMove();
     return true;
+}
+
+QString SweepRunner::driveTrouble() const {
+    if (!m_drive) return QStringLiteral("the drive was removed");
+    const QString last = m_drive->lastError();
+    const QString why = last.isEmpty() ? QString() : QStringLiteral(": ") + last;
+    if (m_drive->state() != devices::DeviceState::Running)
+        return QStringLiteral("the drive is %1").arg(QString::fromLatin1(devices::toString(m_drive->state()))) + why;
+    if (m_drive->motionState() == devices::MotionState::Alarm) return QStringLiteral("the drive is in alarm") + why;
+    return {};
 }
 
 QString SweepRunner::holdLabel() const {
@@ -290,7 +297,8 @@ void SweepRunner::beginMove() {
     if (!m_rejected.isEmpty()) {
         // The state of the drive changed since the check (an alarm, a disconnect).
         setState(State::Moving);
-        abort(holdLabel() + QStringLiteral(": the drive refused the move: ") + m_rejected);
+        const QString trouble = driveTrouble();
+        abort(!trouble.isEmpty() ? trouble : holdLabel() + QStringLiteral(": the drive refused the move: ") + m_rejected);
         return;
     }
     m_activeId = id;

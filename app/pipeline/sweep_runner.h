@@ -166,6 +166,8 @@ private:
     bool writeHold(const SweepHold& h, QString* error);
     void endRun(bool aborted, const QString& reason);
     QString holdLabel() const;
+    /// What is wrong with the drive now (not running, in alarm), with its last error; or empty.
+    QString driveTrouble() const;
 
     SweepPlan m_plan;
     Setup m_setup;
