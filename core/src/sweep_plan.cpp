@@ -276,9 +276,8 @@ SweepPlanError::SweepPlanError(std::string file, std::string field, std::string 
 SweepPlanError::~SweepPlanError() = default;
 
 SweepPlan parseSweepPlan(const std::string& text, const std::string& source) {
-    const Json doc = parseDocument(text, source);
     try {
-        return readPlan(doc);
+        return readPlan(parseDocument(text, source));
     } catch (const JsonFieldError& e) {
         throw SweepPlanError(source, e.field(), e.reason());
     }
