@@ -517,6 +517,7 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "stream") return runStreamDevices({args.begin() + 1, args.end()}, out, err);
     if (command == "drive") return runDrive({args.begin() + 1, args.end()}, out, err);
     if (command == "record") return runRecord({args.begin() + 1, args.end()}, out, err);
+    if (command == "sweep") return runSweep({args.begin() + 1, args.end()}, out, err);
     if (command == "crop") return runCrop({args.begin() + 1, args.end()}, out);
     if (command == "import") return runImport({args.begin() + 1, args.end()}, out, err);
     if (command == "evaluate") return runEvaluate({args.begin() + 1, args.end()}, out, err);
@@ -624,6 +625,7 @@ std::string mainUsage() {
            "  simulate        the Cosserat model's shape and base wrench for known loads\n"
            "  accuracy-study  Algorithm 1 against the Cosserat model over n = 5..200 links\n"
            "  record          record a session from a rig while estimating\n"
+           "  sweep           move a drive through a plan, settle, average, record each hold\n"
            "  crop            a time range of a session as a new session\n"
            "  import          tracked markers (Motive or plain CSV) as a session's markers.csv\n"
            "  register        the tracker frame's registration into W, saved in the session\n"

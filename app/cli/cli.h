@@ -162,6 +162,9 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
 double parseSessionTime(std::string_view text, const std::string& what);
 /// "ctrsense-cli record ..." (cli_devices.cpp): a rig recorded as a session while estimating.
 int runRecord(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli sweep ..." (cli_devices.cpp): a drive moved through a plan, each hold
+/// averaged and recorded as one session plus holds.csv (docs/sweep.md).
+int runSweep(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 /// Generic option parsing for the newer commands: "--opt value" and "--opt=value"; an option
 /// that takes a value always consumes the next argument. Throws UsageError for an unknown or

@@ -35,6 +35,8 @@
 #include "estimator_worker.h"
 #include "rig_runner.h"
 #include "session_recorder.h"
+#include "ctr/sweep_plan.h"
+#include "sweep_runner.h"
 
 namespace ctr::cli {
 
@@ -678,6 +680,77 @@ Robot bundledRobot() {
     return parseRobotJson(f.readAll().toStdString(), "bundled robot-paper-two-tube.json");
 }
 
+/// Refused before any device starts: a session is never recorded over another.
+void refuseUsedFolder(const std::string& dir) {
+    std::error_code ec;
+    if (std::filesystem::exists(dir, ec) &&
+        (!std::filesystem::is_directory(dir, ec) || !std::filesystem::is_empty(dir, ec)))
+        throw std::runtime_error(dir + ": exists and is not an empty folder (a session is "
+                                       "never recorded over another)");
+}
+
+/// A rig running with the estimator, as record and sweep run it: the devices of --rig (or one
+/// --source in every role), --drive in place of the rig's drive, --robot (default: the rig's,
+/// else the bundled paper robot). Messages of the rig and the estimator collect in `errors`.
+struct LiveRig {
+    DeviceRegistry registry;
+    devices::Rig rig;
+    std::optional<Robot> robot;
+    std::unique_ptr<pipeline::RigRunner> runner;
+    std::unique_ptr<pipeline::EstimatorWorker> worker;
+    std::vector<std::string> errors;
+    QObject context;
+};
+
+/// Makes and starts the devices and the worker. Throws std::runtime_error naming the device
+/// that cannot be made or started.
+void openLiveRig(LiveRig& live, const Options& o, const char* command, std::ostream& err) {
+    scanPlugins(live.registry, err);
+    if (o.count("--robot")) live.robot = loadRobotFile(o.at("--robot"));
+    if (o.count("--rig")) {
+        const QString file = qs(o.at("--rig"));
+        live.rig = devices::loadRigFile(file);
+        if (!live.robot && !live.rig.robot.isEmpty())
+            live.robot = devices::applyRigCalibration(loadRobotFile(ss(live.rig.robotPath(file))), live.rig);
+    } else {
+        live.rig.name = QStringLiteral("command line");
+        QList<RigRole> roles{RigRole::Wrench, RigRole::Tracker};
+        if (!o.count("--drive")) roles << RigRole::Drive;
+        live.rig.devices.push_back({QStringLiteral("source"), qs(o.at("--source")), roles});
+    }
+    if (o.count("--drive")) replaceDrive(live.rig, o.at("--drive"));
+    if (!live.robot) live.robot = bundledRobot();
+
+    live.runner = std::make_unique<pipeline::RigRunner>(live.registry, live.rig, *live.robot);
+    pipeline::RigRunner& runner = *live.runner;
+    std::vector<std::string>& errors = live.errors;
+    QObject::connect(&runner, &pipeline::RigRunner::message, &live.context,
+                     [&errors](const QString& m) { errors.push_back(ss(m)); });
+    for (int i = 0; i < runner.count(); ++i)
+        if (!runner.status(i).made)
+            throw std::runtime_error(ss(runner.status(i).name) + ": " + ss(runner.status(i).lastError));
+    live.worker = std::make_unique<pipeline::EstimatorWorker>(*live.robot, pipeline::WorkerSettings{});
+    pipeline::EstimatorWorker& worker = *live.worker;
+    QObject::connect(&worker, &pipeline::EstimatorWorker::errorOccurred, &live.context,
+                     [&errors](const QString& m) { errors.push_back("estimator: " + ss(m)); });
+    if (!runner.attachTo(worker))
+        throw std::runtime_error(std::string(command) + ": no device holds the wrench role");
+    runner.startAll();
+    for (int i = 0; i < runner.count(); ++i)
+        if (runner.device(i) && runner.device(i)->state() == DeviceState::Error)
+            throw std::runtime_error(ss(runner.status(i).name) + ": " +
+                                     ss(runner.device(i)->lastError()));
+    if (!worker.start()) throw std::runtime_error(std::string(command) + ": the estimator did not start");
+}
+
+/// session.json's description of a live rig (pipeline::describeRun, the GUI's too).
+session::SessionInfo describeLiveRig(const LiveRig& live, const std::string& notes) {
+    session::SessionInfo info =
+        pipeline::describeRun(*live.worker, live.runner.get(), ss(live.rig.name), CTRSENSE_VERSION, notes);
+    info.robot = *live.robot;
+    return info;
+}
+
 int runRecordCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     const Options o = toMap(parseOptions(args,
                                          {{"--help", false},
@@ -701,69 +774,16 @@ int runRecordCommand(const std::vector<std::string>& args, std::ostream& out, st
     if (!o.count("--out")) throw UsageError("record: --out DIR is required");
     const double duration = parseDuration(o.at("--duration"), "--duration");
     const std::string dir = o.at("--out");
-    {
-        // Refused before any device starts.
-        std::error_code ec;
-        if (std::filesystem::exists(dir, ec) &&
-            (!std::filesystem::is_directory(dir, ec) || !std::filesystem::is_empty(dir, ec)))
-            throw std::runtime_error(dir + ": exists and is not an empty folder (a session is "
-                                           "never recorded over another)");
-    }
+    refuseUsedFolder(dir);
 
-    DeviceRegistry registry;
-    scanPlugins(registry, err);
-    devices::Rig rig;
-    std::optional<Robot> robot;
-    if (o.count("--robot")) robot = loadRobotFile(o.at("--robot"));
-    if (o.count("--rig")) {
-        const QString file = qs(o.at("--rig"));
-        rig = devices::loadRigFile(file);
-        if (!robot && !rig.robot.isEmpty())
-            robot = devices::applyRigCalibration(loadRobotFile(ss(rig.robotPath(file))), rig);
-    } else {
-        rig.name = QStringLiteral("command line");
-        QList<RigRole> roles{RigRole::Wrench, RigRole::Tracker};
-        if (!o.count("--drive")) roles << RigRole::Drive;
-        rig.devices.push_back({QStringLiteral("source"), qs(o.at("--source")), roles});
-    }
-    if (o.count("--drive")) replaceDrive(rig, o.at("--drive"));
-    if (!robot) robot = bundledRobot();
-
-    pipeline::RigRunner runner(registry, rig, *robot);
-    std::vector<std::string> errors;
-    QObject context;
-    QObject::connect(&runner, &pipeline::RigRunner::message, &context,
-                     [&errors](const QString& m) { errors.push_back(ss(m)); });
-    for (int i = 0; i < runner.count(); ++i)
-        if (!runner.status(i).made)
-            throw std::runtime_error(ss(runner.status(i).name) + ": " + ss(runner.status(i).lastError));
-    pipeline::WorkerSettings settings;
-    pipeline::EstimatorWorker worker(*robot, settings);
-    QObject::connect(&worker, &pipeline::EstimatorWorker::errorOccurred, &context,
-                     [&errors](const QString& m) { errors.push_back("estimator: " + ss(m)); });
-    if (!runner.attachTo(worker)) throw std::runtime_error("record: no device holds the wrench role");
-    runner.startAll();
-    Device* source = runner.deviceWithRole(RigRole::Wrench);
-    for (int i = 0; i < runner.count(); ++i)
-        if (runner.device(i) && runner.device(i)->state() == DeviceState::Error)
-            throw std::runtime_error(ss(runner.status(i).name) + ": " +
-                                     ss(runner.device(i)->lastError()));
-    if (!worker.start()) throw std::runtime_error("record: the estimator did not start");
-
-    session::SessionInfo info;
-    info.ctrsenseVersion = CTRSENSE_VERSION;
-    info.notes = o.count("--notes") ? o.at("--notes") : std::string();
-    info.robot = *robot;
-    info.rigName = ss(rig.name);
-    for (int i = 0; i < runner.count(); ++i) {
-        const pipeline::RigDeviceStatus& st = runner.status(i);
-        session::DeviceDescription d{ss(st.name), ss(st.uri), ss(st.kind), {}};
-        for (const RigRole role : st.roles) d.roles.emplace_back(devices::toString(role));
-        info.devices.push_back(std::move(d));
-    }
-    info.estimator = pipeline::describeSettings(worker.settings(),
-                                                source ? source->nominalSampleRateHz() : 0.0);
-    info.correspondence = defaultCorrespondence();  // the paper's 15 markers, 5 mm apart
+    LiveRig live;
+    openLiveRig(live, o, "record", err);
+    pipeline::RigRunner& runner = *live.runner;
+    pipeline::EstimatorWorker& worker = *live.worker;
+    std::vector<std::string>& errors = live.errors;
+    QObject& context = live.context;
+    const Robot* robot = &*live.robot;
+    const session::SessionInfo info = describeLiveRig(live, o.count("--notes") ? o.at("--notes") : std::string());
     pipeline::SessionRecorder recorder(worker);
     pipeline::SessionRecorder::Options ro;
     ro.estimates = o.count("--estimates") > 0;
@@ -817,6 +837,165 @@ int runRecordCommand(const std::vector<std::string>& args, std::ostream& out, st
     text += "]}\n";
     out << text;
     return st.failed || diskFailed ? kExitRuntime : kExitOk;
+}
+
+// ---------------------------------------------------------------------------------------------
+// sweep
+
+std::string sweepUsage() {
+    return "Usage: ctrsense-cli sweep --rig FILE --plan PLAN.json --out DIR [--drive URI]\n"
+           "                         [--robot FILE] [--estimates] [--notes TEXT]\n"
+           "\n"
+           "The paper's experiment on the real rig (docs/sweep.md): the drive visits every\n"
+           "configuration of the plan in order; at each it waits until the drive reports the\n"
+           "move done, settles for settle_s, averages the base wrench (calibrated and tared,\n"
+           "as the estimator takes it) over average_s and records the hold. The whole run is\n"
+           "one session in DIR (docs/session-format.md) plus DIR/holds.csv, one row per hold:\n"
+           "t_start,t_end, the drive's configuration, the target (cmd_), fx..mz, std_fx..std_mz,\n"
+           "samples, refused, skipped, hold, entry, pass. Every target is checked against the\n"
+           "drive's limits and the robot's rules before the first move. A simulated sensor of\n"
+           "the rig is given each configuration the drive reaches.\n"
+           "  --rig FILE     the rig (docs/rig-format.md): its robot, devices and drive limits\n"
+           "  --plan FILE    the plan (resources/plans/paper-sweep.json: the paper's sweep)\n"
+           "  --out DIR      the session folder: it must not exist, or be empty\n"
+           "  --drive URI    the drive, instead of the rig's\n"
+           "  --robot FILE   the robot (default: the rig's)\n"
+           "  --estimates    also record the tip of every estimate (estimates.csv)\n"
+           "  --notes TEXT   free text for session.json\n"
+           "  --dry-run      only check the plan against the rig (nothing moves, no folder):\n"
+           "                 {\"holds\", \"estimated_s\", \"valid\", \"reason\"}\n"
+           "Progress lines go to stderr; at the end one JSON line: {\"dir\", \"holds\" (done),\n"
+           "\"of\" (planned), \"seconds\", \"aborted\", \"reason\" (null unless aborted), \"rows\":\n"
+           "{\"wrench\", \"config\", \"events\"}, \"errors\"}.\n"
+           "Exit codes: 0 every hold recorded, 1 refused or aborted (the reason on stderr; what\n"
+           "was recorded is kept), 2 usage.\n";
+}
+
+int runSweepCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    const Options o = toMap(parseOptions(args,
+                                         {{"--help", false},
+                                          {"-h", false},
+                                          {"--rig", true},
+                                          {"--plan", true},
+                                          {"--out", true},
+                                          {"--drive", true},
+                                          {"--robot", true},
+                                          {"--estimates", false},
+                                          {"--notes", true},
+                                          {"--dry-run", false}},
+                                         "sweep"));
+    if (o.count("--help") || o.count("-h")) {
+        out << sweepUsage();
+        return kExitOk;
+    }
+    if (!o.count("--rig")) throw UsageError("sweep: --rig FILE is required");
+    if (!o.count("--plan")) throw UsageError("sweep: --plan FILE is required");
+    if (!o.count("--out")) throw UsageError("sweep: --out DIR is required");
+    const std::string dir = o.at("--out");
+    // The plan and the folder first: nothing starts for a plan that cannot be read.
+    SweepPlan plan = loadSweepPlanFile(o.at("--plan"));
+    if (!o.count("--dry-run")) refuseUsedFolder(dir);
+
+    LiveRig live;
+    openLiveRig(live, o, "sweep", err);
+    pipeline::RigRunner& runner = *live.runner;
+    auto* drive = qobject_cast<DriveDevice*>(runner.deviceWithRole(RigRole::Drive));
+    if (!drive) throw std::runtime_error("sweep: the rig has no drive (a device with the drive role)");
+    // The drive's start is asynchronous: wait until it runs (or fails).
+    QElapsedTimer waited;
+    waited.start();
+    while (drive->state() == DeviceState::Starting && waited.elapsed() < 10000)
+        QCoreApplication::processEvents(QEventLoop::AllEvents, 20);
+    if (drive->state() != DeviceState::Running)
+        throw std::runtime_error("sweep: the drive is " + std::string(devices::toString(drive->state())) +
+                                 (drive->lastError().isEmpty() ? "" : ": " + ss(drive->lastError())));
+
+    pipeline::SweepRunner::Setup setup;
+    setup.worker = live.worker.get();
+    setup.drive = drive;
+    setup.follower = pipeline::sweepFollower(runner);
+    setup.robot = *live.robot;
+    setup.dir = qs(dir);
+    setup.info = describeLiveRig(live, o.count("--notes") ? o.at("--notes") : std::string());
+    setup.estimates = o.count("--estimates") > 0;
+    const int total = static_cast<int>(plan.holdCount());
+    const double estimate = pipeline::estimateSweepSeconds(plan, live.rig.driveLimits,
+                                                           drive->commandedConfiguration());
+    if (o.count("--dry-run")) {
+        const QString why = pipeline::SweepRunner::checkPlan(plan, *drive, *live.robot);
+        live.worker->stop();
+        runner.stopAll();
+        std::string text = "{\"holds\":" + std::to_string(total) + ",\"estimated_s\":";
+        appendJsonNumber(text, estimate);
+        text += std::string(",\"valid\":") + (why.isEmpty() ? "true" : "false") + ",\"reason\":";
+        if (why.isEmpty())
+            text += "null";
+        else
+            appendJsonString(text, ss(why));
+        out << text << "}\n";
+        if (!why.isEmpty()) err << "ctrsense-cli: sweep: plan refused: " << ss(why) << '\n';
+        return why.isEmpty() ? kExitOk : kExitRuntime;
+    }
+    pipeline::SweepRunner sweep(std::move(plan), setup);
+    QEventLoop loop;
+    QObject::connect(&sweep, &pipeline::SweepRunner::message, &live.context,
+                     [&err](const QString& m) { err << "ctrsense-cli: sweep: " << ss(m) << '\n'; });
+    QObject::connect(&sweep, &pipeline::SweepRunner::progress, &live.context,
+                     [&err, &sweep](int done, int of) {
+                         char line[128];
+                         std::snprintf(line, sizeof line, "ctrsense-cli: sweep: %d/%d holds, %.1f s\n", done,
+                                       of, sweep.elapsedS());
+                         err << line;
+                     });
+    QObject::connect(&sweep, &pipeline::SweepRunner::finished, &loop, &QEventLoop::quit);
+    QObject::connect(&runner, &pipeline::RigRunner::message, &live.context, [&sweep](const QString& m) {
+        if (sweep.recorder()) sweep.recorder()->addEvent(QStringLiteral("state"), QStringLiteral("rig"), m);
+    });
+    QTimer poll;
+    QObject::connect(&poll, &QTimer::timeout, &live.context, [&runner] { runner.poll(steadyNowNs()); });
+    poll.start(100);
+    {
+        char line[160];
+        std::snprintf(line, sizeof line,
+                      "ctrsense-cli: sweep: %d holds, about %.0f s at the rig's speed limits\n", total,
+                      estimate);
+        err << line;
+    }
+    QString why;
+    if (!sweep.start(&why)) throw std::runtime_error("sweep: " + ss(why));
+    loop.exec();
+    poll.stop();
+    live.worker->stop();
+    runner.stopAll();
+    QCoreApplication::processEvents();
+
+    const pipeline::SessionRecorder::Status& st = sweep.recordStatus();
+    const bool aborted = sweep.state() == pipeline::SweepRunner::State::Aborted;
+    for (const std::string& e : live.errors) err << "ctrsense-cli: " << e << '\n';
+    std::string text = "{\"dir\":";
+    appendJsonString(text, dir);
+    text += ",\"holds\":" + std::to_string(sweep.holdsDone()) + ",\"of\":" + std::to_string(total) +
+            ",\"seconds\":";
+    appendJsonNumber(text, sweep.elapsedS());
+    text += std::string(",\"aborted\":") + (aborted ? "true" : "false") + ",\"reason\":";
+    if (aborted)
+        appendJsonString(text, ss(sweep.reason()));
+    else
+        text += "null";
+    text += ",\"rows\":{\"wrench\":" + std::to_string(st.wrenchRows) + ",\"config\":" +
+            std::to_string(st.configRows) + ",\"events\":" + std::to_string(st.eventRows) +
+            "},\"errors\":[";
+    for (std::size_t i = 0; i < live.errors.size(); ++i) {
+        if (i) text += ',';
+        appendJsonString(text, live.errors[i]);
+    }
+    text += "]}\n";
+    out << text;
+    if (aborted) {
+        err << "ctrsense-cli: sweep aborted: " << ss(sweep.reason()) << '\n';
+        return kExitRuntime;
+    }
+    return kExitOk;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1018,6 +1197,10 @@ int runDrive(const std::vector<std::string>& args, std::ostream& out, std::ostre
 
 int runRecord(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     return runRecordCommand(args, out, err);
+}
+
+int runSweep(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    return runSweepCommand(args, out, err);
 }
 
 }  // namespace ctr::cli

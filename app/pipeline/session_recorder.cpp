@@ -9,6 +9,7 @@
 #include "ctr/devices/drive.h"
 #include "estimator_worker.h"
 #include "record_tap.h"
+#include "rig_runner.h"
 
 namespace ctr::pipeline {
 
@@ -47,6 +48,29 @@ WorkerSettings workerSettingsFrom(const session::EstimatorDescription& d) {
     s.filterOrder = d.filterOrder;
     s.filterCutoffHz = d.filterCutoffHz;
     return s;
+}
+
+session::SessionInfo describeRun(const EstimatorWorker& worker, const RigRunner* rig,
+                                 const std::string& rigName, const std::string& version,
+                                 const std::string& notes) {
+    session::SessionInfo info;
+    info.ctrsenseVersion = version;
+    info.notes = notes;
+    info.robot = worker.robot();
+    info.rigName = rigName;
+    const devices::Device* source = nullptr;
+    if (rig) {
+        for (int i = 0; i < rig->count(); ++i) {
+            const RigDeviceStatus& st = rig->status(i);
+            session::DeviceDescription d{st.name.toStdString(), st.uri.toStdString(), st.kind.toStdString(), {}};
+            for (const devices::RigRole role : st.roles) d.roles.emplace_back(devices::toString(role));
+            info.devices.push_back(std::move(d));
+        }
+        source = rig->deviceWithRole(devices::RigRole::Wrench);
+    }
+    info.estimator = describeSettings(worker.settings(), source ? source->nominalSampleRateHz() : 0.0);
+    info.correspondence = defaultCorrespondence();  // the paper's 15 markers, 5 mm apart
+    return info;
 }
 
 SessionRecorder::SessionRecorder(EstimatorWorker& worker, QObject* parent)

@@ -43,6 +43,7 @@ namespace ctr::pipeline {
 
 class EstimatorWorker;
 class RecordTap;
+class RigRunner;
 struct WorkerSettings;
 
 /// The worker's settings as session.json describes them (sampleRateHz: the wrench source's
@@ -51,6 +52,14 @@ struct WorkerSettings;
 session::EstimatorDescription describeSettings(const WorkerSettings& settings, double sampleRateHz);
 /// Throws std::invalid_argument for a model or scheme name it does not know.
 WorkerSettings workerSettingsFrom(const session::EstimatorDescription& d);
+
+/// session.json's description of a live run: the worker's robot and settings (the wrench
+/// source's nominal rate), the rig's name and devices (roles, URIs, kinds; none if `rig` is
+/// null), the paper's marker correspondence. startUtc and startSteadyNs are the recorder's.
+/// One mapping for the GUI, the CLI's record and the sweep.
+session::SessionInfo describeRun(const EstimatorWorker& worker, const RigRunner* rig,
+                                 const std::string& rigName, const std::string& version,
+                                 const std::string& notes = {});
 
 class SessionRecorder : public QObject {
     Q_OBJECT
