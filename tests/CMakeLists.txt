@@ -121,3 +121,13 @@ add_dependencies(tst_run_stats ctrsense)
 ctrsense_add_test(NAME tst_cli_markers SOURCES app/tst_cli_markers.cpp LIBS ctr::core Qt6::Core LABELS app)
 target_compile_definitions(tst_cli_markers PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_cli_markers ctrsense-cli)
+
+# Issue 11, part 2: the sweep. The plan's parser (core) and `ctrsense-cli sweep` as a process on
+# the shipped rig of the simulator and the fake drive.
+ctrsense_add_test(NAME tst_sweep_plan SOURCES core/tst_sweep_plan.cpp LIBS ctr::core LABELS core)
+ctrsense_add_test(NAME tst_cli_sweep SOURCES app/tst_cli_sweep.cpp LIBS ctr::core Qt6::Core LABELS app)
+target_compile_definitions(tst_cli_sweep PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_sweep ctrsense-cli ctrsense_plugins)
+# The Sweep dialog offscreen, on the simulated sensor and the fake drive.
+ctrsense_add_test(NAME tst_sweep_dialog SOURCES app/tst_sweep_dialog.cpp LIBS ctr::gui
+                  ctr::device_simulator ctr::device_fakes LABELS ui)

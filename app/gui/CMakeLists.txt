@@ -10,6 +10,7 @@ target_link_libraries(ctr_gui_settings PUBLIC ctr::core ctr::ui_common Qt6::Core
 ctrsense_target_defaults(ctr_gui_settings)
 
 add_library(ctr_gui STATIC main_window.cpp device_settings_form.cpp run_stats.cpp
+            sweep_dialog.cpp sweep_dialog.h
             ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 add_library(ctr::gui ALIAS ctr_gui)
 set_target_properties(ctr_gui PROPERTIES AUTOMOC ON AUTORCC ON)

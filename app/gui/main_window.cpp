@@ -50,6 +50,7 @@
 #include "widgets/session_timeline.h"
 #include "widgets/tube_controls.h"
 #include "widgets/wrench_plot.h"
+#include "sweep_dialog.h"
 
 // Q_INIT_RESOURCE must be used outside any namespace; the resources live in a static library, so
 // nothing would pull them into the executable otherwise.
@@ -342,6 +343,20 @@ void MainWindow::buildMenus() {
             stopRecording();
         }
     });
+    // The paper's sweep on the rig's drive (sweep_dialog.h, docs/sweep.md); window-modal.
+    file->addAction("S&weep...", this, [this] {
+        const auto* w = m_worker.get();
+        SweepDialog::Context c{m_worker.get(), qobject_cast<devices::DriveDevice*>(drive()),
+                               m_rig ? pipeline::sweepFollower(*m_rig) : nullptr, w ? w->robot() : m_robot,
+                               m_rigSpec.driveLimits,
+                               w ? pipeline::describeRun(*w, m_rig.get(), m_rigSpec.name.toStdString(),
+                                                         QCoreApplication::applicationVersion().toStdString())
+                                 : session::SessionInfo{},
+                               sessionsFolder()};
+        auto* d = new SweepDialog(std::move(c), this);
+        d->setAttribute(Qt::WA_DeleteOnClose);
+        d->show();
+    })->setObjectName("file.sweep");
     file->addAction("Sessions &folder...", this, [this] {
         const QString dir = QFileDialog::getExistingDirectory(this, "Folder for new sessions", sessionsFolder());
         if (!dir.isEmpty()) setSessionsFolder(dir);
