@@ -189,6 +189,10 @@ struct EstimatorWorker::Loop {
     void checkOrder(std::int64_t sequence) noexcept;
     void updateConfiguration(double t, std::int64_t hostNs) noexcept;
     void checkLag(EstimatorWorker& w);
+    const Configuration& take(const WrenchSample& s, std::int64_t received,
+                              std::int64_t& acquired) noexcept;
+    void tareEvent(EstimatorWorker& w, TareEvent event);
+    void skip(EstimatorWorker& w, const WrenchSample& s, std::int64_t received);
     void process(EstimatorWorker& w, const WrenchSample& s, bool newest);
     void runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
                      bool newest) noexcept;
@@ -344,18 +348,52 @@ bool EstimatorWorker::Loop::step(EstimatorWorker& w) {
     idleRounds = 0;
     WrenchSample s;
     if (waiting > static_cast<std::size_t>(engine->settings.maxBacklog)) {
-        // Behind: take all but the newest without estimating them.
-        const std::int64_t taken = tap ? nowNs() : 0;
-        for (std::size_t i = 0; i + 1 < waiting && queue.tryPop(s); ++i) {
-            ++samples;
-            ++skipped;
-            checkOrder(s.sequence);
-            if (tap) tap->pushWrench(s, taken, true);  // recorded all the same
-        }
+        // Behind: take all but the newest without estimating them. Each is still conditioned
+        // (calibration, tare, gate, filter: ~0.1 us against ~14 us for the estimate) and
+        // plotted, so that the plots and the filter see every sample (issue 11: "skip
+        // estimates, never samples of the plots").
+        const std::int64_t taken = nowNs();
+        for (std::size_t i = 0; i + 1 < waiting && queue.tryPop(s); ++i) skip(w, s, taken);
     }
     if (!queue.tryPop(s)) return false;
     process(w, s, queue.size() == 0);
     return true;
+}
+
+const Configuration& EstimatorWorker::Loop::take(const WrenchSample& s, std::int64_t received,
+                                                 std::int64_t& acquired) noexcept {
+    ++samples;
+    checkOrder(s.sequence);
+    // A sample the device did not stamp counts as acquired when the worker took it.
+    acquired = s.hostNs != 0 ? s.hostNs : received;
+    wrenchDelayNs = received - acquired;
+    updateConfiguration(s.t, acquired);
+    return haveSourceQ ? sourceQ : guiQ;
+}
+
+void EstimatorWorker::Loop::tareEvent(EstimatorWorker& w, TareEvent event) {
+    if (event == TareEvent::Applied) emit w.tareApplied(engine->pipeline.tare());  // once per tare
+    if (event == TareEvent::Refused) {
+        // Rare (the configuration is invalid) and not per sample, so a signal is fine.
+        emit w.errorOccurred(
+            QStringLiteral("estimator: tare not applied: the robot's weight "
+                           "cannot be estimated at this configuration"));
+    }
+}
+
+void EstimatorWorker::Loop::skip(EstimatorWorker& w, const WrenchSample& s,
+                                 std::int64_t received) {
+    if (tap) tap->pushWrench(s, received, true);  // recorded all the same
+    std::int64_t acquired = 0;
+    const Configuration& q = take(s, received, acquired);
+    ++skipped;
+    // Steps 1-3 only: a tare in progress counts it, the filter advances through it, and the
+    // plots get it; no estimate, so statusCounts leaves it out (skipped, not failed).
+    const ConditionedSample& c = engine->pipeline.condition(s.raw_S, q, s.flags);
+    tareEvent(w, c.tare);
+    if (c.status == EstimateStatus::Ok &&
+        !w.m_plotSamples.tryPush({s.t, c.input_B, c.filtered_B}))
+        ++plotDropped;
 }
 
 void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {
@@ -459,18 +497,13 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     Engine& e = *engine;
     const std::int64_t received = nowNs();
     if (tap) tap->pushWrench(s, received, false);
-    ++samples;
-    checkOrder(s.sequence);
-    // A sample the device did not stamp counts as acquired when the worker took it.
-    const std::int64_t acquired = s.hostNs != 0 ? s.hostNs : received;
-    wrenchDelayNs = received - acquired;
-    updateConfiguration(s.t, acquired);
+    std::int64_t acquired = 0;
+    const Configuration& q = take(s, received, acquired);
     if (havePendingMarkers && pendingMarkers.hostNs <= acquired) {
         markers = pendingMarkers;
         havePendingMarkers = false;
         ++markersVersion;
     }
-    const Configuration& q = haveSourceQ ? sourceQ : guiQ;
 
     Snapshot& o = w.m_output.back();
     const int slot = prepareSlot(o);
@@ -490,13 +523,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     if (tap && tap->recordsEstimates())
         tap->pushEstimate(s.sequence, s.t, acquired, r.status,
                           r.ok() ? e.pipeline.workspace().backbone.tip_B() : Pose{});
-    if (c.tare == TareEvent::Applied) emit w.tareApplied(e.pipeline.tare());  // once per tare
-    if (c.tare == TareEvent::Refused) {
-        // Rare (the configuration is invalid) and not per sample, so a signal is fine.
-        emit w.errorOccurred(
-            QStringLiteral("estimator: tare not applied: the robot's weight "
-                           "cannot be estimated at this configuration"));
-    }
+    tareEvent(w, c.tare);
     if (r.ok()) {
         ++estimates;
         copyBackbone(e.pipeline.workspace().backbone, o.estimate);

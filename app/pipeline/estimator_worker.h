@@ -28,7 +28,10 @@
 ///     and counted (Snapshot::refusedSideSamples); a side stream arriving more than 50 ms later
 ///     than the wrench stream is reported through errorOccurred (once, and when it recovers).
 /// When more than maxBacklog samples wait, all but the newest are taken and counted skipped:
-/// the display wants the present, not a late replay. Every sample taken is exactly one of
+/// the display wants the present, not a late replay. A skipped sample still goes through steps
+/// 1-3 (calibration, tare, gate, filter: cheap) and reaches the plots (plotSamples()) and the
+/// record tap: only its estimate is skipped (issue 11: "skip estimates, never samples of the
+/// plots"). Every sample taken is exactly one of
 /// estimated, skipped or failed: estimates + skipped + failed == samples, and
 /// Snapshot::statusCounts counts every sample not skipped by its status (ctr/status.h).
 ///
@@ -70,6 +73,7 @@
 #include "ctr/lockfree.h"
 #include "ctr/robot.h"
 #include "ctr/sample_gate.h"
+#include "ctr/sample_pipeline.h"
 #include "ctr/snapshot.h"
 #include "record_tap.h"
 
@@ -95,6 +99,12 @@ struct WorkerSettings {
     int tareSamples = 500;         ///< requestTare() averages this many samples, 1..10^7
     int idleSleepUs = 100;         ///< 1..100000
 };
+
+/// The one mapping of the worker's settings to the per-sample pipeline's options (calibrate
+/// on: devices give raw readings), for a source of this full scale and rate; a replay or a test
+/// that must build the very pipeline the worker runs calls it.
+SamplePipelineOptions pipelineOptions(const WorkerSettings& s, const FullScale& fullScale,
+                                      double sampleRateHz);
 
 class EstimatorWorker : public QObject {
     Q_OBJECT

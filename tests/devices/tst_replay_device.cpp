@@ -488,18 +488,31 @@ void TestReplayDevice::aboveOneTheWorkerSkipsEstimatesNotSamples() {
     }
     QCOMPARE(n, std::int64_t{16000});
     QCOMPARE(skippedRecords, o.skipped);
-    std::int64_t plotted = 0;
+    // The plots get every sample the gate passed, skipped or not (issue 11: "never samples of
+    // the plots"; EstimatorWorker::Loop::skip), conditioned exactly as a fresh pipeline
+    // conditions the whole recording in order (the filter advanced through the skipped ones).
+    SamplePipeline fresh(test::paperTwoTubeRobot(),
+                         pipeline::pipelineOptions(ws, dev.fullScale(), 8000));
+    const Configuration home = Configuration::home(2);
+    std::int64_t plotted = 0, passed = 0;
+    double worst = 0;
     pipeline::EstimatorWorker::PlotSample ps;
-    while (worker.plotSamples().tryPop(ps)) ++plotted;
+    for (const WrenchSample& w : d.wrench) {
+        const ConditionedSample& c = fresh.condition(w.raw_S, home, w.flags);
+        if (c.status != EstimateStatus::Ok) continue;
+        ++passed;
+        if (!worker.plotSamples().tryPop(ps)) continue;
+        ++plotted;
+        QCOMPARE(ps.t, w.t);
+        worst = std::max(worst, (ps.filtered_B.toVec6() - c.filtered_B.toVec6()).cwiseAbs().maxCoeff());
+    }
+    QVERIFY2(worst <= 1e-12, qPrintable(QString::number(worst)));
     qInfo("10x: %lld samples, %lld estimated, %lld skipped, %lld failed, %lld plotted",
           qlonglong(o.samples), qlonglong(o.estimates), qlonglong(o.skipped), qlonglong(o.failed),
           qlonglong(plotted));
     QVERIFY(o.skipped > 0);  // 80 kHz with a backlog of one: skipping is certain
-    // The plots get every sample the gate passed that was not skipped; the skipped ones
-    // (estimates the worker could not afford) never reach the plot queue today: issue 11 wants
-    // "never samples of the plots" (EstimatorWorker::Loop::step; the lead's).
-    QEXPECT_FAIL("", "the worker does not hand skipped samples to the plot queue", Continue);
-    QCOMPARE(plotted, o.samples - o.failed);
+    QCOMPARE(plotted, passed);
+    QVERIFY(passed > 15000);  // all but the NaN and flagged rows (replayWrench)
 }
 
 void TestReplayDevice::pluginLoadsFromTheBuildTree() {

@@ -413,6 +413,23 @@ void TestEstimatorWorker::skipsToNewestWhenBehind() {
     QCOMPARE(s.sequence, std::int64_t(39999));  // the newest is never skipped
     qInfo("estimated %lld, skipped %lld of 40000", static_cast<long long>(s.estimates),
           static_cast<long long>(s.skipped));
+    // Issue 11, "never samples of the plots": every sample, skipped or not, reached the plots,
+    // conditioned as a fresh pipeline conditions the whole stream (the filter advanced through
+    // the skipped ones). Same code, same order: equal to 1e-12 N (in fact bit for bit).
+    SamplePipeline fresh(robot, pipeline::pipelineOptions(settings, dev.fullScale(),
+                                                          dev.nominalSampleRateHz()));
+    const Configuration home = Configuration::home(robot.tubeCount());
+    EstimatorWorker::PlotSample p;
+    std::int64_t plotted = 0;
+    double worst = 0;
+    while (w.plotSamples().tryPop(p)) {
+        const ConditionedSample& c = fresh.condition(w_B, home);
+        QCOMPARE(p.t, static_cast<double>(plotted) / 1000.0);
+        worst = std::max(worst, (p.filtered_B.toVec6() - c.filtered_B.toVec6()).cwiseAbs().maxCoeff());
+        ++plotted;
+    }
+    QCOMPARE(plotted, std::int64_t(40000));
+    QVERIFY2(worst <= 1e-12, qPrintable(QString::number(worst)));
 }
 
 void TestEstimatorWorker::setConfigurationMovesTheEstimate() {

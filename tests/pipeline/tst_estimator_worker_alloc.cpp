@@ -57,16 +57,23 @@ void TestEstimatorWorkerAlloc::counterWorks() {
 void TestEstimatorWorkerAlloc::loopAllocatesNothing_data() {
     QTest::addColumn<int>("model");
     QTest::addColumn<bool>("record");
-    QTest::newRow("algorithm1") << static_cast<int>(EstimatorModel::Algorithm1) << false;
+    QTest::addColumn<int>("maxBacklog");
+    constexpr int kNoSkip = std::numeric_limits<int>::max();
+    QTest::newRow("algorithm1") << static_cast<int>(EstimatorModel::Algorithm1) << false
+                                << kNoSkip;
     QTest::newRow("both (Cosserat inverse every 1 ms)")
-        << static_cast<int>(EstimatorModel::Both) << false;
+        << static_cast<int>(EstimatorModel::Both) << false << kNoSkip;
     QTest::newRow("algorithm1, recording (record tap with estimates)")
-        << static_cast<int>(EstimatorModel::Algorithm1) << true;
+        << static_cast<int>(EstimatorModel::Algorithm1) << true << kNoSkip;
+    // Issue 11: skipped samples are conditioned and plotted (Loop::skip), allocation-free too.
+    QTest::newRow("algorithm1, skipping (maxBacklog 1)")
+        << static_cast<int>(EstimatorModel::Algorithm1) << false << 1;
 }
 
 void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
     QFETCH(int, model);
     QFETCH(bool, record);
+    QFETCH(int, maxBacklog);
     const Robot robot = test::paperTwoTubeRobot(true);
     const Configuration home = Configuration::home(2);
 
@@ -103,9 +110,16 @@ void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
     QVERIFY(sim.truthAt(19.99, truth));
     resampleCentreline(*truth.solution, 1e-3, dev.truth);
     dev.truthEvery = 10;  // publishing and taking the truth must not allocate either
+    if (maxBacklog == 1) {
+        // Then 10 samples a millisecond in bursts, for ever: with a backlog of one the worker
+        // skips in every burst, inside the window as well.
+        dev.endless = true;
+        dev.endlessRaw_S = dev.script.back().raw_S;
+        dev.nextSequence = kSamples;
+    }
 
     WorkerSettings settings;
-    settings.maxBacklog = std::numeric_limits<int>::max();
+    settings.maxBacklog = maxBacklog;
     settings.model = static_cast<EstimatorModel>(model);
     settings.cosseratIntervalMs = 1;
     settings.tareSamples = 1000;
@@ -136,25 +150,39 @@ void TestEstimatorWorkerAlloc::loopAllocatesNothing() {
     };
     // Warm up outside the window: the first snapshots and Cosserat solve. Only sleep and read
     // here (a QTRY macro would allocate).
-    while (latest().estimates < 1000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (latest().estimates < 1000 && latest().samples < kSamples / 2)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    const std::int64_t skippedBefore = latest().skipped, samplesBefore = latest().samples;
     const long before = g_allocations.load();
     // Attached and, below, detached inside the window, while the worker runs: the GUI's
     // record button.
     if (record) w.setRecordTap(&tap);
     w.requestTare();  // an atomic store; the worker computes the tare (and the weight) in-loop
-    while (latest().samples < kSamples) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (latest().samples < kSamples + (maxBacklog == 1 ? 20000 : 0))
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
     if (record) w.setRecordTap(nullptr);
     const long allocations = g_allocations.load() - before;
     const Snapshot& s = latest();
-    const std::int64_t estimates = s.estimates, failed = s.failed;
+    const std::int64_t estimates = s.estimates, failed = s.failed, skipped = s.skipped;
+    const std::int64_t samples = s.samples;
     const int truthCount = s.truth.count, markerCount = s.markers.count;
     const CosseratStatus cosserat = s.cosseratStatus;
     latest();  // the rest of the records
     w.stop();
 
     QCOMPARE(allocations, 0L);
-    QCOMPARE(estimates + failed, kSamples);
+    QCOMPARE(estimates + failed + skipped, samples);
     QCOMPARE(failed, std::int64_t(0));
+    if (maxBacklog == 1) {
+        // The window saw samples skipped (and so conditioned and plotted without estimates).
+        qInfo("in the window: %lld samples, %lld skipped",
+              static_cast<long long>(samples - samplesBefore),
+              static_cast<long long>(skipped - skippedBefore));
+        QVERIFY(skipped - skippedBefore > 0);
+    } else {
+        QCOMPARE(samples, kSamples);
+        QCOMPARE(skipped, std::int64_t(0));
+    }
     QVERIFY(truthCount > 0);
     QVERIFY(markerCount > 0);
     if (settings.model != EstimatorModel::Algorithm1) QCOMPARE(cosserat, CosseratStatus::Converged);
