@@ -1278,13 +1278,15 @@ void MainWindow::connectReplay() {
         else
             call("clearLoop");
     });
-    // After a jump the filter starts afresh and the plots clear: no transient from the jump.
+    // After a jump the plots clear (the worker restarts its filter by itself): no transient.
     connect(replay, SIGNAL(seeked(double)), this, SLOT(onReplaySeeked(double)));
     connect(replay, SIGNAL(playingChanged(bool)), m_timeline, SLOT(setPlaying(bool)));
 }
 
 void MainWindow::onReplaySeeked(double t) {
-    if (m_worker) m_worker->setSettings(m_worker->settings());
+    // The worker restarted its filter and gate itself, in band, at the jump in t
+    // (EstimatorWorker, "Seeks"): restarting it again here, a few samples late, would be a
+    // transient of its own.
     m_plot->clear();
     m_timeline->setCursorTime(t);
 }

@@ -29,6 +29,12 @@ constexpr auto kIdleSlow = std::chrono::milliseconds(1);
 // Rather run the Cosserat inverse on a sample that is not the newest than never, if the worker
 // stays behind: after this many intervals it runs anyway.
 constexpr std::int64_t kCosseratOverdue = 4;
+// The wrench stream restarts (Loop::checkContinuity) when its t goes backwards (a replay's
+// seek back, step back or loop wrap) or forwards by more than this: a replay's seek or jump,
+// or a live source silent this long. 0.1 s is 200 periods at 2 kHz and 10 at the slowest
+// replayed stretch of interest (100 Hz); the paper's 30 Hz filter forgets its state within
+// ~0.05 s, so after a longer gap the old state says nothing about the new level anyway.
+constexpr double kRestartGapS = 0.1;
 
 std::int64_t nowNs() noexcept {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -138,6 +144,8 @@ struct EstimatorWorker::Loop {
     std::int64_t plotDropped = 0;
     std::int64_t lastSequence = 0;
     bool haveSequence = false;
+    double lastT = 0;  // the previous wrench sample's t (checkContinuity)
+    bool haveT = false;
 
     // The truth shown: copied from the slot's front() once the wrench stream has reached the
     // sample it belongs to (a truth taken ahead of it waits in front(), and the slot is not
@@ -187,6 +195,7 @@ struct EstimatorWorker::Loop {
     bool step(EstimatorWorker& w);
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
+    void checkContinuity(const WrenchSample& s) noexcept;
     void updateConfiguration(double t, std::int64_t hostNs) noexcept;
     void checkLag(EstimatorWorker& w);
     const Configuration& take(const WrenchSample& s, std::int64_t received,
@@ -363,7 +372,7 @@ bool EstimatorWorker::Loop::step(EstimatorWorker& w) {
 const Configuration& EstimatorWorker::Loop::take(const WrenchSample& s, std::int64_t received,
                                                  std::int64_t& acquired) noexcept {
     ++samples;
-    checkOrder(s.sequence);
+    checkContinuity(s);
     // A sample the device did not stamp counts as acquired when the worker took it.
     acquired = s.hostNs != 0 ? s.hostNs : received;
     wrenchDelayNs = received - acquired;
@@ -394,6 +403,20 @@ void EstimatorWorker::Loop::skip(EstimatorWorker& w, const WrenchSample& s,
     if (c.status == EstimateStatus::Ok &&
         !w.m_plotSamples.tryPush({s.t, c.input_B, c.filtered_B}))
         ++plotDropped;
+}
+
+void EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
+    // In band with the samples, before this one is conditioned: no sample of the new position
+    // meets the old filter state (the GUI's queued seeked() signal would come a few samples
+    // late). A NaN t compares false: no restart, and the next finite t is compared with it.
+    const bool jumped = haveT && (s.t < lastT || s.t - lastT > kRestartGapS);
+    lastT = s.t;
+    haveT = true;
+    if (jumped) {
+        engine->pipeline.reset();  // the gate's history and the filter; the tare stays
+        haveSequence = false;      // a jump is not disorder: the order check starts again here
+    }
+    checkOrder(s.sequence);
 }
 
 void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {

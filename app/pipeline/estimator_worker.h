@@ -31,7 +31,13 @@
 /// the display wants the present, not a late replay. A skipped sample still goes through steps
 /// 1-3 (calibration, tare, gate, filter: cheap) and reaches the plots (plotSamples()) and the
 /// record tap: only its estimate is skipped (issue 11: "skip estimates, never samples of the
-/// plots"). Every sample taken is exactly one of
+/// plots").
+/// Seeks: when the wrench source's t goes backwards or jumps forward by more than 0.1 s (a
+/// replay's seek, step back, jump or loop wrap; a live source silent that long), the gate's
+/// history and the filter restart before that sample (SamplePipeline::reset(); the tare
+/// stays), in band with the samples, so the first samples after a seek equal a fresh
+/// pipeline's; such a jump is not counted out of order (Snapshot::outOfOrder counts sequence
+/// breaks where t runs on: a lost, repeated or swapped sample). Every sample taken is exactly one of
 /// estimated, skipped or failed: estimates + skipped + failed == samples, and
 /// Snapshot::statusCounts counts every sample not skipped by its status (ctr/status.h).
 ///

@@ -101,6 +101,7 @@ private slots:
     void seekAndStepPushTheExactSample();
     void seekGivesTheWorkerTheConfigurationInForce();
     void loopWraps();
+    void seekRestartsTheFilterInBand();
     void endStopsOnTheLastSample();
     void aboveOneTheWorkerSkipsEstimatesNotSamples();
     void pluginLoadsFromTheBuildTree();
@@ -354,8 +355,8 @@ void TestReplayDevice::seekAndStepPushTheExactSample() {
 }
 
 void TestReplayDevice::seekGivesTheWorkerTheConfigurationInForce() {
-    // Paused seeks forward and back, wired as the GUI does (seeked -> setSettings restarts the
-    // filter): each time the worker's newest snapshot is the target sample, estimated at the
+    // Paused seeks forward and back (the worker restarts its filter by itself at each jump;
+    // the test waits for each seeked signal): each time the worker's newest snapshot is the target sample, estimated at the
     // configuration recorded in force there (config.csv's last row at or before it; 2.1 s has
     // a row at the sample's own time).
     ReplayDevice dev(settingsFor(m_dir2k, 1.0, /*autoplay=*/false));
@@ -366,7 +367,7 @@ void TestReplayDevice::seekGivesTheWorkerTheConfigurationInForce() {
     int restarts = 0;
     connect(
         &dev, &ReplayDevice::seeked, &receiver,
-        [&](double) { restarts += worker.setSettings(worker.settings()) ? 1 : 0; },
+        [&](double) { ++restarts; },
         Qt::QueuedConnection);
     QVERIFY(worker.attach(&dev));
     QVERIFY(dev.start());
@@ -425,6 +426,74 @@ void TestReplayDevice::loopWraps() {
                  qPrintable(QStringLiteral("lap %1 s, expected %2 s").arg(lap).arg(loopWall)));
     }
     QTRY_VERIFY_WITH_TIMEOUT(seeks >= 3, 2000);  // a wrap is a navigation
+}
+
+void TestReplayDevice::seekRestartsTheFilterInBand() {
+    // Issue 11, "after a seek the filter ... restart[s] cleanly (no transient from the jump)":
+    // playing at 2x, a seek back (1.5 s -> 0.5 s) and one forward (-> 3.0 s), with nothing
+    // wired to seeked(). The worker restarts its gate and filter at the jump in t, before the
+    // first sample of the new position, so each stretch after a seek is what a fresh pipeline
+    // gives on the recording from the seek's sample on: equal within 1e-12 N (the same code in
+    // the same order: in fact bit for bit), and neither jump counts as out of order.
+    ReplayDevice dev(settingsFor(m_dir2k, 2.0));
+    pipeline::WorkerSettings ws;
+    ws.maxBacklog = std::numeric_limits<int>::max();
+    pipeline::EstimatorWorker worker(test::paperTwoTubeRobot(), ws);
+    QVERIFY(worker.attach(&dev));
+    QVERIFY(dev.start());
+    QVERIFY(worker.start());
+    QTRY_VERIFY_WITH_TIMEOUT(dev.position() >= 1.5, 5000);
+    dev.seek(0.5);
+    QTRY_VERIFY_WITH_TIMEOUT(dev.navigations() >= 1 && dev.position() >= 0.8 &&
+                                 dev.position() < 1.4,
+                             5000);
+    dev.seek(3.0);
+    QTRY_VERIFY_WITH_TIMEOUT(dev.navigations() >= 2 && dev.position() >= 3.3, 5000);
+    dev.pause();
+    QTest::qWait(100);
+    worker.output().update();
+    const Snapshot o = worker.output().front();
+    worker.stop();
+    dev.stop();
+    QCOMPARE(o.outOfOrder, std::int64_t{0});
+    QCOMPARE(o.samples, o.estimates + o.failed);
+
+    // The plotted stretches, split where t jumps.
+    std::vector<std::vector<pipeline::EstimatorWorker::PlotSample>> stretches(1);
+    pipeline::EstimatorWorker::PlotSample p;
+    while (worker.plotSamples().tryPop(p)) {
+        if (!stretches.back().empty() &&
+            (p.t < stretches.back().back().t || p.t - stretches.back().back().t > 0.1))
+            stretches.emplace_back();
+        stretches.back().push_back(p);
+    }
+    QCOMPARE(stretches.size(), std::size_t{3});
+    const double targets[] = {0.5, 3.0};
+    for (int k = 0; k < 2; ++k) {
+        const auto& got = stretches[std::size_t(k) + 1];
+        // The seek lands on the first sample at or after the target.
+        std::size_t i = 0;
+        while (m_2k.wrench[i].t < targets[k]) ++i;
+        SamplePipeline fresh(test::paperTwoTubeRobot(),
+                             pipeline::pipelineOptions(ws, dev.fullScale(), 2000));
+        std::size_t n = 0;
+        double worst = 0;
+        for (; i < m_2k.wrench.size() && n < got.size(); ++i) {
+            const WrenchSample& w = m_2k.wrench[i];
+            const ConditionedSample& c = fresh.condition(w.raw_S, Configuration::home(2), w.flags);
+            if (c.status != EstimateStatus::Ok) continue;
+            QCOMPARE(got[n].t, w.t);
+            worst = std::max(worst,
+                             (got[n].filtered_B.toVec6() - c.filtered_B.toVec6()).cwiseAbs().maxCoeff());
+            ++n;
+        }
+        qInfo("after the seek to %.1f s: %zu samples plotted, largest difference from a fresh "
+              "pipeline %.3g N",
+              targets[k], n, worst);
+        QVERIFY(n >= 500);  // >= 0.25 s of the session
+        QCOMPARE(n, got.size());
+        QVERIFY2(worst <= 1e-12, qPrintable(QString::number(worst)));
+    }
 }
 
 void TestReplayDevice::endStopsOnTheLastSample() {

@@ -25,8 +25,8 @@
 ///   held only to copy a command): play, pause, setSpeed, seek, stepForward, stepBack, jump,
 ///   toStart, toEnd, setLoop, clearLoop. Each navigation lands exactly on one recorded sample
 ///   and pushes it at once (paused or not), preceded by the configuration in force there and
-///   the newest marker frame (<= 1 s old), then emits seeked(t) (queued to the GUI: restart
-///   the worker's filter with EstimatorWorker::setSettings(settings()), clear the plots). A
+///   the newest marker frame (<= 1 s old), then emits seeked(t) (queued to the GUI: clear the
+///   plots; the estimator worker restarts its filter by itself at the jump in t). A
 ///   step pauses. Calls made before start() are carried out once it runs.
 
 #include <QJsonObject>
