@@ -195,8 +195,8 @@ struct EstimatorWorker::Loop {
     bool step(EstimatorWorker& w);
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
-    void checkContinuity(const WrenchSample& s) noexcept;
-    void updateConfiguration(double t, std::int64_t hostNs) noexcept;
+    bool checkContinuity(const WrenchSample& s) noexcept;
+    void updateConfiguration(double t, std::int64_t hostNs, bool jumpedBack) noexcept;
     void checkLag(EstimatorWorker& w);
     const Configuration& take(const WrenchSample& s, std::int64_t received,
                               std::int64_t& acquired) noexcept;
@@ -372,11 +372,11 @@ bool EstimatorWorker::Loop::step(EstimatorWorker& w) {
 const Configuration& EstimatorWorker::Loop::take(const WrenchSample& s, std::int64_t received,
                                                  std::int64_t& acquired) noexcept {
     ++samples;
-    checkContinuity(s);
+    const bool jumpedBack = checkContinuity(s);
     // A sample the device did not stamp counts as acquired when the worker took it.
     acquired = s.hostNs != 0 ? s.hostNs : received;
     wrenchDelayNs = received - acquired;
-    updateConfiguration(s.t, acquired);
+    updateConfiguration(s.t, acquired, jumpedBack);
     return haveSourceQ ? sourceQ : guiQ;
 }
 
@@ -405,11 +405,12 @@ void EstimatorWorker::Loop::skip(EstimatorWorker& w, const WrenchSample& s,
         ++plotDropped;
 }
 
-void EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
+bool EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
     // In band with the samples, before this one is conditioned: no sample of the new position
     // meets the old filter state (the GUI's queued seeked() signal would come a few samples
     // late). A NaN t compares false: no restart, and the next finite t is compared with it.
-    const bool jumped = haveT && (s.t < lastT || s.t - lastT > kRestartGapS);
+    const bool back = haveT && s.t < lastT;
+    const bool jumped = back || (haveT && s.t - lastT > kRestartGapS);
     lastT = s.t;
     haveT = true;
     if (jumped) {
@@ -417,6 +418,7 @@ void EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
         haveSequence = false;      // a jump is not disorder: the order check starts again here
     }
     checkOrder(s.sequence);
+    return back;
 }
 
 void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {
@@ -425,7 +427,8 @@ void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {
     haveSequence = true;
 }
 
-void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) noexcept {
+void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs,
+                                               bool jumpedBack) noexcept {
     // A drive's configurations, by the host clock they share with the wrench source.
     while (driveCount > 0 && drivePending[static_cast<std::size_t>(driveHead)].hostNs <= hostNs) {
         sourceQ = drivePending[static_cast<std::size_t>(driveHead)].q;
@@ -454,7 +457,16 @@ void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) n
                 tap->pushConfiguration(wrenchSlot, true, !usableConfiguration(pendingConfig.q),
                                        pendingConfig, nowNs());
         }
-        if (pendingConfig.t > t) return;
+        if (pendingConfig.t > t) {
+            if (!jumpedBack) return;  // its time has not come yet
+            // The stream jumped back (a replay's seek): a configuration from later than this
+            // sample belongs to the stretch the source left, and waiting for its time would
+            // hold back the one in force here, which a replay pushes right after it. Dropped,
+            // until the first at or before the sample: from there on the stream is in step.
+            havePendingConfig = false;
+            continue;
+        }
+        jumpedBack = false;
         havePendingConfig = false;
         if (!usableConfiguration(pendingConfig.q)) {
             ++refusedSide;

@@ -37,7 +37,10 @@
 /// history and the filter restart before that sample (SamplePipeline::reset(); the tare
 /// stays), in band with the samples, so the first samples after a seek equal a fresh
 /// pipeline's; such a jump is not counted out of order (Snapshot::outOfOrder counts sequence
-/// breaks where t runs on: a lost, repeated or swapped sample). Every sample taken is exactly one of
+/// breaks where t runs on: a lost, repeated or swapped sample). After a jump back, the
+/// source's own configurations from later than the sample (one held for its time, and any
+/// queued before the seek) are dropped until the first at or before it (a replay pushes the
+/// one in force at the target first), so none from the stretch left sticks. Every sample taken is exactly one of
 /// estimated, skipped or failed: estimates + skipped + failed == samples, and
 /// Snapshot::statusCounts counts every sample not skipped by its status (ctr/status.h).
 ///

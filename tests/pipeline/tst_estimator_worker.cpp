@@ -113,6 +113,8 @@ private slots:
     void spikesAndSaturationAreGatedAndCounted();
     void estimateOutsideTheEnvelopeIsNotPublished();
     void setConfigurationRefusesBadValues();
+    void configurationAfterASeekBack_data();
+    void configurationAfterASeekBack();
 };
 
 void TestEstimatorWorker::startWithoutWrenchSourceFails() {
@@ -835,6 +837,64 @@ void TestEstimatorWorker::setConfigurationRefusesBadValues() {
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(20), kTimeoutMs);
     QCOMPARE(latest(w).q.alpha[1], 1.0);
     QVERIFY(std::isfinite(latest(w).q.beta[1]));
+}
+
+void TestEstimatorWorker::configurationAfterASeekBack_data() {
+    QTest::addColumn<int>("maxBacklog");
+    QTest::newRow("in step") << std::numeric_limits<int>::max();
+    QTest::newRow("skipping (maxBacklog 4)") << 4;
+}
+
+void TestEstimatorWorker::configurationAfterASeekBack() {
+    // Issue 11: a replay seeks back from 1.5 s to 0.5 s. Before the seek the worker holds the
+    // configuration recorded at 2.0 s (the first one later than its sample) waiting for its
+    // time; after it the replay pushes the configuration in force at 0.5 s (recorded at 0 s)
+    // and the samples from 0.5 s. The one held from later must not stick (it did: it blocked
+    // the queue until t reached 2.0 s again, so 0.5-0.6 s was estimated at 1.0 s's).
+    QFETCH(int, maxBacklog);
+    const Robot robot = test::paperTwoTubeRobot(false);
+    FakeDevice dev(Capability::Wrenches | Capability::Configurations, 4096);
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.0, 0.02, 0.0));
+    auto config = [](double t, double alpha1) {
+        ConfigurationSample c;
+        c.t = t;
+        c.q = Configuration::home(2);
+        c.q.alpha[1] = alpha1;
+        return c;
+    };
+    QVERIFY(dev.configurations().tryPush(config(0.0, 0.1)));
+    QVERIFY(dev.configurations().tryPush(config(1.0, 0.2)));
+    QVERIFY(dev.configurations().tryPush(config(2.0, 0.3)));
+    for (std::int64_t k = 0; k <= 1500; ++k)
+        QVERIFY(dev.wrenches().tryPush(FakeDevice::sample(k, w_B)));
+    WorkerSettings settings;
+    settings.maxBacklog = maxBacklog;
+    settings.estimator.gravity = false;
+    EstimatorWorker w(robot, settings);
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());  // the device thread is not started: this thread is the producer
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(1501), kTimeoutMs);
+    QCOMPARE(latest(w).q.alpha[1], 0.2);  // 1.5 s: the row of 1.0 s; 2.0 s's is held
+    // The seek: the configuration in force at 0.5 s first, then the samples from 0.5 s.
+    QVERIFY(dev.configurations().tryPush(config(0.0, 0.1)));
+    for (std::int64_t k = 500; k <= 600; ++k)
+        QVERIFY(dev.wrenches().tryPush(FakeDevice::sample(k, w_B)));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(1501 + 101), kTimeoutMs);
+    const Snapshot& s = latest(w);
+    QCOMPARE(s.t, 0.6);
+    QCOMPARE(s.q.alpha[1], 0.1);
+    QCOMPARE(s.outOfOrder, std::int64_t(0));
+    // And the stream goes on in step: 2.0 s's row (pushed again by the replay as it plays on)
+    // applies from 2.0 s, not before.
+    QVERIFY(dev.configurations().tryPush(config(1.0, 0.2)));
+    QVERIFY(dev.configurations().tryPush(config(2.0, 0.3)));
+    for (std::int64_t k = 601; k <= 1999; ++k)
+        QVERIFY(dev.wrenches().tryPush(FakeDevice::sample(k, w_B)));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(1501 + 101 + 1399), kTimeoutMs);
+    QCOMPARE(latest(w).q.alpha[1], 0.2);
+    QVERIFY(dev.wrenches().tryPush(FakeDevice::sample(2000, w_B)));
+    QTRY_COMPARE_WITH_TIMEOUT(latest(w).q.alpha[1], 0.3, kTimeoutMs);
+    w.stop();
 }
 
 QTEST_GUILESS_MAIN(TestEstimatorWorker)
