@@ -18,6 +18,8 @@
 #include <QDateTime>
 #include <QDockWidget>
 #include <QtTest>
+
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
 #include "ctr/session.h"
 #include "widgets/session_timeline.h"
 #include "session_recorder.h"

@@ -3,6 +3,8 @@
 // and the torsionally rigid Algorithm 1.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <QFile>
 #include <QJsonArray>
 #include <QJsonDocument>

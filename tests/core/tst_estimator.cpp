@@ -2,6 +2,8 @@
 // transcription of the algorithm, and symmetry.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>

@@ -3,6 +3,8 @@
 // Eigen's own allocations forbidden (EIGEN_RUNTIME_NO_MALLOC, set by ctr_core for every user).
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <atomic>
 #include <cstdlib>
 #include <new>

@@ -2,6 +2,8 @@
 // bound, the hold, and the case: one fx = 1e308 in a filtered stream.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <cmath>
 #include <limits>
 #include <random>

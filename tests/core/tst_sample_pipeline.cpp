@@ -3,6 +3,8 @@
 // must remove, and its option rules. Its allocation count is in tst_estimator_alloc.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <cmath>
 #include <limits>
 #include <random>

@@ -4,6 +4,8 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>

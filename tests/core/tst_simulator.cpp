@@ -2,6 +2,8 @@
 // trip, script timing, markers, and an end-to-end check of Algorithm 1 against the model.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <cmath>
 
 #include "ctr/estimator.h"

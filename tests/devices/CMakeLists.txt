@@ -115,3 +115,8 @@ ctrsense_add_test(NAME tst_replay_playback SOURCES tst_replay_playback.cpp repla
 ctrsense_add_test(NAME tst_replay_device SOURCES tst_replay_device.cpp replay_sessions.h
                   LIBS ctr::device_replay ctr::pipeline LABELS devices ENV ${_ctr_test_env})
 add_dependencies(tst_replay_device ctrsense_device_replay)
+
+# Issue 11: the QtTest toString trap closed once in tests/support/qtest_ctr.h; a failing QCOMPARE
+# on each named enum prints the names (checked in a child process) instead of crashing.
+ctrsense_add_test(NAME tst_qtest_ctr SOURCES tst_qtest_ctr.cpp ../support/qtest_ctr.h
+                  LIBS ctr::devices LABELS devices ENV ${_ctr_test_env})

@@ -2,6 +2,8 @@
 // failures, faults reported from the device thread, drop counting, stop and join.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <atomic>
 #include <chrono>
 #include <memory>

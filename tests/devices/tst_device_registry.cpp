@@ -3,6 +3,8 @@
 // the reason, searches CTRSENSE_PLUGIN_PATH first, and takes factories registered in code.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <algorithm>
 #include <memory>
 

@@ -5,6 +5,8 @@
 // settings. Set-points are refused by the base class (tst_drive_device); here they run.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <algorithm>
 #include <cmath>
 #include <functional>

@@ -4,6 +4,8 @@
 // boundary, the tracker takes the rig's robot by name) and probe() says their hardware is there.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <memory>
 
 #include "ctr/devices/device_registry.h"

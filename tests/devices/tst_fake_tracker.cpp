@@ -4,6 +4,8 @@
 // the faults (silent, garbage, flood) and the disconnect/reconnect, and its settings.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <functional>

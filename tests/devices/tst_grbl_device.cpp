@@ -6,6 +6,8 @@
 // configuration into the estimator.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>

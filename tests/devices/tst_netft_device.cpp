@@ -8,6 +8,8 @@
 // hosts with their messages, stop() while blocked, and the plugin from the build's plugins dir.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>

@@ -9,6 +9,8 @@
 #include <QUrl>
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>

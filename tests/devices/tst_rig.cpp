@@ -3,6 +3,8 @@
 // malformed rig is refused with its field path and reason.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <cstring>
 
 #include "ctr/devices/device_uri.h"

@@ -4,6 +4,8 @@
 // that is itself wrong is a logic_error; the simulator's schema holds its settings.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <cmath>
 #include <cstring>
 #include <limits>

@@ -2,6 +2,8 @@
 // wall-clock timing in any assertion: waits are QTRY on the counters of the latest snapshot.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <cmath>
 #include <limits>
 #include <memory>

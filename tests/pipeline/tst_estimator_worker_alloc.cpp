@@ -9,6 +9,8 @@
 // issue 11, the tap's pushes on the worker allocate nothing either).
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <atomic>
 #include <chrono>
 #include <cstdlib>

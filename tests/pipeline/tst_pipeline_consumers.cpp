@@ -5,6 +5,8 @@
 // Algorithm 1 in the same order with the same numbers.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <charconv>
 #include <cmath>
 #include <limits>

@@ -7,6 +7,8 @@
 // Label slow.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <algorithm>
 #include <atomic>
 #include <charconv>

@@ -6,6 +6,8 @@
 // worker runs, and a full queue counts what it lost. No wall-clock timing in any assertion.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <atomic>
 #include <bit>
 #include <cmath>

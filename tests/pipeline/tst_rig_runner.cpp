@@ -3,6 +3,8 @@
 // (app/pipeline/rig_runner.h). The devices here are test factories registered in the registry.
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <atomic>
 #include <chrono>
 #include <cmath>

@@ -12,6 +12,8 @@
 #include <QTimer>
 #include <QVBoxLayout>
 #include <QtTest>
+
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
 #include <cmath>
 #include <memory>
 

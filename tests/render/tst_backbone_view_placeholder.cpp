@@ -7,6 +7,8 @@
 #include <QOpenGLWidget>
 #include <QSignalSpy>
 #include <QtTest>
+
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
 #include <cmath>
 #include <limits>
 

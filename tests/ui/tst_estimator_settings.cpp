@@ -9,6 +9,8 @@
 #include <QSignalSpy>
 #include <QSpinBox>
 #include <QTest>
+
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
 #include <functional>
 
 #include "widgets/estimator_settings.h"

@@ -2,6 +2,8 @@
 // by statusWord, and the 3D view's read-out, which never gives a tip beside an invalid estimate
 // and never prints "inf".
 #include <QtTest>
+
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
 #include <limits>
 
 #include "common/status_text.h"
