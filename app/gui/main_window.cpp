@@ -486,6 +486,8 @@ void MainWindow::startPipeline() {
     if (auto* tipMass = findChild<QDoubleSpinBox*>("simulator.tipMass"); tipMass && tipMass->value() > 0)
         QMetaObject::invokeMethod(source, "setTipMass", Q_ARG(double, tipMass->value() * 1e-3));
     m_worker->setConfiguration(m_controls->configuration());
+    // A session under review replays its tares in band, by sample time.
+    if (source->kind() == QLatin1String("replay")) m_worker->setRecordedTares(m_sessionTares);
     devices::Device* drive = m_rig->deviceWithRole(devices::RigRole::Drive);
     auto* driveDevice = qobject_cast<devices::DriveDevice*>(drive);
     setUpDrive(drive, robot);
@@ -775,11 +777,14 @@ void MainWindow::refreshDevices() {
     if (m_rigLabel->text() != text) m_rigLabel->setText(text);
 }
 
-void MainWindow::onTareApplied(const Wrench& tare_B) {
+void MainWindow::onTareApplied(const Wrench& tare_B, qint64 sampleHostNs) {
     statusBar()->showMessage("Sensor tared: the current wrench is the new zero", 5000);
+    // At the time of the sample it was applied at, not when this slot heard of it: a replay
+    // applies it from the next sample on (EstimatorWorker::setRecordedTares).
     if (isRecording())
         m_recorder->addEvent(QStringLiteral("tare"), QStringLiteral("estimator"),
-                             QStringLiteral("tare applied (base frame, N and N·m)"), &tare_B);
+                             QStringLiteral("tare applied (base frame, N and N·m)"), &tare_B,
+                             sampleHostNs);
     if (m_options.rigPath.isEmpty() || !m_worker) return;  // no rig file: this session only
     // The rig keeps the tare as the sensor's bias (rig.h): the worker's base-frame tare moved
     // into the sensor frame and added to the bias it was taken on.
@@ -1191,6 +1196,7 @@ bool MainWindow::prepareSession(const QString& dir, QString* error) {
     m_options.rigPath.clear();
     m_options.sourceUri.clear();
     m_sessionPath = dir;
+    m_sessionTares = session::recordedTares(s->readEvents());
     // The overview from the indexes; a session without them (a crash, a copy) is indexed in
     // the background first, with progress in the status bar.
     auto showOverview = [this, dir](session::Session& ss) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "ctr/devices/rig.h"
+#include "ctr/session.h"
 #include "ctr/robot.h"
 #include "ctr/snapshot.h"
 #include "run_stats.h"
@@ -185,6 +186,7 @@ private:
     void updateRecordStatus();
     // Review.
     QString m_sessionPath;
+    std::vector<session::RecordedTare> m_sessionTares;  // the session's, replayed by the worker
     ui::SessionTimeline* m_timeline = nullptr;
     QDockWidget* m_timelineDock = nullptr;
     QMenu* m_recentMenu = nullptr;
@@ -213,7 +215,7 @@ private:
     void refreshDevices();
     /// A tare finished: with a rig file open, it becomes the rig's sensor bias (tare.wrench_S,
     /// taken_at now), saved to the file; the worker's own tare is folded into it.
-    void onTareApplied(const Wrench& tare_B);
+    void onTareApplied(const Wrench& tare_B, qint64 sampleHostNs);
     void openRigDialog();
     void showDeviceSettings(int row);
     /// A device replaced by the form (RigRunner::deviceReplaced): set up as startPipeline does.

@@ -146,6 +146,11 @@ struct EstimatorWorker::Loop {
     bool haveSequence = false;
     double lastT = 0;  // the previous wrench sample's t (checkContinuity)
     bool haveT = false;
+    // A replayed session's tares (setRecordedTares), in time order, and the index of the first
+    // not yet in force (kTareUnknown: find the one in force at the next sample's t).
+    static constexpr std::size_t kTareUnknown = std::numeric_limits<std::size_t>::max();
+    std::vector<session::RecordedTare> tares;
+    std::size_t tareNext = kTareUnknown;
 
     // The truth shown: copied from the slot's front() once the wrench stream has reached the
     // sample it belongs to (a truth taken ahead of it waits in front(), and the slot is not
@@ -195,12 +200,14 @@ struct EstimatorWorker::Loop {
     bool step(EstimatorWorker& w);
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
-    bool checkContinuity(const WrenchSample& s) noexcept;
+    enum class Jump { None, Forward, Back };
+    Jump checkContinuity(const WrenchSample& s) noexcept;
+    void applyRecordedTares(double t, bool jumped) noexcept;
     void updateConfiguration(double t, std::int64_t hostNs, bool jumpedBack) noexcept;
     void checkLag(EstimatorWorker& w);
     const Configuration& take(const WrenchSample& s, std::int64_t received,
                               std::int64_t& acquired) noexcept;
-    void tareEvent(EstimatorWorker& w, TareEvent event);
+    void tareEvent(EstimatorWorker& w, TareEvent event, std::int64_t acquired);
     void skip(EstimatorWorker& w, const WrenchSample& s, std::int64_t received);
     void process(EstimatorWorker& w, const WrenchSample& s, bool newest);
     void runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
@@ -220,14 +227,23 @@ void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
     // again after the next sample.
     std::unique_lock<std::mutex> lock(w.m_pendingMutex, std::try_to_lock);
     if (!lock.owns_lock()) return;
+    if (w.m_taresChanged) {
+        // A swap, no allocation: the old list goes back, to be freed on the GUI thread.
+        tares.swap(w.m_taresHandOver);
+        w.m_taresChanged = false;
+        tareNext = kTareUnknown;  // the one in force at the next sample
+    }
+    const bool engineChanged = w.m_engineChanged;
     const bool robotChanged = w.m_robotChanged;
+    w.m_engineChanged = w.m_robotChanged = false;
+    w.m_pending.store(false, std::memory_order_relaxed);
+    if (!engineChanged) return;
     // Copies (they allocate): this is the one moment the worker thread may.
     const Robot robot = robotChanged ? w.m_robot : engine->robot();
     const WorkerSettings settings = w.m_settings;
-    w.m_robotChanged = false;
-    w.m_pending.store(false, std::memory_order_relaxed);
     lock.unlock();
     rebuild(w, robot, settings, robotChanged);
+    tareNext = kTareUnknown;  // the new engine (a new robot clears the tare): the one in force
 }
 
 void EstimatorWorker::Loop::rebuild(EstimatorWorker& w, const Robot& robot,
@@ -372,16 +388,39 @@ bool EstimatorWorker::Loop::step(EstimatorWorker& w) {
 const Configuration& EstimatorWorker::Loop::take(const WrenchSample& s, std::int64_t received,
                                                  std::int64_t& acquired) noexcept {
     ++samples;
-    const bool jumpedBack = checkContinuity(s);
+    const Jump jump = checkContinuity(s);
+    applyRecordedTares(s.t, jump != Jump::None);
     // A sample the device did not stamp counts as acquired when the worker took it.
     acquired = s.hostNs != 0 ? s.hostNs : received;
     wrenchDelayNs = received - acquired;
-    updateConfiguration(s.t, acquired, jumpedBack);
+    updateConfiguration(s.t, acquired, jump == Jump::Back);
     return haveSourceQ ? sourceQ : guiQ;
 }
 
-void EstimatorWorker::Loop::tareEvent(EstimatorWorker& w, TareEvent event) {
-    if (event == TareEvent::Applied) emit w.tareApplied(engine->pipeline.tare());  // once per tare
+void EstimatorWorker::Loop::applyRecordedTares(double t, bool jumped) noexcept {
+    if (tares.empty()) return;
+    SamplePipeline& p = engine->pipeline;
+    if (jumped || tareNext == kTareUnknown) {
+        // After a seek (or the first sample, or new tares): the tare in force at t, the last
+        // recorded before t (none before the first). setTare restarts the filter, as the jump
+        // did already.
+        const auto it = std::lower_bound(
+            tares.begin(), tares.end(), t,
+            [](const session::RecordedTare& a, double v) { return a.t < v; });
+        tareNext = static_cast<std::size_t>(it - tares.begin());
+        p.setTare(tareNext > 0 ? tares[tareNext - 1].tare_B : Wrench{});
+        return;
+    }
+    // A tare recorded at sample t_k was applied live after that sample was conditioned
+    // (SamplePipeline::condition: "this sample was filtered with the old tare"): in force
+    // for the samples after t_k, so t_k < t.
+    while (tareNext < tares.size() && tares[tareNext].t < t) p.setTare(tares[tareNext++].tare_B);
+}
+
+void EstimatorWorker::Loop::tareEvent(EstimatorWorker& w, TareEvent event, std::int64_t acquired) {
+    // Once per tare; `acquired` is the host time of the sample it was applied at, the time a
+    // recording gives the tare (the recorder's events are stamped on the host clock).
+    if (event == TareEvent::Applied) emit w.tareApplied(engine->pipeline.tare(), acquired);
     if (event == TareEvent::Refused) {
         // Rare (the configuration is invalid) and not per sample, so a signal is fine.
         emit w.errorOccurred(
@@ -399,13 +438,13 @@ void EstimatorWorker::Loop::skip(EstimatorWorker& w, const WrenchSample& s,
     // Steps 1-3 only: a tare in progress counts it, the filter advances through it, and the
     // plots get it; no estimate, so statusCounts leaves it out (skipped, not failed).
     const ConditionedSample& c = engine->pipeline.condition(s.raw_S, q, s.flags);
-    tareEvent(w, c.tare);
+    tareEvent(w, c.tare, acquired);
     if (c.status == EstimateStatus::Ok &&
         !w.m_plotSamples.tryPush({s.t, c.input_B, c.filtered_B}))
         ++plotDropped;
 }
 
-bool EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
+EstimatorWorker::Loop::Jump EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
     // In band with the samples, before this one is conditioned: no sample of the new position
     // meets the old filter state (the GUI's queued seeked() signal would come a few samples
     // late). A NaN t compares false: no restart, and the next finite t is compared with it.
@@ -418,7 +457,7 @@ bool EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
         haveSequence = false;      // a jump is not disorder: the order check starts again here
     }
     checkOrder(s.sequence);
-    return back;
+    return back ? Jump::Back : jumped ? Jump::Forward : Jump::None;
 }
 
 void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {
@@ -558,7 +597,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     if (tap && tap->recordsEstimates())
         tap->pushEstimate(s.sequence, s.t, acquired, r.status,
                           r.ok() ? e.pipeline.workspace().backbone.tip_B() : Pose{});
-    tareEvent(w, c.tare);
+    tareEvent(w, c.tare, acquired);
     if (r.ok()) {
         ++estimates;
         copyBackbone(e.pipeline.workspace().backbone, o.estimate);
@@ -747,8 +786,9 @@ bool EstimatorWorker::start() {
             robot = m_robot;
             settings = m_settings;
             if (m_robotChanged) m_savedTare = Wrench{};
-            m_robotChanged = false;
+            m_robotChanged = m_engineChanged = m_taresChanged = false;
             m_pending.store(false);
+            loop->tares = m_recordedTares;  // in force from the first sample (tareNext unknown)
         }
         // The filter is designed for the wrench source's own rate; a setting that disagrees is
         // an error, never a silently wrong cutoff.
@@ -869,6 +909,7 @@ bool EstimatorWorker::setSettings(const WorkerSettings& settings) {
     }
     std::lock_guard<std::mutex> lock(m_pendingMutex);
     m_settings = settings;
+    m_engineChanged = true;
     m_pending.store(true, std::memory_order_release);
     return true;
 }
@@ -884,8 +925,21 @@ bool EstimatorWorker::setRobot(const Robot& robot) {
     std::lock_guard<std::mutex> lock(m_pendingMutex);
     m_robot = robot;
     m_robotChanged = true;
+    m_engineChanged = true;
     m_pending.store(true, std::memory_order_release);
     return true;
+}
+
+void EstimatorWorker::setRecordedTares(std::vector<session::RecordedTare> tares) {
+    std::stable_sort(tares.begin(), tares.end(),
+                     [](const session::RecordedTare& a, const session::RecordedTare& b) {
+                         return a.t < b.t;
+                     });
+    std::lock_guard<std::mutex> lock(m_pendingMutex);
+    m_recordedTares = tares;
+    m_taresHandOver = std::move(tares);
+    m_taresChanged = true;
+    m_pending.store(true, std::memory_order_release);
 }
 
 void EstimatorWorker::requestTare() {

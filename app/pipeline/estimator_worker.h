@@ -75,6 +75,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "ctr/cosserat.h"
 #include "ctr/devices/device.h"
@@ -83,6 +84,7 @@
 #include "ctr/robot.h"
 #include "ctr/sample_gate.h"
 #include "ctr/sample_pipeline.h"
+#include "ctr/session.h"
 #include "ctr/snapshot.h"
 #include "record_tap.h"
 
@@ -176,6 +178,16 @@ public:
     /// Back to no tare (the sensor's own calibration tare still applies). A tare survives
     /// stop() / start(), not setRobot().
     void clearTare();
+    /// Replay: the tares of the session being replayed (session::recordedTares(events)), applied
+    /// in band by sample time, so a replay reproduces what the operator saw: before each
+    /// sample, the tare in force at its t is set (SamplePipeline::setTare): the last recorded
+    /// at a time before t (a tare recorded at sample t_k was applied live after that sample,
+    /// SamplePipeline::condition), none before the first. After a jump in t (a seek, see
+    /// "Seeks") the one in force at the target. Empty: off (the default; a live rig). Any
+    /// thread; it takes effect between two samples, without restarting anything else, and
+    /// holds across stop() / start(). requestTare() / clearTare() still act, until the next
+    /// recorded tare or seek.
+    void setRecordedTares(std::vector<session::RecordedTare> tares);
 
     /// The settings and robot last given (applied, or about to be). Thread-safe copies.
     WorkerSettings settings() const;
@@ -212,9 +224,11 @@ signals:
     void stateChanged(bool running);
     void errorOccurred(const QString& message);
     /// A requestTare() finished: tare_B (base frame, moment about B's origin, N and N·m) is
-    /// now subtracted from every calibrated sample (SamplePipeline::tare()). Once per tare,
+    /// now subtracted from every calibrated sample after the one at host time sampleHostNs
+    /// (ctr::steadyNowNs() clock: the sample's stamp, else when the worker took it), the
+    /// time a recording gives the tare event (SessionRecorder::addEvent). Once per tare,
     /// from the worker thread (connect queued), never per sample.
-    void tareApplied(const ctr::Wrench& tare_B);
+    void tareApplied(const ctr::Wrench& tare_B, qint64 sampleHostNs);
 
 private:
     struct Engine;
@@ -237,6 +251,10 @@ private:
     Robot m_robot;
     WorkerSettings m_settings;
     bool m_robotChanged = false;
+    bool m_engineChanged = false;  // settings or robot: the worker rebuilds its engine
+    std::vector<session::RecordedTare> m_recordedTares;  // setRecordedTares(), for start()
+    std::vector<session::RecordedTare> m_taresHandOver;  // swapped with the loop's
+    bool m_taresChanged = false;
     std::atomic<bool> m_pending{false};
 
     std::mutex m_configWriteMutex;  // TripleBuffer has one writer: serialise setConfiguration()

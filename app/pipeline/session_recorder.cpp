@@ -113,8 +113,8 @@ SessionRecorder::Status SessionRecorder::stop() {
 }
 
 void SessionRecorder::addEvent(const QString& kind, const QString& source, const QString& message,
-                               const Wrench* values) {
-    Event e{steadyNowNs(), kind.toStdString(), source.toStdString(), message.toStdString(), values != nullptr,
+                               const Wrench* values, std::int64_t hostNs) {
+    Event e{hostNs != 0 ? hostNs : steadyNowNs(), kind.toStdString(), source.toStdString(), message.toStdString(), values != nullptr,
             values ? *values : Wrench{}};
     std::lock_guard lock(m_eventMutex);
     m_events.push_back(std::move(e));

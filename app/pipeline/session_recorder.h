@@ -92,8 +92,10 @@ public:
     bool isRecording() const noexcept { return m_thread.joinable(); }
 
     /// An event row (kind: state, error, tare, note; see session.h), stamped now. Any thread.
+    /// `hostNs` (ctr::steadyNowNs() clock): the event's time, 0 for now (a tare gives the
+    /// time of the sample it was applied at, EstimatorWorker::tareApplied).
     void addEvent(const QString& kind, const QString& source, const QString& message,
-                  const Wrench* values = nullptr);
+                  const Wrench* values = nullptr, std::int64_t hostNs = 0);
 
     Status status() const;
 

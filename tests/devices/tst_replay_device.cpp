@@ -21,6 +21,8 @@
 #include "ctr/devices/device_registry.h"
 #include "ctr/devices/device_uri.h"
 #include "ctr/devices/replay_device.h"
+#include "ctr/sample_pipeline.h"
+#include "ctr/session.h"
 #include "estimator_worker.h"
 #include "replay_sessions.h"
 
@@ -104,6 +106,7 @@ private slots:
     void seekGivesTheWorkerTheConfigurationInForce();
     void loopWraps();
     void seekRestartsTheFilterInBand();
+    void recordedTaresAreReplayed();
     void endStopsOnTheLastSample();
     void aboveOneTheWorkerSkipsEstimatesNotSamples();
     void pluginLoadsFromTheBuildTree();
@@ -496,6 +499,150 @@ void TestReplayDevice::seekRestartsTheFilterInBand() {
         QCOMPARE(n, got.size());
         QVERIFY2(worst <= 1e-12, qPrintable(QString::number(worst)));
     }
+}
+
+void TestReplayDevice::recordedTaresAreReplayed() {
+    // Issue 11, "Replaying tares": a session recorded from a SamplePipeline run here, tared
+    // twice while recording (events.csv holds each tare at the time of the sample it was
+    // applied at, as the GUI now writes it), replayed into the worker with the session's tares
+    // (EstimatorWorker::setRecordedTares): every estimate equals the recorded estimates.csv
+    // within 1e-9 m; after seeks (past the second tare, before the first, between them) each
+    // stretch equals a fresh pipeline started there with the tare in force at the target.
+    const std::string dir = m_tmp.filePath("tared").toStdString();
+    const session::SessionInfo info = test::replayInfo(2000);
+    const Robot& robot = info.robot;
+    pipeline::WorkerSettings ws;
+    ws.maxBacklog = std::numeric_limits<int>::max();
+    const SamplePipelineOptions options = pipeline::pipelineOptions(ws, FullScale{}, 2000);
+    const Configuration home = Configuration::home(2);
+    constexpr std::size_t kSamples = 6000;  // 3 s at 2 kHz
+    std::vector<WrenchSample> samples;
+    {
+        SamplePipeline live(robot, options);
+        Wrench weight;
+        QVERIFY(live.ownWeight(home, weight));
+        session::SessionWriter::Options wo;
+        wo.estimates = true;
+        session::SessionWriter w(dir, info, wo);
+        int tares = 0;
+        for (std::size_t i = 0; i < kSamples; ++i) {
+            const double x = static_cast<double>(i);
+            // The robot's weight, a slowly moving tip load and a sensor bias (what a tare
+            // takes out), as a raw sensor reading.
+            Wrench w_B = weight;
+            w_B.force += Vec3(0.01 * std::sin(x * 0.003), 0.006 * std::cos(x * 0.002), 0) +
+                         Vec3(0.04, -0.03, 0.05);
+            w_B.moment += Vec3(0.001 * std::sin(x * 0.003), -0.0015, 0.0004 * std::cos(x * 0.01));
+            WrenchSample s;
+            s.sequence = static_cast<std::int64_t>(i);
+            s.hostNs = test::kReplayStartNs + static_cast<std::int64_t>(i) * 500'000;
+            s.raw_S = robot.sensor.tareOffset_S(w_B);
+            s.raw_S.force += robot.sensor.tare_S.force;
+            s.raw_S.moment += robot.sensor.tare_S.moment;
+            if (i == 1500) live.requestTare(500);
+            if (i == 4000) live.requestTare(200);
+            const PipelineSample& r = live.process(s.raw_S, home);
+            QVERIFY(w.appendWrench(s));
+            QVERIFY(w.appendEstimate(s.hostNs, r.ok() ? live.workspace().backbone.tip_B() : Pose{},
+                                     r.status));
+            if (r.conditioned.tare == TareEvent::Applied) {
+                ++tares;
+                QVERIFY(w.appendEvent(s.hostNs, "tare", "estimator", "tare applied", &live.tare()));
+            }
+            s.t = w.sessionTime(s.hostNs);
+            samples.push_back(s);
+        }
+        QCOMPARE(tares, 2);
+        QVERIFY(w.close());
+    }
+    session::Session recorded(dir);
+    const std::vector<session::RecordedTare> tares =
+        session::recordedTares(recorded.readEvents());
+    QCOMPARE(tares.size(), std::size_t{2});
+    std::vector<double> rows;
+    for (std::size_t b = 0; b < recorded.estimates()->blockCount(); ++b)
+        recorded.estimates()->readBlock(b, rows);
+    const std::size_t cols = recorded.estimates()->columns();
+    QCOMPARE(rows.size(), kSamples * cols);
+
+    ReplayDevice dev(settingsFor(dir, 4.0));
+    pipeline::EstimatorWorker worker(robot, ws);
+    worker.setRecordedTares(tares);
+    pipeline::RecordTapOptions to;
+    to.estimates = true;
+    pipeline::RecordTap tap(to);
+    worker.setRecordTap(&tap);
+    QVERIFY(worker.attach(&dev));
+    QVERIFY(dev.start());
+    QVERIFY(worker.start());
+    QTRY_VERIFY_WITH_TIMEOUT(dev.atEnd() && tap.estimateCounts().offered == std::int64_t(kSamples),
+                             10000);
+    // Seeks: past the second tare, before the first, between them; 0.2 s of session each.
+    const double targets[] = {2.6, 0.3, 1.9};
+    for (double target : targets) {
+        const std::uint64_t navigations = dev.navigations();
+        dev.seek(target);
+        dev.play();
+        QTRY_VERIFY_WITH_TIMEOUT(dev.navigations() > navigations && dev.position() >= target + 0.2 &&
+                                     dev.position() < target + 1,
+                                 5000);
+        dev.pause();
+    }
+    QTest::qWait(100);
+    worker.setRecordTap(nullptr);
+    worker.stop();
+    dev.stop();
+    std::vector<pipeline::EstimateRecord> got;
+    pipeline::EstimateRecord er;
+    while (tap.estimates().tryPop(er)) got.push_back(er);
+    QVERIFY(got.size() > kSamples);
+
+    // The whole replay against estimates.csv.
+    double worst = 0;
+    std::size_t ok = 0;
+    for (std::size_t i = 0; i < kSamples; ++i) {
+        const double* row = &rows[i * cols];
+        QCOMPARE(got[i].t, row[0]);
+        QCOMPARE(int(got[i].status), int(row[13]));
+        if (got[i].status != EstimateStatus::Ok) continue;
+        ++ok;
+        worst = std::max(worst, (got[i].p_B - Vec3(row[1], row[2], row[3])).norm());
+    }
+    qInfo("replay of %zu samples (%zu estimated), 2 tares: largest tip difference from "
+          "estimates.csv %.3g m",
+          kSamples, ok, worst);
+    QVERIFY(ok > kSamples / 2);
+    QVERIFY2(worst <= 1e-9, qPrintable(QString::number(worst)));
+
+    // Each stretch after a seek: a fresh pipeline from the target's sample, the tare in force
+    // there set first (none before the first tare).
+    std::size_t g = kSamples;
+    for (double target : targets) {
+        std::size_t i = 0;
+        while (samples[i].t < target) ++i;
+        QVERIFY(g < got.size());
+        QCOMPARE(got[g].t, samples[i].t);
+        SamplePipeline fresh(robot, options);
+        for (const session::RecordedTare& rt : tares)
+            if (rt.t < samples[i].t) fresh.setTare(rt.tare_B);
+        double d = 0;
+        std::size_t n = 0;
+        for (; g < got.size() && i < kSamples && got[g].t == samples[i].t; ++g, ++i, ++n) {
+            // The recorded tares that come due in the stretch, as the worker applies them.
+            for (const session::RecordedTare& rt : tares)
+                if (rt.t < samples[i].t && (i == 0 || !(rt.t < samples[i - 1].t)))
+                    fresh.setTare(rt.tare_B);
+            const PipelineSample& r = fresh.process(samples[i].raw_S, home);
+            QCOMPARE(int(got[g].status), int(r.status));
+            if (r.ok()) d = std::max(d, (got[g].p_B - fresh.workspace().backbone.tip_B().p).norm());
+        }
+        qInfo("after the seek to %.1f s: %zu samples, largest tip difference from a fresh "
+              "pipeline with the tare in force %.3g m",
+              target, n, d);
+        QVERIFY(n >= 400);
+        QVERIFY2(d <= 1e-9, qPrintable(QString::number(d)));
+    }
+    QCOMPARE(g, got.size());
 }
 
 void TestReplayDevice::endStopsOnTheLastSample() {

@@ -115,6 +115,7 @@ private slots:
     void spikesAndSaturationAreGatedAndCounted();
     void estimateOutsideTheEnvelopeIsNotPublished();
     void setConfigurationRefusesBadValues();
+    void tareAppliedCarriesTheSampleTime();
     void configurationAfterASeekBack_data();
     void configurationAfterASeekBack();
 };
@@ -839,6 +840,32 @@ void TestEstimatorWorker::setConfigurationRefusesBadValues() {
     QTRY_COMPARE_WITH_TIMEOUT(latest(w).samples, std::int64_t(20), kTimeoutMs);
     QCOMPARE(latest(w).q.alpha[1], 1.0);
     QVERIFY(std::isfinite(latest(w).q.beta[1]));
+}
+
+void TestEstimatorWorker::tareAppliedCarriesTheSampleTime() {
+    // Issue 11: a recording gives a tare event the time of the sample it was applied at (a
+    // replay applies it from the next sample on), not the time the GUI heard of it. Requested
+    // before start(), the tare averages the first 100 samples and is applied at the 100th:
+    // tareApplied carries that sample's host stamp.
+    const Robot robot = test::paperTwoTubeRobot();
+    FakeDevice dev(Capability::Wrenches, 4096);
+    const Wrench w_B = tipLoadWrench(robot, Vec3(0.0, 0.05, 0.0));
+    constexpr std::int64_t kBaseNs = 1'000'000'000;
+    for (std::int64_t k = 0; k < 300; ++k) {
+        WrenchSample s = FakeDevice::sample(k, w_B);
+        s.hostNs = kBaseNs + k * 1'000'000;
+        QVERIFY(dev.wrenches().tryPush(s));
+    }
+    WorkerSettings settings = noSkipSettings();
+    settings.tareSamples = 100;
+    EstimatorWorker w(robot, settings);
+    QSignalSpy applied(&w, &EstimatorWorker::tareApplied);
+    w.requestTare();
+    QVERIFY(w.attach(&dev));
+    QVERIFY(w.start());
+    QTRY_COMPARE_WITH_TIMEOUT(applied.count(), 1, kTimeoutMs);
+    QCOMPARE(applied.at(0).at(1).value<qint64>(), kBaseNs + 99 * 1'000'000);
+    w.stop();
 }
 
 void TestEstimatorWorker::configurationAfterASeekBack_data() {
