@@ -121,3 +121,9 @@ add_dependencies(tst_run_stats ctrsense)
 ctrsense_add_test(NAME tst_cli_markers SOURCES app/tst_cli_markers.cpp LIBS ctr::core Qt6::Core LABELS app)
 target_compile_definitions(tst_cli_markers PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_cli_markers ctrsense-cli)
+
+# Issue 11: a session with an incomplete index is indexed on a background thread (progress and
+# Cancel in the status bar) before its replay starts; Cancel leaves it closed.
+ctrsense_add_test(NAME tst_session_open SOURCES app/tst_session_open.cpp LIBS ctr::gui LABELS ui
+                  TIMEOUT 300)
+add_dependencies(tst_session_open ctrsense_device_simulator ctrsense_device_replay)

@@ -22,6 +22,8 @@
 #include <QListWidget>
 #include <QMenuBar>
 #include <QPalette>
+#include <QProgressBar>
+#include <QHBoxLayout>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QStatusBar>
@@ -30,7 +32,9 @@
 #include <QUrl>
 #include <QUrlQuery>
 
+#include <atomic>
 #include <stdexcept>
+#include <thread>
 
 #include "ctr/devices/device.h"
 #include "ctr/devices/device_factory.h"
@@ -136,8 +140,10 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
                                 : "drawn in an OpenGL widget"));
     for (const QString& m : early) addMessage(m);
     if (!options.sessionPath.isEmpty()) {
+        // Indexed first if need be: the replay then starts when the index is complete.
         QString error;
-        if (!prepareSession(options.sessionPath, &error)) addMessage("session: " + error);
+        bool pending = false;
+        if (!beginSession(options.sessionPath, &error, &pending)) addMessage("session: " + error);
     }
     startPipeline();
     m_frameTimer.setTimerType(Qt::PreciseTimer);
@@ -146,7 +152,10 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent)
     m_frameTimer.start();
 }
 
-MainWindow::~MainWindow() { stopPipeline(); }
+MainWindow::~MainWindow() {
+    m_indexing.reset();  // cancels and joins a session's background indexing
+    stopPipeline();
+}
 
 void MainWindow::buildUi() {
     m_view = new ui::BackboneView(this);
@@ -1161,13 +1170,115 @@ void MainWindow::updateRecentMenu() {
     m_recentMenu->setEnabled(!recent.isEmpty());
 }
 
-bool MainWindow::prepareSession(const QString& dir, QString* error) {
+// A session's background indexing (openSession): the thread extends the indexes
+// (Session::buildIndexes, which appends to the sidecars) with progress and cancel; the GUI thread
+// polls the progress and, when the thread has ended, finishes the opening (onSessionIndexed).
+struct MainWindow::SessionIndexing {
+    QString dir;
+    std::unique_ptr<session::Session> session;
+    std::atomic<bool> cancel{false}, done{false};
+    std::atomic<int> permille{0};
+    bool cancelled = false;  // written by the thread before `done`
+    QString error;
+    std::thread thread;
+    ~SessionIndexing() {
+        cancel.store(true);
+        if (thread.joinable()) thread.join();
+    }
+};
+
+bool MainWindow::beginSession(const QString& dir, QString* error, bool* pending) {
+    *pending = false;
+    if (m_indexing) {
+        if (error) *error = "another session (" + m_indexing->dir + ") is being indexed";
+        return false;
+    }
     std::unique_ptr<session::Session> s;
     try {
         s = std::make_unique<session::Session>(QFile::encodeName(dir).toStdString());
     } catch (const std::exception& e) {
         if (error) *error = QString::fromLocal8Bit(e.what());
         return false;
+    }
+    if (s->indexesComplete()) return prepareSession(dir, error, std::move(s));
+    // Indexed here, once, before the replay starts (the replay device's start() would
+    // otherwise index it again), on a thread: an hour-long session takes a while to scan.
+    if (!m_indexWidget) {
+        m_indexWidget = new QWidget(this);
+        auto* layout = new QHBoxLayout(m_indexWidget);
+        layout->setContentsMargins(0, 0, 0, 0);
+        auto* bar = new QProgressBar(m_indexWidget);
+        bar->setObjectName("session.indexProgress");
+        bar->setRange(0, 1000);
+        bar->setMaximumWidth(160);
+        auto* cancel = new QPushButton("Cancel", m_indexWidget);
+        cancel->setObjectName("session.indexCancel");
+        connect(cancel, &QPushButton::clicked, this, &MainWindow::cancelSessionIndexing);
+        layout->addWidget(bar);
+        layout->addWidget(cancel);
+        auto* poll = new QTimer(m_indexWidget);
+        poll->setInterval(100);
+        connect(poll, &QTimer::timeout, this, [this, bar] {
+            if (m_indexing) bar->setValue(m_indexing->permille.load());
+        });
+        poll->start();
+        statusBar()->addPermanentWidget(m_indexWidget);
+    }
+    m_indexWidget->findChild<QProgressBar*>()->setValue(0);
+    m_indexWidget->show();
+    statusBar()->showMessage("Indexing " + dir + "...");
+    m_indexing = std::make_unique<SessionIndexing>();
+    SessionIndexing* job = m_indexing.get();
+    job->dir = dir;
+    job->session = std::move(s);
+    job->thread = std::thread([this, job] {
+        try {
+            job->cancelled = !job->session->buildIndexes([job](double f) {
+                job->permille.store(static_cast<int>(f * 1000));
+                return !job->cancel.load();
+            });
+        } catch (const std::exception& e) {
+            job->error = QString::fromLocal8Bit(e.what());
+        }
+        job->done.store(true);
+        // Queued to this window (dropped if it is gone: its destructor joins this thread).
+        QMetaObject::invokeMethod(this, &MainWindow::onSessionIndexed, Qt::QueuedConnection);
+    });
+    *pending = true;
+    return true;
+}
+
+void MainWindow::cancelSessionIndexing() {
+    if (m_indexing) m_indexing->cancel.store(true);
+}
+
+void MainWindow::onSessionIndexed() {
+    if (!m_indexing || !m_indexing->done.load()) return;
+    std::unique_ptr<SessionIndexing> job = std::move(m_indexing);
+    job->thread.join();
+    m_indexWidget->hide();
+    const QString dir = job->dir;
+    QString why = job->error;
+    if (job->cancelled) why = "indexing " + dir + " cancelled: the session is not opened";
+    else if (why.isEmpty() && isRecording()) why = "stop the recording before opening a session";
+    if (why.isEmpty() && prepareSession(dir, &why, std::move(job->session)) &&
+        setRobot(m_robot, QString(), &why)) {
+        addMessage("session: opened " + dir);
+        return;
+    }
+    statusBar()->showMessage("Session not opened", 4000);
+    addMessage("session: " + why);
+}
+
+bool MainWindow::prepareSession(const QString& dir, QString* error,
+                                std::unique_ptr<session::Session> s) {
+    if (!s) {
+        try {
+            s = std::make_unique<session::Session>(QFile::encodeName(dir).toStdString());
+        } catch (const std::exception& e) {
+            if (error) *error = QString::fromLocal8Bit(e.what());
+            return false;
+        }
     }
     const session::SessionInfo& info = s->info();
     // The estimator as it was recorded (the operator may change it to re-estimate).
@@ -1197,8 +1308,8 @@ bool MainWindow::prepareSession(const QString& dir, QString* error) {
     m_options.sourceUri.clear();
     m_sessionPath = dir;
     m_sessionTares = session::recordedTares(s->readEvents());
-    // The overview from the indexes; a session without them (a crash, a copy) is indexed in
-    // the background first, with progress in the status bar.
+    // The overview from the indexes (complete: beginSession indexed them in the background
+    // first, with progress and Cancel in the status bar).
     auto showOverview = [this, dir](session::Session& ss) {
         const session::StreamReader& w = ss.wrench();
         std::vector<ui::TimelineStrip::Band> bands(3);
@@ -1210,19 +1321,6 @@ bool MainWindow::prepareSession(const QString& dir, QString* error) {
         m_timeline->setOverview(w.firstT(), w.lastT(), std::move(bands));
         m_timeline->setCursorTime(w.firstT());
     };
-    if (!s->indexesComplete()) {
-        // Indexed here, once: the replay device's start() would otherwise index it again, and a
-        // background pass beside it would write the same sidecar twice at once.
-        statusBar()->showMessage("Indexing " + dir + "...");
-        QApplication::processEvents();
-        try {
-            s->buildIndexes();
-        } catch (const std::exception& e) {
-            if (error) *error = QString::fromLocal8Bit(e.what());
-            return false;
-        }
-        statusBar()->showMessage("Indexed " + dir, 4000);
-    }
     showOverview(*s);
     for (const std::string& w : s->warnings()) addMessage("session: " + QString::fromStdString(w));
     m_timelineDock->show();
@@ -1243,7 +1341,9 @@ bool MainWindow::openSession(const QString& dir, QString* error) {
         if (error) *error = "stop the recording before opening a session";
         return false;
     }
-    if (!prepareSession(dir, error)) return false;
+    bool pending = false;
+    if (!beginSession(dir, error, &pending)) return false;
+    if (pending) return true;  // onSessionIndexed() goes on
     QString why;
     if (!setRobot(m_robot, QString(), &why)) {
         if (error) *error = why;

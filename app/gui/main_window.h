@@ -138,8 +138,15 @@ public:
     pipeline::SessionRecorder* recorder() const { return m_recorder.get(); }
     /// Review (issue 11): opens a session folder: its robot and estimator settings, and a replay
     /// device (replay://) in every role; the timeline dock shows its overview and drives the
-    /// replay. False with the reason (not a session, a bad file). Remembered in recentSessions().
+    /// replay. False with the reason (not a session, a bad file, another still indexing).
+    /// Remembered in recentSessions(). A session whose index is incomplete (a crash, a copy) is
+    /// indexed first on a background thread, with progress and Cancel in the status bar
+    /// (isIndexingSession()); the replay starts when it finishes (then sessionPath() is set), and
+    /// a cancel or an error leaves the session closed and the current rig running.
     bool openSession(const QString& dir, QString* error = nullptr);
+    bool isIndexingSession() const { return m_indexing != nullptr; }
+    /// Cancels the background indexing of a session being opened (the Cancel button).
+    void cancelSessionIndexing();
     /// The session under review (empty when live).
     QString sessionPath() const { return m_sessionPath; }
     ui::SessionTimeline* timeline() const { return m_timeline; }
@@ -190,7 +197,17 @@ private:
     ui::SessionTimeline* m_timeline = nullptr;
     QDockWidget* m_timelineDock = nullptr;
     QMenu* m_recentMenu = nullptr;
-    bool prepareSession(const QString& dir, QString* error);
+    bool prepareSession(const QString& dir, QString* error,
+                        std::unique_ptr<session::Session> opened = {});
+    // Background indexing of a session being opened (openSession); the rest of the opening
+    // runs on this thread when it finishes.
+    struct SessionIndexing;
+    std::unique_ptr<SessionIndexing> m_indexing;
+    QWidget* m_indexWidget = nullptr;  // status bar: progress and Cancel
+    /// Opens the session: prepared at once if its index is complete, else indexing starts
+    /// (*pending true) and onSessionIndexed() prepares it and starts its replay.
+    bool beginSession(const QString& dir, QString* error, bool* pending);
+    void onSessionIndexed();
     void connectReplay();
     void updateRecentMenu();
     Snapshot m_latest;
