@@ -148,3 +148,8 @@ add_dependencies(tst_cli_sweep ctrsense-cli ctrsense_plugins)
 # The Sweep dialog offscreen, on the simulated sensor and the fake drive.
 ctrsense_add_test(NAME tst_sweep_dialog SOURCES app/tst_sweep_dialog.cpp LIBS ctr::gui
                   ctr::device_simulator ctr::device_fakes LABELS ui)
+# Issue 11: a session with an incomplete index is indexed on a background thread (progress and
+# Cancel in the status bar) before its replay starts; Cancel leaves it closed.
+ctrsense_add_test(NAME tst_session_open SOURCES app/tst_session_open.cpp LIBS ctr::gui LABELS ui
+                  TIMEOUT 300)
+add_dependencies(tst_session_open ctrsense_device_simulator ctrsense_device_replay)

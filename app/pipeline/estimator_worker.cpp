@@ -16,6 +16,7 @@
 #include "ctr/configuration.h"
 #include "ctr/sample_pipeline.h"
 #include "ctr/segments.h"
+#include "ctr/tare_rule.h"
 
 namespace ctr::pipeline {
 
@@ -29,6 +30,12 @@ constexpr auto kIdleSlow = std::chrono::milliseconds(1);
 // Rather run the Cosserat inverse on a sample that is not the newest than never, if the worker
 // stays behind: after this many intervals it runs anyway.
 constexpr std::int64_t kCosseratOverdue = 4;
+// The wrench stream restarts (Loop::checkContinuity) when its t goes backwards (a replay's
+// seek back, step back or loop wrap) or forwards by more than this: a replay's seek or jump,
+// or a live source silent this long. 0.1 s is 200 periods at 2 kHz and 10 at the slowest
+// replayed stretch of interest (100 Hz); the paper's 30 Hz filter forgets its state within
+// ~0.05 s, so after a longer gap the old state says nothing about the new level anyway.
+constexpr double kRestartGapS = 0.1;
 
 std::int64_t nowNs() noexcept {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -138,6 +145,13 @@ struct EstimatorWorker::Loop {
     std::int64_t plotDropped = 0;
     std::int64_t lastSequence = 0;
     bool haveSequence = false;
+    double lastT = 0;  // the previous wrench sample's t (checkContinuity)
+    bool haveT = false;
+    // A replayed session's tares (setRecordedTares), in time order, and the index of the first
+    // not yet in force (kTareUnknown: find the one in force at the next sample's t).
+    static constexpr std::size_t kTareUnknown = std::numeric_limits<std::size_t>::max();
+    std::vector<session::RecordedTare> tares;
+    std::size_t tareNext = kTareUnknown;
 
     // The truth shown: copied from the slot's front() once the wrench stream has reached the
     // sample it belongs to (a truth taken ahead of it waits in front(), and the slot is not
@@ -187,8 +201,15 @@ struct EstimatorWorker::Loop {
     bool step(EstimatorWorker& w);
     void idle() const noexcept;
     void checkOrder(std::int64_t sequence) noexcept;
-    void updateConfiguration(double t, std::int64_t hostNs) noexcept;
+    enum class Jump { None, Forward, Back };
+    Jump checkContinuity(const WrenchSample& s) noexcept;
+    void applyRecordedTares(double t, bool jumped) noexcept;
+    void updateConfiguration(double t, std::int64_t hostNs, bool jumpedBack) noexcept;
     void checkLag(EstimatorWorker& w);
+    const Configuration& take(const WrenchSample& s, std::int64_t received,
+                              std::int64_t& acquired) noexcept;
+    void tareEvent(EstimatorWorker& w, TareEvent event, std::int64_t acquired);
+    void skip(EstimatorWorker& w, const WrenchSample& s, std::int64_t received);
     void process(EstimatorWorker& w, const WrenchSample& s, bool newest);
     void runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
                      bool newest) noexcept;
@@ -207,14 +228,23 @@ void EstimatorWorker::Loop::applyPending(EstimatorWorker& w) {
     // again after the next sample.
     std::unique_lock<std::mutex> lock(w.m_pendingMutex, std::try_to_lock);
     if (!lock.owns_lock()) return;
+    if (w.m_taresChanged) {
+        // A swap, no allocation: the old list goes back, to be freed on the GUI thread.
+        tares.swap(w.m_taresHandOver);
+        w.m_taresChanged = false;
+        tareNext = kTareUnknown;  // the one in force at the next sample
+    }
+    const bool engineChanged = w.m_engineChanged;
     const bool robotChanged = w.m_robotChanged;
+    w.m_engineChanged = w.m_robotChanged = false;
+    w.m_pending.store(false, std::memory_order_relaxed);
+    if (!engineChanged) return;
     // Copies (they allocate): this is the one moment the worker thread may.
     const Robot robot = robotChanged ? w.m_robot : engine->robot();
     const WorkerSettings settings = w.m_settings;
-    w.m_robotChanged = false;
-    w.m_pending.store(false, std::memory_order_relaxed);
     lock.unlock();
     rebuild(w, robot, settings, robotChanged);
+    tareNext = kTareUnknown;  // the new engine (a new robot clears the tare): the one in force
 }
 
 void EstimatorWorker::Loop::rebuild(EstimatorWorker& w, const Robot& robot,
@@ -344,19 +374,94 @@ bool EstimatorWorker::Loop::step(EstimatorWorker& w) {
     idleRounds = 0;
     WrenchSample s;
     if (waiting > static_cast<std::size_t>(engine->settings.maxBacklog)) {
-        // Behind: take all but the newest without estimating them.
+        // Behind: take all but the newest without estimating them. Each is still conditioned
+        // (calibration, tare, gate, filter: ~0.1 us against ~14 us for the estimate) and
+        // plotted, so that the plots and the filter see every sample (issue 11: "skip
+        // estimates, never samples of the plots").
         const std::int64_t taken = nowNs();
-        for (std::size_t i = 0; i + 1 < waiting && queue.tryPop(s); ++i) {
-            ++samples;
-            ++skipped;
-            checkOrder(s.sequence);
-            if (tap) tap->pushWrench(s, taken, true);  // recorded all the same
-            w.m_windows.skip(s.hostNs != 0 ? s.hostNs : taken);
-        }
+        for (std::size_t i = 0; i + 1 < waiting && queue.tryPop(s); ++i) skip(w, s, taken);
     }
     if (!queue.tryPop(s)) return false;
     process(w, s, queue.size() == 0);
     return true;
+}
+
+const Configuration& EstimatorWorker::Loop::take(const WrenchSample& s, std::int64_t received,
+                                                 std::int64_t& acquired) noexcept {
+    ++samples;
+    const Jump jump = checkContinuity(s);
+    applyRecordedTares(s.t, jump != Jump::None);
+    // A sample the device did not stamp counts as acquired when the worker took it.
+    acquired = s.hostNs != 0 ? s.hostNs : received;
+    wrenchDelayNs = received - acquired;
+    updateConfiguration(s.t, acquired, jump == Jump::Back);
+    return haveSourceQ ? sourceQ : guiQ;
+}
+
+void EstimatorWorker::Loop::applyRecordedTares(double t, bool jumped) noexcept {
+    if (tares.empty()) return;
+    SamplePipeline& p = engine->pipeline;
+    if (jumped || tareNext == kTareUnknown) {
+        // After a seek (or the first sample, or new tares): the tare in force at t, the last
+        // recorded before t (none before the first). setTare restarts the filter, as the jump
+        // did already.
+        const auto it = std::lower_bound(
+            tares.begin(), tares.end(), t,
+            [](const session::RecordedTare& a, double v) { return session::tareInForce(a, v); });
+        tareNext = static_cast<std::size_t>(it - tares.begin());
+        p.setTare(tareNext > 0 ? tares[tareNext - 1].tare_B : Wrench{});
+        return;
+    }
+    // A tare recorded at sample t_k was applied live after that sample was conditioned
+    // (SamplePipeline::condition: "this sample was filtered with the old tare"): in force
+    // for the samples after t_k, so t_k < t.
+    while (tareNext < tares.size() && session::tareInForce(tares[tareNext], t))
+        p.setTare(tares[tareNext++].tare_B);
+}
+
+void EstimatorWorker::Loop::tareEvent(EstimatorWorker& w, TareEvent event, std::int64_t acquired) {
+    // Once per tare; `acquired` is the host time of the sample it was applied at, the time a
+    // recording gives the tare (the recorder's events are stamped on the host clock).
+    if (event == TareEvent::Applied) emit w.tareApplied(engine->pipeline.tare(), acquired);
+    if (event == TareEvent::Refused) {
+        // Rare (the configuration is invalid) and not per sample, so a signal is fine.
+        emit w.errorOccurred(
+            QStringLiteral("estimator: tare not applied: the robot's weight "
+                           "cannot be estimated at this configuration"));
+    }
+}
+
+void EstimatorWorker::Loop::skip(EstimatorWorker& w, const WrenchSample& s,
+                                 std::int64_t received) {
+    if (tap) tap->pushWrench(s, received, true);  // recorded all the same
+    std::int64_t acquired = 0;
+    const Configuration& q = take(s, received, acquired);
+    ++skipped;
+    // Steps 1-3 only: a tare in progress counts it, the filter advances through it, and the
+    // plots get it; no estimate, so statusCounts leaves it out (skipped, not failed).
+    const ConditionedSample& c = engine->pipeline.condition(s.raw_S, q, s.flags);
+    // Conditioned like any other, so a sweep's averaging window takes it too.
+    w.m_windows.add(acquired, c.status, c.input_B);
+    tareEvent(w, c.tare, acquired);
+    if (c.status == EstimateStatus::Ok &&
+        !w.m_plotSamples.tryPush({s.t, c.input_B, c.filtered_B}))
+        ++plotDropped;
+}
+
+EstimatorWorker::Loop::Jump EstimatorWorker::Loop::checkContinuity(const WrenchSample& s) noexcept {
+    // In band with the samples, before this one is conditioned: no sample of the new position
+    // meets the old filter state (the GUI's queued seeked() signal would come a few samples
+    // late). A NaN t compares false: no restart, and the next finite t is compared with it.
+    const bool back = haveT && s.t < lastT;
+    const bool jumped = back || (haveT && s.t - lastT > kRestartGapS);
+    lastT = s.t;
+    haveT = true;
+    if (jumped) {
+        engine->pipeline.reset();  // the gate's history and the filter; the tare stays
+        haveSequence = false;      // a jump is not disorder: the order check starts again here
+    }
+    checkOrder(s.sequence);
+    return back ? Jump::Back : jumped ? Jump::Forward : Jump::None;
 }
 
 void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {
@@ -365,7 +470,8 @@ void EstimatorWorker::Loop::checkOrder(std::int64_t sequence) noexcept {
     haveSequence = true;
 }
 
-void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) noexcept {
+void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs,
+                                               bool jumpedBack) noexcept {
     // A drive's configurations, by the host clock they share with the wrench source.
     while (driveCount > 0 && drivePending[static_cast<std::size_t>(driveHead)].hostNs <= hostNs) {
         sourceQ = drivePending[static_cast<std::size_t>(driveHead)].q;
@@ -394,7 +500,16 @@ void EstimatorWorker::Loop::updateConfiguration(double t, std::int64_t hostNs) n
                 tap->pushConfiguration(wrenchSlot, true, !usableConfiguration(pendingConfig.q),
                                        pendingConfig, nowNs());
         }
-        if (pendingConfig.t > t) return;
+        if (pendingConfig.t > t) {
+            if (!jumpedBack) return;  // its time has not come yet
+            // The stream jumped back (a replay's seek): a configuration from later than this
+            // sample belongs to the stretch the source left, and waiting for its time would
+            // hold back the one in force here, which a replay pushes right after it. Dropped,
+            // until the first at or before the sample: from there on the stream is in step.
+            havePendingConfig = false;
+            continue;
+        }
+        jumpedBack = false;
         havePendingConfig = false;
         if (!usableConfiguration(pendingConfig.q)) {
             ++refusedSide;
@@ -460,18 +575,13 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     Engine& e = *engine;
     const std::int64_t received = nowNs();
     if (tap) tap->pushWrench(s, received, false);
-    ++samples;
-    checkOrder(s.sequence);
-    // A sample the device did not stamp counts as acquired when the worker took it.
-    const std::int64_t acquired = s.hostNs != 0 ? s.hostNs : received;
-    wrenchDelayNs = received - acquired;
-    updateConfiguration(s.t, acquired);
+    std::int64_t acquired = 0;
+    const Configuration& q = take(s, received, acquired);
     if (havePendingMarkers && pendingMarkers.hostNs <= acquired) {
         markers = pendingMarkers;
         havePendingMarkers = false;
         ++markersVersion;
     }
-    const Configuration& q = haveSourceQ ? sourceQ : guiQ;
 
     Snapshot& o = w.m_output.back();
     const int slot = prepareSlot(o);
@@ -492,13 +602,7 @@ void EstimatorWorker::Loop::process(EstimatorWorker& w, const WrenchSample& s, b
     if (tap && tap->recordsEstimates())
         tap->pushEstimate(s.sequence, s.t, acquired, r.status,
                           r.ok() ? e.pipeline.workspace().backbone.tip_B() : Pose{});
-    if (c.tare == TareEvent::Applied) emit w.tareApplied(e.pipeline.tare());  // once per tare
-    if (c.tare == TareEvent::Refused) {
-        // Rare (the configuration is invalid) and not per sample, so a signal is fine.
-        emit w.errorOccurred(
-            QStringLiteral("estimator: tare not applied: the robot's weight "
-                           "cannot be estimated at this configuration"));
-    }
+    tareEvent(w, c.tare, acquired);
     if (r.ok()) {
         ++estimates;
         copyBackbone(e.pipeline.workspace().backbone, o.estimate);
@@ -687,8 +791,9 @@ bool EstimatorWorker::start() {
             robot = m_robot;
             settings = m_settings;
             if (m_robotChanged) m_savedTare = Wrench{};
-            m_robotChanged = false;
+            m_robotChanged = m_engineChanged = m_taresChanged = false;
             m_pending.store(false);
+            loop->tares = m_recordedTares;  // in force from the first sample (tareNext unknown)
         }
         // The filter is designed for the wrench source's own rate; a setting that disagrees is
         // an error, never a silently wrong cutoff.
@@ -809,6 +914,7 @@ bool EstimatorWorker::setSettings(const WorkerSettings& settings) {
     }
     std::lock_guard<std::mutex> lock(m_pendingMutex);
     m_settings = settings;
+    m_engineChanged = true;
     m_pending.store(true, std::memory_order_release);
     return true;
 }
@@ -824,8 +930,21 @@ bool EstimatorWorker::setRobot(const Robot& robot) {
     std::lock_guard<std::mutex> lock(m_pendingMutex);
     m_robot = robot;
     m_robotChanged = true;
+    m_engineChanged = true;
     m_pending.store(true, std::memory_order_release);
     return true;
+}
+
+void EstimatorWorker::setRecordedTares(std::vector<session::RecordedTare> tares) {
+    std::stable_sort(tares.begin(), tares.end(),
+                     [](const session::RecordedTare& a, const session::RecordedTare& b) {
+                         return a.t < b.t;
+                     });
+    std::lock_guard<std::mutex> lock(m_pendingMutex);
+    m_recordedTares = tares;
+    m_taresHandOver = std::move(tares);
+    m_taresChanged = true;
+    m_pending.store(true, std::memory_order_release);
 }
 
 void EstimatorWorker::requestTare() {

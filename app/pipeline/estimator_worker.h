@@ -28,7 +28,19 @@
 ///     and counted (Snapshot::refusedSideSamples); a side stream arriving more than 50 ms later
 ///     than the wrench stream is reported through errorOccurred (once, and when it recovers).
 /// When more than maxBacklog samples wait, all but the newest are taken and counted skipped:
-/// the display wants the present, not a late replay. Every sample taken is exactly one of
+/// the display wants the present, not a late replay. A skipped sample still goes through steps
+/// 1-3 (calibration, tare, gate, filter: cheap) and reaches the plots (plotSamples()) and the
+/// record tap: only its estimate is skipped (issue 11: "skip estimates, never samples of the
+/// plots").
+/// Seeks: when the wrench source's t goes backwards or jumps forward by more than 0.1 s (a
+/// replay's seek, step back, jump or loop wrap; a live source silent that long), the gate's
+/// history and the filter restart before that sample (SamplePipeline::reset(); the tare
+/// stays), in band with the samples, so the first samples after a seek equal a fresh
+/// pipeline's; such a jump is not counted out of order (Snapshot::outOfOrder counts sequence
+/// breaks where t runs on: a lost, repeated or swapped sample). After a jump back, the
+/// source's own configurations from later than the sample (one held for its time, and any
+/// queued before the seek) are dropped until the first at or before it (a replay pushes the
+/// one in force at the target first), so none from the stretch left sticks. Every sample taken is exactly one of
 /// estimated, skipped or failed: estimates + skipped + failed == samples, and
 /// Snapshot::statusCounts counts every sample not skipped by its status (ctr/status.h).
 ///
@@ -63,6 +75,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "ctr/cosserat.h"
 #include "ctr/devices/device.h"
@@ -70,6 +83,8 @@
 #include "ctr/lockfree.h"
 #include "ctr/robot.h"
 #include "ctr/sample_gate.h"
+#include "ctr/sample_pipeline.h"
+#include "ctr/session.h"
 #include "ctr/snapshot.h"
 #include "record_tap.h"
 #include "wrench_window.h"
@@ -96,6 +111,12 @@ struct WorkerSettings {
     int tareSamples = 500;         ///< requestTare() averages this many samples, 1..10^7
     int idleSleepUs = 100;         ///< 1..100000
 };
+
+/// The one mapping of the worker's settings to the per-sample pipeline's options (calibrate
+/// on: devices give raw readings), for a source of this full scale and rate; a replay or a test
+/// that must build the very pipeline the worker runs calls it.
+SamplePipelineOptions pipelineOptions(const WorkerSettings& s, const FullScale& fullScale,
+                                      double sampleRateHz);
 
 class EstimatorWorker : public QObject {
     Q_OBJECT
@@ -158,6 +179,16 @@ public:
     /// Back to no tare (the sensor's own calibration tare still applies). A tare survives
     /// stop() / start(), not setRobot().
     void clearTare();
+    /// Replay: the tares of the session being replayed (session::recordedTares(events)), applied
+    /// in band by sample time, so a replay reproduces what the operator saw: before each
+    /// sample, the tare in force at its t is set (SamplePipeline::setTare): the last recorded
+    /// at a time before t (a tare recorded at sample t_k was applied live after that sample,
+    /// SamplePipeline::condition), none before the first. After a jump in t (a seek, see
+    /// "Seeks") the one in force at the target. Empty: off (the default; a live rig). Any
+    /// thread; it takes effect between two samples, without restarting anything else, and
+    /// holds across stop() / start(). requestTare() / clearTare() still act, until the next
+    /// recorded tare or seek.
+    void setRecordedTares(std::vector<session::RecordedTare> tares);
 
     /// The settings and robot last given (applied, or about to be). Thread-safe copies.
     WorkerSettings settings() const;
@@ -198,9 +229,11 @@ signals:
     void stateChanged(bool running);
     void errorOccurred(const QString& message);
     /// A requestTare() finished: tare_B (base frame, moment about B's origin, N and N·m) is
-    /// now subtracted from every calibrated sample (SamplePipeline::tare()). Once per tare,
+    /// now subtracted from every calibrated sample after the one at host time sampleHostNs
+    /// (ctr::steadyNowNs() clock: the sample's stamp, else when the worker took it), the
+    /// time a recording gives the tare event (SessionRecorder::addEvent). Once per tare,
     /// from the worker thread (connect queued), never per sample.
-    void tareApplied(const ctr::Wrench& tare_B);
+    void tareApplied(const ctr::Wrench& tare_B, qint64 sampleHostNs);
 
 private:
     struct Engine;
@@ -224,6 +257,10 @@ private:
     Robot m_robot;
     WorkerSettings m_settings;
     bool m_robotChanged = false;
+    bool m_engineChanged = false;  // settings or robot: the worker rebuilds its engine
+    std::vector<session::RecordedTare> m_recordedTares;  // setRecordedTares(), for start()
+    std::vector<session::RecordedTare> m_taresHandOver;  // swapped with the loop's
+    bool m_taresChanged = false;
     std::atomic<bool> m_pending{false};
 
     std::mutex m_configWriteMutex;  // TripleBuffer has one writer: serialise setConfiguration()

@@ -25,6 +25,7 @@
 #include "ctr/csv.h"
 #include "ctr/markers.h"
 #include "ctr/session.h"
+#include "ctr/tare_rule.h"
 #include "ctr/text.h"
 
 namespace ctr::session {
@@ -102,7 +103,7 @@ public:
     const ConditionedSample& row(const double* cells, const Configuration*& q, bool& restarted) noexcept {
         const double t = cells[m_cols.t];
         restarted = false;
-        while (m_nextTare < m_tares.size() && m_tares[m_nextTare].t <= t) {
+        while (m_nextTare < m_tares.size() && tareInForce(m_tares[m_nextTare], t)) {
             m_pipeline.setTare(m_tares[m_nextTare++].tare_B);
             restarted = true;
         }

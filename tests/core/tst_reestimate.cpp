@@ -4,6 +4,7 @@
 
 #include <QTemporaryDir>
 #include <QtTest>
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
 
 #include <atomic>
 #include <cmath>
@@ -101,9 +102,11 @@ Recorded record(const std::string& dir, const Robot& robot, double duration = kD
             w.appendConfiguration(ns, 1, q, nullptr);
             last = q;
         }
-        if (!tared && t >= kTareT) {  // the operator's tare, applied from this sample on
+        if (!tared && t >= kTareT) {
+            // The operator's tare, as the live pipeline records it: computed on the previous
+            // sample (stamped with its time, session.h RecordedTare), applied from this one on.
             live.setTare(tare_B);
-            w.appendEvent(ns, "tare", "estimator", "tare applied", &tare_B);
+            w.appendEvent(ns - stepNs, "tare", "estimator", "tare applied", &tare_B);
             tared = true;
         }
         WrenchSample s;

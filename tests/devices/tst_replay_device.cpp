@@ -9,6 +9,8 @@
 #include <QUrl>
 #include <QtTest>
 
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -19,6 +21,8 @@
 #include "ctr/devices/device_registry.h"
 #include "ctr/devices/device_uri.h"
 #include "ctr/devices/replay_device.h"
+#include "ctr/sample_pipeline.h"
+#include "ctr/session.h"
 #include "estimator_worker.h"
 #include "replay_sessions.h"
 
@@ -101,6 +105,8 @@ private slots:
     void seekAndStepPushTheExactSample();
     void seekGivesTheWorkerTheConfigurationInForce();
     void loopWraps();
+    void seekRestartsTheFilterInBand();
+    void recordedTaresAreReplayed();
     void endStopsOnTheLastSample();
     void aboveOneTheWorkerSkipsEstimatesNotSamples();
     void pluginLoadsFromTheBuildTree();
@@ -354,8 +360,8 @@ void TestReplayDevice::seekAndStepPushTheExactSample() {
 }
 
 void TestReplayDevice::seekGivesTheWorkerTheConfigurationInForce() {
-    // Paused seeks forward and back, wired as the GUI does (seeked -> setSettings restarts the
-    // filter): each time the worker's newest snapshot is the target sample, estimated at the
+    // Paused seeks forward and back (the worker restarts its filter by itself at each jump;
+    // the test waits for each seeked signal): each time the worker's newest snapshot is the target sample, estimated at the
     // configuration recorded in force there (config.csv's last row at or before it; 2.1 s has
     // a row at the sample's own time).
     ReplayDevice dev(settingsFor(m_dir2k, 1.0, /*autoplay=*/false));
@@ -366,7 +372,7 @@ void TestReplayDevice::seekGivesTheWorkerTheConfigurationInForce() {
     int restarts = 0;
     connect(
         &dev, &ReplayDevice::seeked, &receiver,
-        [&](double) { restarts += worker.setSettings(worker.settings()) ? 1 : 0; },
+        [&](double) { ++restarts; },
         Qt::QueuedConnection);
     QVERIFY(worker.attach(&dev));
     QVERIFY(dev.start());
@@ -425,6 +431,218 @@ void TestReplayDevice::loopWraps() {
                  qPrintable(QStringLiteral("lap %1 s, expected %2 s").arg(lap).arg(loopWall)));
     }
     QTRY_VERIFY_WITH_TIMEOUT(seeks >= 3, 2000);  // a wrap is a navigation
+}
+
+void TestReplayDevice::seekRestartsTheFilterInBand() {
+    // Issue 11, "after a seek the filter ... restart[s] cleanly (no transient from the jump)":
+    // playing at 2x, a seek back (1.5 s -> 0.5 s) and one forward (-> 3.0 s), with nothing
+    // wired to seeked(). The worker restarts its gate and filter at the jump in t, before the
+    // first sample of the new position, so each stretch after a seek is what a fresh pipeline
+    // gives on the recording from the seek's sample on: equal within 1e-12 N (the same code in
+    // the same order: in fact bit for bit), and neither jump counts as out of order.
+    ReplayDevice dev(settingsFor(m_dir2k, 2.0));
+    pipeline::WorkerSettings ws;
+    ws.maxBacklog = std::numeric_limits<int>::max();
+    pipeline::EstimatorWorker worker(test::paperTwoTubeRobot(), ws);
+    QVERIFY(worker.attach(&dev));
+    QVERIFY(dev.start());
+    QVERIFY(worker.start());
+    QTRY_VERIFY_WITH_TIMEOUT(dev.position() >= 1.5, 5000);
+    dev.seek(0.5);
+    QTRY_VERIFY_WITH_TIMEOUT(dev.navigations() >= 1 && dev.position() >= 0.8 &&
+                                 dev.position() < 1.4,
+                             5000);
+    dev.seek(3.0);
+    QTRY_VERIFY_WITH_TIMEOUT(dev.navigations() >= 2 && dev.position() >= 3.3, 5000);
+    dev.pause();
+    QTest::qWait(100);
+    worker.output().update();
+    const Snapshot o = worker.output().front();
+    worker.stop();
+    dev.stop();
+    QCOMPARE(o.outOfOrder, std::int64_t{0});
+    QCOMPARE(o.samples, o.estimates + o.failed);
+
+    // The plotted stretches, split where t jumps.
+    std::vector<std::vector<pipeline::EstimatorWorker::PlotSample>> stretches(1);
+    pipeline::EstimatorWorker::PlotSample p;
+    while (worker.plotSamples().tryPop(p)) {
+        if (!stretches.back().empty() &&
+            (p.t < stretches.back().back().t || p.t - stretches.back().back().t > 0.1))
+            stretches.emplace_back();
+        stretches.back().push_back(p);
+    }
+    QCOMPARE(stretches.size(), std::size_t{3});
+    const double targets[] = {0.5, 3.0};
+    for (int k = 0; k < 2; ++k) {
+        const auto& got = stretches[std::size_t(k) + 1];
+        // The seek lands on the first sample at or after the target.
+        std::size_t i = 0;
+        while (m_2k.wrench[i].t < targets[k]) ++i;
+        SamplePipeline fresh(test::paperTwoTubeRobot(),
+                             pipeline::pipelineOptions(ws, dev.fullScale(), 2000));
+        std::size_t n = 0;
+        double worst = 0;
+        for (; i < m_2k.wrench.size() && n < got.size(); ++i) {
+            const WrenchSample& w = m_2k.wrench[i];
+            const ConditionedSample& c = fresh.condition(w.raw_S, Configuration::home(2), w.flags);
+            if (c.status != EstimateStatus::Ok) continue;
+            QCOMPARE(got[n].t, w.t);
+            worst = std::max(worst,
+                             (got[n].filtered_B.toVec6() - c.filtered_B.toVec6()).cwiseAbs().maxCoeff());
+            ++n;
+        }
+        qInfo("after the seek to %.1f s: %zu samples plotted, largest difference from a fresh "
+              "pipeline %.3g N",
+              targets[k], n, worst);
+        QVERIFY(n >= 500);  // >= 0.25 s of the session
+        QCOMPARE(n, got.size());
+        QVERIFY2(worst <= 1e-12, qPrintable(QString::number(worst)));
+    }
+}
+
+void TestReplayDevice::recordedTaresAreReplayed() {
+    // Issue 11, "Replaying tares": a session recorded from a SamplePipeline run here, tared
+    // twice while recording (events.csv holds each tare at the time of the sample it was
+    // applied at, as the GUI now writes it), replayed into the worker with the session's tares
+    // (EstimatorWorker::setRecordedTares): every estimate equals the recorded estimates.csv
+    // within 1e-9 m; after seeks (past the second tare, before the first, between them) each
+    // stretch equals a fresh pipeline started there with the tare in force at the target.
+    const std::string dir = m_tmp.filePath("tared").toStdString();
+    const session::SessionInfo info = test::replayInfo(2000);
+    const Robot& robot = info.robot;
+    pipeline::WorkerSettings ws;
+    ws.maxBacklog = std::numeric_limits<int>::max();
+    const SamplePipelineOptions options = pipeline::pipelineOptions(ws, FullScale{}, 2000);
+    const Configuration home = Configuration::home(2);
+    constexpr std::size_t kSamples = 6000;  // 3 s at 2 kHz
+    std::vector<WrenchSample> samples;
+    {
+        SamplePipeline live(robot, options);
+        Wrench weight;
+        QVERIFY(live.ownWeight(home, weight));
+        session::SessionWriter::Options wo;
+        wo.estimates = true;
+        session::SessionWriter w(dir, info, wo);
+        int tares = 0;
+        for (std::size_t i = 0; i < kSamples; ++i) {
+            const double x = static_cast<double>(i);
+            // The robot's weight, a slowly moving tip load and a sensor bias (what a tare
+            // takes out), as a raw sensor reading.
+            Wrench w_B = weight;
+            w_B.force += Vec3(0.01 * std::sin(x * 0.003), 0.006 * std::cos(x * 0.002), 0) +
+                         Vec3(0.04, -0.03, 0.05);
+            w_B.moment += Vec3(0.001 * std::sin(x * 0.003), -0.0015, 0.0004 * std::cos(x * 0.01));
+            WrenchSample s;
+            s.sequence = static_cast<std::int64_t>(i);
+            s.hostNs = test::kReplayStartNs + static_cast<std::int64_t>(i) * 500'000;
+            s.raw_S = robot.sensor.tareOffset_S(w_B);
+            s.raw_S.force += robot.sensor.tare_S.force;
+            s.raw_S.moment += robot.sensor.tare_S.moment;
+            if (i == 1500) live.requestTare(500);
+            if (i == 4000) live.requestTare(200);
+            const PipelineSample& r = live.process(s.raw_S, home);
+            QVERIFY(w.appendWrench(s));
+            QVERIFY(w.appendEstimate(s.hostNs, r.ok() ? live.workspace().backbone.tip_B() : Pose{},
+                                     r.status));
+            if (r.conditioned.tare == TareEvent::Applied) {
+                ++tares;
+                QVERIFY(w.appendEvent(s.hostNs, "tare", "estimator", "tare applied", &live.tare()));
+            }
+            s.t = w.sessionTime(s.hostNs);
+            samples.push_back(s);
+        }
+        QCOMPARE(tares, 2);
+        QVERIFY(w.close());
+    }
+    session::Session recorded(dir);
+    const std::vector<session::RecordedTare> tares =
+        session::recordedTares(recorded.readEvents());
+    QCOMPARE(tares.size(), std::size_t{2});
+    std::vector<double> rows;
+    for (std::size_t b = 0; b < recorded.estimates()->blockCount(); ++b)
+        recorded.estimates()->readBlock(b, rows);
+    const std::size_t cols = recorded.estimates()->columns();
+    QCOMPARE(rows.size(), kSamples * cols);
+
+    ReplayDevice dev(settingsFor(dir, 4.0));
+    pipeline::EstimatorWorker worker(robot, ws);
+    worker.setRecordedTares(tares);
+    pipeline::RecordTapOptions to;
+    to.estimates = true;
+    pipeline::RecordTap tap(to);
+    worker.setRecordTap(&tap);
+    QVERIFY(worker.attach(&dev));
+    QVERIFY(dev.start());
+    QVERIFY(worker.start());
+    QTRY_VERIFY_WITH_TIMEOUT(dev.atEnd() && tap.estimateCounts().offered == std::int64_t(kSamples),
+                             10000);
+    // Seeks: past the second tare, before the first, between them; 0.2 s of session each.
+    const double targets[] = {2.6, 0.3, 1.9};
+    for (double target : targets) {
+        const std::uint64_t navigations = dev.navigations();
+        dev.seek(target);
+        dev.play();
+        QTRY_VERIFY_WITH_TIMEOUT(dev.navigations() > navigations && dev.position() >= target + 0.2 &&
+                                     dev.position() < target + 1,
+                                 5000);
+        dev.pause();
+    }
+    QTest::qWait(100);
+    worker.setRecordTap(nullptr);
+    worker.stop();
+    dev.stop();
+    std::vector<pipeline::EstimateRecord> got;
+    pipeline::EstimateRecord er;
+    while (tap.estimates().tryPop(er)) got.push_back(er);
+    QVERIFY(got.size() > kSamples);
+
+    // The whole replay against estimates.csv.
+    double worst = 0;
+    std::size_t ok = 0;
+    for (std::size_t i = 0; i < kSamples; ++i) {
+        const double* row = &rows[i * cols];
+        QCOMPARE(got[i].t, row[0]);
+        QCOMPARE(int(got[i].status), int(row[13]));
+        if (got[i].status != EstimateStatus::Ok) continue;
+        ++ok;
+        worst = std::max(worst, (got[i].p_B - Vec3(row[1], row[2], row[3])).norm());
+    }
+    qInfo("replay of %zu samples (%zu estimated), 2 tares: largest tip difference from "
+          "estimates.csv %.3g m",
+          kSamples, ok, worst);
+    QVERIFY(ok > kSamples / 2);
+    QVERIFY2(worst <= 1e-9, qPrintable(QString::number(worst)));
+
+    // Each stretch after a seek: a fresh pipeline from the target's sample, the tare in force
+    // there set first (none before the first tare).
+    std::size_t g = kSamples;
+    for (double target : targets) {
+        std::size_t i = 0;
+        while (samples[i].t < target) ++i;
+        QVERIFY(g < got.size());
+        QCOMPARE(got[g].t, samples[i].t);
+        SamplePipeline fresh(robot, options);
+        for (const session::RecordedTare& rt : tares)
+            if (rt.t < samples[i].t) fresh.setTare(rt.tare_B);
+        double d = 0;
+        std::size_t n = 0;
+        for (; g < got.size() && i < kSamples && got[g].t == samples[i].t; ++g, ++i, ++n) {
+            // The recorded tares that come due in the stretch, as the worker applies them.
+            for (const session::RecordedTare& rt : tares)
+                if (rt.t < samples[i].t && (i == 0 || !(rt.t < samples[i - 1].t)))
+                    fresh.setTare(rt.tare_B);
+            const PipelineSample& r = fresh.process(samples[i].raw_S, home);
+            QCOMPARE(int(got[g].status), int(r.status));
+            if (r.ok()) d = std::max(d, (got[g].p_B - fresh.workspace().backbone.tip_B().p).norm());
+        }
+        qInfo("after the seek to %.1f s: %zu samples, largest tip difference from a fresh "
+              "pipeline with the tare in force %.3g m",
+              target, n, d);
+        QVERIFY(n >= 400);
+        QVERIFY2(d <= 1e-9, qPrintable(QString::number(d)));
+    }
+    QCOMPARE(g, got.size());
 }
 
 void TestReplayDevice::endStopsOnTheLastSample() {
@@ -488,18 +706,31 @@ void TestReplayDevice::aboveOneTheWorkerSkipsEstimatesNotSamples() {
     }
     QCOMPARE(n, std::int64_t{16000});
     QCOMPARE(skippedRecords, o.skipped);
-    std::int64_t plotted = 0;
+    // The plots get every sample the gate passed, skipped or not (issue 11: "never samples of
+    // the plots"; EstimatorWorker::Loop::skip), conditioned exactly as a fresh pipeline
+    // conditions the whole recording in order (the filter advanced through the skipped ones).
+    SamplePipeline fresh(test::paperTwoTubeRobot(),
+                         pipeline::pipelineOptions(ws, dev.fullScale(), 8000));
+    const Configuration home = Configuration::home(2);
+    std::int64_t plotted = 0, passed = 0;
+    double worst = 0;
     pipeline::EstimatorWorker::PlotSample ps;
-    while (worker.plotSamples().tryPop(ps)) ++plotted;
+    for (const WrenchSample& w : d.wrench) {
+        const ConditionedSample& c = fresh.condition(w.raw_S, home, w.flags);
+        if (c.status != EstimateStatus::Ok) continue;
+        ++passed;
+        if (!worker.plotSamples().tryPop(ps)) continue;
+        ++plotted;
+        QCOMPARE(ps.t, w.t);
+        worst = std::max(worst, (ps.filtered_B.toVec6() - c.filtered_B.toVec6()).cwiseAbs().maxCoeff());
+    }
+    QVERIFY2(worst <= 1e-12, qPrintable(QString::number(worst)));
     qInfo("10x: %lld samples, %lld estimated, %lld skipped, %lld failed, %lld plotted",
           qlonglong(o.samples), qlonglong(o.estimates), qlonglong(o.skipped), qlonglong(o.failed),
           qlonglong(plotted));
     QVERIFY(o.skipped > 0);  // 80 kHz with a backlog of one: skipping is certain
-    // The plots get every sample the gate passed that was not skipped; the skipped ones
-    // (estimates the worker could not afford) never reach the plot queue today: issue 11 wants
-    // "never samples of the plots" (EstimatorWorker::Loop::step; the lead's).
-    QEXPECT_FAIL("", "the worker does not hand skipped samples to the plot queue", Continue);
-    QCOMPARE(plotted, o.samples - o.failed);
+    QCOMPARE(plotted, passed);
+    QVERIFY(passed > 15000);  // all but the NaN and flagged rows (replayWrench)
 }
 
 void TestReplayDevice::pluginLoadsFromTheBuildTree() {

@@ -3,6 +3,7 @@
 // (an independent route: wrench.csv's raw rows calibrated here), the configuration reached,
 // pause / resume / abort, a plan refused before any move, a drive error that aborts.
 #include <QtTest>
+#include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
 
 #include <QDir>
 #include <QTemporaryDir>
