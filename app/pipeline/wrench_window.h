@@ -35,7 +35,9 @@ struct WrenchWindowResult {
     std::int64_t firstNs = 0, lastNs = 0;  ///< acquisition of the first and last averaged sample
     int samples = 0;  ///< averaged (gate Ok)
     int refused = 0;  ///< in the window, refused by the gate or flagged by the device
-    int skipped = 0;  ///< in the window, skipped by the worker (not conditioned)
+    /// In the window and never conditioned. The worker conditions every sample, also those
+    /// whose estimate it skips (they are averaged like the rest), so this is 0 today.
+    int skipped = 0;
     Vec6 mean_B = Vec6::Zero();  ///< fx, fy, fz (N), mx, my, mz (N·m), base frame
     Vec6 std_B = Vec6::Zero();   ///< sample standard deviation (n - 1); 0 for n < 2
 };
@@ -56,7 +58,7 @@ public:
     // --- worker thread ---
     /// A conditioned sample (its gate status and input_B) acquired at acquiredNs.
     void add(std::int64_t acquiredNs, EstimateStatus status, const Wrench& input_B) noexcept;
-    /// A sample the worker skipped.
+    /// A sample that was never conditioned (no caller today: see Result::skipped).
     void skip(std::int64_t acquiredNs) noexcept;
 
 private:

@@ -189,8 +189,9 @@ struct SessionEvent {
     std::optional<Wrench> values;
 };
 
-/// A tare applied during the recording: from the sample at time t on, the estimator subtracted
-/// tare_B (base frame, N and N·m; SamplePipeline::setTare) until the next one.
+/// A tare applied during the recording: t is the time of the sample it was computed on, tare_B
+/// its value (base frame, N and N·m; SamplePipeline::setTare); it is in force for the samples
+/// after t until the next one (ctr/tare_rule.h, tareInForce: the one rule).
 struct RecordedTare {
     double t = 0;
     Wrench tare_B;
