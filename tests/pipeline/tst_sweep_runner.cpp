@@ -352,8 +352,8 @@ void TestSweepRunner::planOutsideTheLimitsIsRefusedBeforeAnyMove() {
 void TestSweepRunner::driveErrorAbortsWithTheReason_data() {
     QTest::addColumn<QString>("driveQuery");
     QTest::addColumn<QString>("expected");
-    QTest::newRow("alarm") << "alarm_after_s=1" << "the drive is in alarm: fakedrive: ALARM:1";
-    QTest::newRow("disconnect") << "disconnect_after_s=1&reconnect_after_s=5" << "the drive is reconnecting";
+    QTest::newRow("alarm") << "alarm_after_s=2" << "the drive is in alarm: fakedrive: ALARM:1";
+    QTest::newRow("disconnect") << "disconnect_after_s=2&reconnect_after_s=6" << "the drive is reconnecting";
 }
 
 void TestSweepRunner::driveErrorAbortsWithTheReason() {
