@@ -829,11 +829,14 @@ void TestMainWindow::sessionIsReviewedWithTheTimeline() {
     QCOMPARE(t->strip()->t1(), 3.999);
     // Paused on the first sample (autoplay off); play: the cursor moves with the samples.
     QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().sequence >= 0, 10000);
+    QVERIFY(!t->isPlaying());
     emit t->playRequested();
+    QTRY_VERIFY_WITH_TIMEOUT(t->isPlaying(), 5000);  // the button follows the replay's state
     QTRY_VERIFY_WITH_TIMEOUT(w.latestSnapshot().t > 0.5, 10000);
     QTRY_VERIFY_WITH_TIMEOUT(t->strip()->cursorTime() > 0.5, 5000);
     // A seek lands exactly on the recorded sample at or after the target.
     emit t->pauseRequested();
+    QTRY_VERIFY_WITH_TIMEOUT(!t->isPlaying(), 5000);
     emit t->seekRequested(2.0005);
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 2001 * 1e-3) < 1e-12, 5000);  // as recorded
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(t->strip()->cursorTime() - 2001 * 1e-3) < 1e-12, 5000);

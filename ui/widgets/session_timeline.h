@@ -77,11 +77,15 @@ public:
     /// The cursor and the read-out "12.345 s / 3600.000 s"; `skipped` estimates skipped so far.
     void setCursorTime(double t);
     void setSkippedEstimates(long long skipped);
-    void setPlaying(bool playing);
     bool isPlaying() const { return m_playing; }
     double speed() const;
     /// The speeds offered, 0.1x .. 10x.
     static const std::vector<double>& speeds();
+
+public slots:
+    /// The play button's state; the replay device's playingChanged(bool) drives it (a slot:
+    /// MainWindow connects it by name, the plugin's class being unknown to the application).
+    void setPlaying(bool playing);
 
 signals:
     void playRequested();
