@@ -84,6 +84,8 @@ FullScale parseFullScale(std::string_view text);
 
 /// Throws UsageError unless the text is "paper", "midpoint" or "midpoint2".
 Scheme parseScheme(std::string_view text);
+/// --model: "algorithm1" or "cosserat"; else UsageError naming both.
+EstimatorModel parseModel(std::string_view text);
 
 enum class OutputFrame { Base, World };
 enum class WrenchFrame { Base, Sensor };

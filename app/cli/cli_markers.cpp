@@ -356,15 +356,7 @@ int runEvaluate(const std::vector<std::string>& args, std::ostream& out, std::os
     if (!o.count("--session")) throw UsageError("evaluate: --session is required");
     if (!o.count("--json")) throw UsageError("evaluate: --json is required (the only output so far)");
     std::optional<EstimatorModel> model;
-    if (o.count("--model")) {
-        const std::string& m = o.at("--model");
-        if (m == "algorithm1")
-            model = EstimatorModel::Algorithm1;
-        else if (m == "cosserat")
-            model = EstimatorModel::Cosserat;
-        else
-            throw UsageError("--model: expected algorithm1 or cosserat, got " + quoteExcerpt(m));
-    }
+    if (o.count("--model")) model = parseModel(o.at("--model"));
     std::optional<Scheme> scheme;
     if (o.count("--scheme")) scheme = parseScheme(o.at("--scheme"));
     std::optional<int> links;

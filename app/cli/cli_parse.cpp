@@ -252,6 +252,12 @@ FullScale parseFullScale(std::string_view text) {
     return fs;
 }
 
+EstimatorModel parseModel(std::string_view text) {
+    if (text == "algorithm1") return EstimatorModel::Algorithm1;
+    if (text == "cosserat") return EstimatorModel::Cosserat;
+    throw UsageError("--model: expected algorithm1 or cosserat, got " + quoted(text));
+}
+
 Scheme parseScheme(std::string_view text) {
     Scheme scheme = Scheme::Midpoint2;
     if (!ctr::parseScheme(std::string(text), scheme))
@@ -322,13 +328,7 @@ EstimateArgs parseEstimateArgs(const std::vector<std::string>& args) {
         } else if (name == "--scheme") {
             out.estimator.scheme = parseScheme(value);
         } else if (name == "--model") {
-            if (value == "algorithm1") {
-                out.model = EstimatorModel::Algorithm1;
-            } else if (value == "cosserat") {
-                out.model = EstimatorModel::Cosserat;
-            } else {
-                throw UsageError("--model: expected algorithm1 or cosserat, got " + quoted(value));
-            }
+            out.model = parseModel(value);
         } else if (name == "--no-gravity") {
             out.estimator.gravity = false;
         } else if (name == "--frame") {

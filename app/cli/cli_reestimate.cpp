@@ -102,15 +102,7 @@ int runReestimateCommand(const std::vector<std::string>& args, std::ostream& out
     if (!o.count("--session")) throw UsageError(c + ": --session is required");
     if (!o.count("--out")) throw UsageError(c + ": --out is required");
     std::optional<EstimatorModel> model;
-    if (o.count("--model")) {
-        const std::string& m = o.at("--model");
-        if (m == "algorithm1")
-            model = EstimatorModel::Algorithm1;
-        else if (m == "cosserat")
-            model = EstimatorModel::Cosserat;
-        else
-            throw UsageError("--model: expected algorithm1 or cosserat, got " + quoteExcerpt(m));
-    }
+    if (o.count("--model")) model = parseModel(o.at("--model"));
     std::optional<Scheme> scheme;
     if (o.count("--scheme")) scheme = parseScheme(o.at("--scheme"));
     std::optional<int> links;
