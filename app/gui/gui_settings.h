@@ -18,7 +18,8 @@
 /// | estimator/filterCutoffHz   | number, 0.1..4000 (Hz)                  | 30                |
 /// | robot/path                 | a robot file                            | (the bundled one) |
 /// | theme/dark                 | true, false                             | false             |
-/// | overlay/cosserat, /truth,  | true, false                             | (the view's)      |
+/// | overlay/cosserat,          | true, false                             | (the view's)      |
+/// | /comparison, /truth,       |                                         |                   |
 /// | /markers, /tip             |                                         |                   |
 /// | window/geometry, /state    | what QMainWindow saved                  | (none)            |
 
@@ -46,7 +47,7 @@ struct GuiSettings {
 };
 
 /// The overlay keys the window saves (kOverlayKeys[i] for its View menu's i-th overlay).
-inline constexpr const char* kOverlayKeys[] = {"overlay/cosserat", "overlay/truth",
+inline constexpr const char* kOverlayKeys[] = {"overlay/cosserat", "overlay/comparison", "overlay/truth",
                                                "overlay/markers", "overlay/tip"};
 
 /// What readGuiSettings found: the settings, and one message per value it replaced by its

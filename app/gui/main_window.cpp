@@ -410,6 +410,8 @@ void MainWindow::buildMenus() {
     };
     for (const OverlayItem& o :
          {OverlayItem{"Cosserat estimate", ui::BackboneView::Overlay::Cosserat, "overlay/cosserat"},
+          OverlayItem{"Comparison estimate (re-estimated)", ui::BackboneView::Overlay::Comparison,
+                      "overlay/comparison"},
           OverlayItem{"True shape (simulator)", ui::BackboneView::Overlay::Truth, "overlay/truth"},
           OverlayItem{"Markers and errors", ui::BackboneView::Overlay::Markers, "overlay/markers"},
           OverlayItem{"Tip frame", ui::BackboneView::Overlay::TipFrame, "overlay/tip"}}) {
@@ -902,6 +904,7 @@ void MainWindow::onFrame() {
     m_view->setStale(false);
     m_pendingReceivedNs = m_latest.receivedNs;
     m_pendingSinceNs = steadyNowNs();
+    updateComparison();
     m_view->showSnapshot(m_latest);
     if (m_view->isPlaceholder()) onViewRendered(0);  // nothing to wait for
     // The status bar at 4 Hz: readable, and its labels' changing widths relayout the status
@@ -927,6 +930,24 @@ void MainWindow::onFrame() {
     if (devices::Device* drive = m_rig ? m_rig->deviceWithRole(devices::RigRole::Drive) : nullptr;
         drive && (drive->capabilities() & devices::Capability::Configurations))
         m_controls->setActualConfiguration(m_latest.q);
+}
+
+void MainWindow::updateComparison() {
+    // The re-estimated set's backbone at the shown sample (Markers dock, Compare): the model
+    // runs again only when the sample changes, so a paused replay costs nothing per frame.
+    if (!m_markersPanel || !m_markersPanel->comparison() || m_latest.sequence < 0) {
+        m_view->clearComparison();
+        m_comparisonT = std::numeric_limits<double>::quiet_NaN();
+        return;
+    }
+    const void* set = m_markersPanel->comparison().get();
+    if (m_latest.t == m_comparisonT && set == m_comparisonOf) return;
+    m_comparisonT = m_latest.t;
+    m_comparisonOf = set;
+    if (m_markersPanel->comparisonBackboneAt(m_latest.t, m_comparisonBackbone))
+        m_view->showComparison(m_comparisonBackbone, m_markersPanel->comparisonLabel());
+    else
+        m_view->clearComparison();  // no estimate at this sample: nothing drawn, never a stale one
 }
 
 bool MainWindow::event(QEvent* e) {
@@ -1117,21 +1138,9 @@ bool MainWindow::startRecording(const QString& dirIn, QString* error) {
             stopRecording();
         });
     }
-    session::SessionInfo info;
-    info.ctrsenseVersion = QCoreApplication::applicationVersion().toStdString();
-    info.robot = m_worker->robot();
-    info.rigName = m_rigSpec.name.toStdString();
-    if (m_rig) {
-        for (int i = 0; i < m_rig->count(); ++i) {
-            const pipeline::RigDeviceStatus& st = m_rig->status(i);
-            session::DeviceDescription d{st.name.toStdString(), st.uri.toStdString(), st.kind.toStdString(), {}};
-            for (const devices::RigRole role : st.roles) d.roles.emplace_back(devices::toString(role));
-            info.devices.push_back(std::move(d));
-        }
-    }
-    devices::Device* src = source();
-    info.estimator = pipeline::describeSettings(m_worker->settings(), src ? src->nominalSampleRateHz() : 0.0);
-    info.correspondence = defaultCorrespondence();  // the paper's 15 markers, 5 mm apart
+    // The one description of a live run (the CLI's record and the sweep use it too).
+    session::SessionInfo info = pipeline::describeRun(*m_worker, m_rig.get(), m_rigSpec.name.toStdString(),
+                                                      QCoreApplication::applicationVersion().toStdString());
     pipeline::SessionRecorder::Options o;
     o.drive = qobject_cast<devices::DriveDevice*>(drive());
     o.initialConfiguration = m_latest.sequence >= 0 ? m_latest.q : m_controls->configuration();

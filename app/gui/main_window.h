@@ -7,6 +7,7 @@
 #include <QMainWindow>
 #include <QPointer>
 #include <QTimer>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -172,6 +173,7 @@ private:
     void startPipeline();
     void stopPipeline();
     void onFrame();
+    void updateComparison();
     void onViewRendered(double ms);
     void updateStatus(const Snapshot& s);
     void addMessage(const QString& text);
@@ -216,6 +218,9 @@ private:
     void connectReplay();
     void updateRecentMenu();
     Snapshot m_latest;
+    Backbone m_comparisonBackbone;  ///< the comparison estimate at m_comparisonT (updateComparison)
+    double m_comparisonT = std::numeric_limits<double>::quiet_NaN();
+    const void* m_comparisonOf = nullptr;  ///< the comparison m_comparisonBackbone came from
     std::int64_t m_pendingReceivedNs = 0;  ///< the shown snapshot's sample time, for latency
     std::int64_t m_pendingSinceNs = 0;     ///< when that frame was requested
     std::int64_t m_statusUpdatedNs = 0;

@@ -108,6 +108,7 @@ private slots:
     void tubesInTheirColoursWhereTheBackboneProjects();
     void widgetFramebufferShowsTheTubes();
     void truthOverlayChangesPixels();
+    void comparisonOverlayInItsColour();
     void overlayScreenshot();
     void resizeThenRenderAgain();
     void renderImageAtFullHd();
@@ -314,6 +315,54 @@ void TstBackboneView::truthOverlayChangesPixels() {
     QVERIFY2(changed > 200, qPrintable(QString::number(changed)));
     QVERIFY(differingPixels(with, again) < 10);  // the same scene renders the same
     m_view->showSnapshot(m_snapshot);
+}
+
+void TstBackboneView::comparisonOverlayInItsColour() {
+    // A second estimate of the same sample (a re-estimated set): the shape under a 0.1 N tip
+    // force toward -x, drawn as a magenta line where it projects, with its label in the legend.
+    const ctr::Backbone& b = m_snapshot.estimate;
+    ctr::Wrench w;
+    w.force = ctr::Vec3(-0.1, 0, 0);
+    w.moment = b.p_B[b.count - 1].cross(w.force);
+    const ctr::Snapshot other = makeSnapshot(m_robot, m_q, w);
+    QCOMPARE(other.status, ctr::EstimateStatus::Ok);
+    const QColor magenta = BackboneView::overlayColor(BackboneView::Overlay::Comparison);
+    m_view->showSnapshot(m_snapshot);
+    m_view->setCameraPreset(BackboneView::CameraPreset::Front);
+    const QSize size(800, 600);
+    const qsizetype before = pixelsOf(m_view->renderImage(size), magenta).size();
+    m_view->showComparison(other.estimate, QStringLiteral("zero-phase"));
+    QVERIFY(m_view->hasComparison());
+    m_view->showSnapshot(m_snapshot);  // a new frame keeps the comparison until it is replaced
+    QVERIFY(m_view->hasComparison());
+    const QImage with = m_view->renderImage(size);
+    with.save(kOutDir + "/backbone_view_comparison.png");
+    const QVector<QPoint> px = pixelsOf(with, magenta);
+    qInfo("comparison overlay: %lld magenta pixels (%lld before)", static_cast<long long>(px.size()), static_cast<long long>(before));
+    QCOMPARE(before, qsizetype{0});
+    QVERIFY2(px.size() > 150, qPrintable(QString::number(px.size())));
+    // Where the camera puts the comparison's joints (legend text excluded: the top 12 %).
+    QVector<QPointF> line;
+    for (int k = 0; k < other.estimate.count; ++k)
+        line.push_back(m_view->projectWorldPoint(ctr::worldPose(m_robot, other.estimate, k).p, size));
+    int onLine = 0, body = 0, legend = 0;
+    for (const QPoint& p : px) {
+        if (p.y() < size.height() * 0.12 && p.x() > size.width() * 0.6) {
+            ++legend;
+            continue;
+        }
+        ++body;
+        if (distanceToPolyline(QPointF(p), line) <= 4.0) ++onLine;
+    }
+    QVERIFY2(onLine >= 0.95 * body, qPrintable(QStringLiteral("%1 of %2 on the line").arg(onLine).arg(body)));
+    QVERIFY2(legend > 20, qPrintable(QString::number(legend)));  // "--- zero-phase", top right
+    // Its overlay switch hides it; clearComparison removes it.
+    m_view->setOverlayVisible(BackboneView::Overlay::Comparison, false);
+    QCOMPARE(pixelsOf(m_view->renderImage(size), magenta).size(), qsizetype{0});
+    m_view->setOverlayVisible(BackboneView::Overlay::Comparison, true);
+    m_view->clearComparison();
+    QVERIFY(!m_view->hasComparison());
+    QCOMPARE(pixelsOf(m_view->renderImage(size), magenta).size(), qsizetype{0});
 }
 
 void TstBackboneView::overlayScreenshot() {

@@ -86,7 +86,7 @@ void TstBackboneViewPlaceholder::everyMethodIsSafe() {
     view->setRobot(m_robot);
     const ctr::Snapshot s = fullSnapshot();
     for (int i = 0; i < 5; ++i) view->showSnapshot(s);
-    for (int o = 0; o < 7; ++o) {
+    for (int o = 0; o < 8; ++o) {
         view->setOverlayVisible(static_cast<BackboneView::Overlay>(o), false);
         view->setOverlayVisible(static_cast<BackboneView::Overlay>(o), true);
     }
@@ -119,6 +119,7 @@ void TstBackboneViewPlaceholder::overlayToggles_data() {
     QTest::newRow("base frame") << BackboneView::Overlay::BaseFrame;
     QTest::newRow("grid") << BackboneView::Overlay::Grid;
     QTest::newRow("gravity") << BackboneView::Overlay::Gravity;
+    QTest::newRow("comparison") << BackboneView::Overlay::Comparison;
 }
 
 void TstBackboneViewPlaceholder::overlayToggles() {
@@ -127,7 +128,7 @@ void TstBackboneViewPlaceholder::overlayToggles() {
     QVERIFY(view.overlayVisible(overlay));  // everything on by default
     view.setOverlayVisible(overlay, false);
     QVERIFY(!view.overlayVisible(overlay));
-    for (int o = 0; o < 7; ++o) {
+    for (int o = 0; o < 8; ++o) {
         const auto other = static_cast<BackboneView::Overlay>(o);
         if (other != overlay) QVERIFY(view.overlayVisible(other));
     }
@@ -188,15 +189,20 @@ void TstBackboneViewPlaceholder::frontViewGeometryWithoutOpenGL() {
 
 void TstBackboneViewPlaceholder::tubeColoursAreDistinct() {
     // The palette's hues are far apart (legend and pixel tests rely on it) and away from the
-    // Cosserat overlay's red.
-    float cosseratHue, s, v;
+    // Cosserat overlay's red and the comparison's magenta.
+    float cosseratHue, comparisonHue, s, v;
     BackboneView::overlayColor(BackboneView::Overlay::Cosserat).getHsvF(&cosseratHue, &s, &v);
+    BackboneView::overlayColor(BackboneView::Overlay::Comparison).getHsvF(&comparisonHue, &s, &v);
+    const double dcc = std::abs(double(comparisonHue) - double(cosseratHue)) * 360;
+    QVERIFY(std::min(dcc, 360 - dcc) >= 25);
     for (int i = 0; i < 8; ++i) {
         float hi, si, vi;
         BackboneView::tubeColor(i).getHsvF(&hi, &si, &vi);
         QVERIFY(si > 0.4);
-        double dc = std::abs(double(hi) - double(cosseratHue)) * 360;
-        QVERIFY2(std::min(dc, 360 - dc) >= 25, qPrintable(QString::number(i)));
+        for (const float overlayHue : {cosseratHue, comparisonHue}) {
+            const double dc = std::abs(double(hi) - double(overlayHue)) * 360;
+            QVERIFY2(std::min(dc, 360 - dc) >= 25, qPrintable(QString::number(i)));
+        }
         for (int j = 0; j < i; ++j) {
             float hj, sj, vj;
             BackboneView::tubeColor(j).getHsvF(&hj, &sj, &vj);

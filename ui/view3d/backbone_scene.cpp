@@ -222,12 +222,13 @@ void SceneData::setRobot(const Robot& robot) {
 
     for (LineGeometry& t : tubes) t.clear();
     cosserat.clear();
+    comparison.clear();
     truth.clear();
     markerErrors.clear();
     markerPoints->Reset();
     markerPoints->Modified();
     markerPoly->Modified();
-    hasCosserat = hasTruth = hasMarkers = false;
+    hasCosserat = hasComparison = hasTruth = hasMarkers = false;
     m_shapeCount = 0;
     hud = robot.tubeCount() > 0 ? "waiting for the first estimate" : "";
     status.clear();
@@ -516,6 +517,26 @@ void SceneData::fitBounds(double b[6]) const {
     }
 }
 
+void SceneData::setComparison(const Backbone* b_B, const std::string& label) {
+    comparison.points->Reset();
+    comparison.lines->Reset();
+    vtkIdType m = 0;
+    if (b_B) {
+        const int count = std::min(b_B->count, static_cast<int>(b_B->p_B.size()));
+        for (int k = 0; k < count; ++k) {
+            const Vec3 p = m_robot.X_WB.apply(b_B->p_B[k]);
+            if (p.allFinite()) m = insertPoint(comparison.points, p) + 1;
+        }
+    }
+    hasComparison = m >= 2;
+    if (hasComparison) {
+        comparison.lines->InsertNextCell(static_cast<int>(m));
+        for (vtkIdType k = 0; k < m; ++k) comparison.lines->InsertCellPoint(k);
+    }
+    comparison.commit();
+    comparisonLabel = label;
+}
+
 void SceneData::applyPreset(CameraPreset p, double aspect) {
     preset = p;
     Vec3 dir = -m_front_W, up = m_up_W;  // dir: from the focal point towards the camera
@@ -611,6 +632,9 @@ SceneActors::SceneActors(SceneData& scene, bool onScreen) : m_onScreen(onScreen)
     connectData(m_cosserat, scene.cosserat.poly);
     lineStyle(m_cosserat, BackboneView::overlayColor(Overlay::Cosserat), 2.5f);
     overlay->AddActor(m_cosserat);
+    connectData(m_comparison, scene.comparison.poly);
+    lineStyle(m_comparison, BackboneView::overlayColor(Overlay::Comparison), 2.5f);
+    overlay->AddActor(m_comparison);
     connectData(m_truth, scene.truth.poly);
     lineStyle(m_truth, BackboneView::overlayColor(Overlay::Truth), 2.0f);
     overlay->AddActor(m_truth);
@@ -689,10 +713,12 @@ SceneActors::SceneActors(SceneData& scene, bool onScreen) : m_onScreen(onScreen)
         "1 iso  2 front  3 side  4 top  R reset");
     main->AddViewProp(m_help);
     // ASCII only: the font VTK embeds has no dashes or bullets.
-    const char* legendText[3] = {"--- Cosserat estimate", "- - - simulated truth",
-                                 "o  markers (tracked)"};
-    const Overlay legendOverlay[3] = {Overlay::Cosserat, Overlay::Truth, Overlay::Markers};
-    for (int k = 0; k < 3; ++k) {
+    // The comparison's line is set per frame from its label (sync).
+    const char* legendText[4] = {"--- Cosserat estimate", "--- comparison",
+                                 "- - - simulated truth", "o  markers (tracked)"};
+    const Overlay legendOverlay[4] = {Overlay::Cosserat, Overlay::Comparison, Overlay::Truth,
+                                      Overlay::Markers};
+    for (int k = 0; k < 4; ++k) {
         styleLabel(m_legend[k]->GetTextProperty(), 14,
                    BackboneView::overlayColor(legendOverlay[k]));
         m_legend[k]->SetInput(legendText[k]);
@@ -713,13 +739,23 @@ void SceneActors::sync(const SceneData& scene, int viewportWidth) {
     const int tubeCount = scene.robot().tubeCount();
     for (int i = 0; i < kMaxTubes; ++i) m_tubes[i]->SetVisibility(shape && i < tubeCount);
 
-    const bool legend[3] = {vis(Overlay::Cosserat) && scene.hasCosserat,
+    const bool legend[4] = {vis(Overlay::Cosserat) && scene.hasCosserat,
+                            vis(Overlay::Comparison) && scene.hasComparison,
                             vis(Overlay::Truth) && scene.hasTruth,
                             vis(Overlay::Markers) && scene.hasMarkers};
     m_cosserat->SetVisibility(legend[0]);
-    m_truth->SetVisibility(legend[1]);
-    m_markers->SetVisibility(legend[2]);
-    m_markerErrors->SetVisibility(legend[2] && shape);
+    m_comparison->SetVisibility(legend[1]);
+    m_truth->SetVisibility(legend[2]);
+    m_markers->SetVisibility(legend[3]);
+    m_markerErrors->SetVisibility(legend[3] && shape);
+    // ASCII only (the embedded font): the label is the user's, so anything else becomes '?'.
+    std::string comparisonLegend = "--- ";
+    for (const char c : scene.comparisonLabel.empty() ? std::string("comparison") : scene.comparisonLabel) {
+        const auto u = static_cast<unsigned char>(c);
+        if ((u & 0xC0) == 0x80) continue;  // a UTF-8 continuation byte: one '?' per character
+        comparisonLegend += u >= 32 && u < 127 ? c : '?';
+    }
+    m_legend[1]->SetInput(comparisonLegend.c_str());
     m_tipAxes->SetVisibility(vis(Overlay::TipFrame) && shape);
     const bool base = vis(Overlay::BaseFrame);
     m_baseAxes->SetVisibility(base);
@@ -754,7 +790,7 @@ void SceneActors::sync(const SceneData& scene, int viewportWidth) {
 
     // Legend lines stack down from the top-right corner, only for what is drawn.
     double y = 0.985;
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 4; ++k) {
         m_legend[k]->SetVisibility(legend[k]);
         if (!legend[k]) continue;
         m_legend[k]->GetPositionCoordinate()->SetValue(0.988, y);

@@ -34,7 +34,7 @@ class vtkRenderWindow;
 
 namespace ctr::ui::detail {
 
-inline constexpr int kOverlayCount = 7;
+inline constexpr int kOverlayCount = 8;
 
 inline int overlayIndex(BackboneView::Overlay o) {
     return static_cast<int>(o);
@@ -60,6 +60,10 @@ public:
 
     void setRobot(const Robot& robot);
     void update(const Snapshot& s);
+    /// The second estimate's backbone (base frame B), drawn as a line in the Comparison colour
+    /// until the next call; nullptr or fewer than two finite joints clears it. `label` names it
+    /// in the legend.
+    void setComparison(const Backbone* b_B, const std::string& label);
 
     /// Points the shared camera from the preset's direction at the robot and fits it, for a
     /// viewport of this aspect ratio (width / height).
@@ -82,6 +86,7 @@ public:
     std::array<LineGeometry, kMaxTubes> tubes;
     std::array<vtkNew<vtkTubeFilter>, kMaxTubes> tubeFilters;
     LineGeometry cosserat;
+    LineGeometry comparison;  ///< a second estimate of the same sample (a re-estimated set)
     LineGeometry truth;  ///< dashes: one 2-point cell per dash piece
     vtkNew<vtkPoints> markerPoints;
     vtkNew<vtkPolyData> markerPoly;
@@ -109,6 +114,8 @@ public:
 
     // Per-snapshot state and text.
     bool hasCosserat = false;
+    bool hasComparison = false;
+    std::string comparisonLabel;
     bool hasTruth = false;
     bool hasMarkers = false;
     std::string hud;
@@ -154,14 +161,14 @@ public:
 private:
     bool m_onScreen;
     std::array<vtkNew<vtkActor>, kMaxTubes> m_tubes;
-    vtkNew<vtkActor> m_cosserat, m_truth, m_markers, m_markerErrors;
+    vtkNew<vtkActor> m_cosserat, m_comparison, m_truth, m_markers, m_markerErrors;
     vtkNew<vtkActor> m_baseAxes, m_tipAxes, m_grid, m_scaleBar, m_gravity;
     // Labels of 3D things are 2D text anchored at world points: vtkBillboardTextActor3D costs
     // about 2 ms per label per frame under llvmpipe (5 labels halved the frame rate).
     std::array<vtkNew<vtkTextActor>, 3> m_axisLabels;
     vtkNew<vtkTextActor> m_scaleLabel, m_gravityLabel;
     vtkNew<vtkTextActor> m_hud, m_status, m_gridLabel, m_help;
-    std::array<vtkNew<vtkTextActor>, 3> m_legend;  ///< Cosserat, truth, markers
+    std::array<vtkNew<vtkTextActor>, 4> m_legend;  ///< Cosserat, comparison, truth, markers
 };
 
 }  // namespace ctr::ui::detail

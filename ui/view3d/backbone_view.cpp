@@ -201,6 +201,21 @@ void BackboneView::showSnapshot(const ctr::Snapshot& s) {
     m_impl->repaint();
 }
 
+void BackboneView::showComparison(const ctr::Backbone& b_B, const QString& label) {
+    m_impl->scene.setComparison(&b_B, label.toStdString());
+    m_impl->repaint();
+}
+
+void BackboneView::clearComparison() {
+    if (!m_impl->scene.hasComparison) return;
+    m_impl->scene.setComparison(nullptr, {});
+    m_impl->repaint();
+}
+
+bool BackboneView::hasComparison() const {
+    return m_impl->scene.hasComparison;
+}
+
 void BackboneView::setOverlayVisible(Overlay o, bool visible) {
     const int i = detail::overlayIndex(o);
     if (i < 0 || i >= detail::kOverlayCount) return;
@@ -294,6 +309,8 @@ QColor BackboneView::overlayColor(Overlay o) {
             return {110, 116, 128};
         case Overlay::Gravity:
             return {185, 160, 235};
+        case Overlay::Comparison:
+            return {215, 80, 235};  // magenta, 292 deg: 26 from tube 4's purple, 34 from pink
     }
     return {255, 255, 255};
 }

@@ -23,7 +23,8 @@ namespace ctr::ui {
 class BackboneView : public QWidget {
     Q_OBJECT
 public:
-    enum class Overlay { Cosserat, Truth, Markers, TipFrame, BaseFrame, Grid, Gravity };
+    /// Comparison: a second estimate of the same sample (a re-estimated set, showComparison).
+    enum class Overlay { Cosserat, Truth, Markers, TipFrame, BaseFrame, Grid, Gravity, Comparison };
     enum class CameraPreset { Iso, Front, Side, Top };
 
     /// How the live view reaches the screen. OpenGLWidget: VTK draws into a QOpenGLWidget (the
@@ -65,6 +66,13 @@ public:
     /// s.truth, s.markers, the configuration s.q); GUI thread only; cheap at 60 Hz: updates the
     /// existing VTK points in place, never rebuilds actors per frame; schedules a repaint.
     void showSnapshot(const ctr::Snapshot& s);
+
+    /// A second estimate of the shown sample (base frame B, m), drawn as a line in
+    /// overlayColor(Comparison) with `label` in the legend, until replaced or cleared. Kept
+    /// across showSnapshot (the caller sets it per frame) and dropped by setRobot.
+    void showComparison(const ctr::Backbone& b_B, const QString& label);
+    void clearComparison();
+    bool hasComparison() const;
 
     void setOverlayVisible(Overlay o, bool visible);
     bool overlayVisible(Overlay o) const;
