@@ -208,10 +208,25 @@ RegistrationDialog::RegistrationDialog(const std::string& sessionDir, session::C
     });
     connect(box, &QDialogButtonBox::rejected, this, &QDialog::reject);
 
-    // The fiducials' names: the markers', their positions to be typed.
+    // The fiducials' names: the markers'. Positions from session.json's markers.fiducials
+    // where it names the marker (what `register --method fiducials` reads), else to be typed;
+    // with any of them known, the method starts on fiducials and the window on the session's
+    // last registration.
     std::vector<Fiducial> names;
-    for (const std::string& n : m_series.names) names.push_back({n, Vec3(std::nan(""), 0, 0)});
+    bool anyKnown = false;
+    for (const std::string& n : m_series.names) {
+        Fiducial f{n, Vec3(std::nan(""), 0, 0)};
+        for (const Fiducial& known : m_info.fiducials)
+            if (known.name == n) {
+                f.p_W = known.p_W;
+                anyKnown = true;
+            }
+        names.push_back(f);
+    }
     setFiducials(names);
+    if (anyKnown) setMethod(session::RegistrationMethod::Fiducials);
+    if (m_info.registration && m_info.registration->toT > m_info.registration->fromT)
+        setWindow(m_info.registration->fromT, m_info.registration->toT);
 }
 
 void RegistrationDialog::setMethod(session::RegistrationMethod m) {

@@ -11,6 +11,7 @@
 #include <QSplitter>
 #include <QThread>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <filesystem>
 #include <limits>
 #include <mutex>
@@ -29,7 +30,8 @@ namespace ctr::gui {
 /// by the GUI only after QThread::finished.
 struct SessionEvaluationPanel::Run {
     std::atomic<bool> cancel{false};
-    std::atomic<std::size_t> done{0}, total{0};
+    std::atomic<int> permille{0};        ///< the whole run's progress, 0..1000
+    std::atomic<std::size_t> samples{0};  ///< re-estimated, for the status line
     std::function<void(Run&)> work;  ///< on the worker thread
     std::shared_ptr<session::SessionEvaluation> result;
     std::string error;
@@ -38,12 +40,15 @@ struct SessionEvaluationPanel::Run {
     session::ReestimateSettings settings;
     QString label;
     std::string path;
-    session::RunControl control() {
+    /// A phase of the run fills [from, to] of the one progress bar (a comparison: the
+    /// re-estimation, then the evaluation), so the bar never starts over.
+    session::RunControl control(double from = 0.0, double to = 1.0) {
         session::RunControl c;
         c.cancel = &cancel;
-        c.progress = [this](std::size_t d, std::size_t t) {
-            done = d;
-            total = t;
+        c.progress = [this, from, to](std::size_t d, std::size_t t) {
+            if (t == 0) return;
+            const double f = from + (to - from) * std::min(1.0, static_cast<double>(d) / static_cast<double>(t));
+            permille = std::max(permille.load(), static_cast<int>(1000.0 * f));
         };
         return c;
     }
@@ -165,8 +170,7 @@ void SessionEvaluationPanel::cancel() {
 
 void SessionEvaluationPanel::pollProgress() {
     if (!m_run) return;
-    const std::size_t total = m_run->total;
-    if (total > 0) m_progress->setValue(static_cast<int>(1000.0 * static_cast<double>(m_run->done) / static_cast<double>(total)));
+    m_progress->setValue(m_run->permille);
 }
 
 void SessionEvaluationPanel::onThreadFinished() {
@@ -197,7 +201,7 @@ void SessionEvaluationPanel::onThreadFinished() {
         m_plot->setComparison(m_comparison, run->label);
         m_table->setCursorTime(m_cursorT);
         if (m_comparisonSet)
-            m_status->setText(tr("%1: %2 samples re-estimated into %3").arg(run->label).arg(run->total.load()).arg(m_comparisonPath));
+            m_status->setText(tr("%1: %2 samples re-estimated into %3").arg(run->label).arg(run->samples.load()).arg(m_comparisonPath));
     } else if (run->result) {
         m_evaluation = run->result;
         const session::SessionEvaluation& e = *m_evaluation;
@@ -272,7 +276,8 @@ void SessionEvaluationPanel::startComparison(const session::ReestimateSettings& 
         session::Session s(dir);
         if (!s.indexesComplete()) s.buildIndexes({}, false);
         std::filesystem::create_directories(dir + "/reestimates");
-        const session::ReestimateSummary sum = session::writeEstimates(s, r.settings, r.path, r.control());
+        // The model at every sample, then only at the marker frames: most of the time.
+        const session::ReestimateSummary sum = session::writeEstimates(s, r.settings, r.path, r.control(0.0, 0.9));
         if (sum.cancelled) {
             r.result = std::make_shared<session::SessionEvaluation>();
             r.result->run.cancelled = true;
@@ -280,8 +285,8 @@ void SessionEvaluationPanel::startComparison(const session::ReestimateSettings& 
         }
         const std::size_t samples = sum.samples;
         r.result = std::make_shared<session::SessionEvaluation>(session::evaluateSession(
-            s, r.settings, session::correspondenceOf(s.info()), std::nullopt, r.control()));
-        r.total = samples;  // the status line's count
+            s, r.settings, session::correspondenceOf(s.info()), std::nullopt, r.control(0.9, 1.0)));
+        r.samples = samples;
     };
     startRun(run, tr("Re-estimating (%1)...").arg(label));
 }

@@ -22,6 +22,7 @@
 #include "session_dialogs.h"
 #include "session_evaluation.h"
 #include "test_robots.h"
+#include "view3d/backbone_view.h"
 #include "widgets/error_time_plot.h"
 #include "widgets/marker_error_table.h"
 #include "widgets/session_timeline.h"
@@ -280,6 +281,20 @@ void TestSessionEvaluationGui::registrationFromFiducialsAndRefusals() {
     QVERIFY(!d.compute());
     QVERIFY2(d.errorText().contains("collinear"), qPrintable(d.errorText()));
     QVERIFY(!d.outcome().has_value());
+
+    // session.json's markers.fiducials prefill the table and choose the method: Compute works
+    // as it opens, as `register --method fiducials` does with no file given.
+    SessionInfo withFiducials = readSessionJson(dir);
+    withFiducials.fiducials = fiducialsW();
+    writeSessionJson(dir, withFiducials);
+    gui::RegistrationDialog pre(dir, {});
+    QCOMPARE(pre.fiducialTable()->rowCount(), 4);
+    const auto* x3 = qobject_cast<const QDoubleSpinBox*>(pre.fiducialTable()->cellWidget(2, 1));
+    QVERIFY(x3);
+    QVERIFY(std::abs(x3->value() - fiducialsW()[2].p_W.x() * 1e3) < 1e-4);  // mm, 4 decimals
+    QVERIFY2(pre.compute(), qPrintable(pre.errorText()));
+    QVERIFY((pre.outcome()->registration.t_WT - kTrueT).norm() < 1e-6);
+    QVERIFY((pre.outcome()->registration.R_WT - trueR()).norm() < 1e-5);
 }
 
 void TestSessionEvaluationGui::panelEvaluatesInTheBackground() {
@@ -360,6 +375,24 @@ void TestSessionEvaluationGui::windowFollowsTheSharedCursor() {
     const double pixel = (t1 - t0) / plot->plotRect().width();
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.latestSnapshot().t - 0.5) < pixel + 1e-3, 5000);
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(p->table()->cursorTime() - 0.5) < pixel + 1e-3, 5000);
+
+    // A second estimate (Re-estimate...): the 3D view draws its backbone at the shown sample
+    // beside the first, under View > Comparison estimate; none before one exists.
+    QVERIFY(!w.view()->hasComparison());
+    QSignalSpy done(p, &gui::SessionEvaluationPanel::evaluationFinished);
+    Session recorded(dir);
+    ReestimateSettings other = settingsOf(recorded);
+    other.pipeline.estimator.linksPerSegment = 30;
+    p->startComparison(other, "thirty");
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 30000);
+    QVERIFY2(p->comparison(), qPrintable(p->statusText()));
+    emit w.timeline()->seekRequested(1.0);
+    QTRY_VERIFY_WITH_TIMEOUT(w.view()->hasComparison(), 5000);
+    auto* action = w.findChild<QAction*>("overlay/comparison");
+    QVERIFY(action && action->isChecked());
+    action->setChecked(false);
+    QVERIFY(!w.view()->overlayVisible(ui::BackboneView::Overlay::Comparison));
+    action->setChecked(true);
 }
 
 void TestSessionEvaluationGui::reestimateComparesTwoEstimates() {
