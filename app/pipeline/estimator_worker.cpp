@@ -209,6 +209,9 @@ struct EstimatorWorker::Loop {
     const Configuration& take(const WrenchSample& s, std::int64_t received,
                               std::int64_t& acquired) noexcept;
     void tareEvent(EstimatorWorker& w, TareEvent event, std::int64_t acquired);
+    // The tare last published to tareInForce() and the previous sample's host time.
+    Wrench publishedTare;
+    std::int64_t previousAcquired = 0;
     void skip(EstimatorWorker& w, const WrenchSample& s, std::int64_t received);
     void process(EstimatorWorker& w, const WrenchSample& s, bool newest);
     void runCosserat(const Configuration& q, const Wrench& w_B, std::int64_t now,
@@ -423,6 +426,15 @@ void EstimatorWorker::Loop::tareEvent(EstimatorWorker& w, TareEvent event, std::
     // Once per tare; `acquired` is the host time of the sample it was applied at, the time a
     // recording gives the tare (the recorder's events are stamped on the host clock).
     if (event == TareEvent::Applied) emit w.tareApplied(engine->pipeline.tare(), acquired);
+    // tareInForce(): whatever changed the tare (a tare, a clear, a new robot, a recorded tare
+    // of a replay), published with the sample after which it is in force (tare_rule.h): this
+    // one for a tare computed on it, the one before for a tare set before this sample.
+    const Wrench& now = engine->pipeline.tare();
+    if (now.force != publishedTare.force || now.moment != publishedTare.moment) {
+        publishedTare = now;
+        w.publishTare(now, event == TareEvent::Applied ? acquired : previousAcquired);
+    }
+    previousAcquired = acquired;
     if (event == TareEvent::Refused) {
         // Rare (the configuration is invalid) and not per sample, so a signal is fine.
         emit w.errorOccurred(
@@ -803,6 +815,7 @@ bool EstimatorWorker::start() {
         resolveSampleRate(settings, loop->sourceRateHz, rateHz);
         loop->engine = std::make_unique<Engine>(robot, settings, loop->fullScale, rateHz);
         loop->engine->pipeline.setTare(m_savedTare);
+        loop->publishedTare = tareInForce().tare_B;  // a change at the first sample is published
         reserveBackbone(loop->truth, lineCapacity(robot));
         loop->guiQ = Configuration::home(robot.tubeCount());
         m_guiConfiguration.update();
@@ -949,6 +962,37 @@ void EstimatorWorker::setRecordedTares(std::vector<session::RecordedTare> tares)
 
 void EstimatorWorker::requestTare() {
     m_tareRequested.store(true, std::memory_order_release);
+}
+
+void EstimatorWorker::publishTare(const Wrench& tare_B, std::int64_t sinceHostNs) noexcept {
+    // A sequence lock: odd while writing; one writer (the worker thread, or the GUI thread
+    // while no worker thread runs).
+    const std::uint64_t seq = m_tareSeq.load(std::memory_order_relaxed);
+    m_tareSeq.store(seq + 1, std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_release);
+    for (int a = 0; a < 3; ++a) {
+        m_tareValues[static_cast<std::size_t>(a)].store(tare_B.force[a], std::memory_order_relaxed);
+        m_tareValues[static_cast<std::size_t>(a + 3)].store(tare_B.moment[a], std::memory_order_relaxed);
+    }
+    m_tareSince.store(sinceHostNs, std::memory_order_relaxed);
+    m_tareSeq.store(seq + 2, std::memory_order_release);
+}
+
+EstimatorWorker::TareInForce EstimatorWorker::tareInForce() const noexcept {
+    TareInForce out;
+    for (;;) {
+        const std::uint64_t seq = m_tareSeq.load(std::memory_order_acquire);
+        if (seq & 1u) continue;  // a write in progress: a few stores, never long
+        for (int a = 0; a < 3; ++a) {
+            out.tare_B.force[a] = m_tareValues[static_cast<std::size_t>(a)].load(std::memory_order_relaxed);
+            out.tare_B.moment[a] = m_tareValues[static_cast<std::size_t>(a + 3)].load(std::memory_order_relaxed);
+        }
+        out.sinceHostNs = m_tareSince.load(std::memory_order_relaxed);
+        std::atomic_thread_fence(std::memory_order_acquire);
+        if (m_tareSeq.load(std::memory_order_relaxed) == seq) break;
+    }
+    out.set = !out.tare_B.force.isZero(0) || !out.tare_B.moment.isZero(0);
+    return out;
 }
 
 void EstimatorWorker::clearTare() {

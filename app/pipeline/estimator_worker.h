@@ -190,6 +190,18 @@ public:
     /// recorded tare or seek.
     void setRecordedTares(std::vector<session::RecordedTare> tares);
 
+    /// The tare the estimator applies now (base frame; zero: none) and the host time of the
+    /// sample after which it is in force (ctr/tare_rule.h). Any thread, lock-free; follows
+    /// every change (requestTare, clearTare, a new robot, a replay's recorded tares) within a
+    /// sample. The recorder writes it as the session's first tare event, so that a recording
+    /// started after a tare replays tared from its first sample.
+    struct TareInForce {
+        bool set = false;
+        Wrench tare_B;
+        std::int64_t sinceHostNs = 0;
+    };
+    TareInForce tareInForce() const noexcept;
+
     /// The settings and robot last given (applied, or about to be). Thread-safe copies.
     WorkerSettings settings() const;
     Robot robot() const;
@@ -268,6 +280,11 @@ private:
 
     std::atomic<bool> m_tareRequested{false}, m_tareCleared{false};
     Wrench m_savedTare;  // the tare across stop() / start() (GUI thread, thread not running)
+    // tareInForce(): a sequence lock over the tare and its time (publishTare).
+    void publishTare(const Wrench& tare_B, std::int64_t sinceHostNs) noexcept;
+    std::atomic<std::uint64_t> m_tareSeq{0};
+    std::array<std::atomic<double>, 6> m_tareValues{};
+    std::atomic<std::int64_t> m_tareSince{0};
 
     // Recording hand-over (setRecordTap): the GUI thread stores the tap, then bumps the
     // request generation; the worker, at the top of each loop round, adopts the tap of a new

@@ -4,6 +4,7 @@
 #include <QFile>
 #include <QMetaObject>
 
+#include <algorithm>
 #include <chrono>
 
 #include "ctr/devices/drive.h"
@@ -104,6 +105,13 @@ bool SessionRecorder::start(const QString& dir, session::SessionInfo info, const
     {
         std::lock_guard lock(m_eventMutex);
         m_events.clear();
+        // A tare already in force is the session's first tare, at the sample it was applied
+        // after (before the start: t < 0), so a replay and a re-estimation apply it to every
+        // recorded sample, as the operator saw them.
+        // (One applied after the start is the GUI's tare event, MainWindow::onTareApplied.)
+        if (const EstimatorWorker::TareInForce tare = m_worker.tareInForce(); tare.set && tare.sinceHostNs <= m_startNs)
+            m_events.push_back({tare.sinceHostNs, "tare", "estimator",
+                                "tare in force when recording started (base frame, N and N·m)", true, tare.tare_B});
         m_events.push_back({m_startNs, "start", "recorder", "recording started", false, {}});
     }
     if (options.initialConfiguration)

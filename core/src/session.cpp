@@ -1,4 +1,5 @@
 #include "ctr/session.h"
+#include "ctr/tare_rule.h"
 
 #include <algorithm>
 #include <fcntl.h>
@@ -874,7 +875,19 @@ CropCounts cropSession(const std::string& src, double fromT, double toT, const s
     {
         StreamWriter ev(join(dst, kEventsCsv), eventsHeader(), false);
         std::string line;
-        for (const SessionEvent& e : s.readEvents()) {
+        const std::vector<SessionEvent> events = s.readEvents();
+        // The tare in force at fromT (recorded before the range) stays the crop's first tare
+        // event, at its own time: the crop replays and re-estimates tared as the original.
+        const SessionEvent* carried = nullptr;
+        for (const SessionEvent& e : events)
+            if (e.kind == "tare" && e.values && tareInForce(RecordedTare{e.t, *e.values}, fromT) &&
+                (!carried || e.t >= carried->t))
+                carried = &e;
+        if (carried) {
+            appendEventRow(line, carried->t, carried->kind, carried->source, carried->message, &*carried->values);
+            ev.appendRaw(line);
+        }
+        for (const SessionEvent& e : events) {
             if (e.t < fromT || e.t > toT) continue;
             line.clear();
             appendEventRow(line, e.t, e.kind, e.source, e.message, e.values ? &*e.values : nullptr);

@@ -624,7 +624,16 @@ void TestSession::cropKeepsTheRangeBitForBit() {
                 w.appendMarkers(f);
             }
         }
+        // Tares before the range (the later is in force at 0.25 s) and one inside it.
+        Wrench ta, tb, tc;
+        ta.force = Vec3(0.1, 0, 0);
+        tb.force = Vec3(0, 0.2, 0);
+        tb.moment = Vec3(0, 0, 3e-3);
+        tc.force = Vec3(0, 0, 0.3);
+        w.appendEvent(info.startSteadyNs + 100'000'000, "tare", "estimator", "tare a", &ta);
+        w.appendEvent(info.startSteadyNs + 200'000'000, "tare", "estimator", "tare b", &tb);
         w.appendEvent(info.startSteadyNs + 300'000'000, "note", "user", "inside, \"quoted\"");
+        w.appendEvent(info.startSteadyNs + 400'000'000, "tare", "estimator", "tare c", &tc);
         w.appendEvent(info.startSteadyNs + 900'000'000, "note", "user", "outside");
         w.close();
     }
@@ -634,7 +643,7 @@ void TestSession::cropKeepsTheRangeBitForBit() {
     QCOMPARE(c.wrench, std::uint64_t{2001});
     QCOMPARE(c.estimates, std::uint64_t{2001});
     QCOMPARE(c.config, std::uint64_t{4});  // t = 0.125 (in force at 0.25), 0.25, 0.375, 0.5
-    QCOMPARE(c.events, std::uint64_t{1});
+    QCOMPARE(c.events, std::uint64_t{3});  // tare b (in force at 0.25 s), the note, tare c
     QCOMPARE(c.markers, std::uint64_t{2 * 26});
     Session part(out);
     QVERIFY(part.indexesComplete());
@@ -654,7 +663,16 @@ void TestSession::cropKeepsTheRangeBitForBit() {
     const MarkerSeries m = readMarkerCsv(out + "/markers.csv");
     QCOMPARE(m.frames(), std::size_t{26});
     QCOMPARE(m.t.front(), 0.25);
-    QCOMPARE(QString::fromStdString(part.readEvents().at(0).message), QStringLiteral("inside, \"quoted\""));
+    const std::vector<SessionEvent> partEvents = part.readEvents();
+    QCOMPARE(partEvents.size(), std::size_t{3});
+    QCOMPARE(QString::fromStdString(partEvents.at(1).message), QStringLiteral("inside, \"quoted\""));
+    // The crop replays with the original's tares: b from its start, then c.
+    const std::vector<RecordedTare> tares = recordedTares(partEvents);
+    QCOMPARE(tares.size(), std::size_t{2});
+    QCOMPARE(tares[0].t, 0.2);
+    QVERIFY(tares[0].tare_B.force == Vec3(0, 0.2, 0) && tares[0].tare_B.moment == Vec3(0, 0, 3e-3));
+    QCOMPARE(tares[1].t, 0.4);
+    QVERIFY(tares[1].tare_B.force == Vec3(0, 0, 0.3));
     try {
         cropSession(dir, 5, 6, tmp.filePath("none").toStdString());
         QFAIL("a range outside the session was cropped");

@@ -76,6 +76,7 @@ private slots:
     void recordedSessionReadsBackBitEqual();
     void fullDiskStopsTheWritingNotTheEstimator();
     void refusesAFolderInUse();
+    void tareInForceAtTheStartIsTheFirstTareEvent();
 };
 
 void TestSessionRecorder::recordedSessionReadsBackBitEqual() {
@@ -209,3 +210,66 @@ void TestSessionRecorder::refusesAFolderInUse() {
 
 QTEST_GUILESS_MAIN(TestSessionRecorder)
 #include "tst_session_recorder.moc"
+
+void TestSessionRecorder::tareInForceAtTheStartIsTheFirstTareEvent() {
+    // Tared before recording: events.csv starts with that tare, stamped with the sample it was
+    // applied after (before the start, t < 0), so every recorded sample replays tared.
+    FakeDevice dev;
+    dev.endless = true;
+    dev.stampEndless = true;
+    dev.endlessRaw_S.force = Vec3(0.2, -0.1, 0.3);  // a bias the model does not explain
+    dev.endlessRaw_S.moment = Vec3(1e-3, 2e-3, -1e-3);
+    WorkerSettings settings;
+    settings.tareSamples = 100;
+    EstimatorWorker worker(test::paperTwoTubeRobot(), settings);
+    QVERIFY(worker.attach(&dev));
+    QVERIFY(!worker.tareInForce().set);
+    QSignalSpy applied(&worker, &EstimatorWorker::tareApplied);
+    QVERIFY(worker.start());
+    QVERIFY(dev.start());
+    worker.requestTare();
+    QTRY_COMPARE_WITH_TIMEOUT(applied.count(), 1, kTimeoutMs);
+    const Wrench tare_B = applied.at(0).at(0).value<Wrench>();
+    const qint64 appliedNs = applied.at(0).at(1).value<qint64>();
+    const EstimatorWorker::TareInForce inForce = worker.tareInForce();
+    QVERIFY(inForce.set);
+    QCOMPARE(inForce.sinceHostNs, appliedNs);
+    QVERIFY((inForce.tare_B.force - tare_B.force).norm() == 0 && (inForce.tare_B.moment - tare_B.moment).norm() == 0);
+    QVERIFY(tare_B.force.norm() > 0.1);
+
+    QTemporaryDir tmp;
+    SessionRecorder recorder(worker);
+    QString error;
+    QVERIFY2(recorder.start(tmp.filePath("tared"), info(), {}, &error), qPrintable(error));
+    const std::int64_t samplesAtStart = latest(worker).samples;
+    QTRY_VERIFY_WITH_TIMEOUT(latest(worker).samples > samplesAtStart + 500, kTimeoutMs);
+    const SessionRecorder::Status st = recorder.stop();
+    QVERIFY2(!st.failed, qPrintable(st.error));
+
+    session::Session s(tmp.filePath("tared").toStdString());
+    const auto events = s.readEvents();
+    QVERIFY(events.size() >= 3);
+    QCOMPARE(QString::fromStdString(events[0].kind), QStringLiteral("tare"));
+    QVERIFY(events[0].values.has_value());
+    const double tareT = static_cast<double>(appliedNs - s.info().startSteadyNs) * 1e-9;
+    QCOMPARE(events[0].t, tareT);
+    QVERIFY(events[0].t < 0);
+    QVERIFY((events[0].values->force - tare_B.force).norm() < 1e-12);
+    QVERIFY((events[0].values->moment - tare_B.moment).norm() < 1e-12);
+    QCOMPARE(QString::fromStdString(events[1].kind), QStringLiteral("start"));
+    const auto tares = session::recordedTares(events);
+    QCOMPARE(tares.size(), std::size_t{1});
+    // Every recorded sample comes after it: in force for all of them.
+    QVERIFY(s.wrench().rowCount() > 0);
+    QVERIFY(s.wrench().firstT() > tares[0].t);
+
+    // Cleared: the next recording has no tare event.
+    worker.clearTare();
+    QTRY_VERIFY_WITH_TIMEOUT(!worker.tareInForce().set, kTimeoutMs);
+    QVERIFY2(recorder.start(tmp.filePath("untared"), info(), {}, &error), qPrintable(error));
+    recorder.stop();
+    worker.stop();
+    dev.stop();
+    session::Session u(tmp.filePath("untared").toStdString());
+    QVERIFY(session::recordedTares(u.readEvents()).empty());
+}
