@@ -4,6 +4,8 @@
 #   ctr_ui_chart   QPainter XY charts (Qt Gui only; the CLI's PNG reports use it)
 #   ctr_ui_view3d  the VTK 3D backbone view in our own QOpenGLWidget (view3d/)
 #   ctr_ui_widgets wrench plots, tube controls, robot editor, estimator settings (widgets/)
+#   ctr_ui_export  exports for reports (issue 12): file names, atomic writes (export/), and the
+#                  image, SVG, video and PDF writers the GUI and the CLI share
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets)
 
 add_library(ctr_ui_common STATIC
@@ -25,6 +27,12 @@ add_library(ctr::ui_chart ALIAS ctr_ui_chart)
 target_include_directories(ctr_ui_chart PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_chart PUBLIC ctr::core ctr::ui_common Qt6::Gui)
 ctrsense_target_defaults(ctr_ui_chart)
+
+add_library(ctr_ui_export STATIC export/export_file.h export/export_file.cpp)
+add_library(ctr::ui_export ALIAS ctr_ui_export)
+target_include_directories(ctr_ui_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ctr_ui_export PUBLIC ctr::core ctr::ui_common Qt6::Gui)
+ctrsense_target_defaults(ctr_ui_export)
 
 add_subdirectory(view3d)
 add_subdirectory(widgets)
