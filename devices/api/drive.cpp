@@ -385,4 +385,51 @@ void DriveDevice::setCommandedConfiguration(const Configuration& q) {
     m_commanded = q;
 }
 
+// ---- MailboxDriveDevice -------------------------------------------------------------------
+
+MailboxDriveDevice::MailboxDriveDevice(QString name, int tubes, const QueueCapacities& capacities,
+                                       QObject* parent)
+    : DriveDevice(tubes, capacities, parent), m_name(std::move(name)) {}
+
+bool MailboxDriveDevice::post(const Command& command) {
+    const bool motion = command.kind == CommandKind::Move || command.kind == CommandKind::Home;
+    std::lock_guard<std::mutex> lock(m_mailMutex);
+    if (m_mailCount >= (motion ? kMailboxForMoves : kMailbox)) return false;
+    m_mail[static_cast<std::size_t>((m_mailHead + m_mailCount) % kMailbox)] = command;
+    ++m_mailCount;
+    return true;
+}
+
+bool MailboxDriveDevice::takeCommand(Command& out) {
+    std::lock_guard<std::mutex> lock(m_mailMutex);
+    if (m_mailCount == 0) return false;
+    out = m_mail[static_cast<std::size_t>(m_mailHead)];
+    m_mailHead = (m_mailHead + 1) % kMailbox;
+    --m_mailCount;
+    return true;
+}
+
+void MailboxDriveDevice::clearMailbox() {
+    std::lock_guard<std::mutex> lock(m_mailMutex);
+    m_mailCount = 0;
+}
+
+QString MailboxDriveDevice::doMoveTo(SetpointId id, const Configuration& target) {
+    if (!post({CommandKind::Move, id, target}))
+        return QStringLiteral("%1: busy (%2 commands waiting)").arg(m_name).arg(kMailboxForMoves);
+    return {};
+}
+
+QString MailboxDriveDevice::doHome(SetpointId id) {
+    if (!post({CommandKind::Home, id, Configuration::home(tubeCount())}))
+        return QStringLiteral("%1: busy (%2 commands waiting)").arg(m_name).arg(kMailboxForMoves);
+    return {};
+}
+
+void MailboxDriveDevice::doFeedHold() { post({CommandKind::Hold, 0, {}}); }
+void MailboxDriveDevice::doResume() { post({CommandKind::Resume, 0, {}}); }
+void MailboxDriveDevice::doStopMotion() { post({CommandKind::Stop, 0, {}}); }
+void MailboxDriveDevice::doUnlock() { post({CommandKind::Unlock, 0, {}}); }
+void MailboxDriveDevice::doReset() { post({CommandKind::Reset, 0, {}}); }
+
 }  // namespace ctr::devices

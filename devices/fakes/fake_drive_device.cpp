@@ -126,7 +126,7 @@ QList<Dof> FakeDriveSettings::mappedDofs(int tubeCount) const {
 }
 
 FakeDriveDevice::FakeDriveDevice(const FakeDriveSettings& settings, QObject* parent)
-    : FakeDevice(settings.faults, settings.tubes, queuesFor(settings), parent),
+    : FakeDevice(settings.faults, QStringLiteral("fakedrive"), settings.tubes, queuesFor(settings), parent),
       m_settings(FakeDriveSettings::fromJson(settings.toJson())),  // held to the schema
       m_dofSetting(dofsOfSetting(settings.dofs)) {
     m_q = Configuration::home(tubeCount());
@@ -157,54 +157,10 @@ bool FakeDriveDevice::open(QString& error) {
     if (m_q.tubeCount != tubeCount()) m_q = Configuration::home(tubeCount());
     m_motion = Motion{};
     m_alarmed = false;
-    {
-        std::lock_guard<std::mutex> lock(m_mailMutex);
-        m_mailCount = 0;
-    }
+    clearMailbox();
     setMotionState(MotionState::Idle);
     setCommandedConfiguration(m_q);
     return true;
-}
-
-bool FakeDriveDevice::post(const Command& command) {
-    const bool motion = command.kind == CommandKind::Move || command.kind == CommandKind::Home;
-    std::lock_guard<std::mutex> lock(m_mailMutex);
-    if (m_mailCount >= (motion ? kMailboxForMoves : kMailbox)) return false;
-    m_mail[static_cast<std::size_t>((m_mailHead + m_mailCount) % kMailbox)] = command;
-    ++m_mailCount;
-    return true;
-}
-
-QString FakeDriveDevice::doMoveTo(SetpointId id, const Configuration& target) {
-    if (!post({CommandKind::Move, id, target}))
-        return QStringLiteral("fakedrive: busy (%1 commands waiting)").arg(kMailboxForMoves);
-    return {};
-}
-
-QString FakeDriveDevice::doHome(SetpointId id) {
-    if (!post({CommandKind::Home, id, Configuration::home(tubeCount())}))
-        return QStringLiteral("fakedrive: busy (%1 commands waiting)").arg(kMailboxForMoves);
-    return {};
-}
-
-void FakeDriveDevice::doFeedHold() {
-    post({CommandKind::Hold, 0, {}});
-}
-
-void FakeDriveDevice::doResume() {
-    post({CommandKind::Resume, 0, {}});
-}
-
-void FakeDriveDevice::doStopMotion() {
-    post({CommandKind::Stop, 0, {}});
-}
-
-void FakeDriveDevice::doUnlock() {
-    post({CommandKind::Unlock, 0, {}});
-}
-
-void FakeDriveDevice::doReset() {
-    post({CommandKind::Reset, 0, {}});
 }
 
 Configuration FakeDriveDevice::positionAt(std::int64_t nowNs) const {
@@ -293,17 +249,8 @@ void FakeDriveDevice::apply(const Command& c, std::int64_t nowNs) {
 }
 
 void FakeDriveDevice::take(std::int64_t nowNs) {
-    for (;;) {
-        Command c;
-        {
-            std::lock_guard<std::mutex> lock(m_mailMutex);
-            if (m_mailCount == 0) return;
-            c = m_mail[static_cast<std::size_t>(m_mailHead)];
-            m_mailHead = (m_mailHead + 1) % kMailbox;
-            --m_mailCount;
-        }
-        apply(c, nowNs);
-    }
+    Command c;
+    while (takeCommand(c)) apply(c, nowNs);
 }
 
 void FakeDriveDevice::publish(std::int64_t nowNs) {
@@ -337,8 +284,7 @@ void FakeDriveDevice::linkDown(std::int64_t nowNs) {
 }
 
 void FakeDriveDevice::linkUp() {
-    std::lock_guard<std::mutex> lock(m_mailMutex);
-    m_mailCount = 0;  // nothing reaches a drive whose link is down
+    clearMailbox();  // nothing reaches a drive whose link is down
 }
 
 void FakeDriveDevice::period(std::int64_t now) {

@@ -162,7 +162,7 @@ QJsonObject GrblDriveSettings::toJson() const {
 }
 
 GrblDriveDevice::GrblDriveDevice(const GrblDriveSettings& settings, QObject* parent)
-    : DriveDevice(settings.tubes, queuesFor(settings), parent),
+    : MailboxDriveDevice(QStringLiteral("grbl"), settings.tubes, queuesFor(settings), parent),
       m_settings(GrblDriveSettings::fromJson(settings.toJson())),  // held to the schema
       m_map(GrblAxisMap::parse(m_settings.map.toStdString())) {}
 
@@ -211,55 +211,11 @@ bool GrblDriveDevice::open(QString& error) {
         }
     }
     if (m_firstStartNs == 0) m_firstStartNs = steadyNowNs();
-    {
-        std::lock_guard<std::mutex> lock(m_mailMutex);
-        m_mailCount = 0;
-    }
+    clearMailbox();
     return true;
 }
 
 // ---- the controlling thread ----------------------------------------------------------------
-
-bool GrblDriveDevice::post(const Command& command) {
-    const bool motion = command.kind == CommandKind::Move || command.kind == CommandKind::Home;
-    std::lock_guard<std::mutex> lock(m_mailMutex);
-    if (m_mailCount >= (motion ? kMailboxForMoves : kMailbox)) return false;
-    m_mail[static_cast<std::size_t>((m_mailHead + m_mailCount) % kMailbox)] = command;
-    ++m_mailCount;
-    return true;
-}
-
-QString GrblDriveDevice::doMoveTo(SetpointId id, const Configuration& target) {
-    if (!post({CommandKind::Move, id, target}))
-        return QStringLiteral("grbl: busy (%1 commands waiting)").arg(kMailboxForMoves);
-    return {};
-}
-
-QString GrblDriveDevice::doHome(SetpointId id) {
-    if (!post({CommandKind::Home, id, Configuration::home(tubeCount())}))
-        return QStringLiteral("grbl: busy (%1 commands waiting)").arg(kMailboxForMoves);
-    return {};
-}
-
-void GrblDriveDevice::doFeedHold() {
-    post({CommandKind::Hold, 0, {}});
-}
-
-void GrblDriveDevice::doResume() {
-    post({CommandKind::Resume, 0, {}});
-}
-
-void GrblDriveDevice::doStopMotion() {
-    post({CommandKind::Stop, 0, {}});
-}
-
-void GrblDriveDevice::doUnlock() {
-    post({CommandKind::Unlock, 0, {}});
-}
-
-void GrblDriveDevice::doReset() {
-    post({CommandKind::Reset, 0, {}});
-}
 
 // ---- the device thread ---------------------------------------------------------------------
 
@@ -290,8 +246,7 @@ void GrblDriveDevice::run() {
         }
         if (everUp) {
             ++m_reconnects;
-            std::lock_guard<std::mutex> lock(m_mailMutex);
-            m_mailCount = 0;  // nothing said while the link was down reaches the new one
+            clearMailbox();  // nothing said while the link was down reaches the new one
         }
         everUp = true;
         announced = false;
@@ -481,17 +436,8 @@ bool GrblDriveDevice::readAvailable() {
 }
 
 void GrblDriveDevice::takeMail(std::int64_t nowNs) {
-    for (;;) {
-        Command c;
-        {
-            std::lock_guard<std::mutex> lock(m_mailMutex);
-            if (m_mailCount == 0) return;
-            c = m_mail[static_cast<std::size_t>(m_mailHead)];
-            m_mailHead = (m_mailHead + 1) % kMailbox;
-            --m_mailCount;
-        }
-        apply(c, nowNs);
-    }
+    Command c;
+    while (takeCommand(c)) apply(c, nowNs);
 }
 
 void GrblDriveDevice::queueLine(std::string text, LineKind kind, SetpointId id) {

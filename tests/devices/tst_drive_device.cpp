@@ -131,6 +131,22 @@ std::unique_ptr<RecordingDrive> runningDrive(QList<Dof> mapped = allDofs(2)) {
     return d;
 }
 
+/// A mailbox drive whose device thread never takes: the test takes, as the thread would.
+class MailDrive : public MailboxDriveDevice {
+public:
+    MailDrive() : MailboxDriveDevice(QStringLiteral("maildrive"), 2) {}
+    ~MailDrive() override { stop(); }
+    QString kind() const override { return QStringLiteral("maildrive"); }
+    QList<Dof> mappedDofs() const override { return allDofs(2); }
+    using MailboxDriveDevice::clearMailbox;
+    using MailboxDriveDevice::takeCommand;
+
+protected:
+    void run() override {
+        while (!stopRequested()) sleepUnlessStopped(std::chrono::milliseconds(5));
+    }
+};
+
 }  // namespace
 
 class TestDriveDevice : public QObject {
@@ -156,6 +172,7 @@ private slots:
     void robotGivesTheTubeCount();
     void setConfigurationSetpointIsMoveTo();
     void actualConfigurationIsTheLastReport();
+    void mailboxKeepsRoomForHoldAndStop();
 };
 
 void TestDriveDevice::motionStateNames() {
@@ -522,3 +539,48 @@ void TestDriveDevice::actualConfigurationIsTheLastReport() {
 
 QTEST_GUILESS_MAIN(TestDriveDevice)
 #include "tst_drive_device.moc"
+
+void TestDriveDevice::mailboxKeepsRoomForHoldAndStop() {
+    // The fake drive's and the GRBL drive's mailbox: moves fill kMailboxForMoves entries and
+    // are then refused with the drive's name; a hold, a stop, a reset still fit up to kMailbox;
+    // the device thread takes them in order; clearMailbox forgets what waits.
+    MailDrive d;
+    d.setRobot(test::paperTwoTubeRobot());
+    QVERIFY(d.start());
+    QSignalSpy rejected(&d, &DriveDevice::setpointRejected);
+    std::vector<SetpointId> ids;
+    for (int k = 0; k < MailboxDriveDevice::kMailboxForMoves; ++k) {
+        ids.push_back(d.moveTo(config(0.001 * k, -0.02, 0.0, -0.01)));
+        QVERIFY(ids.back() > 0);
+    }
+    QCOMPARE(rejected.count(), 0);
+    d.moveTo(config(0.5, -0.02, 0.0, -0.01));
+    QCOMPARE(rejected.count(), 1);
+    QCOMPARE(rejected.at(0).at(1).toString(), QStringLiteral("maildrive: busy (48 commands waiting)"));
+    const int others = MailboxDriveDevice::kMailbox - MailboxDriveDevice::kMailboxForMoves;
+    for (int k = 0; k < others + 3; ++k) d.feedHold();  // the last 3 find no room
+    MailboxDriveDevice::Command c;
+    for (int k = 0; k < MailboxDriveDevice::kMailboxForMoves; ++k) {
+        QVERIFY(d.takeCommand(c));
+        QVERIFY(c.kind == MailboxDriveDevice::CommandKind::Move);
+        QCOMPARE(c.id, ids[static_cast<std::size_t>(k)]);
+        QCOMPARE(c.target.alpha[0], 0.001 * k);
+    }
+    int holds = 0;
+    while (d.takeCommand(c)) {
+        QVERIFY(c.kind == MailboxDriveDevice::CommandKind::Hold);
+        ++holds;
+    }
+    QCOMPARE(holds, others);
+    // Room again; a home carries the home configuration; cleared, nothing waits.
+    d.stopMotion();
+    QVERIFY(d.takeCommand(c));
+    QVERIFY(c.kind == MailboxDriveDevice::CommandKind::Stop);
+    d.home();
+    QVERIFY(d.takeCommand(c));
+    QVERIFY(c.kind == MailboxDriveDevice::CommandKind::Home);
+    QVERIFY(same(c.target, Configuration::home(2)));
+    d.unlock();
+    d.clearMailbox();
+    QVERIFY(!d.takeCommand(c));
+}

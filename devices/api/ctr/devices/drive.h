@@ -34,6 +34,7 @@
 #include <QList>
 #include <QString>
 
+#include <array>
 #include <atomic>
 #include <mutex>
 #include <optional>
@@ -213,6 +214,50 @@ private:
     mutable std::mutex m_actualMutex;  // held for a copy of a plain value, never longer
     ConfigurationSample m_actual;
     bool m_haveActual = false;
+};
+
+/// A drive whose hardware is served by its own device thread: the controlling thread's hooks
+/// (doMoveTo, doHome, doFeedHold, ...) post commands into a bounded mailbox, and the device
+/// thread takes them in order (takeCommand) and applies them. The one mailbox of the fake drive
+/// and the GRBL drive. Moves leave room for the others (kMailbox - kMailboxForMoves entries),
+/// so that a hold, a stop or a reset always fits.
+class CTR_DEVICES_EXPORT MailboxDriveDevice : public DriveDevice {
+public:
+    enum class CommandKind { Move, Home, Hold, Resume, Stop, Unlock, Reset };
+    struct Command {
+        CommandKind kind = CommandKind::Stop;
+        SetpointId id = 0;
+        Configuration target;
+    };
+    static constexpr int kMailbox = 64;
+    static constexpr int kMailboxForMoves = 48;
+
+protected:
+    /// `name` starts the refusal of a full mailbox ("grbl: busy (48 commands waiting)").
+    MailboxDriveDevice(QString name, int tubes, const QueueCapacities& capacities = {},
+                       QObject* parent = nullptr);
+
+    QString doMoveTo(SetpointId id, const Configuration& target) override;
+    QString doHome(SetpointId id) override;
+    void doFeedHold() override;
+    void doResume() override;
+    void doStopMotion() override;
+    void doUnlock() override;
+    void doReset() override;
+
+    /// Device thread: the oldest command waiting, if any.
+    bool takeCommand(Command& out);
+    /// Forgets every command waiting (a restarted or reconnected drive: nothing said before
+    /// reaches it). Any thread.
+    void clearMailbox();
+
+private:
+    bool post(const Command& command);
+
+    const QString m_name;
+    std::mutex m_mailMutex;
+    std::array<Command, kMailbox> m_mail{};
+    int m_mailHead = 0, m_mailCount = 0;
 };
 
 }  // namespace ctr::devices

@@ -70,7 +70,7 @@ struct FakeDriveSettings {
 /// The schema (kind "fakedrive").
 const SettingsSchema& fakeDriveSettingsSchema();
 
-class FakeDriveDevice : public FakeDevice<DriveDevice> {
+class FakeDriveDevice : public FakeDevice<MailboxDriveDevice> {
     Q_OBJECT
 
 public:
@@ -91,25 +91,8 @@ protected:
     void linkDown(std::int64_t nowNs) override;
     void linkUp() override;
 
-    QString doMoveTo(SetpointId id, const Configuration& target) override;
-    QString doHome(SetpointId id) override;
-    void doFeedHold() override;
-    void doResume() override;
-    void doStopMotion() override;
-    void doUnlock() override;
-    void doReset() override;
-
 private:
-    enum class CommandKind { Move, Home, Hold, Resume, Stop, Unlock, Reset };
-    struct Command {
-        CommandKind kind = CommandKind::Stop;
-        SetpointId id = 0;
-        Configuration target;
-    };
-    /// Controlling thread: queue a command. Moves leave room for the others (16 entries), so
-    /// that a hold or stop always fits. Returns false if the mailbox is full.
-    bool post(const Command& command);
-    // Device thread.
+    // Device thread (the commands come through MailboxDriveDevice's mailbox).
     void take(std::int64_t nowNs);
     void apply(const Command& command, std::int64_t nowNs);
     void plan(const Configuration& target, std::int64_t nowNs);
@@ -132,13 +115,6 @@ private:
         std::int64_t durationNs = 0;
     } m_motion;
     bool m_alarmed = false;  // alarm_after_s fired in this run
-
-    // The mailbox, from the controlling thread to the device thread.
-    static constexpr int kMailbox = 64;
-    static constexpr int kMailboxForMoves = 48;
-    std::mutex m_mailMutex;
-    std::array<Command, kMailbox> m_mail{};
-    int m_mailHead = 0, m_mailCount = 0;
 };
 
 /// The plugin's factory (kind "fakedrive", scheme "fakedrive"). probe(): Yes.

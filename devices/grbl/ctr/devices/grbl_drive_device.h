@@ -103,7 +103,7 @@ struct GrblDriveSettings {
 /// unlock_on_connect, queue_capacity.
 const SettingsSchema& grblSettingsSchema();
 
-class GrblDriveDevice : public DriveDevice {
+class GrblDriveDevice : public MailboxDriveDevice {
     Q_OBJECT
 
 public:
@@ -129,22 +129,7 @@ protected:
     bool open(QString& error) override;
     void run() override;
 
-    QString doMoveTo(SetpointId id, const Configuration& target) override;
-    QString doHome(SetpointId id) override;
-    void doFeedHold() override;
-    void doResume() override;
-    void doStopMotion() override;
-    void doUnlock() override;
-    void doReset() override;
-
 private:
-    enum class CommandKind { Move, Home, Hold, Resume, Stop, Unlock, Reset };
-    struct Command {
-        CommandKind kind = CommandKind::Stop;
-        SetpointId id = 0;
-        Configuration target;
-    };
-    bool post(const Command& command);
 
     // What a line sent belongs to, to match its ok / error:N.
     enum class LineKind { Move, Home, Unlock, Other };
@@ -222,12 +207,6 @@ private:
     mutable std::mutex m_versionMutex;
     QString m_version;
 
-    // The mailbox, from the controlling thread to the device thread.
-    static constexpr int kMailbox = 64;
-    static constexpr int kMailboxForMoves = 48;
-    std::mutex m_mailMutex;
-    std::array<Command, kMailbox> m_mail{};
-    int m_mailHead = 0, m_mailCount = 0;
 };
 
 /// The plugin's factory (kind "grbl", scheme "grbl"). probe(): Yes when the port exists and
