@@ -40,10 +40,8 @@ ctrsense_add_test(NAME tst_rig_runner SOURCES tst_rig_runner.cpp LIBS ctr::pipel
                   ctr::device_simulator LABELS app ENV ${_ctr_test_env})
 target_include_directories(tst_rig_runner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
-# Issue 9's soak: 60 s of the simulated sensor at 8 kHz, nothing lost (label slow).
-ctrsense_add_test(NAME tst_soak SOURCES tst_soak.cpp LIBS ctr::pipeline ctr::device_simulator
-                  LABELS slow ENV ${_ctr_test_env})
-target_include_directories(tst_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Issue 9's soak (60 s of the simulated sensor at 8 kHz into the estimator, nothing lost) is
+# tst_record_soak below: the same run and the same checks, with a recording attached.
 
 # Issue 11: the recording tap of the estimator worker (record_tap.h): every sample taken
 # recorded once, in order, bit-equal; attach/detach while running; overflow counted.

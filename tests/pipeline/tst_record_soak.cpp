@@ -4,7 +4,9 @@
 // recorder thread that formats every record as a CSV row would be and stalls once for 2 s (an
 // fsync on a slow disk): no record lost, none overflowed, every wrench sample from 0 to the
 // last once and in order, and the estimator still estimates every sample (none skipped).
-// Label slow.
+// It is issue 9's soak as well (8 kHz for 60 s into the estimator: none dropped at the device,
+// none skipped, none out of order, every sequence number), with a recording on top: the old
+// tst_soak ran the same without the tap and checked a subset of this. Label slow.
 #include <QtTest>
 
 #include "qtest_ctr.h"  // QCOMPARE on ctrsense enums prints names (the toString trap)
