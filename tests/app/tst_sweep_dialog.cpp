@@ -17,6 +17,7 @@
 #include "estimator_worker.h"
 #include "session_recorder.h"
 #include "sweep_dialog.h"
+#include "sweep_bench.h"
 #include "test_robots.h"
 
 using namespace ctr;
@@ -25,34 +26,9 @@ using pipeline::SweepRunner;
 
 namespace {
 
-struct Bench {
-    Robot robot = test::paperTwoTubeRobot();
-    std::unique_ptr<devices::SimulatorDevice> sim;
-    std::unique_ptr<devices::FakeDriveDevice> drive;
-    std::unique_ptr<pipeline::EstimatorWorker> worker;
-    QList<devices::DofLimits> limits;
-    Bench() {
-        devices::SimulatorSettings s;
-        s.sampleRateHz = 1000;
-        s.markerRateHz = 0;
-        sim = std::make_unique<devices::SimulatorDevice>(robot, s);
-        devices::FakeDriveSettings d;
-        d.rateHz = 200;
-        d.maxSpeedRadS = 2.0;
-        drive = std::make_unique<devices::FakeDriveDevice>(d);
-        for (int t = 1; t <= 2; ++t)
-            limits.push_back({devices::Dof{devices::Dof::Kind::Alpha, t}, -1.0, 1.0, 2.0});
-        drive->setRobot(robot);
-        drive->setDriveLimits(limits);
-        worker = std::make_unique<pipeline::EstimatorWorker>(robot, pipeline::WorkerSettings{});
-        worker->attach(sim.get(), devices::Capability::Wrenches);
-        worker->attach(drive.get(), devices::Capability::Configurations);
-    }
-    ~Bench() {
-        drive->stop();
-        sim->stop();
-        worker->stop();
-    }
+/// The sweep tests' rig (sweep_bench.h): alphas within +-1 rad, the drive at 2 rad/s.
+struct Bench : test::SweepBench {
+    Bench() : SweepBench({{}, 1.0, 2.0, false, 2.0, false}) {}
     SweepDialog::Context context(const QString& folder) const {
         return {worker.get(), drive.get(), sim.get(), robot, limits,
                 pipeline::describeRun(*worker, nullptr, "dialog test", "test"), folder};
@@ -124,7 +100,7 @@ void TestSweepDialog::refusedPlanDisablesStart() {
 
 void TestSweepDialog::runsToTheEndWithProgress() {
     Bench b;
-    QVERIFY(b.worker->start() && b.sim->start() && b.drive->start());
+    QVERIFY(b.start());
     QTRY_VERIFY(b.drive->state() == devices::DeviceState::Running);
     QTemporaryDir tmp;
     SweepDialog d(b.context(tmp.path()));
@@ -151,7 +127,7 @@ void TestSweepDialog::runsToTheEndWithProgress() {
 
 void TestSweepDialog::pauseResumeAbortButtons() {
     Bench b;
-    QVERIFY(b.worker->start() && b.sim->start() && b.drive->start());
+    QVERIFY(b.start());
     QTRY_VERIFY(b.drive->state() == devices::DeviceState::Running);
     QTemporaryDir tmp;
     SweepDialog d(b.context(tmp.path()));

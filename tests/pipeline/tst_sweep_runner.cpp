@@ -18,6 +18,7 @@
 #include "ctr/sweep_plan.h"
 #include "estimator_worker.h"
 #include "sweep_runner.h"
+#include "sweep_bench.h"
 #include "test_robots.h"
 
 using namespace ctr;
@@ -25,51 +26,10 @@ using pipeline::SweepRunner;
 
 namespace {
 
-/// The simulated sensor at 1 kHz, the fake drive and the worker, running.
-struct Bench {
-    Robot robot = test::paperTwoTubeRobot();
-    std::unique_ptr<devices::SimulatorDevice> sim;
-    std::unique_ptr<devices::FakeDriveDevice> drive;
-    std::unique_ptr<pipeline::EstimatorWorker> worker;
-    QList<devices::DofLimits> limits;
-
-    explicit Bench(const QString& driveQuery = {}, double alphaLimit = 3.0, double speedRadS = 3.0) {
-        devices::SimulatorSettings s;
-        s.sampleRateHz = 1000;
-        s.markerRateHz = 0;
-        s.pacing = devices::Pacing::Realtime;
-        sim = std::make_unique<devices::SimulatorDevice>(robot, s);
-        QJsonObject d;
-        d.insert("rate_hz", 200);
-        d.insert("max_speed_rad_s", speedRadS);
-        for (const QString& kv : driveQuery.split('&', Qt::SkipEmptyParts)) {
-            const QStringList p = kv.split('=');
-            bool number = false;
-            const double v = p.value(1).toDouble(&number);
-            if (number)
-                d.insert(p[0], v);
-            else
-                d.insert(p[0], p.value(1));
-        }
-        drive = std::make_unique<devices::FakeDriveDevice>(devices::FakeDriveSettings::fromJson(d));
-        for (int t = 1; t <= 2; ++t) {
-            limits.push_back({devices::Dof{devices::Dof::Kind::Alpha, t}, -alphaLimit, alphaLimit, 3.0});
-            limits.push_back({devices::Dof{devices::Dof::Kind::Beta, t}, -0.1, 0.0, 0.01});
-        }
-        drive->setRobot(robot);
-        drive->setDriveLimits(limits);
-        worker = std::make_unique<pipeline::EstimatorWorker>(robot, pipeline::WorkerSettings{});
-        worker->attach(sim.get(), devices::Capability::Wrenches | devices::Capability::Truth);
-        worker->attach(drive.get(), devices::Capability::Configurations);
-    }
-    bool start() {
-        return worker->start() && sim->start() && drive->start();
-    }
-    ~Bench() {
-        drive->stop();
-        sim->stop();
-        worker->stop();
-    }
+/// The sweep tests' rig (sweep_bench.h) and the runner's set-up over it.
+struct Bench : test::SweepBench {
+    explicit Bench(const QString& driveQuery = {}, double alphaLimit = 3.0, double speedRadS = 3.0)
+        : SweepBench({driveQuery, alphaLimit, 3.0, true, speedRadS, true}) {}
     SweepRunner::Setup setup(const QString& dir) const {
         SweepRunner::Setup u;
         u.worker = worker.get();
