@@ -23,6 +23,8 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(CtrsenseTargets)
+# Issue 12, install: the installed layout (GNUInstallDirs), known before the folders that use it.
+include(CtrsenseInstallDirs)
 
 if(CTRSENSE_BUILD_TESTS)
   enable_testing()
@@ -41,3 +43,5 @@ endif()
 if(CTRSENSE_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+# Issue 12, install: what `cmake --install` ships and the Debian package (`cpack -G DEB`).
+include(Packaging)

@@ -43,6 +43,10 @@ add_library(ctr::devices ALIAS ctr_devices)
 target_include_directories(ctr_devices PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/api)
 target_link_libraries(ctr_devices PUBLIC ctr::core Qt6::Core PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(ctr_devices PRIVATE CTR_DEVICES_BUILDING)
+# Issue 12, install: the installed plugin folder relative to the installed programs' folder
+# (cmake/CtrsenseInstallDirs.cmake), searched after the build tree's (device_registry.h).
+target_compile_definitions(ctr_devices PRIVATE
+  CTR_DEVICES_INSTALLED_PLUGIN_DIR_FROM_BINDIR="${CTRSENSE_INSTALL_PLUGINDIR_FROM_BINDIR}")
 set_target_properties(ctr_devices PROPERTIES AUTOMOC ON)
 ctrsense_target_defaults(ctr_devices)
 

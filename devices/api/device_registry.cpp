@@ -7,6 +7,12 @@
 #include <QLibrary>
 #include <QPluginLoader>
 
+// The installed plugin folder relative to the installed programs' folder, from the configured
+// layout (cmake/CtrsenseInstallDirs.cmake, passed by devices/CMakeLists.txt).
+#ifndef CTR_DEVICES_INSTALLED_PLUGIN_DIR_FROM_BINDIR
+#error "CTR_DEVICES_INSTALLED_PLUGIN_DIR_FROM_BINDIR must be defined (devices/CMakeLists.txt)"
+#endif
+
 namespace ctr::devices {
 
 DeviceFactory::SettingsError::SettingsError(const std::string& kind, std::string field,
@@ -64,7 +70,8 @@ QStringList DeviceRegistry::defaultSearchPaths() {
     if (QCoreApplication::instance()) {
         const QString app = QCoreApplication::applicationDirPath();
         for (const QString& d :
-             {app + QStringLiteral("/plugins"), app + QStringLiteral("/../plugins")}) {
+             {app + QStringLiteral("/plugins"), app + QStringLiteral("/../plugins"),
+              app + QStringLiteral("/" CTR_DEVICES_INSTALLED_PLUGIN_DIR_FROM_BINDIR)}) {
             const QString clean = QDir::cleanPath(d);
             if (QFileInfo(clean).isDir() && !dirs.contains(clean)) dirs << clean;
         }

@@ -30,9 +30,17 @@ public:
     DeviceRegistry(const DeviceRegistry&) = delete;
     DeviceRegistry& operator=(const DeviceRegistry&) = delete;
 
-    /// The directories scanDefaultPaths() searches, in order: each entry of the environment
-    /// variable CTRSENSE_PLUGIN_PATH (colon separated), then <applicationDirPath>/plugins and
-    /// <applicationDirPath>/../plugins where they exist (those two need a QCoreApplication).
+    /// The directories scanDefaultPaths() searches, in order (the one description of where
+    /// ctrsense looks for plugins; docs and help texts refer here):
+    ///  1. each entry of the environment variable CTRSENSE_PLUGIN_PATH (colon separated);
+    ///  2. the build tree's: <applicationDirPath>/plugins and <applicationDirPath>/../plugins
+    ///     (the build puts ctrsense in bin/, ctrsense-cli in app/ and the plugins in plugins/);
+    ///  3. the installed tree's: <applicationDirPath>/<the plugin folder relative to the
+    ///     installed programs' folder>, i.e. <bindir>/../lib/ctrsense/plugins with the default
+    ///     GNUInstallDirs layout (cmake/CtrsenseInstallDirs.cmake computes it at configure time,
+    ///     so a copied or moved prefix still finds its own plugins).
+    /// Folders of 2 and 3 are listed only where they exist, and only with a QCoreApplication
+    /// (the program's folder is the executable's real path, symbolic links resolved).
     static QStringList defaultSearchPaths();
 
     /// scan(defaultSearchPaths()).
