@@ -20,6 +20,9 @@ CTRSENSE_PACKAGES=(
   # and libFuzzer runtime is only a recommendation (of libclang-common-14-dev), and apt-get runs
   # with --no-install-recommends below: it must be named.
   clang-14 libclang-rt-14-dev
+  # Issue 12, install: cpack -G DEB finds the package's dependencies with dpkg-shlibdeps
+  # (dpkg-dev) in the ELF files that file(1) picks out; tst_install validates the desktop entry.
+  dpkg-dev file desktop-file-utils
 )
 
 missing=()
