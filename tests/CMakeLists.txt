@@ -93,6 +93,8 @@ add_subdirectory(ui)
 add_subdirectory(render)
 add_subdirectory(devices)
 add_subdirectory(pipeline)
+# Issue 12, install: the installed tree and the Debian package (label install).
+add_subdirectory(install)
 
 # The Devices dock's settings form, driven by a plugin's settings schema (issue 9).
 ctrsense_add_test(NAME tst_device_settings_form SOURCES app/tst_device_settings_form.cpp
