@@ -5,6 +5,7 @@
 #include <QImage>
 #include <QtTest>
 
+#include "image_hue.h"
 #include "main_window.h"
 #include "view3d/backbone_view.h"
 
@@ -23,21 +24,7 @@ void TestAppRender::initTestCase() {
     qputenv("CTRSENSE_PLUGIN_PATH", CTRSENSE_BINARY_DIR "/plugins");
 }
 
-namespace {
-/// Pixels whose hue and saturation are close to the colour's (shading changes the value).
-int countHue(const QImage& img, const QColor& c) {
-    int n = 0;
-    const int hue = c.hslHue();
-    for (int y = 0; y < img.height(); ++y)
-        for (int x = 0; x < img.width(); ++x) {
-            const QColor p = img.pixelColor(x, y);
-            if (p.hslSaturation() < 80 || p.lightness() < 40) continue;
-            const int d = std::abs(p.hslHue() - hue);
-            if (std::min(d, 360 - d) < 12) ++n;
-        }
-    return n;
-}
-}  // namespace
+using ctr::test::countHue;
 
 void TestAppRender::windowRendersTheBackbone() {
     MainWindowOptions o;
