@@ -7,6 +7,12 @@
 //    50 links, the 5th-order 30 Hz filter: the session's settings) over the session's first
 //    kReestimateSeconds (3 M samples), written as an estimate set: samples/s on 1 and 2
 //    threads (targets >= 80,000 per core and >= 1.7x that on two), with the load average.
+//  - BM_OpenMarkers/1 and /0: a generated session whose markers.csv holds 1 h of 15 markers at
+//    240 Hz (13 M rows, about 600 MB; written by SessionWriter, so with its index): open the
+//    session (index and first block), then one seek (one block of frames); the resident memory
+//    added by each and the time to open with the index (/1) and without it (/0: the index
+//    rebuilt in memory, the whole file scanned, nothing kept but the index);
+//  - BM_MarkersReadWhole: readMarkerCsv of the same file, the former way (for comparison).
 // The session is generated once into $CTRSENSE_BENCH_DATA (default: bench-data/ beside this
 // binary) and kept for later runs; the benchmark skips when the disk has less than 5 GB free.
 // `--cold` (root only) drops the page cache before each open, so that the open reads the disk.
@@ -25,6 +31,7 @@
 #include <random>
 #include <string>
 
+#include "ctr/markers.h"
 #include "ctr/reestimate.h"
 #include "ctr/session.h"
 #include "test_robots.h"
@@ -107,6 +114,62 @@ std::string session1h(std::string* why) {
     return dir;
 }
 
+constexpr std::int64_t kMarkerFrames = 3600LL * 240;
+constexpr int kMarkerCount = 15;
+
+/// A session with 1 h of markers (15 at 240 Hz) and a few wrench rows, generated if missing.
+std::string markers1h(std::string* why) {
+    const std::string base = dataDir();
+    const std::string dir = base + "/session-1h-markers-240hz";
+    const std::string done = dir + "/.complete-v1";
+    if (fs::exists(done)) return dir;
+    fs::create_directories(base);
+    if (freeGb(base) < 5.0) {
+        *why = "needs 5 GB free in " + base;
+        return {};
+    }
+    fs::remove_all(dir);
+    SessionInfo info;
+    info.startUtc = utcNow();
+    info.startSteadyNs = 0;
+    info.robot = test::paperTwoTubeRobot();
+    info.correspondence = defaultCorrespondence(kMarkerCount, 0.005);
+    const auto t0 = std::chrono::steady_clock::now();
+    {
+        SessionWriter w(dir, info, {});
+        WrenchSample s;
+        for (std::int64_t i = 0; i < 10; ++i) {
+            s.sequence = i;
+            s.hostNs = i * 125'000;
+            w.appendWrench(s);
+        }
+        std::mt19937_64 rng(2);
+        std::normal_distribution<double> noise(0.0, 0.000235);
+        MarkerFrame f;
+        f.count = kMarkerCount;
+        for (std::int64_t i = 0; i < kMarkerFrames; ++i) {
+            f.hostNs = i * 1'000'000'000LL / 240;
+            const double t = static_cast<double>(i) / 240.0;
+            for (int k = 0; k < kMarkerCount; ++k)
+                f.p_W[static_cast<std::size_t>(k)] =
+                    (i + k) % 500 == 0 ? Vec3(Vec3::Constant(std::nan("")))  // an occlusion now and then
+                                       : Vec3(0.01 * std::sin(0.1 * t) + noise(rng), noise(rng), 0.1 - 0.005 * k + noise(rng));
+            if (!w.appendMarkers(f)) {
+                *why = w.error();
+                return {};
+            }
+            if (i % 24000 == 0) w.pump(f.hostNs);
+        }
+        w.close();
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "generated %s: %lld marker rows, %.2f GB, in %.0f s\n", dir.c_str(),
+                 static_cast<long long>(kMarkerFrames * kMarkerCount),
+                 static_cast<double>(fs::file_size(dir + "/markers.csv")) / 1e9, secs);
+    std::ofstream(done) << "ok\n";
+    return dir;
+}
+
 void dropCaches() {
     ::sync();
     std::ofstream f("/proc/sys/vm/drop_caches");
@@ -170,6 +233,97 @@ void BM_Seek(benchmark::State& state) {
     state.counters["block_rows"] = static_cast<double>(rows.size() / w.columns());
 }
 BENCHMARK(BM_Seek)->Unit(benchmark::kMicrosecond);
+
+void BM_OpenMarkers(benchmark::State& state) {
+    std::string why;
+    const std::string dir = markers1h(&why);
+    if (dir.empty()) {
+        state.SkipWithError(why.c_str());
+        return;
+    }
+    const bool indexed = state.range(0) != 0;
+    const std::string index = dir + "/markers.csv.index", aside = index + ".aside";
+    double worstOpenS = 0, worstOpenMb = 0, worstSeekMb = 0;
+    std::mt19937_64 rng(4);
+    for (auto _ : state) {
+        state.PauseTiming();
+        if (!indexed) fs::rename(index, aside);
+        if (g_cold) dropCaches();
+        const double before = rssMb();
+        state.ResumeTiming();
+        const auto t0 = std::chrono::steady_clock::now();
+        {
+            Session s(dir);
+            MarkerStream* m = s.markers();
+            if (!m) {
+                state.SkipWithError("no markers.csv");
+                break;
+            }
+            if (!m->rows().indexComplete()) s.buildIndexes({}, false);  // the background build
+            const MarkerSeries first = m->readFrames(0);
+            benchmark::DoNotOptimize(first.p.data());
+            const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            const double opened = rssMb();
+            worstOpenS = std::max(worstOpenS, secs);
+            worstOpenMb = std::max(worstOpenMb, opened - before);
+            // One seek: the block of a random time.
+            std::uniform_real_distribution<double> at(m->rows().firstT(), m->rows().lastT());
+            const MarkerSeries block = m->readFrames(m->rows().blockAt(at(rng)));
+            benchmark::DoNotOptimize(block.p.data());
+            worstSeekMb = std::max(worstSeekMb, rssMb() - opened);
+            state.counters["blocks"] = static_cast<double>(m->rows().blockCount());
+            state.counters["rows"] = static_cast<double>(m->rows().rowCount());
+            state.counters["block_frames"] = static_cast<double>(block.frames());
+        }
+        state.PauseTiming();
+        if (!indexed) fs::rename(aside, index);
+        state.ResumeTiming();
+    }
+    state.counters["open_first_block_s_max"] = worstOpenS;
+    state.counters["rss_added_open_mb_max"] = worstOpenMb;
+    state.counters["rss_added_seek_mb_max"] = worstSeekMb;
+    state.counters["cold_cache"] = g_cold ? 1 : 0;
+}
+BENCHMARK(BM_OpenMarkers)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+void BM_MarkerSeek(benchmark::State& state) {
+    std::string why;
+    const std::string dir = markers1h(&why);
+    if (dir.empty()) {
+        state.SkipWithError(why.c_str());
+        return;
+    }
+    Session s(dir);
+    MarkerStream& m = *s.markers();
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> at(m.rows().firstT(), m.rows().lastT());
+    for (auto _ : state) {
+        const MarkerSeries block = m.readFrames(m.rows().blockAt(at(rng)));
+        benchmark::DoNotOptimize(block.p.data());
+    }
+}
+BENCHMARK(BM_MarkerSeek)->Unit(benchmark::kMicrosecond);
+
+void BM_MarkersReadWhole(benchmark::State& state) {
+    std::string why;
+    const std::string dir = markers1h(&why);
+    if (dir.empty()) {
+        state.SkipWithError(why.c_str());
+        return;
+    }
+    double mb = 0;
+    for (auto _ : state) {
+        const double before = rssMb();
+        MarkerReadOptions o;
+        o.tolerant = true;
+        const MarkerSeries all = readMarkerCsv(dir + "/markers.csv", o);
+        benchmark::DoNotOptimize(all.p.data());
+        mb = rssMb() - before;
+        state.counters["frames"] = static_cast<double>(all.frames());
+    }
+    state.counters["rss_added_mb"] = mb;
+}
+BENCHMARK(BM_MarkersReadWhole)->Unit(benchmark::kSecond)->Iterations(1);
 
 constexpr double kReestimateSeconds = 375;  // 3 M samples at 8 kHz
 

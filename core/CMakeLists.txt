@@ -37,6 +37,8 @@ add_library(ctr_core STATIC
   src/chunk_pipeline.cpp
   src/session_stream.cpp
   src/session.cpp
+  # markers.csv a block of frames at a time (issue 11, "markers read whole").
+  src/session_markers.cpp
   # Tracked markers, registration and the paper's error metrics (issue 11).
   src/markers.cpp
   src/registration.cpp

@@ -4,7 +4,7 @@ find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Test)
 # Core: numerical tests of ctr_core (label core; the ASan/UBSan build runs exactly these).
 include_directories(${CMAKE_CURRENT_SOURCE_DIR}/support)
 foreach(unit robot csv file_input configuration segments estimator butterworth cosserat simulator sample_gate
-    sample_pipeline chunk_pipeline session)
+    sample_pipeline chunk_pipeline session session_markers)
   ctrsense_add_test(NAME tst_${unit} SOURCES core/tst_${unit}.cpp LIBS ctr::core LABELS core)
 endforeach()
 # The allocation test replaces the global operator new to count heap allocations.

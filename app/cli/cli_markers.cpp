@@ -320,6 +320,7 @@ int runImport(const std::vector<std::string>& args, std::ostream& out, std::ostr
     const std::string tmp = target.string() + ".tmp";
     writeMarkerCsvFile(tmp, series);
     std::error_code ec;
+    std::filesystem::remove(target.string() + ".index", ec);  // the old file's index (rebuilt on open)
     std::filesystem::rename(tmp, target, ec);
     if (ec) throw std::runtime_error(target.string() + ": cannot be written: " + ec.message());
     info.markerFrame = "tracker";
@@ -418,10 +419,11 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
     if (!s.indexesComplete()) s.buildIndexes({}, false);
     session::SessionInfo info = s.info();
     const Robot& robot = info.robot;
-    MarkerReadOptions mo;
-    mo.tolerant = true;
+    // The window's frames only, from the markers' index (issue 11, "markers read whole").
+    if (!s.markersError().empty()) throw session::SessionError(s.markersError());
+    if (!s.markers()) throw session::SessionError(s.dir() + "/" + session::kMarkersCsv + ": missing");
     MarkerReadReport report;
-    const MarkerSeries series = readMarkerCsv(s.dir() + "/" + session::kMarkersCsv, mo, &report);
+    const MarkerSeries series = s.markers()->readRange(from, to, &report);
     printWarnings(report.warnings, report.skippedRows, err);
     session::RegistrationRequest request;
     request.fromT = from;

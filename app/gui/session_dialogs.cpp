@@ -15,6 +15,7 @@
 #include <QTableWidget>
 #include <QVBoxLayout>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 #include "ctr/markers.h"
@@ -144,14 +145,29 @@ QString CorrespondenceDialog::errorText() const { return m_error->text(); }
 
 // ---- RegistrationDialog --------------------------------------------------------------------
 
+namespace {
+
+/// The session's markers.csv through its index (built in memory if incomplete): the dialog
+/// reads its window only, never the whole file.
+std::unique_ptr<session::MarkerStream> openMarkers(const std::string& dir) {
+    auto markers = std::make_unique<session::MarkerStream>(dir + "/" + session::kMarkersCsv);
+    if (!markers->rows().indexComplete()) markers->rows().extendIndex({}, false);
+    if (markers->names().empty() && markers->rows().blockCount() > 0) markers->readFrames(0);
+    return markers;
+}
+
+}  // namespace
+
 RegistrationDialog::RegistrationDialog(const std::string& sessionDir, session::ConfigurationAt configAt,
                                        QWidget* parent)
     : QDialog(parent), m_dir(sessionDir), m_configAt(std::move(configAt)) {
     setWindowTitle(tr("Registration of the tracker frame"));
     m_info = session::readSessionJson(m_dir);
-    MarkerReadOptions mo;
-    mo.tolerant = true;
-    m_series = readMarkerCsv(m_dir + "/" + session::kMarkersCsv, mo);
+    // The markers' names and time span from the index and the first block; the frames of the
+    // window are read when computing.
+    const std::unique_ptr<session::MarkerStream> markers = openMarkers(m_dir);
+    m_series = MarkerSeries{};
+    m_series.names = markers->names();
 
     auto* layout = new QVBoxLayout(this);
     auto* form = new QFormLayout;
@@ -159,8 +175,8 @@ RegistrationDialog::RegistrationDialog(const std::string& sessionDir, session::C
     m_method->addItem(tr("unloaded pose (robot file)"), int(session::RegistrationMethod::Unloaded));
     m_method->addItem(tr("named fiducials"), int(session::RegistrationMethod::Fiducials));
     form->addRow(tr("Method"), m_method);
-    const double t0 = m_series.frames() ? m_series.t.front() : 0.0;
-    const double t1 = m_series.frames() ? m_series.t.back() : 0.0;
+    const double t0 = markers->rows().blockCount() ? markers->rows().firstT() : 0.0;
+    const double t1 = markers->rows().blockCount() ? markers->rows().lastT() : 0.0;
     auto timeBox = [this](double v) {
         auto* b = new QDoubleSpinBox(this);
         b->setRange(-1e7, 1e7);
@@ -275,6 +291,7 @@ bool RegistrationDialog::compute() {
             }
             if (known) r.fiducials.push_back(f);
         }
+        m_series = openMarkers(m_dir)->readRange(r.fromT, r.toT);  // the window only
         m_outcome = session::registerMarkers(m_info.robot, m_series, session::correspondenceOf(m_info), r,
                                              m_configAt);
     } catch (const std::exception& e) {

@@ -47,6 +47,8 @@ struct LineError {
 class Lines {
 public:
     virtual ~Lines() = default;
+    /// Numbers the lines from `first` on (a piece of a file): the next line is line `first`.
+    void startAt(std::size_t first) { m_number = first - 1; }
     /// The next line without its end; false at the end of the input.
     bool next(std::string_view& line) {
         if (!raw(line)) return false;
@@ -501,38 +503,36 @@ MarkerSeries readMotiveCsv(const std::string& path, const MotiveOptions& options
 
 namespace {
 
-MarkerSeries parsePlain(Lines& lines, const std::string& source, const MarkerReadOptions& options,
-                        MarkerReadReport* report) {
-    CellSplitter splitter;
-    std::string_view line;
+const char* const kPlainColumns[5] = {"t", "marker", "x", "y", "z"};
 
-    bool any = false;
-    while (lines.next(line)) {
-        if (!isBlank(line)) {
-            any = true;
-            break;
-        }
-    }
-    if (!any) throw CsvError(source + ": no header row (the file is empty)");
-    const std::size_t headerLine = lines.number();
-    // The header rules of every CSV stream (ctr/csv.h): names trimmed, none empty, none twice.
-    const std::vector<std::string> header = parseCsvHeader(line, source, headerLine);
-    std::size_t col[5];
-    const char* const known[5] = {"t", "marker", "x", "y", "z"};
+/// The columns t, marker, x, y, z of a plain marker CSV's header.
+void plainColumns(const std::vector<std::string>& header, const std::string& source,
+                  std::size_t headerLine, std::size_t (&col)[5]) {
     for (int c = 0; c < 5; ++c) {
-        const auto it = std::find(header.begin(), header.end(), known[c]);
+        const auto it = std::find(header.begin(), header.end(), kPlainColumns[c]);
         if (it == header.end())
             fail(source, headerLine,
-                 std::string("no column '") + known[c] + "' (the header must name t,marker,x,y,z)");
+                 std::string("no column '") + kPlainColumns[c] + "' (the header must name t,marker,x,y,z)");
         col[c] = static_cast<std::size_t>(it - header.begin());
     }
+}
 
+/// The data rows of a plain marker CSV from `lines` on (the header read), markers `names`
+/// known before (kept in their order, new ones appended).
+MarkerSeries parsePlainRows(Lines& lines, const std::vector<std::string>& header,
+                            const std::size_t (&col)[5], std::vector<std::string>& names,
+                            const std::string& source, const MarkerReadOptions& options,
+                            MarkerReadReport* report) {
+    CellSplitter splitter;
+    std::string_view line;
     // Frame-major as rows come, with room for `stride` markers per frame: a new marker beyond it
     // doubles the stride (a copy, a few times per file); compacted to the markers at the end.
     MarkerSeries series;
-    std::size_t stride = 0;
+    series.names = names;
+    std::size_t stride = series.names.size();
     std::unordered_map<std::string, std::size_t> byName;
-    std::vector<std::size_t> lastFrame;  // per marker: 1 + the last frame it had a row in
+    for (std::size_t k = 0; k < series.names.size(); ++k) byName.emplace(series.names[k], k);
+    std::vector<std::size_t> lastFrame(series.names.size(), 0);  // per marker: 1 + its last frame
     while (lines.next(line)) {
         if (isBlank(line)) continue;
         try {
@@ -544,16 +544,14 @@ MarkerSeries parsePlain(Lines& lines, const std::string& source, const MarkerRea
             const double t = numberCell(cells[col[0]], "column 't'");
             const std::string_view name = trim(cells[col[1]]);
             if (name.empty()) throw LineError{"no marker name (column 'marker' is empty)"};
-            if (name.find_first_of(",\"") != std::string_view::npos ||
-                std::any_of(name.begin(), name.end(), [](char c) {
-                    return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
-                }))
+            double unused = 0;
+            if (!markerNameCell(name, unused))
                 throw LineError{"marker name " + quoteExcerpt(name) +
                                 " has a comma, a quote or a control byte"};
             Vec3 p;
             bool occluded = false;
             for (int a = 0; a < 3; ++a) {
-                p[a] = numberCell(cells[col[2 + a]], std::string("column '") + known[2 + a] + "'");
+                p[a] = numberCell(cells[col[2 + a]], std::string("column '") + kPlainColumns[2 + a] + "'");
                 if (std::isnan(p[a])) occluded = true;
             }
             if (occluded) p.setConstant(kNaN);
@@ -608,7 +606,28 @@ MarkerSeries parsePlain(Lines& lines, const std::string& source, const MarkerRea
         for (std::size_t k = 0; k < n; ++k) series.p[f * n + k] = series.p[f * stride + k];
     series.p.resize(series.t.size() * n);
     series.p.shrink_to_fit();
+    names = series.names;
     return series;
+}
+
+MarkerSeries parsePlain(Lines& lines, const std::string& source, const MarkerReadOptions& options,
+                        MarkerReadReport* report) {
+    std::string_view line;
+    bool any = false;
+    while (lines.next(line)) {
+        if (!isBlank(line)) {
+            any = true;
+            break;
+        }
+    }
+    if (!any) throw CsvError(source + ": no header row (the file is empty)");
+    const std::size_t headerLine = lines.number();
+    // The header rules of every CSV stream (ctr/csv.h): names trimmed, none empty, none twice.
+    const std::vector<std::string> header = parseCsvHeader(line, source, headerLine);
+    std::size_t col[5];
+    plainColumns(header, source, headerLine, col);
+    std::vector<std::string> names;
+    return parsePlainRows(lines, header, col, names, source, options, report);
 }
 
 }  // namespace
@@ -625,6 +644,25 @@ MarkerSeries readMarkerCsv(const std::string& path, const MarkerReadOptions& opt
     return parsePlain(lines, path, options, report);
 }
 
+bool markerNameCell(std::string_view name, double& value) noexcept {
+    value = kNaN;
+    return !name.empty() && std::none_of(name.begin(), name.end(), [](char c) {
+        const auto u = static_cast<unsigned char>(c);
+        return c == ',' || c == '"' || u < 0x20 || u == 0x7f;
+    });
+}
+
+MarkerSeries parseMarkerCsvRows(std::string_view text, const std::vector<std::string>& header,
+                                std::vector<std::string>& names, const std::string& source,
+                                std::size_t firstLine, const MarkerReadOptions& options,
+                                MarkerReadReport* report) {
+    std::size_t col[5];
+    plainColumns(header, source, firstLine > 1 ? firstLine - 1 : 1, col);
+    TextLines lines(text);
+    lines.startAt(firstLine);
+    return parsePlainRows(lines, header, col, names, source, options, report);
+}
+
 namespace {
 
 void appendNumber(std::string& out, double value) {
@@ -634,6 +672,21 @@ void appendNumber(std::string& out, double value) {
 }
 
 }  // namespace
+
+void appendMarkerCsvRow(std::string& out, double t, std::string_view name, const Vec3& p) {
+    appendNumber(out, t);
+    out += ',';
+    out += name;
+    if (p.allFinite()) {
+        for (int a = 0; a < 3; ++a) {
+            out += ',';
+            appendNumber(out, p[a]);
+        }
+    } else {
+        out += ",,,";
+    }
+    out += '\n';
+}
 
 void writeMarkerCsv(std::ostream& out, const MarkerSeries& series) {
     const std::size_t n = series.names.size();
@@ -664,21 +717,7 @@ void writeMarkerCsv(std::ostream& out, const MarkerSeries& series) {
     }
     std::string text = "t,marker,x,y,z\n";
     for (std::size_t f = 0; f < series.t.size(); ++f) {
-        for (std::size_t k = 0; k < n; ++k) {
-            appendNumber(text, series.t[f]);
-            text += ',';
-            text += series.names[k];
-            const Vec3& p = series.p[f * n + k];
-            if (p.allFinite()) {
-                for (int a = 0; a < 3; ++a) {
-                    text += ',';
-                    appendNumber(text, p[a]);
-                }
-            } else {
-                text += ",,,";
-            }
-            text += '\n';
-        }
+        for (std::size_t k = 0; k < n; ++k) appendMarkerCsvRow(text, series.t[f], series.names[k], series.p[f * n + k]);
         if (text.size() > (1u << 16)) {
             out.write(text.data(), static_cast<std::streamsize>(text.size()));
             text.clear();

@@ -310,17 +310,33 @@ SessionEvaluation evaluateSession(Session& s, const ReestimateSettings& settings
     ev.run.threads = 1;
 
     const std::string markersPath = join(s.dir(), kMarkersCsv);
-    std::error_code ec;
-    if (!fs::exists(markersPath, ec))
+    if (!s.markersError().empty()) throw SessionError(s.markersError());
+    MarkerStream* markers = s.markers();
+    if (!markers)
         throw SessionError(markersPath + ": missing (the evaluation needs tracked markers: 'ctrsense-cli import')");
-    MarkerReadOptions mo;
-    mo.tolerant = true;
+    // The markers a block at a time (bounded memory), in two passes: the first learns every
+    // marker (matched as over the whole file) and the frames' times, the second (in the
+    // re-estimation's callback, in time order) reads each block again for the errors.
+    StreamReader& markerRows = markers->rows();
+    if (!markerRows.indexComplete()) markerRows.extendIndex({}, false);
     MarkerReadReport report;
-    const MarkerSeries series = readMarkerCsv(markersPath, mo, &report);
+    for (std::size_t b = 0; b < markerRows.blockCount(); ++b) {
+        const MarkerSeries part = markers->readFrames(b, &report);
+        for (const double t : part.t)
+            if (t >= settings.fromT && t <= settings.toT) ev.t.push_back(t);
+    }
     ev.run.warnings = report.warnings;
     if (report.skippedRows > report.warnings.size())
         ev.run.warnings.push_back(markersPath + ": " + std::to_string(report.skippedRows - report.warnings.size()) +
                                   " more rows skipped");
+    // The index's own notes (a torn last line, rows outside any block), each line once.
+    for (const std::string& w : markerRows.warnings()) {
+        const std::size_t colon = w.find(':', markersPath.size() + 1);
+        const std::string where = w.substr(0, colon == std::string::npos ? w.size() : colon + 1);
+        if (std::none_of(report.warnings.begin(), report.warnings.end(),
+                         [&](const std::string& r) { return r.compare(0, where.size(), where) == 0; }))
+            ev.run.warnings.push_back(w);
+    }
     Pose X_WT;
     if (givenX_WT) {
         X_WT = *givenX_WT;
@@ -334,9 +350,26 @@ SessionEvaluation evaluateSession(Session& s, const ReestimateSettings& settings
         throw SessionError(join(s.dir(), kSessionJson) + ": markers frame " + quoteExcerpt(info.markerFrame) +
                            " is neither world nor tracker");
     }
-    const MarkerMatch match = matchMarkers(series.names, correspondence);
-    const std::size_t first = series.frameAtOrAfter(settings.fromT);
-    for (std::size_t f = first; f < series.frames() && series.t[f] <= settings.toT; ++f) ev.t.push_back(series.t[f]);
+    const MarkerMatch match = matchMarkers(markers->names(), correspondence);
+    // The second pass's cursor: the block holding the frame at t, and the frame in it.
+    MarkerSeries series;
+    std::size_t block = ev.t.empty() ? 0 : markerRows.blockAt(ev.t.front()), frame = 0;
+    bool loaded = false;
+    const auto frameAt = [&](double t) {
+        while (true) {
+            if (!loaded) {
+                if (block >= markerRows.blockCount())
+                    throw SessionError(markersPath + ": changed during the evaluation");
+                series = markers->readFrames(block);
+                frame = 0;
+                loaded = true;
+            }
+            while (frame < series.frames() && series.t[frame] < t) ++frame;
+            if (frame < series.frames()) return frame;
+            ++block;
+            loaded = false;
+        }
+    };
     const std::size_t entries = correspondence.size();
     const int tip = tipEntry(correspondence);
     ev.errors_m.assign(ev.t.size() * entries, std::numeric_limits<double>::quiet_NaN());
@@ -350,7 +383,7 @@ SessionEvaluation evaluateSession(Session& s, const ReestimateSettings& settings
     ev.run.samples = reestimateAt(s, settings, ev.t, [&](std::size_t i, const Backbone* b, const char* reason) {
         if (control.cancel && control.cancel->load(std::memory_order_relaxed)) throw Cancelled{};
         if (b) {
-            markerErrors(info.robot.X_WB, *b, X_WT, correspondence, match, series, first + i, errors);
+            markerErrors(info.robot.X_WB, *b, X_WT, correspondence, match, series, frameAt(ev.t[i]), errors);
             acc.add(errors);
             std::copy(errors.begin(), errors.end(), ev.errors_m.begin() + static_cast<std::ptrdiff_t>(i * entries));
             ev.frames[i] = frameError(errors, tip);

@@ -498,7 +498,8 @@ SessionWriter::SessionWriter(std::string dir, const SessionInfo& info, const Opt
     m_config = std::make_unique<StreamWriter>(join(m_dir, kConfigCsv),
                                               configHeader(m_info.tubes(), options.commanded), true);
     m_markers = std::make_unique<StreamWriter>(join(m_dir, kMarkersCsv),
-                                               std::vector<std::string>{"t", "marker", "x", "y", "z"}, false);
+                                               std::vector<std::string>{"t", "marker", "x", "y", "z"},
+                                               StreamWriter::FramesTag{});
     if (options.estimates)
         m_estimates = std::make_unique<StreamWriter>(join(m_dir, kEstimatesCsv), estimatesHeader(), true);
     m_events = std::make_unique<StreamWriter>(join(m_dir, kEventsCsv), eventsHeader(), false);
@@ -562,6 +563,7 @@ bool SessionWriter::appendMarkers(const MarkerFrame& frame) noexcept {
     if (failed() || m_closed) return false;
     // markers.csv has a text column (the marker's name): its rows are formatted here.
     const double t = sessionTime(frame.hostNs);
+    double cells[5] = {t, kNaN, 0, 0, 0};  // the index's cells (the name is text)
     for (int k = 0; k < frame.count && k < kMaxMarkers; ++k) {
         const auto i = static_cast<std::size_t>(k);
         m_text.clear();
@@ -579,7 +581,8 @@ bool SessionWriter::appendMarkers(const MarkerFrame& frame) noexcept {
             real(frame.p_W[i][a]);
         }
         m_text += '\n';
-        if (!m_markers->appendRaw(m_text)) break;
+        for (int a = 0; a < 3; ++a) cells[2 + a] = frame.p_W[i][a];
+        if (!m_markers->appendFormatted(m_text, cells)) break;
     }
     return check(*m_markers);
 }
@@ -668,24 +671,37 @@ Session::Session(std::string dir) : m_dir(std::move(dir)) {
     }
     const std::string estimatesPath = join(m_dir, kEstimatesCsv);
     if (fs::exists(estimatesPath, ec)) m_estimates = std::make_unique<StreamReader>(estimatesPath);
-    for (const StreamReader* s : {m_wrench.get(), m_config.get(), m_estimates.get()})
+    const std::string markersPath = join(m_dir, kMarkersCsv);
+    if (fs::exists(markersPath, ec)) {
+        // Tolerant: a markers.csv that cannot be read leaves the session open without markers.
+        try {
+            m_markers = std::make_unique<MarkerStream>(markersPath);
+        } catch (const SessionError& e) {
+            m_markersError = e.what();
+            m_warnings.push_back(m_markersError);
+        }
+    }
+    for (const StreamReader* s : std::initializer_list<const StreamReader*>{m_wrench.get(), m_config.get(), m_estimates.get(), markerRows()})
         if (s && !s->indexNote().empty() && s->indexNote() != "no index")
             m_warnings.push_back(s->path() + ".index: " + s->indexNote());
 }
 
 Session::~Session() = default;
 
+const StreamReader* Session::markerRows() const { return m_markers ? &m_markers->rows() : nullptr; }
+
 bool Session::indexesComplete() const {
-    for (const StreamReader* s : {m_wrench.get(), m_config.get(), m_estimates.get()})
+    for (const StreamReader* s : std::initializer_list<const StreamReader*>{m_wrench.get(), m_config.get(), m_estimates.get(), markerRows()})
         if (s && !s->indexComplete()) return false;
     return true;
 }
 
 bool Session::buildIndexes(const std::function<bool(double)>& progress, bool writeSidecars) {
     std::uint64_t total = 0, done = 0;
-    for (const StreamReader* s : {m_wrench.get(), m_config.get(), m_estimates.get()})
+    StreamReader* markerStream = m_markers ? &m_markers->rows() : nullptr;
+    for (const StreamReader* s : std::initializer_list<const StreamReader*>{m_wrench.get(), m_config.get(), m_estimates.get(), markerRows()})
         if (s) total += s->fileBytes() - s->indexedBytes();
-    for (StreamReader* s : {m_wrench.get(), m_config.get(), m_estimates.get()}) {
+    for (StreamReader* s : {m_wrench.get(), m_config.get(), m_estimates.get(), markerStream}) {
         if (!s || s->indexComplete()) continue;
         const std::uint64_t from = s->indexedBytes(), size = s->fileBytes() - from;
         const bool ok = s->extendIndex(
@@ -773,7 +789,7 @@ std::vector<SessionEvent> Session::readEvents() {
 
 std::vector<std::string> Session::warnings() const {
     std::vector<std::string> all = m_warnings;
-    for (const StreamReader* s : {m_wrench.get(), m_config.get(), m_estimates.get()})
+    for (const StreamReader* s : std::initializer_list<const StreamReader*>{m_wrench.get(), m_config.get(), m_estimates.get(), markerRows()})
         if (s) all.insert(all.end(), s->warnings().begin(), s->warnings().end());
     return all;
 }
@@ -826,6 +842,33 @@ std::uint64_t cropStream(StreamReader& in, double from, double to, bool keepBefo
     return out.rows();
 }
 
+/// Copies the marker frames with from <= t <= to into a new markers.csv (and its index) at
+/// `path`, a block at a time, each frame with every marker known by then (MarkerStream::names).
+std::uint64_t cropMarkers(MarkerStream& in, double from, double to, const std::string& path) {
+    StreamReader& rows = in.rows();
+    if (!rows.indexComplete()) rows.extendIndex({}, false);
+    StreamWriter out(path, {"t", "marker", "x", "y", "z"}, StreamWriter::FramesTag{});
+    std::string line;
+    for (std::size_t b = rows.blockCount() > 0 ? rows.blockAt(from) : 0;
+         b < rows.blockCount() && rows.block(b).t0 <= to && !out.failed(); ++b) {
+        const MarkerSeries part = in.readFrames(b);
+        for (std::size_t f = 0; f < part.frames(); ++f) {
+            if (part.t[f] < from || part.t[f] > to) continue;
+            for (std::size_t k = 0; k < part.markers(); ++k) {
+                const Vec3& p = part.at(f, k);
+                line.clear();
+                appendMarkerCsvRow(line, part.t[f], part.names[k], p);
+                const bool seen = p.allFinite();  // else the row is occluded, its x, y, z empty
+                const double cells[5] = {part.t[f], kNaN, seen ? p.x() : kNaN, seen ? p.y() : kNaN,
+                                         seen ? p.z() : kNaN};
+                out.appendFormatted(line, cells);
+            }
+        }
+    }
+    if (!out.close()) throw SessionError(out.error());
+    return out.rows();
+}
+
 }  // namespace
 
 CropCounts cropSession(const std::string& src, double fromT, double toT, const std::string& dst) {
@@ -853,25 +896,8 @@ CropCounts cropSession(const std::string& src, double fromT, double toT, const s
     c.wrench = cropStream(s.wrench(), fromT, toT, false, join(dst, kWrenchCsv));
     if (s.config()) c.config = cropStream(*s.config(), fromT, toT, true, join(dst, kConfigCsv));
     if (s.estimates()) c.estimates = cropStream(*s.estimates(), fromT, toT, false, join(dst, kEstimatesCsv));
-    const std::string markers = join(src, kMarkersCsv);
-    if (fs::exists(markers, ec)) {
-        MarkerReadOptions o;
-        o.tolerant = true;
-        MarkerSeries all = readMarkerCsv(markers, o);
-        MarkerSeries part;
-        part.names = all.names;
-        for (std::size_t f = 0; f < all.frames(); ++f) {
-            if (all.t[f] < fromT || all.t[f] > toT) continue;
-            part.t.push_back(all.t[f]);
-            for (std::size_t k = 0; k < all.markers(); ++k) part.p.push_back(all.at(f, k));
-        }
-        try {
-            writeMarkerCsvFile(join(dst, kMarkersCsv), part);
-        } catch (const std::exception& e) {
-            throw SessionError(e.what());
-        }
-        c.markers = part.frames() * part.markers();
-    }
+    if (!s.markersError().empty()) throw SessionError(s.markersError());
+    if (MarkerStream* m = s.markers()) c.markers = cropMarkers(*m, fromT, toT, join(dst, kMarkersCsv));
     {
         StreamWriter ev(join(dst, kEventsCsv), eventsHeader(), false);
         std::string line;

@@ -155,6 +155,11 @@ StreamWriter::StreamWriter(std::string path, std::vector<std::string> header, bo
     m_indexBuffer.reserve(64 * 1024);
 }
 
+StreamWriter::StreamWriter(std::string path, std::vector<std::string> header, FramesTag)
+    : StreamWriter(std::move(path), std::move(header), true) {
+    m_frames = true;
+}
+
 StreamWriter::~StreamWriter() {
     close();
     if (m_fd >= 0) ::close(m_fd);
@@ -203,6 +208,8 @@ bool StreamWriter::append(const double* cells) noexcept {
 
 bool StreamWriter::appendFormatted(std::string_view line, const double* cells) noexcept {
     if (failed() || m_closed) return false;
+    // Frames: a block ends before a new frame's first row, never inside a frame.
+    if (m_frames && m_blockRows >= kIndexBlockRows && cells[0] != m_blockT1) closeBlock();
     if (m_buffer.size() + line.size() > kWriteBufferBytes && !flush()) return false;
     m_buffer.append(line);
     account(cells);
@@ -222,7 +229,7 @@ void StreamWriter::account(const double* cells) noexcept {
     m_blockT1 = cells[0];
     ++m_blockRows;
     ++m_rows;
-    if (m_indexFd >= 0 && m_blockRows == kIndexBlockRows) closeBlock();
+    if (m_indexFd >= 0 && !m_frames && m_blockRows == kIndexBlockRows) closeBlock();
 }
 
 bool StreamWriter::appendRaw(const std::string& line) noexcept {
@@ -313,7 +320,9 @@ struct StreamReader::Impl {
     std::string path, indexPath, note;
     int fd = -1;
     std::vector<std::string> header;
-    int statusColumn = -1;
+    StreamLayout layout;
+    int wordColumn = -1;  // its cells go through `word`
+    CsvWordCell word = nullptr;
     std::uint64_t headerEnd = 0;  // byte offset just past the header line
     std::uint64_t fileSize = 0;
     std::vector<IndexBlock> blocks;
@@ -355,8 +364,7 @@ struct StreamReader::Impl {
                std::string* why) const {
         if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
         try {
-            parseCsvRow(line, header, path, lineNumber, out, statusColumn,
-                        statusColumn >= 0 ? &statusCell : nullptr);
+            parseCsvRow(line, header, path, lineNumber, out, wordColumn, word);
         } catch (const CsvError& e) {
             if (why) *why = e.what();
             return false;
@@ -366,7 +374,7 @@ struct StreamReader::Impl {
             if (why) *why = path + ":" + std::to_string(lineNumber) + ": t is empty";
             return false;
         }
-        if (!(t > prevT)) {
+        if (layout.frames ? !(t >= prevT) : !(t > prevT)) {
             if (why) {
                 char buf[64];
                 auto r = std::to_chars(buf, buf + sizeof buf, t);
@@ -391,9 +399,10 @@ struct StreamReader::Impl {
     bool checkIndex(std::string& why);
 };
 
-StreamReader::StreamReader(std::string path) : m_impl(std::make_unique<Impl>()) {
+StreamReader::StreamReader(std::string path, StreamLayout layout) : m_impl(std::make_unique<Impl>()) {
     Impl& d = *m_impl;
     d.path = std::move(path);
+    d.layout = std::move(layout);
     d.indexPath = d.path + ".index";
     d.fd = ::open(d.path.c_str(), O_RDONLY | O_CLOEXEC);
     if (d.fd < 0) throw SessionError(d.path + ": cannot open: " + errnoText(errno));
@@ -416,8 +425,14 @@ StreamReader::StreamReader(std::string path) : m_impl(std::make_unique<Impl>()) 
         throw SessionError(e.what());
     }
     if (d.header.front() != "t") throw SessionError(d.path + ":1: the first column must be t");
-    for (std::size_t c = 0; c < d.header.size(); ++c)
-        if (d.header[c] == "status") d.statusColumn = static_cast<int>(c);
+    for (std::size_t c = 0; c < d.header.size(); ++c) {
+        if (!d.layout.wordColumn.empty() ? d.header[c] == d.layout.wordColumn : d.header[c] == "status") {
+            d.wordColumn = static_cast<int>(c);
+            d.word = d.layout.wordColumn.empty() ? &statusCell : d.layout.word;
+        }
+    }
+    if (!d.layout.wordColumn.empty() && d.wordColumn < 0)
+        throw SessionError(d.path + ":1: no column '" + d.layout.wordColumn + "'");
     d.headerEnd = nl + 1;
     d.loadIndex();
 }
@@ -606,7 +621,7 @@ bool StreamReader::extendIndex(const std::function<bool(double)>& progress, bool
             const std::size_t nl = carry.find('\n', start);
             if (nl == std::string::npos) break;
             const std::string_view line(carry.data() + start, nl - start);
-            const std::uint64_t lineEnd = lineStart + nl + 1;
+            const std::uint64_t lineBegin = lineStart + start, lineEnd = lineStart + nl + 1;
             ++lineNumber;
             start = nl + 1;
             if (Impl::blank(line)) continue;
@@ -615,6 +630,11 @@ bool StreamReader::extendIndex(const std::function<bool(double)>& progress, bool
                 ++d.badRows;
                 d.warn(why);
                 continue;
+            }
+            if (d.layout.frames && cur.rows >= kIndexBlockRows && row[0] != cur.t1) {
+                // A new frame after a full block: the block ends at this row's line.
+                finishBlock(lineBegin);
+                cur.firstLine = lineNumber;
             }
             if (cur.rows == 0) cur.t0 = row[0];
             cur.t1 = row[0];
@@ -626,7 +646,7 @@ bool StreamReader::extendIndex(const std::function<bool(double)>& progress, bool
                 if (!(mm[2 * c] <= v)) mm[2 * c] = v;
                 if (!(mm[2 * c + 1] >= v)) mm[2 * c + 1] = v;
             }
-            if (cur.rows == kIndexBlockRows) finishBlock(lineEnd);
+            if (!d.layout.frames && cur.rows == kIndexBlockRows) finishBlock(lineEnd);
         }
         carry.erase(0, start);
         lineStart += start;
@@ -708,6 +728,15 @@ std::size_t StreamReader::readBlock(std::size_t i, std::vector<double>& out) con
                            "; the file or its index changed?)");
     }
     return rows;
+}
+
+std::string StreamReader::readBlockBytes(std::size_t i) const {
+    const Impl& d = *m_impl;
+    const IndexBlock& b = d.blocks.at(i);
+    std::string bytes = d.readRange(b.offset, b.end - b.offset);
+    if (bytes.size() != b.end - b.offset)
+        throw SessionError(d.path + ": the file is shorter than its index (changed while open?)");
+    return bytes;
 }
 
 std::vector<OverviewBin> overview(const StreamReader& stream, std::size_t c, std::size_t bins) {

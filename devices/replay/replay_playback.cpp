@@ -174,6 +174,81 @@ std::int64_t PlaybackClock::wallNsOf(double t) const {
 }
 
 // ---------------------------------------------------------------------------------------------
+// ReplayMarkers
+
+namespace {
+constexpr std::size_t blockOf(std::uint64_t h) { return static_cast<std::size_t>(h >> 32); }
+constexpr std::size_t placeOf(std::uint64_t h) { return static_cast<std::size_t>(h & 0xffffffffu); }
+constexpr std::uint64_t handle(std::size_t b, std::size_t i) {
+    return (static_cast<std::uint64_t>(b) << 32) | static_cast<std::uint64_t>(i);
+}
+}  // namespace
+
+ReplayMarkers::ReplayMarkers(session::MarkerStream& stream, std::vector<std::size_t> order,
+                             const Mat3& R, const Vec3& p0)
+    : m_stream(&stream), m_order(std::move(order)), m_R(R), m_p0(p0) {}
+
+const ReplayMarkers::Block& ReplayMarkers::load(std::size_t block) {
+    for (std::size_t k = 0; k < 2; ++k)
+        if (m_blocks[k].index == block) return m_blocks[k];
+    const MarkerSeries series = m_stream->readFrames(block);
+    ++m_reads;
+    m_newest = 1 - m_newest;  // replace the older one
+    Block& b = m_blocks[m_newest];
+    b.index = block;
+    b.t = series.t;
+    b.p.clear();
+    b.p.reserve(series.frames() * m_order.size());
+    for (std::size_t f = 0; f < series.frames(); ++f)
+        for (std::size_t k : m_order) {
+            const Vec3 x = k < series.markers() ? Vec3(series.at(f, k)) : Vec3(Vec3::Constant(kNaN));
+            b.p.push_back(x.allFinite() ? Vec3(m_R * x + m_p0) : Vec3::Constant(kNaN));
+        }
+    return b;
+}
+
+std::uint64_t ReplayMarkers::from(std::size_t b, std::size_t i) {
+    for (; b < m_stream->rows().blockCount(); ++b, i = 0)
+        if (i < load(b).t.size()) return handle(b, i);
+    return kNone;
+}
+
+std::uint64_t ReplayMarkers::after(double t) {
+    const std::size_t b = m_stream->rows().blockAt(t);
+    const Block& block = load(b);
+    const auto it = std::upper_bound(block.t.begin(), block.t.end(), t);
+    return from(b, static_cast<std::size_t>(it - block.t.begin()));
+}
+
+std::uint64_t ReplayMarkers::atOrBefore(double t) {
+    std::size_t b = m_stream->rows().blockAt(t);
+    const Block& block = load(b);
+    const auto i = static_cast<std::size_t>(std::upper_bound(block.t.begin(), block.t.end(), t) - block.t.begin());
+    if (i > 0) return handle(b, i - 1);
+    while (b-- > 0) {  // t before the block's frames: the newest frame of an earlier block
+        const std::size_t n = load(b).t.size();
+        if (n > 0) return handle(b, n - 1);
+    }
+    return kNone;
+}
+
+std::uint64_t ReplayMarkers::next(std::uint64_t h) { return from(blockOf(h), placeOf(h) + 1); }
+
+double ReplayMarkers::t(std::uint64_t h) { return load(blockOf(h)).t.at(placeOf(h)); }
+
+void ReplayMarkers::fill(std::uint64_t h, MarkerFrame& out) {
+    const Block& b = load(blockOf(h));
+    const std::size_t f = placeOf(h), n = m_order.size();
+    out.t = b.t.at(f);
+    out.sequence = static_cast<std::int64_t>(h);
+    out.count = static_cast<int>(n);
+    for (std::size_t k = 0; k < n; ++k) {
+        out.p_W[k] = b.p[f * n + k];
+        out.s[k] = kNaN;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
 // ReplayPlayer
 
 ReplayPlayer::ReplayPlayer(session::Session& session)
@@ -202,30 +277,29 @@ ReplayPlayer::ReplayPlayer(session::Session& session)
         }
     }
 
-    // Markers, read whole (minutes at a tracker's rate), in the correspondence's order, in W.
-    const std::string markersPath =
-        (std::filesystem::path(session.dir()) / session::kMarkersCsv).string();
-    std::error_code ec;
-    if (std::filesystem::exists(markersPath, ec)) {
-        MarkerReadOptions options;
-        options.tolerant = true;
+    // Markers, a block at a time, in the correspondence's order, in W.
+    if (session::MarkerStream* markers = session.markers()) {
+        session::StreamReader& rows = markers->rows();
+        if (!rows.indexComplete()) rows.extendIndex({}, false);
+        for (const std::string& warning : rows.warnings()) m_notes.push_back(warning);
         MarkerReadReport report;
-        MarkerSeries series = readMarkerCsv(markersPath, options, &report);
+        if (markers->names().empty() && rows.blockCount() > 0) markers->readFrames(0, &report);
         for (const std::string& warning : report.warnings) m_notes.push_back(warning);
+        const std::vector<std::string>& names = markers->names();
         const session::SessionInfo& info = session.info();
         const bool tracker = info.markerFrame == "tracker";
         if (tracker && !info.registration) {
-            m_notes.push_back(markersPath +
+            m_notes.push_back(markers->path() +
                               ": in the tracker frame and the session has no registration: "
                               "markers not replayed (register the session first)");
-        } else if (series.frames() > 0 && series.markers() > 0) {
+        } else if (rows.blockCount() > 0 && !names.empty()) {
             Correspondence correspondence;
             for (const session::MarkerCorrespondence& c : info.correspondence)
                 correspondence.push_back({c.name, c.sFromTipM});
-            std::vector<std::size_t> order(series.markers());
+            std::vector<std::size_t> order(names.size());
             std::iota(order.begin(), order.end(), std::size_t{0});
             if (!correspondence.empty()) {
-                const MarkerMatch match = matchMarkers(series.names, correspondence);
+                const MarkerMatch match = matchMarkers(names, correspondence);
                 const auto key = [&](std::size_t k) {
                     const int e = match.entryOf[k];
                     return e >= 0 ? static_cast<std::size_t>(e)
@@ -235,22 +309,18 @@ ReplayPlayer::ReplayPlayer(session::Session& session)
                                  [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
             }
             if (order.size() > static_cast<std::size_t>(kMaxMarkers)) {
-                m_notes.push_back(markersPath + ": " + std::to_string(order.size()) +
+                m_notes.push_back(markers->path() + ": " + std::to_string(order.size()) +
                                   " markers; the first " + std::to_string(kMaxMarkers) +
                                   " replayed");
                 order.resize(static_cast<std::size_t>(kMaxMarkers));
             }
+            for (std::size_t k : order) m_markerNames.push_back(names[k]);
             const Mat3 R = tracker ? info.registration->R_WT : Mat3::Identity();
             const Vec3 p0 = tracker ? info.registration->t_WT : Vec3::Zero();
-            m_markerT = std::move(series.t);
-            m_markerP.reserve(m_markerT.size() * order.size());
-            for (std::size_t f = 0; f < m_markerT.size(); ++f)
-                for (std::size_t k : order) {
-                    const Vec3& x = series.at(f, k);
-                    m_markerP.push_back(x.allFinite() ? Vec3(R * x + p0) : Vec3::Constant(kNaN));
-                }
-            for (std::size_t k : order) m_markerNames.push_back(series.names[k]);
+            m_markers.emplace(*markers, std::move(order), R, p0);
         }
+    } else if (!session.markersError().empty()) {
+        m_notes.push_back(session.markersError());
     }
 
     // The nominal rate: session.json's, else the median step of the first block.
@@ -317,15 +387,9 @@ void ReplayPlayer::fillConfiguration(ReplayItem& out) const {
                                     : static_cast<std::int64_t>(m_config->row());
 }
 
-void ReplayPlayer::markerFrame(std::size_t frame, MarkerFrame& out) const {
-    const std::size_t n = m_markerNames.size();
-    out.t = m_markerT[frame];
-    out.sequence = static_cast<std::int64_t>(frame);
-    out.count = static_cast<int>(n);
-    for (std::size_t k = 0; k < n; ++k) {
-        out.p_W[k] = m_markerP[frame * n + k];
-        out.s[k] = kNaN;
-    }
+void ReplayPlayer::markerFrame(std::size_t frame, MarkerFrame& out) {
+    if (!m_markers) throw std::logic_error("ReplayPlayer::markerFrame: no markers");
+    m_markers->fill(frame, out);
 }
 
 void ReplayPlayer::land(std::int64_t nowNs) {
@@ -335,11 +399,14 @@ void ReplayPlayer::land(std::int64_t nowNs) {
         if (!m_resendConfig) m_config->seekRow(0);
         m_configPending = !m_resendConfig;  // row 0, after t: emitted in the course of play
     }
-    const auto it = std::upper_bound(m_markerT.begin(), m_markerT.end(), t);
-    m_nextMarker = static_cast<std::size_t>(it - m_markerT.begin());
+    m_nextMarker = ReplayMarkers::kNone;
     m_resendMarkers.reset();
-    if (m_nextMarker > 0 && t - m_markerT[m_nextMarker - 1] <= kMarkerHoldS)
-        m_resendMarkers = m_nextMarker - 1;
+    if (m_markers) {
+        m_nextMarker = m_markers->after(t);
+        const std::uint64_t before = m_markers->atOrBefore(t);
+        if (before != ReplayMarkers::kNone && t - m_markers->t(before) <= kMarkerHoldS)
+            m_resendMarkers = before;
+    }
     m_currentDue = true;
     ++m_navigations;
     if (m_playing) m_clock.anchor(nowNs, t);
@@ -450,7 +517,7 @@ std::int64_t ReplayPlayer::nextDueNs() {
     }
     double t = tAfter(m_wrench);
     if (m_configPending && m_config->t() <= t) t = m_config->t();
-    if (m_nextMarker < m_markerT.size() && m_markerT[m_nextMarker] < t) t = m_markerT[m_nextMarker];
+    if (m_nextMarker != ReplayMarkers::kNone && m_markers->t(m_nextMarker) < t) t = m_markers->t(m_nextMarker);
     return m_clock.wallNsOf(t);
 }
 
@@ -468,7 +535,7 @@ bool ReplayPlayer::takeDue(std::int64_t nowNs, ReplayItem& out) {
             out = ReplayItem{};
             out.kind = ReplayItem::Kind::Markers;
             out.markerFrame = *m_resendMarkers;
-            out.t = m_markerT[out.markerFrame];
+            out.t = m_markers->t(out.markerFrame);
             out.resent = true;
             m_resendMarkers.reset();
             return true;
@@ -494,8 +561,9 @@ bool ReplayPlayer::takeDue(std::int64_t nowNs, ReplayItem& out) {
     const double tw = tAfter(m_wrench);
     // Side rows at or before the next sample first (configuration, then markers, on ties).
     const bool config = m_configPending && m_config->t() <= tw;
-    const bool markers = m_nextMarker < m_markerT.size() && m_markerT[m_nextMarker] <= tw;
-    if (config && (!markers || m_config->t() <= m_markerT[m_nextMarker])) {
+    const double tm = m_nextMarker != ReplayMarkers::kNone ? m_markers->t(m_nextMarker) : kNaN;
+    const bool markers = tm <= tw;  // false for NaN (no more frames)
+    if (config && (!markers || m_config->t() <= tm)) {
         if (nowNs < m_clock.wallNsOf(m_config->t())) return false;
         fillConfiguration(out);
         out.resent = false;
@@ -503,12 +571,12 @@ bool ReplayPlayer::takeDue(std::int64_t nowNs, ReplayItem& out) {
         return true;
     }
     if (markers) {
-        const double t = m_markerT[m_nextMarker];
-        if (nowNs < m_clock.wallNsOf(t)) return false;
+        if (nowNs < m_clock.wallNsOf(tm)) return false;
         out = ReplayItem{};
         out.kind = ReplayItem::Kind::Markers;
-        out.markerFrame = m_nextMarker++;
-        out.t = t;
+        out.markerFrame = m_nextMarker;
+        out.t = tm;
+        m_nextMarker = m_markers->next(m_nextMarker);
         return true;
     }
     if (nowNs < m_clock.wallNsOf(tw)) return false;

@@ -89,6 +89,7 @@ private slots:
     void nominalRateFromTheFirstBlock();
     void incompleteIndexRefused();
     void seekAnywhereIsOneBlockRead();
+    void markersStreamAcrossBlocks();
 
 private:
     QTemporaryDir m_tmp;
@@ -474,7 +475,7 @@ void TestReplayPlayback::markersInCorrespondenceOrderAndRegistered() {
     {
         session::Session s(dir);
         ReplayPlayer p(s);  // tracker frame, no registration: not replayed, said so
-        QCOMPARE(p.markerFrames(), std::size_t{0});
+        QVERIFY(!p.hasMarkers());
         QVERIFY(!p.notes().empty());
         QVERIFY(QString::fromStdString(p.notes().back()).contains("no registration"));
     }
@@ -486,7 +487,7 @@ void TestReplayPlayback::markersInCorrespondenceOrderAndRegistered() {
     session::writeSessionJson(dir, info);
     session::Session s(dir);
     ReplayPlayer p(s);
-    QCOMPARE(p.markerFrames(), std::size_t{2});
+    QVERIFY(p.hasMarkers());
     QCOMPARE(p.markerNames(), (std::vector<std::string>{"m1", "m2", "m3", "stray"}));
     MarkerFrame f;
     p.markerFrame(0, f);
@@ -576,6 +577,68 @@ void TestReplayPlayback::seekAnywhereIsOneBlockRead() {
     }
     const double perSeekUs = double(steadyNowNs() - began) * 1e-3 / 2000.0;
     qInfo("2000 random seeks over 200 blocks: %.1f us per cursor + player seek", perSeekUs);
+}
+
+void TestReplayPlayback::markersStreamAcrossBlocks() {
+    // 2,400 marker frames of 3 markers at 500 Hz (7,200 rows: 8 index blocks of markers.csv)
+    // under 5 s of samples at 1 kHz: played through, every frame comes once, in order, with its
+    // recorded positions; a seek reads at most two marker blocks (one; two when it lands after
+    // a block's last frame) and re-emits the newest frame at or before the target.
+    const std::string dir = m_tmp.filePath("markerblocks").toStdString();
+    ReplaySessionSpec spec;
+    test::appendRun(spec.wrenchNs, 0, 1'000'000, 5000);
+    test::appendRun(spec.markerNs, 5'000'000, 2'000'000, 2400);
+    const ReplaySessionData d = test::writeReplaySession(dir, spec);
+    session::Session s(dir);
+    QVERIFY(s.markers());
+    QCOMPARE(s.markers()->rows().blockCount(), std::size_t{8});
+    ReplayPlayer p(s);
+    QVERIFY(p.hasMarkers());
+    QCOMPARE(p.markerBlockReads(), std::uint64_t{1});  // opening: the first block only
+    QVERIFY(p.setSpeed(10, 0).empty());
+    p.play(0);
+    std::vector<ReplayItem> all;
+    ReplayItem item;
+    MarkerFrame f;
+    std::size_t nm = 0;
+    for (int guard = 0; guard < 100000; ++guard) {
+        const std::int64_t due = p.nextDueNs();
+        if (due == std::numeric_limits<std::int64_t>::max()) break;
+        const std::int64_t now = due == std::numeric_limits<std::int64_t>::min() ? 0 : due;
+        while (p.takeDue(now, item)) {
+            if (item.kind != ReplayItem::Kind::Markers) continue;
+            p.markerFrame(item.markerFrame, f);  // as the device does, right after taking it
+            QVERIFY(nm < d.markers.size());
+            QCOMPARE(f.t, d.markers[nm].t);
+            QCOMPARE(item.t, d.markers[nm].t);
+            QCOMPARE(f.count, 3);
+            for (std::size_t k = 0; k < 3; ++k)
+                for (int c = 0; c < 3; ++c)
+                    QVERIFY((std::isnan(f.p_W[k][c]) && std::isnan(d.markers[nm].p_W[k][c])) ||
+                            f.p_W[k][c] == d.markers[nm].p_W[k][c]);
+            ++nm;
+        }
+    }
+    QCOMPARE(nm, d.markers.size());
+    QCOMPARE(p.markerBlockReads(), std::uint64_t{8});  // each block once
+    std::mt19937_64 rng(12);
+    std::uniform_real_distribution<double> when(0.1, 4.9);
+    for (int k = 0; k < 200; ++k) {
+        const double t = when(rng);
+        const std::uint64_t reads = p.markerBlockReads();
+        p.seek(t, 0);
+        QVERIFY(p.markerBlockReads() - reads <= 2);
+        const std::vector<ReplayItem> items = drain(p, 0);
+        const double at = p.time();
+        std::size_t newest = 0;
+        for (std::size_t i = 0; i < d.markers.size() && d.markers[i].t <= at; ++i) newest = i;
+        const auto it = std::find_if(items.begin(), items.end(),
+                                     [](const ReplayItem& i) { return i.kind == ReplayItem::Kind::Markers; });
+        QVERIFY(it != items.end());
+        p.markerFrame(it->markerFrame, f);
+        QCOMPARE(f.t, d.markers[newest].t);
+        QCOMPARE(f.p_W[1].x(), d.markers[newest].p_W[1].x());
+    }
 }
 
 QTEST_GUILESS_MAIN(TestReplayPlayback)

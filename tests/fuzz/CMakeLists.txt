@@ -54,5 +54,7 @@ ctrsense_add_fuzzer(NAME fuzz_marker_csv SOURCES fuzz_marker_csv.cpp LIBS ctr::c
 # Sessions (issue 11): session.json, the indexed streams with their sidecar, events.csv.
 ctrsense_add_fuzzer(NAME fuzz_session_json SOURCES fuzz_session_json.cpp LIBS ctr::core)
 ctrsense_add_fuzzer(NAME fuzz_session_stream SOURCES fuzz_session_stream.cpp LIBS ctr::core)
+# markers.csv through its index, a block of frames at a time (issue 11, "markers read whole").
+ctrsense_add_fuzzer(NAME fuzz_session_markers SOURCES fuzz_session_markers.cpp LIBS ctr::core)
 # The sweep plan (issue 11, part 2): strict JSON, grids expanded; pure core.
 ctrsense_add_fuzzer(NAME fuzz_sweep_plan SOURCES fuzz_sweep_plan.cpp LIBS ctr::core)

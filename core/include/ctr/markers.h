@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ctr/csv.h"
@@ -127,6 +128,24 @@ MarkerSeries parseMarkerCsv(const std::string& text, const std::string& source =
 MarkerSeries readMarkerCsv(const std::string& path, const MarkerReadOptions& options = {},
                            MarkerReadReport* report = nullptr);
 
+/// A marker name as the plain marker CSV takes it (trimmed by the caller): not empty, no comma,
+/// double quote or control byte. The `marker` cell of a session's indexed markers.csv
+/// (ctr/session.h, MarkerStream): `value` is set to NaN (the index keeps no text).
+bool markerNameCell(std::string_view name, double& value) noexcept;
+
+/// parseMarkerCsv's row rules on a piece of a plain marker CSV (a session's markers.csv read
+/// block by block, ctr/session.h MarkerStream): `text` holds whole data lines (no header; a
+/// last line without its line end is read as a line), the first of them line `firstLine` of
+/// the file whose header is `header`. `names` is the markers known before the piece: they keep
+/// their numbers, markers new in the piece are appended to it in order of appearance, and the
+/// result's names are `names` afterwards (a marker with no row in a frame is NaN there). The
+/// piece must begin at a frame's first row (a frame's rows are never split between pieces).
+/// Errors and tolerance as parseMarkerCsv, "<source>:<line>: <reason>" with the file's lines.
+MarkerSeries parseMarkerCsvRows(std::string_view text, const std::vector<std::string>& header,
+                                std::vector<std::string>& names, const std::string& source,
+                                std::size_t firstLine, const MarkerReadOptions& options = {},
+                                MarkerReadReport* report = nullptr);
+
 /// Writes `series` as the plain marker CSV: the header `t,marker,x,y,z`, then for each frame one
 /// row per marker in the series' order, numbers in the shortest form that reads back to the
 /// same double (std::to_chars), an occluded marker with x, y and z empty: a position with any
@@ -136,6 +155,9 @@ MarkerSeries readMarkerCsv(const std::string& path, const MarkerReadOptions& opt
 /// spaces, two equal names, p of the wrong size, a time that is not finite or does not
 /// increase.
 void writeMarkerCsv(std::ostream& out, const MarkerSeries& series);
+/// One row of the plain marker CSV as writeMarkerCsv writes it (line end included), appended
+/// to `out`; `name` must be writable (writeMarkerCsv's rules, not checked here).
+void appendMarkerCsvRow(std::string& out, double t, std::string_view name, const Vec3& p);
 /// writeMarkerCsv to a new or truncated file. Throws std::runtime_error naming the path when it
 /// cannot be written.
 void writeMarkerCsvFile(const std::string& path, const MarkerSeries& series);

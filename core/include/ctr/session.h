@@ -7,7 +7,8 @@
 ///   estimates.csv  t,x,y,z,r11,...,r33,status               when recorded (tip, base frame)
 ///   events.csv     t,kind,source,message,fx,fy,fz,mx,my,mz  device states, errors, tares, notes
 /// t is seconds from the session's start on the host's steady clock (start.steady_ns). The
-/// numeric streams (wrench, config, estimates) have a sidecar index (session_stream.h).
+/// numeric streams (wrench, config, estimates) and markers.csv have a sidecar index
+/// (session_stream.h; markers.csv's in the frames layout, read through MarkerStream).
 ///
 /// Crash safety: the writer flushes every stream at least every 100 ms and fsyncs every second
 /// (SessionWriter::pump), so a killed recording loses at most its last second; a torn last line
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "ctr/marker_metrics.h"
+#include "ctr/markers.h"
 #include "ctr/registration.h"
 #include "ctr/robot.h"
 #include "ctr/samples.h"
@@ -202,11 +204,47 @@ struct RecordedTare {
 /// reproduce what the operator saw.
 std::vector<RecordedTare> recordedTares(const std::vector<SessionEvent>& events);
 
-/// An opened session: its description, its indexed streams (wrench always; config, estimates
-/// where present) and its small streams (events; markers as rows, read whole: they are
-/// minutes at a tracker's rate). Opening reads session.json, the streams' headers and their
-/// indexes; buildIndexes() scans what the indexes do not cover (after a crash, or a session
-/// without them).
+/// markers.csv read through its index (session_stream.h, StreamLayout::frames: a frame's rows
+/// are never split between blocks), a block of frames at a time: opening reads the header, the
+/// index and the first block; a seek reads one block. An hour of 15 markers at 240 Hz is 13 M
+/// rows (about 600 MB); a block is about 1,000 rows (45 kB). Rows are read by parseMarkerCsv's
+/// tolerant rules (bad rows reported as "<file>:<line>: <reason>"; occluded markers NaN); a
+/// torn last line is dropped with a warning (StreamReader).
+///
+/// Marker numbers: names() is the markers known so far in order of first appearance, those of
+/// the first block at open, grown by every block read after it. Files ctrsense writes
+/// (recording, import, crop) name every marker in every frame, so the first block has them all;
+/// for a file where a marker first appears later, reading every block once (evaluateSession's
+/// first pass) gives readMarkerCsv's numbering. One thread at a time.
+class MarkerStream {
+public:
+    /// Opens markers.csv (header `t,marker,x,y,z`, t first; extra columns after) and its index.
+    /// Throws SessionError naming the file: missing, unreadable, a bad header.
+    explicit MarkerStream(std::string path);
+    ~MarkerStream();
+
+    const std::string& path() const { return m_rows.path(); }
+    /// The stream's rows and index: blocks, blockAt(), extendIndex(), warnings.
+    StreamReader& rows() { return m_rows; }
+    const StreamReader& rows() const { return m_rows; }
+    const std::vector<std::string>& names() const { return m_names; }
+
+    /// Block i's frames; their names are names() after the read (markers with no row in a
+    /// frame NaN there). Bad rows go to `report`. Throws SessionError for a read error or a
+    /// block that is not what the index says.
+    MarkerSeries readFrames(std::size_t i, MarkerReadReport* report = nullptr);
+    /// The frames with from <= t <= to, from the blocks that hold them (a window: registration).
+    MarkerSeries readRange(double from, double to, MarkerReadReport* report = nullptr);
+
+private:
+    StreamReader m_rows;
+    std::vector<std::string> m_names;
+};
+
+/// An opened session: its description, its indexed streams (wrench always; config, estimates,
+/// markers where present) and its small stream (events). Opening reads session.json, the
+/// streams' headers and their indexes; buildIndexes() scans what the indexes do not cover
+/// (after a crash, or a session without them).
 class Session {
 public:
     /// Throws SessionError: no such folder, no session.json (not a session), a bad
@@ -221,6 +259,10 @@ public:
     const StreamReader& wrench() const { return *m_wrench; }
     StreamReader* config() { return m_config.get(); }
     StreamReader* estimates() { return m_estimates.get(); }
+    /// markers.csv, null if there is none or it cannot be read (then the reason is in
+    /// warnings() and markersError()).
+    MarkerStream* markers() { return m_markers.get(); }
+    const std::string& markersError() const { return m_markersError; }
     /// Whether every stream's index reaches its file's end.
     bool indexesComplete() const;
     /// Extends every stream's index (StreamReader::extendIndex); progress over all bytes to
@@ -236,6 +278,9 @@ private:
     std::string m_dir;
     SessionInfo m_info;
     std::unique_ptr<StreamReader> m_wrench, m_config, m_estimates;
+    std::unique_ptr<MarkerStream> m_markers;
+    std::string m_markersError;
+    const StreamReader* markerRows() const;
     std::vector<std::string> m_warnings;
 };
 

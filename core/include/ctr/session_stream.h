@@ -47,6 +47,19 @@ public:
 
 inline constexpr std::size_t kIndexBlockRows = 1000;
 
+/// How a stream's rows are read and indexed. The default: numeric cells (a `status` column as
+/// its words), one row per sample, t strictly increasing, a block every kIndexBlockRows rows.
+/// The frames layout (markers.csv, one row per marker per frame): rows of equal t are one
+/// frame, t may repeat but never goes back, and a block ends only between frames, at the first
+/// frame end at or after kIndexBlockRows rows (a seek lands on a frame's first row). The same
+/// index format: a text column's min and max are empty.
+struct StreamLayout {
+    bool frames = false;
+    /// A text column (markers.csv's `marker`): its cells must pass `word` and read as NaN.
+    std::string wordColumn;
+    CsvWordCell word = nullptr;
+};
+
 /// How a column's cells are written: a real (shortest text that reads back to the same double;
 /// NaN as an empty cell), an integer (seq, flags) or a status word (ctr/status.h: "ok", ...).
 enum class ColumnKind : std::uint8_t { Real, Integer, Status };
@@ -70,6 +83,11 @@ public:
     /// Creates `path` (it must not exist) and writes the header line (flushed at once).
     /// Throws SessionError "<path>: <reason>".
     StreamWriter(std::string path, std::vector<std::string> header, bool indexed);
+    /// An indexed writer of the frames layout (StreamLayout::frames): rows are appended with
+    /// appendFormatted, a frame's rows one after the other; a block ends before the first row
+    /// of a new t once kIndexBlockRows rows are in it.
+    struct FramesTag {};
+    StreamWriter(std::string path, std::vector<std::string> header, FramesTag);
     ~StreamWriter();
     StreamWriter(const StreamWriter&) = delete;
     StreamWriter& operator=(const StreamWriter&) = delete;
@@ -119,6 +137,7 @@ private:
     std::vector<double> m_min, m_max;
     std::size_t m_maxRowBytes = 0;
     bool m_closed = false;
+    bool m_frames = false;
 };
 
 /// One block of an indexed stream.
@@ -138,7 +157,7 @@ public:
     /// Opens the stream and reads its header and its index if present and valid (else the
     /// reason is in indexNote(), and the index starts empty). Reads nothing else of the data.
     /// Throws SessionError naming the file (missing, unreadable, no header, a bad header).
-    explicit StreamReader(std::string path);
+    explicit StreamReader(std::string path, StreamLayout layout = {});
     ~StreamReader();
     StreamReader(StreamReader&&) noexcept;
     StreamReader& operator=(StreamReader&&) noexcept;
@@ -183,6 +202,10 @@ public:
     /// (row-major, columns() cells per row); returns their number. Thread-safe. Throws
     /// SessionError for a read error or a file changed under the index.
     std::size_t readBlock(std::size_t i, std::vector<double>& out) const;
+    /// Block i's bytes as they are in the file (one pread), for a stream with text cells
+    /// (MarkerStream parses them). Thread-safe. Throws SessionError for a read error or a file
+    /// shorter than its index.
+    std::string readBlockBytes(std::size_t i) const;
 
     static constexpr std::size_t kMaxWarnings = 100;
     /// Messages about bad rows, a torn line or an unwritable sidecar, "<file>:<line>: <reason>".

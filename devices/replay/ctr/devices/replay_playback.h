@@ -9,9 +9,11 @@
 ///   seek costs one block read, a step one block read when it crosses a block boundary.
 /// - PlaybackClock: maps wall time (host steady clock, ns) to session time (s) at a speed of
 ///   0.1x..10x: a sample of session time t is due at anchorWall + (t - anchorT) / speed.
-/// - ReplayPlayer: the wrench stream's cursor with the side streams (config.csv read block by
-///   block like the wrench stream; markers.csv read whole, it is small) merged in time order,
-///   the loop range, the clock, and what is due when.
+/// - ReplayMarkers: markers.csv's frames a block at a time (session::MarkerStream; an hour of
+///   15 markers at 240 Hz is 13 M rows, never read whole), in W and in the player's order.
+/// - ReplayPlayer: the wrench stream's cursor with the side streams (config.csv and markers.csv
+///   read block by block like the wrench stream) merged in time order, the loop range, the
+///   clock, and what is due when.
 ///
 /// The player's position is a wrench sample, the *current* one: the sample last emitted (or
 /// about to be, right after a seek). Playing emits the following samples at their deadlines;
@@ -123,6 +125,48 @@ private:
     double m_speed = 1.0;
 };
 
+/// markers.csv's frames for the player, read a block at a time through the session's
+/// MarkerStream (whose index must be complete), in W (x_W = R x_T + p0) and in a given marker
+/// order. A frame is named by a handle, (its block << 32) | its place in the block, which grows
+/// with t. Two blocks are held (the one last read and the one before): a frame just emitted
+/// stays readable while the next block loads. Reading throws session::SessionError.
+class ReplayMarkers {
+public:
+    static constexpr std::uint64_t kNone = std::numeric_limits<std::uint64_t>::max();
+    /// `order`: the stream's marker numbers in the frames' order (at most kMaxMarkers).
+    ReplayMarkers(session::MarkerStream& stream, std::vector<std::size_t> order, const Mat3& R,
+                  const Vec3& p0);
+    /// The first frame after t, kNone if none.
+    std::uint64_t after(double t);
+    /// The newest frame at or before t, kNone if none.
+    std::uint64_t atOrBefore(double t);
+    /// The frame after h, kNone at the end.
+    std::uint64_t next(std::uint64_t h);
+    /// Frame h's t, and the frame itself (count = order's size, s NaN, sequence = h).
+    double t(std::uint64_t h);
+    void fill(std::uint64_t h, MarkerFrame& out);
+    /// Blocks read so far (a seek costs one).
+    std::uint64_t blockReads() const { return m_reads; }
+
+private:
+    struct Block {
+        std::size_t index = std::numeric_limits<std::size_t>::max();
+        std::vector<double> t;
+        std::vector<Vec3> p;  // frame-major, order's size per frame, in W
+    };
+    const Block& load(std::size_t block);
+    /// The first frame at or after place i of block b (later blocks when b has no more).
+    std::uint64_t from(std::size_t b, std::size_t i);
+
+    session::MarkerStream* m_stream;
+    std::vector<std::size_t> m_order;
+    Mat3 m_R;
+    Vec3 m_p0;
+    Block m_blocks[2];
+    std::size_t m_newest = 0;  // which of m_blocks was read last
+    std::uint64_t m_reads = 0;
+};
+
 /// The newest marker frame at or before a navigation target is emitted with it if it is at
 /// most this much older (s); an older one would show markers of another pose.
 inline constexpr double kMarkerHoldS = 1.0;
@@ -137,7 +181,7 @@ struct ReplayItem {
     WrenchSample wrench;
     /// Kind::Configuration: sequence = the recorded seq (row number if empty), t, q (actual).
     ConfigurationSample configuration;
-    /// Kind::Markers: the frame's index (ReplayPlayer::markerFrame() fills a MarkerFrame).
+    /// Kind::Markers: the frame's handle (ReplayPlayer::markerFrame() fills a MarkerFrame).
     std::size_t markerFrame = 0;
     /// Emitted because of a navigation (the state at the target), not in the course of play.
     bool resent = false;
@@ -149,9 +193,11 @@ struct ReplayItem {
 /// session's overview. Not thread-safe itself.
 class ReplayPlayer {
 public:
-    /// Reads markers.csv whole if present (tolerant: bad rows are warnings). Throws
-    /// session::SessionError naming the file: no wrench samples, an index that does not cover
-    /// wrench.csv or config.csv (call buildIndexes() first), or markers.csv unreadable.
+    /// Reads markers.csv's first block if present (its names; tolerant: bad rows are notes; a
+    /// markers.csv without a complete index is indexed here, no sidecar written, so call
+    /// buildIndexes() first; one that cannot be read is a note). Throws session::SessionError
+    /// naming the file: no wrench samples, an index that does not cover wrench.csv or
+    /// config.csv (call buildIndexes() first), a read error.
     explicit ReplayPlayer(session::Session& session);
 
     // ---- Position (the current wrench sample) ----
@@ -224,8 +270,12 @@ public:
     /// order where the names (or, failing any name, the order from the tip back) match it
     /// (ctr::matchMarkers), then the others in the file's order; at most kMaxMarkers. In W
     /// (a tracker-frame session's registration applied). `s` NaN (unknown).
-    void markerFrame(std::size_t frame, MarkerFrame& out) const;
-    std::size_t markerFrames() const { return m_markerT.size(); }
+    /// `frame` a handle (ReplayMarkers) from a ReplayItem; reads its block if it is not held.
+    void markerFrame(std::size_t frame, MarkerFrame& out);
+    /// Whether marker frames are replayed.
+    bool hasMarkers() const { return m_markers.has_value(); }
+    /// Marker blocks read so far (0 without markers).
+    std::uint64_t markerBlockReads() const { return m_markers ? m_markers->blockReads() : 0; }
     const std::vector<std::string>& markerNames() const { return m_markerNames; }
     /// The config rows (0 if no config.csv).
     std::uint64_t configurationRows() const { return m_config ? m_config->rows() : 0; }
@@ -248,9 +298,8 @@ private:
     std::optional<ReplayCursor> m_config;
     int m_configSeqColumn = -1;
     std::vector<int> m_configColumns;  // alpha_1, beta_1, ...
-    // Markers: the series' times, and positions in markerNames() order, frame-major, in W.
-    std::vector<double> m_markerT;
-    std::vector<Vec3> m_markerP;
+    // Markers, a block at a time, in markerNames() order, in W.
+    std::optional<ReplayMarkers> m_markers;
     std::vector<std::string> m_markerNames;
     std::vector<std::string> m_notes;
     double m_nominalRateHz = 0;
@@ -264,8 +313,8 @@ private:
     // Emission state.
     bool m_currentDue = true;     // the current wrench sample is still to be emitted
     bool m_resendConfig = false;  // m_config's current row is the one in force: resend it
-    std::optional<std::size_t> m_resendMarkers;
-    std::size_t m_nextMarker = 0;  // the next marker frame to emit in the course of play
+    std::optional<std::uint64_t> m_resendMarkers;
+    std::uint64_t m_nextMarker = ReplayMarkers::kNone;  // the next frame to emit in the course of play
     bool m_configPending = false;  // m_config's current row is still to be emitted
 };
 
