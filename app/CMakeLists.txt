@@ -15,6 +15,9 @@ set_target_properties(ctrsense-cli PROPERTIES AUTORCC ON)
 target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart ctr::devices ctr::pipeline
                       Qt6::Gui)
 target_compile_definitions(ctrsense-cli PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
+# Issue 12: `plot` (cli_plot.cpp) paints through ctr_ui_export (PNG, SVG).
+target_sources(ctrsense-cli PRIVATE cli/cli_plot.cpp)
+target_link_libraries(ctrsense-cli PRIVATE ctr::ui_export)
 ctrsense_target_defaults(ctrsense-cli)
 
 # The estimator pipeline (worker thread, latest-value slot) and the GUI.

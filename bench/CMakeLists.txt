@@ -30,3 +30,9 @@ target_link_libraries(bench_session PRIVATE ctr::core benchmark::benchmark)
 target_include_directories(bench_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(bench_session PRIVATE CTRSENSE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 ctrsense_target_defaults(bench_session)
+
+# Issue 12, plot export: an hour at 8 kHz folded into a figure's pixel columns, then painted as
+# PNG and SVG (bounded by the pixels, not the samples).
+add_executable(bench_plot_export bench_plot_export.cpp)
+target_link_libraries(bench_plot_export PRIVATE ctr::ui_export benchmark::benchmark)
+ctrsense_target_defaults(bench_plot_export)

@@ -16,6 +16,8 @@ CTRSENSE_PACKAGES=(
   libgl1-mesa-dri libglx-mesa0  # software OpenGL (llvmpipe) for Xvfb
   libbenchmark-dev       # bench/: Google Benchmark
   fonts-dejavu-core      # text in the PNG charts (Qt offscreen painting)
+  # issue 12, plot export: the wrench plots as SVG (QSvgGenerator, vector), beside PNG
+  qt6-svg-dev
   # tests/fuzz: libFuzzer targets (clang++ -fsanitize=fuzzer,address,undefined). The sanitizer
   # and libFuzzer runtime is only a recommendation (of libclang-common-14-dev), and apt-get runs
   # with --no-install-recommends below: it must be named.

@@ -155,3 +155,10 @@ ctrsense_add_test(NAME tst_sweep_dialog SOURCES app/tst_sweep_dialog.cpp LIBS ct
 ctrsense_add_test(NAME tst_session_open SOURCES app/tst_session_open.cpp LIBS ctr::gui LABELS ui
                   TIMEOUT 300)
 add_dependencies(tst_session_open ctrsense_device_simulator ctrsense_device_replay)
+# Issue 12, plot export: `ctrsense-cli plot` as a process on a session the test records; the
+# File > Export > Plots dialog offscreen.
+find_package(Qt6 6.4 REQUIRED COMPONENTS Svg)
+ctrsense_add_test(NAME tst_cli_plot SOURCES app/tst_cli_plot.cpp LIBS ctr::core Qt6::Gui Qt6::Svg LABELS app)
+target_compile_definitions(tst_cli_plot PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_plot ctrsense-cli)
+ctrsense_add_test(NAME tst_plot_export_dialog SOURCES app/tst_plot_export_dialog.cpp LIBS ctr::gui LABELS ui)

@@ -33,6 +33,11 @@ add_library(ctr::ui_export ALIAS ctr_ui_export)
 target_include_directories(ctr_ui_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_export PUBLIC ctr::core ctr::ui_common Qt6::Gui)
 ctrsense_target_defaults(ctr_ui_export)
+# Issue 12, plot export: the wrench plots painted onto any device (export/plot_export.h, the
+# one painter the live widget uses too), PNG and SVG (Qt Svg's QSvgGenerator: vector output).
+find_package(Qt6 6.4 REQUIRED COMPONENTS Svg)
+target_sources(ctr_ui_export PRIVATE export/plot_export.h export/plot_export.cpp)
+target_link_libraries(ctr_ui_export PUBLIC Qt6::Svg)
 
 add_subdirectory(view3d)
 add_subdirectory(widgets)

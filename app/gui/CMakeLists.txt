@@ -18,6 +18,8 @@ target_include_directories(ctr_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_gui PUBLIC ctr::core ctr::devices ctr::pipeline ctr::ui_view3d
                                      ctr::ui_widgets ctr::gui_settings Qt6::Widgets)
 ctrsense_target_defaults(ctr_gui)
+# Issue 12: File > Export > Plots... (the plot export dialog).
+target_sources(ctr_gui PRIVATE plot_export_dialog.h plot_export_dialog.cpp)
 
 add_executable(ctrsense main.cpp)
 target_link_libraries(ctrsense PRIVATE ctr::gui)

@@ -56,6 +56,7 @@
 #include "widgets/tube_controls.h"
 #include "widgets/wrench_plot.h"
 #include "sweep_dialog.h"
+#include "plot_export_dialog.h"  // issue 12: File > Export > Plots
 
 // Q_INIT_RESOURCE must be used outside any namespace; the resources live in a static library, so
 // nothing would pull them into the executable otherwise.
@@ -345,6 +346,21 @@ void MainWindow::buildMenus() {
     file->addAction("Save robot &as...", QKeySequence::SaveAs, this, &MainWindow::saveRobotAs);
     file->addAction("Save &screenshot of the 3D view...", QKeySequence("Ctrl+P"), this,
                     &MainWindow::saveScreenshot);
+    // ---- File > Export (issue 12) > Plots...: what the wrench plot shows, PNG or SVG.
+    {
+        QMenu* exportMenu = file->findChild<QMenu*>("file.export");
+        if (!exportMenu) {
+            exportMenu = file->addMenu("&Export");
+            exportMenu->setObjectName("file.export");
+        }
+        exportMenu->addAction("&Plots...", this, [this] {
+            exportPlots(this, *m_plot, m_settings.get(),
+                        m_sessionPath.isEmpty() ? QString() : QFileInfo(m_sessionPath).fileName(),
+                        [this](const QString& message) { addMessage(message); },
+                        [this](const QString& path) { statusBar()->showMessage("Saved " + path, 5000); });
+        })->setObjectName("file.export.plots");
+    }
+    // ---- end File > Export > Plots
     file->addSeparator();
     m_recordAction = file->addAction("&Record");
     m_recordAction->setObjectName("file.record");

@@ -759,6 +759,55 @@ private:
 
 }  // namespace
 
+// ---- the conditioned wrench of a range (issue 12: plot export) -----------------------------
+
+std::size_t conditionRange(Session& s, const ReestimateSettings& settings,
+                           const std::function<void(double, const ConditionedSample&)>& each, Warmup warmup) {
+    StreamReader& w = s.wrench();
+    if (w.blockCount() == 0) throw SessionError(w.path() + ": no wrench rows");
+    const double fromT = settings.fromT, toT = settings.toT;
+    if (!(fromT <= toT))
+        throw SessionError(w.path() + ": the range " + rangeText(fromT, toT) + " is empty (from after to)");
+    Conditioner cond(s, settings, true);
+    const std::size_t cols = w.columns();
+    const std::size_t tCol = cond.columns().t;
+    std::size_t firstBlock = 0;
+    if (warmup == Warmup::Settled && std::isfinite(fromT)) {
+        std::size_t rows = static_cast<std::size_t>(cond.options().gate.window);
+        if (cond.options().filter.on) {
+            const PipelineFilter& f = cond.options().filter;
+            rows = std::max(rows, ButterworthDesign(f.order, f.cutoffHz, cond.rate()).settlingSamples(1e-9));
+        }
+        // Whole blocks before the one that holds fromT, until they hold `rows` rows.
+        firstBlock = w.blockAt(fromT);
+        std::uint64_t have = 0;
+        while (firstBlock > 0 && have < rows) have += w.block(--firstBlock).rows;
+    }
+    std::size_t samples = 0;
+    std::vector<double> cells;
+    cells.reserve(cols * kIndexBlockRows);
+    for (std::size_t b = firstBlock; b < w.blockCount(); ++b) {
+        if (w.block(b).t0 > toT) break;
+        cells.clear();
+        const std::size_t rows = w.readBlock(b, cells);
+        for (std::size_t i = 0; i < rows; ++i) {
+            const double* row = cells.data() + i * cols;
+            const double t = row[tCol];
+            if (t > toT) break;
+            const Configuration* q = nullptr;
+            bool restarted = false;
+            const ConditionedSample& c = cond.row(row, q, restarted);
+            if (t < fromT) continue;
+            each(t, c);
+            ++samples;
+        }
+    }
+    if (samples == 0)
+        throw SessionError(w.path() + ": no wrench sample in " + rangeText(fromT, toT) + " (the stream has " +
+                           rangeText(w.firstT(), w.lastT()) + ")");
+    return samples;
+}
+
 std::vector<std::string> estimateSetHeader() {
     std::vector<std::string> h = estimatesHeader();
     for (const char* c : {"ffx", "ffy", "ffz", "fmx", "fmy", "fmz"}) h.emplace_back(c);

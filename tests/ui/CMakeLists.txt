@@ -8,3 +8,6 @@ foreach(unit ticks status_text)
 endforeach()
 # Issue 11 (gui-eval): the marker error table and the error-vs-time plot.
 ctrsense_add_test(NAME tst_marker_error_table SOURCES tst_marker_error_table.cpp LIBS ctr::ui_widgets LABELS ui)
+# Issue 12: the wrench plots exported (ui/export/plot_export.h): SVG, PNG, a session's range
+# against the live widget's route.
+ctrsense_add_test(NAME tst_plot_export SOURCES tst_plot_export.cpp LIBS ctr::ui_widgets LABELS ui)

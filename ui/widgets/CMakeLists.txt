@@ -23,5 +23,7 @@ add_library(ctr::ui_widgets ALIAS ctr_ui_widgets)
 # Includes read "widgets/wrench_plot.h", like "chart/chart_painter.h".
 target_include_directories(ctr_ui_widgets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(ctr_ui_widgets PUBLIC ctr::core ctr::ui_common ctr::ui_chart Qt6::Widgets)
+# The wrench plot paints through export/plot_export.h (one drawing code for screen and files).
+target_link_libraries(ctr_ui_widgets PUBLIC ctr::ui_export)
 set_target_properties(ctr_ui_widgets PROPERTIES AUTOMOC ON)
 ctrsense_target_defaults(ctr_ui_widgets)

@@ -18,7 +18,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "common/ticks.h"  // niceStep, forEachTick, tickDecimals: counted ticks (issue 8)
 
 namespace ctr::ui {
 
@@ -27,7 +26,6 @@ namespace {
 constexpr int kChannels = 6;  // fx fy fz mx my mz
 constexpr int kStored = 12;   // raw then filtered
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr float kInf = std::numeric_limits<float>::infinity();
 /// The read-out label is text layout: a few updates a second are plenty while data streams.
 constexpr qint64 kLabelIntervalMs = 100;
 
@@ -62,20 +60,7 @@ private:
 
 const char* const kChannelNames[kChannels] = {"fx", "fy", "fz", "mx", "my", "mz"};
 
-/// x red, y green, z blue: the axis colours of every 3D view the operator also looks at.
-QColor axisColor(int axis) {
-    static const QColor colors[3] = {QColor(214, 39, 40), QColor(44, 160, 44),
-                                     QColor(31, 119, 180)};
-    return colors[axis % 3];
-}
-
-/// The raw trace: the channel colour washed out towards white, so the bold filtered trace on
-/// top of it stays readable.
-QColor rawColor(int axis) {
-    const QColor c = axisColor(axis);
-    auto wash = [](int v) { return v + (255 - v) * 6 / 10; };
-    return QColor(wash(c.red()), wash(c.green()), wash(c.blue()));
-}
+QColor axisColor(int axis) { return wrenchTraceColor(axis, true); }
 
 double componentOf(const Wrench& w, int channel) {
     return channel < 3 ? w.force[channel] : w.moment[channel - 3];
@@ -247,7 +232,7 @@ void WrenchPlot::afterAppend() {
 void WrenchPlot::clear() {
     m_total = 0;
     ++m_epoch;
-    m_bins.valid = false;
+    m_bins.invalidate();
     m_canvas->update();
     updateReadoutLabel();
 }
@@ -406,27 +391,15 @@ double WrenchPlot::xAtTime(double t) const {
 }
 
 double WrenchPlot::displayScale(Plot plot) const {
-    if (plot == Plot::Forces) return 1.0;
-    return m_momentUnit == MomentUnit::NewtonMillimetre ? 1e3 : 1.0;
+    return wrenchDisplayScale(plot, m_momentUnit);
 }
 
 QString WrenchPlot::axisTitle(Plot plot, MomentUnit unit, const QFontMetrics& fm, int available) {
-    const QString u = unitText(plot, unit);
-    const bool forces = plot == Plot::Forces;
-    const QString full = QStringLiteral("%1 (%2)").arg(forces ? tr("force") : tr("moment"), u);
-    if (fm.horizontalAdvance(full) <= available) return full;
-    const QString brief = QStringLiteral("%1 (%2)").arg(forces ? tr("F") : tr("M"), u);
-    if (fm.horizontalAdvance(brief) <= available) return brief;
-    return u;
-}
-
-QString WrenchPlot::unitText(Plot plot, MomentUnit unit) {
-    if (plot == Plot::Forces) return QStringLiteral("N");
-    return unit == MomentUnit::NewtonMillimetre ? QStringLiteral("N·mm") : QStringLiteral("N·m");
+    return wrenchAxisTitle(plot, unit, fm, available);
 }
 
 QString WrenchPlot::unitText(Plot plot) const {
-    return unitText(plot, m_momentUnit);
+    return wrenchUnitText(plot, m_momentUnit);
 }
 
 // ---- decimation -------------------------------------------------------------------------------
@@ -434,10 +407,10 @@ QString WrenchPlot::unitText(Plot plot) const {
 void WrenchPlot::updateBins(double t0, double t1, int columns) {
     m_lastFolded = 0;
     if (m_total == 0 || columns < 1) {
-        m_bins.valid = false;
+        m_bins.invalidate();
         return;
     }
-    BinCache& b = m_bins;
+    WrenchBins& b = m_bins;
     // From the window, not from t1 - t0: the bin width must compare equal from frame to frame.
     const double width = m_window / columns;
     const auto kFirst = static_cast<std::int64_t>(std::floor(t0 / width));
@@ -446,282 +419,76 @@ void WrenchPlot::updateBins(double t0, double t1, int columns) {
     // itself through rounding at the edges.
     const std::size_t ringSize = static_cast<std::size_t>(columns) + 4;
 
-    const bool reuse = b.valid && b.epoch == m_epoch && b.width == width &&
-                       b.ring.size() == ringSize && b.nextSeq >= oldestSeq() && kFirst >= b.first &&
-                       kFirst <= b.last + 1 && kLast >= b.last;
+    const bool reuse = b.valid() && m_binsEpoch == m_epoch && b.width() == width &&
+                       b.slots() == ringSize && m_binsNextSeq >= oldestSeq() && kFirst >= b.first() &&
+                       kFirst <= b.last() + 1 && kLast >= b.last();
     if (reuse) {
-        b.first = kFirst;  // bins that scrolled out are simply forgotten
+        b.dropBefore(kFirst);  // bins that scrolled out are simply forgotten
     } else {
-        if (b.ring.size() != ringSize) {
-            b.ring.assign(ringSize, Bin{});
-            m_points.assign(2 * ringSize, QPointF());
-        }
-        b.valid = true;
-        b.epoch = m_epoch;
-        b.width = width;
-        b.first = kFirst;
-        b.last = kFirst - 1;
-        b.nextSeq = lowerBound(static_cast<double>(kFirst) * width);
+        if (b.slots() != ringSize) m_points.assign(2 * ringSize, QPointF());
+        b.reset(width, kFirst, ringSize);
+        m_binsEpoch = m_epoch;
+        m_binsNextSeq = lowerBound(static_cast<double>(kFirst) * width);
     }
-    for (; b.nextSeq < m_total; ++b.nextSeq) {
-        const auto k = static_cast<std::int64_t>(std::floor(timeOf(b.nextSeq) / width));
+    for (; m_binsNextSeq < m_total; ++m_binsNextSeq) {
+        const auto k = static_cast<std::int64_t>(std::floor(timeOf(m_binsNextSeq) / width));
         if (k > kLast) break;  // paused: newer samples wait until the view reaches them
-        if (k < b.first) continue;
-        if (k > b.last) {
-            for (std::int64_t j = std::max(b.last + 1, b.first); j <= k; ++j) binAt(j).count = 0;
-            b.last = k;
-        }
-        foldSample(b.nextSeq, k);
+        if (k < b.first()) continue;
+        b.fold(k, valuesAt(m_binsNextSeq), static_cast<std::size_t>(m_capacity));
         ++m_lastFolded;
     }
 }
 
-void WrenchPlot::foldSample(std::int64_t seq, std::int64_t k) {
-    Bin& bin = binAt(k);
-    if (bin.count == 0) {
-        std::fill(std::begin(bin.lo), std::end(bin.lo), kInf);
-        std::fill(std::begin(bin.hi), std::end(bin.hi), -kInf);
-        bin.hiFirst = 0;
+WrenchFigure WrenchPlot::exportFigure(const QSize& size, const std::vector<Plot>& plots) const {
+    const auto [t0, t1] = visibleTimeRange();
+    WrenchFigure f = makeWrenchFigure(size, plots, t0, t1, m_momentUnit);
+    if (m_total > 0) {
+        for (std::int64_t seq = lowerBound(t0); seq < m_total && timeOf(seq) <= t1; ++seq)
+            f.add(timeOf(seq), valuesAt(seq), static_cast<std::size_t>(m_capacity));
     }
-    const std::size_t s = slot(seq);
-    for (int c = 0; c < kStored; ++c) {
-        const float v = m_values[static_cast<std::size_t>(c) * m_capacity + s];
-        if (!std::isfinite(v)) continue;  // a dropped reading leaves a gap, not a spike
-        const auto bit = static_cast<std::uint16_t>(1u << c);
-        // Whichever extreme was set last comes second in the column's two vertices.
-        if (v < bin.lo[c]) {
-            bin.lo[c] = v;
-            bin.hiFirst = static_cast<std::uint16_t>(bin.hiFirst | bit);
-        }
-        if (v > bin.hi[c]) {
-            bin.hi[c] = v;
-            bin.hiFirst = static_cast<std::uint16_t>(bin.hiFirst & ~bit);
-        }
+    // What the screen shows: the fixed range, or the autoscaled one of the last paint (the same
+    // rule with the same hysteresis, so a plot not painted since new data came still fits it).
+    for (Plot plot : {Plot::Forces, Plot::Moments}) {
+        const PlotState& state = m_plots[static_cast<int>(plot)];
+        f.view.range[static_cast<int>(plot)] =
+            state.autoscale ? autoscaleWrenchRange(f.bins, plot, m_momentUnit, state.shown) : state.fixed;
     }
-    ++bin.count;
-}
-
-WrenchPlot::Range WrenchPlot::autoscaleRange(Plot plot, const Range& current) const {
-    const int base = static_cast<int>(plot) * 3;
-    float lo = kInf, hi = -kInf;
-    if (m_bins.valid) {
-        for (std::int64_t k = m_bins.first; k <= m_bins.last; ++k) {
-            const Bin& bin = binAt(k);
-            if (bin.count == 0) continue;
-            for (int c : {base, base + 1, base + 2, base + 6, base + 7, base + 8}) {
-                lo = std::min(lo, bin.lo[c]);
-                hi = std::max(hi, bin.hi[c]);
-            }
-        }
-    }
-    if (!(lo <= hi)) return current;
-    // Work in display units, so the rounding gives round tick numbers on screen.
-    const double s = displayScale(plot);
-    const double dLo = lo * s, dHi = hi * s;
-    const double span = dHi - dLo;
-    const double pad = span > 0 ? 0.08 * span : std::max(std::abs(dHi) * 0.1, 1e-3);
-    const double wantLo = dLo - pad, wantHi = dHi + pad;
-    const double curLo = current.lo * s, curHi = current.hi * s;
-    // Hysteresis: keep the current range while it holds the data and is not far too wide, so
-    // the axis does not jitter with the noise.
-    if (curLo <= dLo && curHi >= dHi && curHi - curLo <= 3.0 * (wantHi - wantLo)) return current;
-    const double step = niceStep(wantHi - wantLo, 5) / 2;
-    return {std::floor(wantLo / step) * step / s, std::ceil(wantHi / step) * step / s};
+    fitWrenchFigure(f);
+    return f;
 }
 
 // ---- painting ---------------------------------------------------------------------------------
 
 void WrenchPlot::layoutPlots(const QSize& size, QRect& forces, QRect& moments) const {
-    const QFontMetrics fm(m_canvas->font());
-    const int h = fm.height();
-    const int left = fm.horizontalAdvance(QStringLiteral("-00000.00")) + 2 * h;
-    const int right = h;
-    const int title = h * 3 / 2;
-    const int ticks = h * 13 / 10;
-    const int xLabel = h * 12 / 10;
-    const int width = std::max(1, size.width() - left - right);
-    const int each = std::max(1, (size.height() - 2 * (title + ticks) - xLabel) / 2);
-    forces = QRect(left, title, width, each);
-    moments = QRect(left, title + each + ticks + title, width, each);
+    const std::vector<QRect> rects = layoutWrenchPlots(QFontMetrics(m_canvas->font()), size, 2);
+    forces = rects[0];
+    moments = rects[1];
 }
 
 void WrenchPlot::paintCanvas(QPainter& p, const QSize& size) {
-    p.fillRect(QRect(QPoint(0, 0), size), palette().window());
     QRect f, m;
     layoutPlots(size, f, m);
     const auto [t0, t1] = visibleTimeRange();
     updateBins(t0, t1, f.width());
-    m_lastVertexCount = 0;
-    paintPlot(p, Plot::Forces, f, t0, t1, false);
-    paintPlot(p, Plot::Moments, m, t0, t1, true);
-
-    if (m_paused) {
-        QFont bold = p.font();
-        bold.setBold(true);
-        p.setFont(bold);
-        p.setPen(QColor(200, 0, 0));
-        p.drawText(f.adjusted(0, 4, -6, 0), Qt::AlignRight | Qt::AlignTop, tr("PAUSED"));
+    WrenchPlotView view;
+    view.t0 = t0;
+    view.t1 = t1;
+    view.unit = m_momentUnit;
+    view.hasData = m_total > 0;
+    view.background = palette().window().color();
+    view.text = palette().color(QPalette::WindowText);
+    for (Plot plot : {Plot::Forces, Plot::Moments}) {
+        PlotState& state = m_plots[static_cast<int>(plot)];
+        state.shown = state.autoscale ? autoscaleWrenchRange(m_bins, plot, m_momentUnit, state.shown) : state.fixed;
+        view.range[static_cast<int>(plot)] = state.shown;
+        view.titleNote[static_cast<int>(plot)] = state.autoscale ? tr("(autoscale)") : tr("(fixed range)");
     }
-}
-
-void WrenchPlot::paintPlot(QPainter& p, Plot plot, const QRect& area, double t0, double t1,
-                           bool timeLabel) {
-    PlotState& state = m_plots[static_cast<int>(plot)];
-    state.shown = state.autoscale ? autoscaleRange(plot, state.shown) : state.fixed;
-    const double s = displayScale(plot);
-    const double lo = state.shown.lo * s, hi = state.shown.hi * s;
-    const QFontMetrics fm(p.font());
-    const int h = fm.height();
-
-    auto X = [&](double t) { return area.left() + (t - t0) / (t1 - t0) * area.width(); };
-    // Clamped a little outside the plot: a wild value must not reach the rasteriser as a huge
-    // coordinate; the clip hides the clamp.
-    auto Y = [&](double v) {
-        const double y = area.bottom() + 1 - (v * s - lo) / (hi - lo) * area.height();
-        return std::clamp(y, area.top() - 4.0, area.bottom() + 5.0);
-    };
-
-    p.fillRect(area, Qt::white);
-
-    // Grid.
-    const double tStep = niceStep(t1 - t0, std::max(2.0, area.width() / (6.0 * h)));
-    const double vStep = niceStep(hi - lo, std::max(2.0, area.height() / (2.2 * h)));
-    p.setPen(QPen(QColor(228, 228, 228), 0));
-    forEachTick(t0, t1, tStep, [&](double t) {
-        p.drawLine(QPointF(X(t), area.top()), QPointF(X(t), area.bottom()));
-    });
-    forEachTick(lo, hi, vStep, [&](double v) {
-        const double y = area.bottom() + 1 - (v - lo) / (hi - lo) * area.height();
-        p.drawLine(QPointF(area.left(), y), QPointF(area.right(), y));
-    });
-
-    // Traces: raw first, filtered (bold) on top. Antialiasing stays off: the min/max columns are
-    // pixel-aligned, and aliased lines are the raster engine's fast path.
-    p.save();
-    p.setClipRect(area);
-    const int base = static_cast<int>(plot) * 3;
-    if (m_bins.valid) {
-        const double width = m_bins.width;
-        for (int trace = 0; trace < 2; ++trace) {
-            for (int axis = 0; axis < 3; ++axis) {
-                const int c = base + axis + trace * kChannels;
-                p.setPen(QPen(trace == 0 ? rawColor(axis) : axisColor(axis), 0));
-                int n = 0;
-                for (std::int64_t k = m_bins.first; k <= m_bins.last; ++k) {
-                    const Bin& bin = binAt(k);
-                    if (bin.count == 0 || !(bin.lo[c] <= bin.hi[c])) continue;
-                    const double x = X((static_cast<double>(k) + 0.5) * width);
-                    const double yLo = Y(bin.lo[c]), yHi = Y(bin.hi[c]);
-                    if (bin.lo[c] == bin.hi[c]) {
-                        m_points[static_cast<std::size_t>(n++)] = QPointF(x, yLo);
-                    } else if (bin.hiFirst & (1u << c)) {
-                        m_points[static_cast<std::size_t>(n++)] = QPointF(x, yHi);
-                        m_points[static_cast<std::size_t>(n++)] = QPointF(x, yLo);
-                    } else {
-                        m_points[static_cast<std::size_t>(n++)] = QPointF(x, yLo);
-                        m_points[static_cast<std::size_t>(n++)] = QPointF(x, yHi);
-                    }
-                }
-                // Bold is the 1 px line drawn again one pixel right and one down: a 2 px pen
-                // goes through the stroker and costs 20 times as much (22 ms instead of 1 ms
-                // for 12 polylines of 1600 vertices on the CI machine).
-                const int copies = trace == 0 ? 1 : 3;
-                for (int copy = 0; copy < copies; ++copy) {
-                    const QPointF shift(copy == 1 ? 1 : 0, copy == 2 ? 1 : 0);
-                    p.translate(shift);
-                    if (n == 1) p.drawPoint(m_points[0]);
-                    if (n > 1) p.drawPolyline(m_points.data(), n);
-                    p.translate(-shift);
-                }
-                m_lastVertexCount += n;  // distinct vertices, not the bold copies
-            }
-        }
-    }
-    if (std::isfinite(m_cursorT) && m_cursorT >= t0 && m_cursorT <= t1) {
-        p.setPen(QPen(QColor(60, 60, 60), 0, Qt::DashLine));
-        const double x = X(m_cursorT);
-        p.drawLine(QPointF(x, area.top()), QPointF(x, area.bottom()));
-    }
-    if (m_total == 0) {
-        p.setPen(Qt::gray);
-        p.drawText(area, Qt::AlignCenter, tr("no data"));
-    }
-    p.restore();
-
-    // Frame, ticks, labels.
-    const QColor text = palette().color(QPalette::WindowText);
-    p.setPen(QPen(text, 0));
-    p.drawRect(area.adjusted(0, 0, -1, -1));
-    const int tDecimals = tickDecimals(tStep);
-    forEachTick(t0, t1, tStep, [&](double t) {
-        const double x = X(t);
-        p.drawLine(QPointF(x, area.bottom()), QPointF(x, area.bottom() + 4));
-        p.drawText(QRectF(x - 4 * h, area.bottom() + 4, 8 * h, h), Qt::AlignHCenter | Qt::AlignTop,
-                   QString::number(std::abs(t) < tStep * 1e-6 ? 0.0 : t, 'f', tDecimals));
-    });
-    const int vDecimals = tickDecimals(vStep);
-    forEachTick(lo, hi, vStep, [&](double v) {
-        const double y = area.bottom() + 1 - (v - lo) / (hi - lo) * area.height();
-        p.drawLine(QPointF(area.left() - 4, y), QPointF(area.left(), y));
-        p.drawText(QRectF(h * 1.5, y - h / 2.0, area.left() - 6 - h * 1.5, h),
-                   Qt::AlignRight | Qt::AlignVCenter,
-                   QString::number(std::abs(v) < vStep * 1e-6 ? 0.0 : v, 'f', vDecimals));
-    });
-    const QString axisLabel = axisTitle(plot, m_momentUnit, p.fontMetrics(), area.height());
-    p.save();
-    p.translate(2, area.center().y());
-    p.rotate(-90);
-    p.drawText(QRectF(-area.height() / 2.0, 0, area.height(), h), Qt::AlignHCenter, axisLabel);
-    p.restore();
-    if (timeLabel) {
-        // The window spin box shows the setting; say so when the wheel has zoomed away from it.
-        const QString label = m_window == m_baseWindow
-                                  ? tr("t (s)")
-                                  : tr("t (s)   [zoomed: %1 s shown]").arg(m_window, 0, 'g', 3);
-        p.drawText(QRectF(area.left(), area.bottom() + 4 + h, area.width(), h), Qt::AlignHCenter,
-                   label);
-    }
-
-    // Title and legend in the row above the plot.
-    const QRect row(area.left(), area.top() - h * 3 / 2, area.width(), h * 3 / 2);
-    QFont bold = p.font();
-    bold.setBold(true);
-    const QString title = (plot == Plot::Forces ? tr("Forces") : tr("Moments")) +
-                          QStringLiteral("  ") +
-                          (state.autoscale ? tr("(autoscale)") : tr("(fixed range)"));
-    p.save();
-    p.setFont(bold);
-    p.drawText(row, Qt::AlignLeft | Qt::AlignVCenter, title);
-    const int titleWidth = QFontMetrics(bold).horizontalAdvance(title);
-    p.restore();
-    // Legend from the right: "-- fx -- fy -- fz   thin: raw  bold: filtered"; the note goes
-    // first when the row is too narrow for all of it.
-    auto itemWidth = [&](int axis) {
-        return fm.horizontalAdvance(QString::fromLatin1(kChannelNames[base + axis])) + 3 * h + 4;
-    };
-    const int legendWidth = itemWidth(0) + itemWidth(1) + itemWidth(2);
-    const QString note = tr("thin: raw   bold: filtered");
-    const int noteWidth = fm.horizontalAdvance(note) + 2 * h;
-    int x = row.right();
-    if (titleWidth + h + legendWidth + noteWidth <= row.width()) {
-        x -= fm.horizontalAdvance(note);
-        p.drawText(QRect(x, row.top(), fm.horizontalAdvance(note), row.height()), Qt::AlignVCenter,
-                   note);
-        x -= 2 * h;
-    }
-    if (titleWidth + h + legendWidth > row.width()) return;
-    for (int axis = 2; axis >= 0; --axis) {
-        const QString name = QString::fromLatin1(kChannelNames[base + axis]);
-        const int w = fm.horizontalAdvance(name);
-        x -= w;
-        p.drawText(QRect(x, row.top(), w, row.height()), Qt::AlignVCenter, name);
-        x -= h * 2 + 4;
-        const int y = row.center().y();
-        p.setPen(QPen(axisColor(axis), 2));
-        p.drawLine(x, y, x + h * 2, y);
-        p.setPen(QPen(text, 0));
-        x -= h;
-    }
+    // The window spin box shows the setting; say so when the wheel has zoomed away from it.
+    if (m_window != m_baseWindow) view.timeNote = tr("[zoomed: %1 s shown]").arg(m_window, 0, 'g', 3);
+    view.cursorT = m_cursorT;
+    view.paused = m_paused;
+    static const std::vector<Plot> kBoth{Plot::Forces, Plot::Moments};
+    m_lastVertexCount = paintWrenchPlots(p, size, kBoth, m_bins, view, m_points);
 }
 
 void WrenchPlot::updateReadoutLabel() {

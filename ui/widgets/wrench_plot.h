@@ -7,6 +7,9 @@
 /// frame on absolute time (bin k covers [k w, (k + 1) w), w = window / columns), so a frame only
 /// folds the samples that arrived since the last one; the whole window is rescanned only when the
 /// window, the width or the data epoch changes. GUI thread only, like every widget.
+///
+/// The painting itself is ui/export/plot_export.h's paintWrenchPlots, which the PNG and SVG
+/// exports call too; exportFigure() hands what the plot shows now to it at any size.
 
 #include <QElapsedTimer>
 #include <QPointF>
@@ -18,6 +21,7 @@
 #include <vector>
 
 #include "ctr/types.h"
+#include "export/plot_export.h"  // the one painter of the plots, screen and files (issue 12)
 
 class QComboBox;
 class QDoubleSpinBox;
@@ -31,8 +35,8 @@ class WrenchPlot : public QWidget {
     Q_OBJECT
 
 public:
-    enum class Plot { Forces = 0, Moments = 1 };
-    enum class MomentUnit { NewtonMillimetre, NewtonMetre };
+    using Plot = WrenchPlotKind;
+    using MomentUnit = ctr::ui::MomentUnit;
 
     /// One stored sample: t in s, wrenches in SI (N, N·m), as stored (float precision).
     struct Readout {
@@ -43,10 +47,7 @@ public:
     };
 
     /// A value range in SI (N for forces, N·m for moments).
-    struct Range {
-        double lo = 0;
-        double hi = 0;
-    };
+    using Range = ValueRange;
 
     static constexpr double kMinWindowS = 1.0;  ///< the time-window setting's range, s
     static constexpr double kMaxWindowS = 60.0;
@@ -125,6 +126,11 @@ public:
     /// The vertical axis title that fits `available` pixels in `fm`: "moment (N·mm)", else
     /// "M (N·mm)", else the unit alone.
     static QString axisTitle(Plot plot, MomentUnit unit, const QFontMetrics& fm, int available);
+    /// What the plot shows now, as a figure of `size` for a file (plot_export.h): its visible
+    /// time range and data, folded again for the figure's pixel columns, its value ranges and
+    /// moment unit; `plots` empty: both. Without the screen's decorations (cursor, PAUSED, the
+    /// autoscale and zoom notes) and in black on white whatever the theme.
+    WrenchFigure exportFigure(const QSize& size, const std::vector<Plot>& plots = {}) const;
     /// Canvas x coordinate <-> time (s) for the current view.
     double timeAtX(double x) const;
     double xAtTime(double t) const;
@@ -136,21 +142,6 @@ signals:
 private:
     class Canvas;  // the painted child; as a nested class it may call the private painters
 
-    /// Min/max of every stored channel (6 raw then 6 filtered) in one pixel column.
-    struct Bin {
-        int count = 0;
-        float lo[12];
-        float hi[12];
-        std::uint16_t hiFirst = 0;  ///< bit c: channel c's max came before its min
-    };
-    struct BinCache {
-        bool valid = false;
-        int epoch = -1;
-        double width = 0;                   ///< s per bin
-        std::int64_t first = 0, last = -1;  ///< bins held, [first, last]
-        std::int64_t nextSeq = 0;           ///< first sample not folded yet
-        std::vector<Bin> ring;              ///< bin k at k mod size
-    };
     struct PlotState {
         bool autoscale = true;
         Range fixed;
@@ -170,22 +161,12 @@ private:
     double viewEnd() const;
 
     void updateBins(double t0, double t1, int columns);
-    void foldSample(std::int64_t seq, std::int64_t bin);
-    std::size_t binSlot(std::int64_t k) const {
-        const auto n = static_cast<std::int64_t>(m_bins.ring.size());
-        return static_cast<std::size_t>(((k % n) + n) % n);
-    }
-    Bin& binAt(std::int64_t k) { return m_bins.ring[binSlot(k)]; }
-    const Bin& binAt(std::int64_t k) const { return m_bins.ring[binSlot(k)]; }
+    const float* valuesAt(std::int64_t seq) const { return &m_values[slot(seq)]; }
 
     double displayScale(Plot plot) const;
     QString unitText(Plot plot) const;
-    static QString unitText(Plot plot, MomentUnit unit);
     void layoutPlots(const QSize& size, QRect& forces, QRect& moments) const;
     void paintCanvas(QPainter& painter, const QSize& size);
-    void paintPlot(QPainter& painter, Plot plot, const QRect& area, double t0, double t1,
-                   bool timeLabel);
-    Range autoscaleRange(Plot plot, const Range& current) const;
     void updateReadoutLabel();
     void showContextMenu(Plot plot, const QPoint& globalPos);
     void editFixedRange(Plot plot);
@@ -206,7 +187,10 @@ private:
     MomentUnit m_momentUnit = MomentUnit::NewtonMillimetre;
     double m_cursorT;
 
-    BinCache m_bins;
+    /// The min/max columns of the visible window, kept from frame to frame on absolute time.
+    WrenchBins m_bins;
+    int m_binsEpoch = -1;
+    std::int64_t m_binsNextSeq = 0;  ///< first sample not folded yet
     std::vector<QPointF> m_points;  ///< polyline scratch, sized once per width
     int m_lastVertexCount = 0;
     std::int64_t m_lastFolded = 0;

@@ -169,6 +169,30 @@ std::size_t reestimateAt(Session& s, const ReestimateSettings& settings,
                          const std::vector<double>& times,
                          const std::function<void(std::size_t, const Backbone*, const char*)>& at);
 
+// ---- issue 12 (plot export): the conditioned wrench of a range ----------------------------
+
+/// Where conditionRange() starts conditioning before its range.
+enum class Warmup {
+    FromStart,  ///< every sample from the session's start (as re-estimation: exact)
+    /// The last samples before fromT that the filter needs to settle (its transient below 1e-9
+    /// of a step, ButterworthDesign::settlingSamples) and the gate needs to fill its window,
+    /// at least a whole index block more: the same values as FromStart to that tolerance,
+    /// without reading an hour of data to plot its last minute.
+    Settled,
+};
+
+/// The wrench the live plots show, of every wrench sample in [settings.fromT, settings.toT] in
+/// order: `each(t, c)` with c.input_B the calibrated and tared base wrench (the raw trace) and
+/// c.filtered_B the filter's output (the filtered trace), from SamplePipeline::condition with
+/// the configuration in force and the recorded tares, as in a re-estimation (the same
+/// conditioning: settings.pipeline's filter and gate, settings.sensor, recordedTares). Only the
+/// conditioning runs (no model). Returns the samples of the range. Throws SessionError naming
+/// the file (no wrench rows, no config.csv, fromT > toT, no sample in the range) and
+/// std::invalid_argument naming an option the pipeline refuses.
+std::size_t conditionRange(Session& s, const ReestimateSettings& settings,
+                           const std::function<void(double t, const ConditionedSample& c)>& each,
+                           Warmup warmup = Warmup::Settled);
+
 /// An estimate set written by writeEstimates, opened for random access (the GUI's second
 /// estimate): the backbone at any time, from the row at or before it, by re-running the model
 /// on that row's filtered wrench (microseconds), so no backbone is stored.
