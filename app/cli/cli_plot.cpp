@@ -106,9 +106,9 @@ int runPlot(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     if (o.count("--size")) request.size = parseSize(o.at("--size"));
 
     const auto start = std::chrono::steady_clock::now();
-    guiForPainting();  // fonts for the text, offscreen
     session::Session s(o.at("--session"));
     if (!s.indexesComplete()) s.buildIndexes({}, false);  // review only: no sidecar written
+    guiForPainting();  // fonts for the text, offscreen
     const ui::WrenchFigure figure = ui::figureFromSession(s, request);
     QString error;
     if (!ui::writeWrenchFigure(figure, path, &error)) throw std::runtime_error(error.toStdString());

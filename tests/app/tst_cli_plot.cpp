@@ -29,6 +29,14 @@ constexpr std::int64_t kStartNs = 1'000'000'000;
 
 QJsonObject parseLine(const QByteArray& out) { return QJsonDocument::fromJson(out.trimmed()).object(); }
 
+/// The tool's own message lines ("ctrsense-cli: ..."), not Qt's about the environment (a
+/// missing XDG_RUNTIME_DIR under ctest).
+int messageLines(const QByteArray& err) {
+    int n = 0;
+    for (const QByteArray& line : err.split('\n')) n += line.startsWith("ctrsense-cli: ");
+    return n;
+}
+
 /// 3 s at 1 kHz (3001 samples, t = 0 .. 3 s), one configuration.
 void record(const std::string& dir) {
     SessionInfo info;
@@ -175,7 +183,7 @@ void TestCliPlot::badArguments() {
     const test::CliResult r = runCli(args);
     QCOMPARE(r.exitCode, 2);
     QVERIFY2(r.err.contains(message.toUtf8()), r.err.constData());
-    QCOMPARE(r.err.count('\n'), 1);
+    QCOMPARE(messageLines(r.err), 1);
     QVERIFY(r.out.isEmpty());
     QVERIFY(!QFileInfo::exists(m_tmp.filePath("bad.png")));
 }
@@ -186,7 +194,7 @@ void TestCliPlot::failuresLeaveNoFile() {
     test::CliResult r = runCli({"plot", "--session", m_dir, "--out", missing});
     QCOMPARE(r.exitCode, 1);
     QVERIFY2(r.err.contains(missing.toUtf8()) && r.err.contains("does not exist"), r.err.constData());
-    QCOMPARE(r.err.count('\n'), 1);
+    QCOMPARE(messageLines(r.err), 1);
     QVERIFY(!QFileInfo::exists(missing));
     // The path is a folder.
     const QString folder = m_tmp.filePath("folder.png");
@@ -199,7 +207,7 @@ void TestCliPlot::failuresLeaveNoFile() {
     const QString out = m_tmp.filePath("none.png");
     r = runCli({"plot", "--session", m_tmp.filePath("nosuch"), "--out", out});
     QCOMPARE(r.exitCode, 1);
-    QCOMPARE(r.err.count('\n'), 1);
+    QCOMPARE(messageLines(r.err), 1);
     r = runCli({"plot", "--session", m_dir, "--from", "10", "--to", "11", "--out", out});
     QCOMPARE(r.exitCode, 1);
     QVERIFY2(r.err.contains("no wrench sample in [10, 11] s"), r.err.constData());

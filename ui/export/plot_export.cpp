@@ -74,7 +74,7 @@ int paintPlot(QPainter& p, WrenchPlotKind plot, const QRect& area, const WrenchB
     p.setClipRect(area);
     const int base = index * 3;
     if (bins.valid()) {
-        if (points.size() < 2 * bins.slots()) points.resize(2 * bins.slots());
+        if (points.size() < 2 * bins.ringSize()) points.resize(2 * bins.ringSize());
         const double width = bins.width();
         for (int trace = 0; trace < 2; ++trace) {
             for (int axis = 0; axis < 3; ++axis) {
@@ -199,8 +199,8 @@ int paintPlot(QPainter& p, WrenchPlotKind plot, const QRect& area, const WrenchB
 
 // ---- bins -------------------------------------------------------------------------------------
 
-void WrenchBins::reset(double width, std::int64_t first, std::size_t slots) {
-    if (m_ring.size() != std::max<std::size_t>(slots, 1)) m_ring.assign(std::max<std::size_t>(slots, 1), WrenchBin{});
+void WrenchBins::reset(double width, std::int64_t first, std::size_t ringSize) {
+    if (m_ring.size() != std::max<std::size_t>(ringSize, 1)) m_ring.assign(std::max<std::size_t>(ringSize, 1), WrenchBin{});
     m_valid = true;
     m_width = width;
     m_first = first;
@@ -355,7 +355,7 @@ int WrenchFigure::columns() const {
 void WrenchFigure::add(double t, const float* values, std::size_t stride) {
     if (!(t >= view.t0 && t <= view.t1)) return;
     const std::int64_t k = bins.binOf(t);
-    if (k < bins.first() || k >= bins.first() + static_cast<std::int64_t>(bins.slots())) return;
+    if (k < bins.first() || k >= bins.first() + static_cast<std::int64_t>(bins.ringSize())) return;
     bins.fold(k, values, stride);
     ++samples;
 }

@@ -14,6 +14,7 @@
 /// conditioned wrench of a range, ctr/reestimate.h conditionRange) or from what the live plot
 /// shows now (WrenchPlot::exportFigure), then painted or written (writeWrenchFigure).
 
+#include <QByteArray>
 #include <QColor>
 #include <QFont>
 #include <QPointF>
@@ -61,23 +62,23 @@ struct WrenchBin {
 };
 
 /// Min/max bins on absolute time: bin k covers [k w, (k + 1) w), w = width(). A ring of
-/// slots() bins holds the bins first()..last(); folding allocates nothing.
+/// ringSize() bins holds the bins first()..last(); folding allocates nothing.
 class WrenchBins {
 public:
-    /// No bins yet, `width` s wide, room for `slots` consecutive bins from bin `first`.
-    /// Allocates only when `slots` changes.
-    void reset(double width, std::int64_t first, std::size_t slots);
+    /// No bins yet, `width` s wide, room for `ringSize` consecutive bins from bin `first`.
+    /// Allocates only when `ringSize` changes.
+    void reset(double width, std::int64_t first, std::size_t ringSize);
     void invalidate() { m_valid = false; }
     bool valid() const { return m_valid; }
     double width() const { return m_width; }
     std::int64_t first() const { return m_first; }
     std::int64_t last() const { return m_last; }
-    std::size_t slots() const { return m_ring.size(); }
+    std::size_t ringSize() const { return m_ring.size(); }
     /// The bin that holds time t (s).
     std::int64_t binOf(double t) const;
     /// Forgets the bins before k (they scrolled out).
     void dropBefore(std::int64_t k) { m_first = k; }
-    /// Folds one sample into bin k (first() <= k < first() + slots()): channel c's value is
+    /// Folds one sample into bin k (first() <= k < first() + ringSize()): channel c's value is
     /// values[c * stride]. Non-finite values are left out (a gap, not a spike). Bins between
     /// last() and k become empty.
     void fold(std::int64_t k, const float* values, std::size_t stride = 1);
@@ -140,7 +141,7 @@ std::vector<QRect> layoutWrenchPlots(const QFontMetrics& fm, const QSize& size, 
 /// On a raster device the bold filtered trace is the 1 px line drawn three times (a 2 px pen
 /// costs the raster stroker 20 times as much); on a vector device (SVG, PDF) it is one 2 px
 /// line, so each trace is one polyline. `scratch` holds the vertices (no allocation once it
-/// has 2 * bins.slots()). Returns the trace vertices drawn.
+/// has 2 * bins.ringSize()). Returns the trace vertices drawn.
 int paintWrenchPlots(QPainter& painter, const QSize& size, const std::vector<WrenchPlotKind>& plots,
                      const WrenchBins& bins, const WrenchPlotView& view, std::vector<QPointF>& scratch);
 

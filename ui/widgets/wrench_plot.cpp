@@ -420,12 +420,12 @@ void WrenchPlot::updateBins(double t0, double t1, int columns) {
     const std::size_t ringSize = static_cast<std::size_t>(columns) + 4;
 
     const bool reuse = b.valid() && m_binsEpoch == m_epoch && b.width() == width &&
-                       b.slots() == ringSize && m_binsNextSeq >= oldestSeq() && kFirst >= b.first() &&
+                       b.ringSize() == ringSize && m_binsNextSeq >= oldestSeq() && kFirst >= b.first() &&
                        kFirst <= b.last() + 1 && kLast >= b.last();
     if (reuse) {
         b.dropBefore(kFirst);  // bins that scrolled out are simply forgotten
     } else {
-        if (b.slots() != ringSize) m_points.assign(2 * ringSize, QPointF());
+        if (b.ringSize() != ringSize) m_points.assign(2 * ringSize, QPointF());
         b.reset(width, kFirst, ringSize);
         m_binsEpoch = m_epoch;
         m_binsNextSeq = lowerBound(static_cast<double>(kFirst) * width);
