@@ -10,10 +10,14 @@ ctrsense_target_defaults(ctrsense_cli_parse)
 add_executable(ctrsense-cli cli/main.cpp cli/cli.cpp cli/cli_model.cpp cli/cli_devices.cpp cli/cli_session.cpp cli/cli_markers.cpp
                cli/cli_reestimate.cpp
                cli/cli_study.cpp
+               # issue 12: the 3D view export (screenshot)
+               cli/cli_export.cpp
                ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 set_target_properties(ctrsense-cli PROPERTIES AUTORCC ON)
 target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart ctr::devices ctr::pipeline
                       Qt6::Gui)
+# issue 12: the GUI's 3D scene offscreen and the atomic image writes (screenshot)
+target_link_libraries(ctrsense-cli PRIVATE ctr::ui_view3d ctr::ui_export)
 target_compile_definitions(ctrsense-cli PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 ctrsense_target_defaults(ctrsense-cli)
 

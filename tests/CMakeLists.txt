@@ -124,6 +124,13 @@ ctrsense_add_test(NAME tst_cli_markers SOURCES app/tst_cli_markers.cpp LIBS ctr:
 target_compile_definitions(tst_cli_markers PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_cli_markers ctrsense-cli)
 
+# Issue 12, "3D view": ctrsense-cli screenshot under Xvfb on a session the test records, and the
+# estimate at a session time (ui/export/session_estimate.h) against full-length runs.
+ctrsense_add_render_test(NAME tst_cli_screenshot SOURCES app/tst_cli_screenshot.cpp
+                         LIBS ctr::ui_view3d ctr::ui_export ctr::core Qt6::Gui LABELS app)
+target_compile_definitions(tst_cli_screenshot PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
+add_dependencies(tst_cli_screenshot ctrsense-cli)
+
 # The session re-estimation engine (issue 11, "Re-estimate a session ... on all cores").
 ctrsense_add_test(NAME tst_reestimate SOURCES core/tst_reestimate.cpp LIBS ctr::core LABELS core)
 # ctrsense-cli reestimate and export-backbone (issue 11), against the engine in process.

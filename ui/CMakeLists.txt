@@ -28,7 +28,9 @@ target_include_directories(ctr_ui_chart PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_chart PUBLIC ctr::core ctr::ui_common Qt6::Gui)
 ctrsense_target_defaults(ctr_ui_chart)
 
-add_library(ctr_ui_export STATIC export/export_file.h export/export_file.cpp)
+add_library(ctr_ui_export STATIC export/export_file.h export/export_file.cpp
+  # issue 12, 3D view: the estimate at a session time (screenshot, video, report)
+  export/session_estimate.h export/session_estimate.cpp)
 add_library(ctr::ui_export ALIAS ctr_ui_export)
 target_include_directories(ctr_ui_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_export PUBLIC ctr::core ctr::ui_common Qt6::Gui)

@@ -525,6 +525,8 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "reestimate") return runReestimate({args.begin() + 1, args.end()}, out, err);
     if (command == "export-backbone") return runExportBackbone({args.begin() + 1, args.end()}, out, err);
     if (command == "study") return runStudy({args.begin() + 1, args.end()}, out, err);
+    // issue 12: exports
+    if (command == "screenshot") return runScreenshot({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -622,6 +624,7 @@ std::string mainUsage() {
            "  reestimate      a session re-estimated with other settings, on every core\n"
            "  export-backbone the backbone of every sample of a session's range as CSV\n"
            "  study table5    the paper's Table 5 on the simulated rig, beside the printed one\n"
+           "  screenshot      the 3D view of an estimate as a PNG (needs OpenGL: xvfb-run)\n"
            "  devices         the device plugins found: kind, API version, hardware present\n"
            "  stream          run a rig's devices for a while: rate, loss, last sample\n"
            "  drive           move a drive (home, move, jog) and wait until it is there\n"

@@ -216,6 +216,10 @@ int runRecord(const std::vector<std::string>& args, std::ostream& out, std::ostr
 /// averaged and recorded as one session plus holds.csv (docs/sweep.md).
 int runSweep(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
+/// "ctrsense-cli screenshot ..." (cli_export.cpp, issue 12): the 3D view of one estimate (a
+/// session's at a time, or one wrench's) as a PNG, rendered offscreen with OpenGL.
+int runScreenshot(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
 /// Generic option parsing for the newer commands: "--opt value" and "--opt=value"; an option
 /// that takes a value always consumes the next argument. Throws UsageError for an unknown or
 /// repeated option, a missing value or a stray argument. Flags map to "".

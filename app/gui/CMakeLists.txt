@@ -11,12 +11,15 @@ ctrsense_target_defaults(ctr_gui_settings)
 
 add_library(ctr_gui STATIC main_window.cpp device_settings_form.cpp run_stats.cpp session_dialogs.cpp session_evaluation.cpp
             sweep_dialog.cpp sweep_dialog.h
+            # issue 12: File > Export (3D view, whole window)
+            export_dialogs.cpp export_dialogs.h
             ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 add_library(ctr::gui ALIAS ctr_gui)
 set_target_properties(ctr_gui PROPERTIES AUTOMOC ON AUTORCC ON)
 target_include_directories(ctr_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_gui PUBLIC ctr::core ctr::devices ctr::pipeline ctr::ui_view3d
                                      ctr::ui_widgets ctr::gui_settings Qt6::Widgets)
+target_link_libraries(ctr_gui PUBLIC ctr::ui_export)  # issue 12: File > Export
 ctrsense_target_defaults(ctr_gui)
 
 add_executable(ctrsense main.cpp)

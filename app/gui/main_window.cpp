@@ -56,6 +56,7 @@
 #include "widgets/tube_controls.h"
 #include "widgets/wrench_plot.h"
 #include "sweep_dialog.h"
+#include "export_dialogs.h"  // issue 12: File > Export
 
 // Q_INIT_RESOURCE must be used outside any namespace; the resources live in a static library, so
 // nothing would pull them into the executable otherwise.
@@ -343,8 +344,16 @@ void MainWindow::buildMenus() {
     m_recentMenu->setObjectName("file.recentSessions");
     updateRecentMenu();
     file->addAction("Save robot &as...", QKeySequence::SaveAs, this, &MainWindow::saveRobotAs);
-    file->addAction("Save &screenshot of the 3D view...", QKeySequence("Ctrl+P"), this,
-                    &MainWindow::saveScreenshot);
+    // issue 12: File > Export (the old "Save screenshot of the 3D view", Ctrl+P, is its 3D view)
+    QMenu* exportMenu = file->addMenu("E&xport");
+    exportMenu->setObjectName("file.export");
+    exportMenu->addAction("&3D view...", QKeySequence("Ctrl+P"), this, &MainWindow::saveScreenshot)
+        ->setObjectName("file.export.3d");
+    exportMenu->addAction("&Whole window (PNG)...", this, [this] {
+        const QString path = gui::exportWholeWindow(this, m_settings.get(), QFileInfo(m_sessionPath).fileName(),
+                                                    [this](const QString& m) { addMessage(m); });
+        if (!path.isEmpty()) statusBar()->showMessage("Saved " + path, 5000);
+    })->setObjectName("file.export.window");
     file->addSeparator();
     m_recordAction = file->addAction("&Record");
     m_recordAction->setObjectName("file.record");
@@ -1049,15 +1058,10 @@ void MainWindow::saveRobotAs() {
 }
 
 void MainWindow::saveScreenshot() {
-    const QString path = QFileDialog::getSaveFileName(this, "Save screenshot", "ctrsense.png",
-                                                      "PNG images (*.png)");
-    if (path.isEmpty()) return;
-    const QImage img = m_view->renderImage(QSize(1920, 1080));
-    if (img.isNull() || !img.save(path)) {
-        addMessage("screenshot: cannot render or write " + path + " (no OpenGL?)");
-        return;
-    }
-    statusBar()->showMessage("Saved " + path, 5000);
+    // File > Export > 3D view (export_dialogs.h): size, camera, transparency, scale bar, time.
+    const QString path = gui::export3dView(this, m_view, m_settings.get(), QFileInfo(m_sessionPath).fileName(),
+                                           [this](const QString& m) { addMessage(m); });
+    if (!path.isEmpty()) statusBar()->showMessage("Saved " + path, 5000);
 }
 
 void MainWindow::saveSettings() {

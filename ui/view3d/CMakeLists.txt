@@ -24,6 +24,9 @@ add_library(ctr_ui_view3d STATIC
   backbone_view.cpp
   backbone_scene.h
   backbone_scene.cpp
+  # issue 12: the scene without a widget (the live view's and the exports')
+  scene_renderer.h
+  scene_renderer.cpp
   vtk_gl_widget.h
   vtk_gl_widget.cpp
   offscreen_renderer.h

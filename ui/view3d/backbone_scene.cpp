@@ -8,6 +8,9 @@
 #include <vtkTextProperty.h>
 
 #include <QColor>
+#include <QFont>
+#include <QFontMetricsF>
+#include <QPainter>
 #include <QString>
 #include <algorithm>
 #include <cmath>
@@ -330,6 +333,7 @@ void SceneData::buildGrid() {
 }
 
 void SceneData::update(const Snapshot& s) {
+    shownT = s.t;
     // The tubes follow Algorithm 1's estimate; a Cosserat-only pipeline draws them along the
     // Cosserat estimate instead. Only an ok estimate is one (ctr/status.h): a non-ok sample's
     // backbone, should a snapshot carry one, is never drawn as the robot.
@@ -486,6 +490,23 @@ void SceneData::update(const Snapshot& s) {
     }
 }
 
+std::array<SceneData::LegendLine, 4> SceneData::legend() const {
+    auto vis = [this](Overlay o) { return visible[overlayIndex(o)]; };
+    std::array<LegendLine, 4> out;
+    out[0] = {vis(Overlay::Cosserat) && hasCosserat, Overlay::Cosserat, "--- Cosserat estimate"};
+    // ASCII only (the embedded font): the label is the user's, so anything else becomes '?'.
+    std::string comparisonLegend = "--- ";
+    for (const char c : comparisonLabel.empty() ? std::string("comparison") : comparisonLabel) {
+        const auto u = static_cast<unsigned char>(c);
+        if ((u & 0xC0) == 0x80) continue;  // a UTF-8 continuation byte: one '?' per character
+        comparisonLegend += u >= 32 && u < 127 ? c : '?';
+    }
+    out[1] = {vis(Overlay::Comparison) && hasComparison, Overlay::Comparison, comparisonLegend};
+    out[2] = {vis(Overlay::Truth) && hasTruth, Overlay::Truth, "- - - simulated truth"};
+    out[3] = {vis(Overlay::Markers) && hasMarkers, Overlay::Markers, "o  markers (tracked)"};
+    return out;
+}
+
 void SceneData::fitBounds(double b[6]) const {
     b[0] = b[2] = b[4] = std::numeric_limits<double>::max();
     b[1] = b[3] = b[5] = -std::numeric_limits<double>::max();
@@ -505,7 +526,7 @@ void SceneData::fitBounds(double b[6]) const {
         add(m_robot.X_WB.apply(Vec3(0, 0, maxLength)));
     }
     // The scale bar and the gravity arrow are there to be read: a fit keeps them in the picture.
-    if (visible[overlayIndex(Overlay::Grid)])
+    if (scaleBarShown())
         for (const Vec3& p : m_scaleBarEnds_W) add(p);
     if (visible[overlayIndex(Overlay::Gravity)] && hasGravity)
         for (const Vec3& p : m_gravityEnds_W) add(p);
@@ -595,9 +616,7 @@ SceneActors::SceneActors(SceneData& scene, bool onScreen) : m_onScreen(onScreen)
     overlay->InteractiveOff();
     main->SetActiveCamera(scene.camera);
     overlay->SetActiveCamera(scene.camera);
-    main->GradientBackgroundOn();
-    main->SetBackground(0.09, 0.10, 0.12);   // bottom
-    main->SetBackground2(0.22, 0.24, 0.27);  // top
+    // The background (gradient, bottom and top colours) is the scene's: sync sets it.
 
     auto connect = [](vtkActor* actor, vtkAlgorithmOutput* port) {
         vtkNew<vtkPolyDataMapper> mapper;
@@ -712,16 +731,12 @@ SceneActors::SceneActors(SceneData& scene, bool onScreen) : m_onScreen(onScreen)
         "drag: rotate   shift/middle drag: pan   wheel/right drag: zoom   "
         "1 iso  2 front  3 side  4 top  R reset");
     main->AddViewProp(m_help);
-    // ASCII only: the font VTK embeds has no dashes or bullets.
+    // ASCII only: the font VTK embeds has no dashes or bullets (SceneData::legend).
     // The comparison's line is set per frame from its label (sync).
-    const char* legendText[4] = {"--- Cosserat estimate", "--- comparison",
-                                 "- - - simulated truth", "o  markers (tracked)"};
-    const Overlay legendOverlay[4] = {Overlay::Cosserat, Overlay::Comparison, Overlay::Truth,
-                                      Overlay::Markers};
+    const std::array<SceneData::LegendLine, 4> lines = scene.legend();
     for (int k = 0; k < 4; ++k) {
-        styleLabel(m_legend[k]->GetTextProperty(), 14,
-                   BackboneView::overlayColor(legendOverlay[k]));
-        m_legend[k]->SetInput(legendText[k]);
+        styleLabel(m_legend[k]->GetTextProperty(), 14, BackboneView::overlayColor(lines[k].overlay));
+        m_legend[k]->SetInput(lines[k].text.c_str());
         corner(m_legend[k], 0.988, 0.985, true, true);
         main->AddViewProp(m_legend[k]);
     }
@@ -739,35 +754,27 @@ void SceneActors::sync(const SceneData& scene, int viewportWidth) {
     const int tubeCount = scene.robot().tubeCount();
     for (int i = 0; i < kMaxTubes; ++i) m_tubes[i]->SetVisibility(shape && i < tubeCount);
 
-    const bool legend[4] = {vis(Overlay::Cosserat) && scene.hasCosserat,
-                            vis(Overlay::Comparison) && scene.hasComparison,
-                            vis(Overlay::Truth) && scene.hasTruth,
-                            vis(Overlay::Markers) && scene.hasMarkers};
+    const std::array<SceneData::LegendLine, 4> lines = scene.legend();
+    const bool legend[4] = {lines[0].shown, lines[1].shown, lines[2].shown, lines[3].shown};
     m_cosserat->SetVisibility(legend[0]);
     m_comparison->SetVisibility(legend[1]);
     m_truth->SetVisibility(legend[2]);
     m_markers->SetVisibility(legend[3]);
     m_markerErrors->SetVisibility(legend[3] && shape);
-    // ASCII only (the embedded font): the label is the user's, so anything else becomes '?'.
-    std::string comparisonLegend = "--- ";
-    for (const char c : scene.comparisonLabel.empty() ? std::string("comparison") : scene.comparisonLabel) {
-        const auto u = static_cast<unsigned char>(c);
-        if ((u & 0xC0) == 0x80) continue;  // a UTF-8 continuation byte: one '?' per character
-        comparisonLegend += u >= 32 && u < 127 ? c : '?';
-    }
-    m_legend[1]->SetInput(comparisonLegend.c_str());
+    m_legend[1]->SetInput(lines[1].text.c_str());
     m_tipAxes->SetVisibility(vis(Overlay::TipFrame) && shape);
+    const bool text = scene.vtkText;  // an export paints its text with Qt (paintSceneText)
     const bool base = vis(Overlay::BaseFrame);
     m_baseAxes->SetVisibility(base);
-    for (auto& l : m_axisLabels) l->SetVisibility(base);
+    for (auto& l : m_axisLabels) l->SetVisibility(base && text);
     const bool grid = vis(Overlay::Grid);
     m_grid->SetVisibility(grid);
-    m_scaleBar->SetVisibility(grid);
-    m_scaleLabel->SetVisibility(grid);
-    m_gridLabel->SetVisibility(grid);
+    m_scaleBar->SetVisibility(scene.scaleBarShown());
+    m_scaleLabel->SetVisibility(scene.scaleBarShown() && text);
+    m_gridLabel->SetVisibility(grid && text);
     const bool gravity = vis(Overlay::Gravity) && scene.hasGravity;
     m_gravity->SetVisibility(gravity);
-    m_gravityLabel->SetVisibility(gravity);
+    m_gravityLabel->SetVisibility(gravity && text);
 
     auto place = [](vtkTextActor* t, const Vec3& p) {
         t->GetPositionCoordinate()->SetValue(p.x(), p.y(), p.z());
@@ -778,20 +785,20 @@ void SceneActors::sync(const SceneData& scene, int viewportWidth) {
     place(m_gravityLabel, scene.gravityLabelPos_W);
     m_gridLabel->SetInput(scene.gridLabel.c_str());
     m_hud->SetInput(scene.hud.c_str());
-    m_hud->SetVisibility(!scene.hud.empty());
+    m_hud->SetVisibility(!scene.hud.empty() && text);
     const std::string& statusLine = scene.stale ? scene.staleText : scene.status;
     m_status->SetInput(statusLine.c_str());
-    m_status->SetVisibility(!statusLine.empty());
+    m_status->SetVisibility(!statusLine.empty() && text);
     // A stale shape is never drawn as live: the tubes turn grey.
     for (int i = 0; i < kMaxTubes; ++i)
         setColor(m_tubes[i], scene.stale ? QColor(150, 150, 150) : BackboneView::tubeColor(i));
     // The help line needs about 560 px at 72 dpi; on a narrow view it would cover the labels.
-    m_help->SetVisibility(m_onScreen && viewportWidth >= 700);
+    m_help->SetVisibility(m_onScreen && viewportWidth >= 700 && text);
 
     // Legend lines stack down from the top-right corner, only for what is drawn.
     double y = 0.985;
     for (int k = 0; k < 4; ++k) {
-        m_legend[k]->SetVisibility(legend[k]);
+        m_legend[k]->SetVisibility(legend[k] && text);
         if (!legend[k]) continue;
         m_legend[k]->GetPositionCoordinate()->SetValue(0.988, y);
         y -= 0.045;
@@ -801,6 +808,11 @@ void SceneActors::sync(const SceneData& scene, int viewportWidth) {
     // colour buffer the robot layer left).
     main->SetUseFXAA(false);
     overlay->SetUseFXAA(scene.antiAliasing);
+    main->SetGradientBackground(scene.gradient);
+    const std::array<double, 3>& bottom = scene.backgroundBottom;
+    const std::array<double, 3>& top = scene.backgroundTop;
+    main->SetBackground(bottom[0], bottom[1], bottom[2]);
+    main->SetBackground2(top[0], top[1], top[2]);
 }
 
 void SceneActors::resetClippingRange() {
@@ -818,6 +830,86 @@ void SceneActors::resetClippingRange() {
         }
     }
     if (vtkMath::AreBoundsInitialized(b)) main->ResetCameraClippingRange(b);
+}
+
+}  // namespace ctr::ui::detail
+
+namespace ctr::ui::detail {
+
+void paintSceneText(QPainter& p, const SceneData& scene, const QSize& size, double scale,
+                    const std::string& timestamp) {
+    const double w = size.width(), h = size.height();
+    p.save();
+    p.setRenderHint(QPainter::TextAntialiasing, true);
+    auto font = [&p, scale](int points, bool bold) {
+        QFont f(QStringLiteral("Arial"));  // VTK's text is Arial too (styleLabel)
+        f.setStyleHint(QFont::SansSerif);
+        f.setPixelSize(std::max(1, static_cast<int>(std::lround(points * scale))));
+        f.setBold(bold);
+        p.setFont(f);
+    };
+    // Anchored like VTK's corner texts: (x, y) normalised viewport, y up.
+    auto corner = [&p, w, h](const std::string& text, double x, double y, bool top, bool right,
+                             const QColor& c) {
+        if (text.empty()) return;
+        p.setPen(c);
+        const QString t = QString::fromStdString(text);
+        const QFontMetricsF fm(p.font());
+        const double tw = fm.horizontalAdvance(t);
+        const double px = right ? x * w - tw : x * w;
+        const double py = (1.0 - y) * h;  // the anchor line, from the top
+        const double baseline = top ? py + fm.ascent() : py - fm.descent();
+        p.drawText(QPointF(px, baseline), t);
+    };
+    auto anchored = [&p, &scene, w, h, size](const std::string& text, const Vec3& at_W,
+                                             const QColor& c) {
+        double x = 0, y = 0;
+        scene.project(at_W, size.width(), size.height(), x, y);
+        if (!std::isfinite(x) || !std::isfinite(y) || x < -w || x > 2 * w || y < -h || y > 2 * h) return;
+        p.setPen(c);
+        const QString t = QString::fromStdString(text);
+        const QFontMetricsF fm(p.font());
+        p.drawText(QPointF(x - 0.5 * fm.horizontalAdvance(t), y + 0.5 * (fm.ascent() - fm.descent())), t);
+    };
+    auto vis = [&scene](Overlay o) { return scene.visible[overlayIndex(o)]; };
+    const QColor labelColor(225, 228, 235);
+
+    // The same texts, colours and places as SceneActors (VTK) draws on screen.
+    if (vis(Overlay::BaseFrame)) {
+        font(14, true);
+        const char* names[3] = {"x", "y", "z"};
+        for (int a = 0; a < 3; ++a)
+            anchored(names[a], scene.axisLabelPos_W[a],
+                     QColor(kAxisColors[a][0], kAxisColors[a][1], kAxisColors[a][2]));
+    }
+    if (scene.scaleBarShown()) {
+        font(14, false);
+        anchored(scene.scaleLabel, scene.scaleLabelPos_W, labelColor);
+    }
+    if (vis(Overlay::Gravity) && scene.hasGravity) {
+        font(15, true);
+        anchored("g", scene.gravityLabelPos_W, BackboneView::overlayColor(Overlay::Gravity));
+    }
+    font(15, false);
+    corner(scene.hud, 0.012, 0.985, true, false, labelColor);
+    font(15, true);
+    corner(scene.stale ? scene.staleText : scene.status, 0.012, 0.935, true, false, QColor(255, 110, 100));
+    if (vis(Overlay::Grid)) {
+        font(14, false);
+        corner(scene.gridLabel, 0.012, 0.015, false, false, QColor(170, 176, 188));
+    }
+    font(14, false);
+    double y = 0.985;
+    for (const SceneData::LegendLine& l : scene.legend()) {
+        if (!l.shown) continue;
+        corner(l.text, 0.988, y, true, true, BackboneView::overlayColor(l.overlay));
+        y -= 0.045;
+    }
+    if (!timestamp.empty()) {
+        font(15, true);
+        corner(timestamp, 0.988, 0.015, false, true, labelColor);
+    }
+    p.restore();
 }
 
 }  // namespace ctr::ui::detail

@@ -31,6 +31,7 @@
 #include "view3d/backbone_view.h"
 
 class vtkRenderWindow;
+class QPainter;
 
 namespace ctr::ui::detail {
 
@@ -113,6 +114,7 @@ public:
     bool hasGravity = true;
 
     // Per-snapshot state and text.
+    double shownT = 0;  ///< the shown snapshot's time, s (an export's time stamp)
     bool hasCosserat = false;
     bool hasComparison = false;
     std::string comparisonLabel;
@@ -124,6 +126,32 @@ public:
     /// status line, until the next live snapshot.
     bool stale = false;
     std::string staleText;
+
+    // How the next render draws (SceneRenderer::render sets them for an export and restores
+    // them): the live view's defaults.
+    /// VTK draws the text (read-out, warnings, legend, labels); an export paints it with Qt.
+    bool vtkText = true;
+    /// The grid's scale bar and its label even when the grid overlay is off.
+    bool forceScaleBar = false;
+    /// Background, RGB 0..1: a vertical gradient from bottom to top, or one colour (bottom)
+    /// when gradient is false.
+    bool gradient = true;
+    std::array<double, 3> backgroundBottom{0.09, 0.10, 0.12};
+    std::array<double, 3> backgroundTop{0.22, 0.24, 0.27};
+    static constexpr std::array<double, 3> kBackgroundBottom{0.09, 0.10, 0.12};
+    static constexpr std::array<double, 3> kBackgroundTop{0.22, 0.24, 0.27};
+
+    /// The legend's lines, top-right, in order: Cosserat, comparison, truth, markers; `shown`
+    /// for what is drawn now. The text is ASCII (VTK's embedded font): the comparison's label
+    /// with '?' for anything else.
+    struct LegendLine {
+        bool shown = false;
+        BackboneView::Overlay overlay = BackboneView::Overlay::Cosserat;
+        std::string text;
+    };
+    std::array<LegendLine, 4> legend() const;
+    /// Whether the scale bar (and its label) is drawn now.
+    bool scaleBarShown() const { return visible[overlayIndex(BackboneView::Overlay::Grid)] || forceScaleBar; }
 
 private:
     void buildAxes(vtkPolyData* poly, double length);
@@ -140,6 +168,13 @@ private:
     std::vector<double> m_shapeS;
     int m_shapeCount = 0;
 };
+
+/// Paints the scene's text with Qt over an image of `size` rendered with scene.vtkText false
+/// (an export; tiles cannot cut text that Qt draws once): the base axis, scale bar and gravity
+/// labels at their world points, the read-out, the warning, the grid label, the legend and,
+/// when not empty, `timestamp` bottom-right. Sizes are VTK's on screen times `scale`.
+void paintSceneText(QPainter& p, const SceneData& scene, const QSize& size, double scale,
+                    const std::string& timestamp);
 
 /// One render window's props for a SceneData: layer 0 holds the robot and the scene, layer 1
 /// (depth cleared, colour kept) the thin overlay curves and markers, so that they stay visible

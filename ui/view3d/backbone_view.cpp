@@ -3,9 +3,6 @@
 #include <QGuiApplication>
 #include <QKeyEvent>
 #include <QLabel>
-#include <QOffscreenSurface>
-#include <QOpenGLContext>
-#include <QOpenGLFunctions>
 #include <QSurfaceFormat>
 #include <QVBoxLayout>
 #include <cmath>
@@ -18,54 +15,12 @@
 
 namespace ctr::ui {
 
-namespace {
-
-struct GlProbe {
-    bool ok = false;
-    QString reason;
-    QString renderer;  ///< GL_RENDERER
-};
-
-GlProbe probeOpenGL() {
-    const QString platform = QGuiApplication::platformName();
-    // Qt's offscreen platform has no OpenGL here, and VTK crashes rendering without a context:
-    // decide by name before trying anything (VTK-IN-QT6.md step 8).
-    if (platform == QLatin1String("offscreen") || platform == QLatin1String("minimal"))
-        return {false, QObject::tr("Qt platform \"%1\" has no OpenGL.").arg(platform), {}};
-    QOpenGLContext context;
-    context.setFormat(BackboneView::surfaceFormat());
-    if (!context.create())
-        return {false, QObject::tr("Could not create an OpenGL 3.2 core context."), {}};
-    const QSurfaceFormat f = context.format();
-    if (f.version() < qMakePair(3, 2))
-        return {false, QObject::tr("OpenGL %1.%2 is older than the 3.2 that VTK needs.")
-                           .arg(f.majorVersion())
-                           .arg(f.minorVersion()),
-                {}};
-    QOffscreenSurface surface;
-    surface.setFormat(f);
-    surface.create();
-    if (!surface.isValid() || !context.makeCurrent(&surface))
-        return {false, QObject::tr("The OpenGL context cannot be made current."), {}};
-    const auto* name = context.functions()->glGetString(GL_RENDERER);
-    const QString renderer = name ? QString::fromLatin1(reinterpret_cast<const char*>(name)) : QString();
-    context.doneCurrent();
-    return {true, {}, renderer};
-}
-
-const GlProbe& cachedProbe() {
-    static const GlProbe probe = probeOpenGL();
-    return probe;
-}
-
-}  // namespace
-
 struct BackboneView::Impl {
-    detail::SceneData scene;
+    SceneRenderer renderer;  ///< the scene and the offscreen renderer of renderImage and exports
+    detail::SceneData& scene = renderer.scene();
     Presentation presentation = Presentation::OpenGLWidget;
     QWidget* surface = nullptr;  ///< the VtkGlWidget or the VtkImageWidget
     QLabel* placeholder = nullptr;
-    std::unique_ptr<detail::OffscreenRenderer> offscreen;
 
     double aspect() const {
         if (surface && surface->width() > 0 && surface->height() > 0)
@@ -91,7 +46,7 @@ BackboneView::BackboneView(Presentation presentation, QWidget* parent)
     setFocusPolicy(Qt::StrongFocus);
     setMinimumSize(160, 120);
     if (!openGLAvailable()) {
-        switchToPlaceholder(qGuiApp ? cachedProbe().reason : tr("No QGuiApplication."));
+        switchToPlaceholder(SceneRenderer::openGLProblem());
         return;
     }
     if (presentation == Presentation::Image) {
@@ -118,7 +73,7 @@ BackboneView::~BackboneView() {
     // GL objects first, each with its own context current, while the scene they draw exists.
     delete m_impl->surface;
     m_impl->surface = nullptr;
-    m_impl->offscreen.reset();
+    m_impl->renderer.releaseGraphics();
 }
 
 BackboneView::Presentation BackboneView::defaultPresentation() {
@@ -132,8 +87,7 @@ BackboneView::Presentation BackboneView::defaultPresentation() {
 }
 
 QString BackboneView::openGLRenderer() {
-    if (!qGuiApp) return {};
-    return cachedProbe().renderer;
+    return SceneRenderer::openGLRenderer();
 }
 
 BackboneView::Presentation BackboneView::presentation() const {
@@ -160,8 +114,7 @@ void BackboneView::setDefaultSurfaceFormat() {
 }
 
 bool BackboneView::openGLAvailable() {
-    if (!qGuiApp) return false;
-    return cachedProbe().ok;
+    return SceneRenderer::openGLAvailable();
 }
 
 bool BackboneView::isPlaceholder() const {
@@ -175,7 +128,7 @@ void BackboneView::switchToPlaceholder(const QString& reason) {
         delete m_impl->surface;
         m_impl->surface = nullptr;
     }
-    m_impl->offscreen.reset();
+    m_impl->renderer.releaseGraphics();
     auto* label = new QLabel(this);
     label->setObjectName(QStringLiteral("backboneViewPlaceholder"));
     label->setAlignment(Qt::AlignCenter);
@@ -263,12 +216,20 @@ bool BackboneView::antiAliasing() const {
 }
 
 QImage BackboneView::renderImage(const QSize& size) {
-    // 16384 is the smallest maximum framebuffer size of the drivers we meet (llvmpipe's too).
-    if (isPlaceholder() || size.isEmpty() || size.width() > 16384 || size.height() > 16384)
+    if (isPlaceholder()) return {};
+    return m_impl->renderer.renderView(size);
+}
+
+QImage BackboneView::exportImage(const ExportOptions& options, QString* error) {
+    if (isPlaceholder()) {
+        if (error) *error = QStringLiteral("no OpenGL: ") + SceneRenderer::openGLProblem();
         return {};
-    if (!m_impl->offscreen)
-        m_impl->offscreen = std::make_unique<detail::OffscreenRenderer>(m_impl->scene);
-    return m_impl->offscreen->render(size).convertToFormat(QImage::Format_RGB32);
+    }
+    return m_impl->renderer.render(options, error);
+}
+
+double BackboneView::shownTime() const {
+    return m_impl->scene.shownT;
 }
 
 QPointF BackboneView::projectWorldPoint(const ctr::Vec3& p_W, const QSize& imageSize) const {

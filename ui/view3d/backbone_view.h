@@ -15,6 +15,7 @@
 
 #include "ctr/robot.h"
 #include "ctr/snapshot.h"
+#include "view3d/scene_renderer.h"
 
 class QSurfaceFormat;
 
@@ -23,9 +24,10 @@ namespace ctr::ui {
 class BackboneView : public QWidget {
     Q_OBJECT
 public:
-    /// Comparison: a second estimate of the same sample (a re-estimated set, showComparison).
-    enum class Overlay { Cosserat, Truth, Markers, TipFrame, BaseFrame, Grid, Gravity, Comparison };
-    enum class CameraPreset { Iso, Front, Side, Top };
+    /// The scene's overlays and camera presets (scene_renderer.h: the view draws through a
+    /// SceneRenderer, the one scene of the live view and the exports).
+    using Overlay = ::ctr::ui::SceneOverlay;
+    using CameraPreset = ::ctr::ui::CameraPreset;
 
     /// How the live view reaches the screen. OpenGLWidget: VTK draws into a QOpenGLWidget (the
     /// way for hardware OpenGL). Image: VTK draws offscreen in its own context and a raster
@@ -97,6 +99,12 @@ public:
     /// Renders the current scene offscreen at `size` in device pixels (independent of the
     /// widget's size; for screenshots and tests); a null QImage when there is no OpenGL.
     QImage renderImage(const QSize& size);
+    /// An export of the current scene (SceneRenderer::render: any size up to 3840 x 2160, tiled
+    /// past the GL limit, transparency, anti-aliasing, scale bar, time stamp). The camera "as
+    /// now" is this view's. A null image and `error` on failure (a placeholder: no OpenGL).
+    QImage exportImage(const ExportOptions& options, QString* error = nullptr);
+    /// The time of the snapshot shown (Snapshot::t, s), for an export's time stamp.
+    double shownTime() const;
     /// Where the world point p_W (m) appears in an image of `imageSize` rendered now with the
     /// current camera: pixels, origin top-left, y down. NaN coordinates if it is behind the
     /// camera. Pure geometry; works without OpenGL.

@@ -14,6 +14,10 @@
 
 namespace ctr::ui::detail {
 
+double exportTextScale(const QSize& size) {
+    return std::clamp(std::min(size.width() / 800.0, size.height() / 600.0), 1.0, 4.0);
+}
+
 OffscreenRenderer::OffscreenRenderer(SceneData& scene, bool onScreen)
     : m_scene(scene), m_actors(std::make_unique<SceneActors>(scene, onScreen)) {
     configureVtkWindow(m_window);
@@ -81,11 +85,7 @@ bool OffscreenRenderer::renderToFramebuffer(const QSize& size, int dpi) {
     m_window->SetSize(size.width(), size.height());
     int textWidth = size.width();  // an export: as wide as it is, in "72 dpi" pixels
     if (dpi <= 0) {
-        // Text grows with the image: a 1920 x 1080 export reads like the view at 800 x 600,
-        // magnified, instead of shrinking its labels to specks.
-        const double scale =
-            std::clamp(std::min(size.width() / 800.0, size.height() / 600.0), 1.0, 4.0);
-        dpi = static_cast<int>(std::lround(72 * scale));
+        dpi = static_cast<int>(std::lround(72 * exportTextScale(size)));
     } else {
         textWidth = static_cast<int>(std::lround(size.width() * 72.0 / dpi));  // logical
     }
@@ -96,6 +96,18 @@ bool OffscreenRenderer::renderToFramebuffer(const QSize& size, int dpi) {
     m_fbo->bind();  // VTK gave the binding back; read from our framebuffer for certain
     m_error.clear();
     return true;
+}
+
+int OffscreenRenderer::maxFramebufferSize() {
+    if (!ensureContext() || !m_context->makeCurrent(m_surface.get())) return 0;
+    QOpenGLFunctions* f = m_context->functions();
+    GLint renderbuffer = 0;
+    GLint viewport[2] = {0, 0};
+    f->glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &renderbuffer);
+    f->glGetIntegerv(GL_MAX_VIEWPORT_DIMS, viewport);
+    m_context->doneCurrent();
+    return std::max(0, std::min({static_cast<int>(renderbuffer), static_cast<int>(viewport[0]),
+                                 static_cast<int>(viewport[1])}));
 }
 
 QImage OffscreenRenderer::render(const QSize& size, int dpi) {

@@ -21,6 +21,10 @@ namespace ctr::ui::detail {
 class SceneActors;
 class SceneData;
 
+/// How much an export's text grows with its size: an export reads like the view at 800 x 600,
+/// magnified (1 to 4), instead of shrinking its labels to specks.
+double exportTextScale(const QSize& size);
+
 class OffscreenRenderer {
 public:
     /// onScreen: draw what only an interactive view shows (the mouse help).
@@ -41,6 +45,9 @@ public:
     const QImage& renderFrame(const QSize& size, qreal devicePixelRatio);
     /// renderFrame's last image (null before the first).
     const QImage& lastFrame() const { return m_frame; }
+    /// min(GL_MAX_RENDERBUFFER_SIZE, GL_MAX_VIEWPORT_DIMS) of this renderer's context; 0 if
+    /// OpenGL fails.
+    int maxFramebufferSize();
     /// Why the last render() or renderFrame() failed (empty after a good one).
     const QString& error() const { return m_error; }
     /// The VTK window (for an interactor; its size follows the last render()).
