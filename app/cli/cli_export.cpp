@@ -180,7 +180,7 @@ int runScreenshot(const std::vector<std::string>& args, std::ostream& out, std::
         snapshot.status = EstimateStatus::Ok;
         snapshot.estimate = ws.backbone;
     }
-    const double estimateSeconds = clock.nsecsElapsed() * 1e-9;
+    const double estimateSeconds = static_cast<double>(clock.nsecsElapsed()) * 1e-9;
 
     // The scene, offscreen. Start-up (the window system, the GL probe) is not render time.
     guiForOpenGL();
@@ -193,11 +193,11 @@ int runScreenshot(const std::vector<std::string>& args, std::ostream& out, std::
     clock.restart();
     QString error;
     const QImage image = scene.render(options, &error);
-    const double renderSeconds = clock.nsecsElapsed() * 1e-9;
+    const double renderSeconds = static_cast<double>(clock.nsecsElapsed()) * 1e-9;
     if (image.isNull()) throw std::runtime_error("screenshot: " + error.toStdString());
     clock.restart();
     if (!ui::saveImageAtomically(image, outPath, &error)) throw std::runtime_error(error.toStdString());
-    const double writeSeconds = clock.nsecsElapsed() * 1e-9;
+    const double writeSeconds = static_cast<double>(clock.nsecsElapsed()) * 1e-9;
 
     const int limit = ui::SceneRenderer::maxRenderSize();
     const int tiles = ((options.size.width() + limit - 1) / limit) * ((options.size.height() + limit - 1) / limit) *

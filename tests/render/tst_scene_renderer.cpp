@@ -9,6 +9,7 @@
 #include <QtTest>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "ctr/configuration.h"
 #include "ctr/estimator.h"
@@ -201,7 +202,7 @@ void TstSceneRenderer::transparentBackgroundIsRealAlpha() {
     QVERIFY(image.hasAlphaChannel());
     image.save(QStringLiteral(CTRSENSE_BINARY_DIR "/tests/render/scene_export_transparent.png"));
     // The corners are background (no text there in the front view at this size): alpha 0.
-    for (const QPoint p : {QPoint(640, 700), QPoint(1270, 400), QPoint(5, 400)})
+    for (const QPoint p : {QPoint(10, 360), QPoint(1270, 360), QPoint(10, 200)})
         QCOMPARE(qAlpha(image.pixel(p)), 0);
     int transparent = 0, opaque = 0;
     for (int y = 0; y < image.height(); ++y)
@@ -211,19 +212,40 @@ void TstSceneRenderer::transparentBackgroundIsRealAlpha() {
             opaque += a == 255;
         }
     QVERIFY2(transparent > image.width() * image.height() / 2, qPrintable(QString::number(transparent)));
-    // The tubes are opaque and in their colours where the backbone projects.
+    // The tubes are opaque: every pixel inside a tube (the 5 x 5 pixels around it in a tube's
+    // colour; edge pixels are antialiased, partly transparent by design, and keep the tube's
+    // hue) has alpha 255, and the
+    // opaque tube pixels lie on the projected backbone.
+    const int w = image.width(), h = image.height();
+    std::vector<char> tube(static_cast<std::size_t>(w * h), 0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const QRgb px = image.pixel(x, y);
+            tube[static_cast<std::size_t>(y * w + x)] =
+                qAlpha(px) > 0 && (matchesColor(px, BackboneView::tubeColor(0)) ||
+                                   matchesColor(px, BackboneView::tubeColor(1)));
+        }
+    int inside = 0, insideOpaque = 0;
+    for (int y = 2; y + 2 < h; ++y)
+        for (int x = 2; x + 2 < w; ++x) {
+            bool all = true;
+            for (int dy = -2; dy <= 2 && all; ++dy)
+                for (int dx = -2; dx <= 2 && all; ++dx) all = tube[static_cast<std::size_t>((y + dy) * w + x + dx)];
+            if (!all) continue;
+            ++inside;
+            insideOpaque += qAlpha(image.pixel(x, y)) == 255;
+        }
+    QVERIFY2(inside >= 500, qPrintable(QString::number(inside)));
+    QCOMPARE(insideOpaque, inside);
     int opaqueTube = 0, off = 0;
     tubePixels(image, opaqueTube, off, true);
-    int anyTube = 0, off2 = 0;
-    tubePixels(image, anyTube, off2, false);
-    QVERIFY2(opaqueTube >= 1000, qPrintable(QString::number(opaqueTube)));
-    QVERIFY2(opaqueTube >= 0.9 * anyTube, qPrintable(QStringLiteral("%1 of %2").arg(opaqueTube).arg(anyTube)));
-    QVERIFY(off <= opaqueTube / 100);
+    QVERIFY(opaqueTube >= inside);
+    QVERIFY2(off <= opaqueTube / 100, qPrintable(QStringLiteral("%1 of %2 off the arc").arg(off).arg(opaqueTube)));
     QVERIFY(opaque >= opaqueTube);
 }
 
 void TstSceneRenderer::tiledEqualsUntiled() {
-    // 1000 x 600 in passes of at most 256: 4 x 3 tiles of 250 x 200.
+    // 1000 x 600 in passes of at most 256: 5 x 3 tiles of 200 x 200 kept, 232 x 232 rendered.
     for (const bool aa : {false, true}) {
         ExportOptions o;
         o.size = QSize(1000, 600);
@@ -242,11 +264,11 @@ void TstSceneRenderer::tiledEqualsUntiled() {
         QVERIFY(!whole.isNull() && !tiled.isNull() && !tiledAlpha.isNull() && !wholeAlpha.isNull());
         QCOMPARE(tiled.size(), whole.size());
         tiled.save(QStringLiteral(CTRSENSE_BINARY_DIR "/tests/render/scene_export_tiled.png"));
-        // Tolerance: a pixel differs if its channels differ by more than 24 in sum; without
-        // FXAA at most 0.1 % of the pixels may (rasterisation at the seams), with FXAA 0.5 %
-        // (FXAA reads neighbours a tile does not have at its seams).
+        whole.save(QStringLiteral(CTRSENSE_BINARY_DIR "/tests/render/scene_export_untiled.png"));
+        // Tolerance: a pixel differs if its channels differ by more than 24 in sum; at most
+        // 0.01 % of the pixels may (60 of 600,000: rasterisation at the seams). Measured: none.
         const int total = whole.width() * whole.height();
-        const int limit = aa ? total / 200 : total / 1000;
+        const int limit = total / 10000;
         const int d = differingPixels(whole, tiled, 24);
         const int da = differingPixels(wholeAlpha, tiledAlpha, 24);
         qInfo("FXAA %s: %d opaque and %d transparent pixels of %d differ", aa ? "on" : "off", d, da, total);

@@ -1,5 +1,6 @@
 #include "view3d/backbone_scene.h"
 
+#include <vtkCullerCollection.h>
 #include <vtkMath.h>
 #include <vtkPointData.h>
 #include <vtkPolyDataMapper.h>
@@ -614,6 +615,10 @@ SceneActors::SceneActors(SceneData& scene, bool onScreen) : m_onScreen(onScreen)
     main->SetLayer(0);
     overlay->SetLayer(1);
     overlay->InteractiveOff();
+    // No frustum culling in the overlay layer: vtkOpenGLRenderer skips its whole geometry pass,
+    // FXAA included, when every prop is culled, so a tile of an export (SceneRenderer) that
+    // sees none of the overlay's props would go without the anti-aliasing its neighbours get.
+    overlay->GetCullers()->RemoveAllItems();
     main->SetActiveCamera(scene.camera);
     overlay->SetActiveCamera(scene.camera);
     // The background (gradient, bottom and top colours) is the scene's: sync sets it.

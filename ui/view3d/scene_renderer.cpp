@@ -133,8 +133,14 @@ QImage SceneRenderer::Impl::pass(const QSize& size, int limit, bool gradient,
     // seeing its part of the one frustum: the view angle shrunk to the tile's height and the
     // window centre moved to the tile's centre (vtkCamera::ComputeProjectionTransform: the
     // frustum is centred at WindowCenter x its half extent). Pixels are the same size as in a
-    // one-pass image of W x H, so the tiles join without seams.
-    const int tw = (W + nx - 1) / nx, th = (H + ny - 1) / ny;
+    // one-pass image of W x H, so the tiles join without seams. Each tile is rendered with a
+    // margin that is cut off again: FXAA reads the neighbours of an edge pixel, which at a seam
+    // lie in the next tile.
+    constexpr int kMargin = 16;
+    const int inner = std::max(1, limit - 2 * kMargin);
+    const int nxm = (W + inner - 1) / inner, nym = (H + inner - 1) / inner;
+    const int tw = (W + nxm - 1) / nxm, th = (H + nym - 1) / nym;
+    const int rw = tw + 2 * kMargin, rh = th + 2 * kMargin;  // rendered, <= limit
     vtkCamera* camera = scene.camera;
     const double angle = camera->GetViewAngle();
     double centre[2];
@@ -144,24 +150,24 @@ QImage SceneRenderer::Impl::pass(const QSize& size, int limit, bool gradient,
         camera->SetWindowCenter(centre[0], centre[1]);
     });
     const double tanHalf = std::tan(vtkMath::RadiansFromDegrees(0.5 * angle));
-    camera->SetViewAngle(2.0 * vtkMath::DegreesFromRadians(std::atan(tanHalf * th / H)));
+    camera->SetViewAngle(2.0 * vtkMath::DegreesFromRadians(std::atan(tanHalf * rh / H)));
     QImage out(size, QImage::Format_RGB32);
     QPainter p(&out);
     p.setCompositionMode(QPainter::CompositionMode_Source);
-    for (int j = 0; j < ny; ++j) {
-        for (int i = 0; i < nx; ++i) {
-            const int x0 = i * tw, y0 = j * th;  // top-left pixel, y down
+    for (int j = 0; j < nym; ++j) {
+        for (int i = 0; i < nxm; ++i) {
+            const int x0 = i * tw, y0 = j * th;  // top-left pixel kept, y down
             // The tile's centre in the whole image's normalised coordinates (y up), in units
-            // of the tile's half extent.
+            // of the rendered tile's half extent.
             const double cx = 2.0 * (x0 + 0.5 * tw) / W - 1.0;
             const double cy = 1.0 - 2.0 * (y0 + 0.5 * th) / H;
-            camera->SetWindowCenter(cx * W / tw, cy * H / th);
+            camera->SetWindowCenter(cx * W / rw, cy * H / rh);
             // The gradient runs over the whole image: each tile gets its stretch of it.
-            scene.backgroundBottom = mixColour(bottom, top, static_cast<double>(H - (y0 + th)) / H);
-            scene.backgroundTop = mixColour(bottom, top, static_cast<double>(H - y0) / H);
-            const QImage tile = r.render(QSize(tw, th));
+            scene.backgroundBottom = mixColour(bottom, top, static_cast<double>(H - (y0 + th + kMargin)) / H);
+            scene.backgroundTop = mixColour(bottom, top, static_cast<double>(H - (y0 - kMargin)) / H);
+            const QImage tile = r.render(QSize(rw, rh));
             if (tile.isNull()) return {};
-            p.drawImage(x0, y0, tile);
+            p.drawImage(QPoint(x0, y0), tile, QRect(kMargin, kMargin, tw, th));
         }
     }
     return out;
@@ -191,7 +197,7 @@ int SceneRenderer::maxRenderSize() {
     if (!openGLAvailable()) return 0;
     bool ok = false;
     const int forced = qEnvironmentVariableIntValue("CTRSENSE_TEST_MAX_RENDER_SIZE", &ok);
-    if (ok && forced >= 16) return std::min(forced, cachedProbe().maxSize);
+    if (ok && forced >= 64) return std::min(forced, cachedProbe().maxSize);
     return cachedProbe().maxSize;
 }
 
@@ -267,7 +273,7 @@ QImage SceneRenderer::render(const ExportOptions& o, QString* error) {
                         .arg(kMaxExportHeight));
     if (!openGLAvailable()) return fail(QStringLiteral("no OpenGL: ") + openGLProblem());
     const int limit = maxRenderSize();
-    if (limit < 16) return fail(QStringLiteral("no OpenGL: the framebuffer limit is %1").arg(limit));
+    if (limit < 64) return fail(QStringLiteral("no OpenGL: the framebuffer limit is %1").arg(limit));
 
     // The export's settings over the live view's, put back on every return.
     detail::SceneData& sc = m->scene;

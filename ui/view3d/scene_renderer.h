@@ -69,7 +69,7 @@ public:
     /// GL_RENDERER, empty without OpenGL.
     static QString openGLRenderer();
     /// The largest image edge rendered in one pass: min(GL_MAX_RENDERBUFFER_SIZE,
-    /// GL_MAX_VIEWPORT_DIMS), or CTRSENSE_TEST_MAX_RENDER_SIZE (>= 16) when set, which forces
+    /// GL_MAX_VIEWPORT_DIMS), or CTRSENSE_TEST_MAX_RENDER_SIZE (>= 64) when set, which forces
     /// the tiled path in tests. 0 without OpenGL.
     static int maxRenderSize();
 
@@ -99,7 +99,7 @@ public:
     bool isStale() const;
 
     /// The export: the scene at options.size, tiled where the size exceeds maxRenderSize()
-    /// (a tiled image equals the one-pass image within FXAA's reach of the tile seams). Text
+    /// (tiles overlap by 16 px that are cut off, so FXAA sees across the seams). Text
     /// (read-out, warnings, legend, labels, time stamp) is painted by Qt after the 3D scene,
     /// at a size that grows with the image (an export reads like an 800 x 600 view,
     /// magnified). Leaves the live view's camera and settings as they were. A null image and
