@@ -37,8 +37,11 @@ struct Run {
 };
 
 Run runCli(const QStringList& args, const QString& platform = {}) {
+    // Qt warns on stderr without a runtime folder: give it one (mode 0700), so stderr is ours.
+    static QTemporaryDir runtime;
     QProcess p;
     QProcessEnvironment env = QProcessEnvironment::systemEnvironment();
+    if (!env.contains(QStringLiteral("XDG_RUNTIME_DIR"))) env.insert(QStringLiteral("XDG_RUNTIME_DIR"), runtime.path());
     if (!platform.isEmpty()) env.insert(QStringLiteral("QT_QPA_PLATFORM"), platform);
     p.setProcessEnvironment(env);
     p.start(QStringLiteral(CTRSENSE_CLI), args);
