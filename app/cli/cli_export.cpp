@@ -5,6 +5,7 @@
 #include <QGuiApplication>
 #include <QImage>
 #include <QString>
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -199,7 +200,7 @@ int runScreenshot(const std::vector<std::string>& args, std::ostream& out, std::
     if (!ui::saveImageAtomically(image, outPath, &error)) throw std::runtime_error(error.toStdString());
     const double writeSeconds = static_cast<double>(clock.nsecsElapsed()) * 1e-9;
 
-    const int limit = ui::SceneRenderer::maxRenderSize();
+    const int limit = ui::SceneRenderer::passSize();
     const int tiles = ((options.size.width() + limit - 1) / limit) * ((options.size.height() + limit - 1) / limit) *
                       (options.transparent ? 2 : 1);
     std::string line = "{\"out\":" + jsonString(o.at("--out"));

@@ -201,6 +201,14 @@ int SceneRenderer::maxRenderSize() {
     return cachedProbe().maxSize;
 }
 
+int SceneRenderer::passSize() {
+    // Under llvmpipe a 3840 x 2160 export took 5.0 s in one pass, 3.5 s in 2048 px tiles and
+    // 2.5 s in 1024 px tiles (2 shared cores, load 13); tiles equal the one-pass image
+    // (tst_scene_renderer).
+    constexpr int kPreferredPass = 1024;
+    return std::min(maxRenderSize(), kPreferredPass);
+}
+
 void SceneRenderer::setRobot(const ctr::Robot& robot) {
     m->scene.setRobot(robot);
     m->scene.applyPreset(m->scene.preset, m->scene.lastAspect);
@@ -272,7 +280,7 @@ QImage SceneRenderer::render(const ExportOptions& o, QString* error) {
                         .arg(kMaxExportWidth)
                         .arg(kMaxExportHeight));
     if (!openGLAvailable()) return fail(QStringLiteral("no OpenGL: ") + openGLProblem());
-    const int limit = maxRenderSize();
+    const int limit = passSize();
     if (limit < 64) return fail(QStringLiteral("no OpenGL: the framebuffer limit is %1").arg(limit));
 
     // The export's settings over the live view's, put back on every return.

@@ -72,6 +72,9 @@ public:
     /// GL_MAX_VIEWPORT_DIMS), or CTRSENSE_TEST_MAX_RENDER_SIZE (>= 64) when set, which forces
     /// the tiled path in tests. 0 without OpenGL.
     static int maxRenderSize();
+    /// The largest pass render() uses: maxRenderSize(), at most 1024 (faster under software
+    /// OpenGL).
+    static int passSize();
 
     /// Tube diameters, lengths, base pose X_WB and gravity. The camera fits the robot at the
     /// next estimate.
@@ -98,7 +101,7 @@ public:
     void setStale(bool stale, const QString& text);
     bool isStale() const;
 
-    /// The export: the scene at options.size, tiled where the size exceeds maxRenderSize()
+    /// The export: the scene at options.size, tiled where the size exceeds passSize()
     /// (tiles overlap by 16 px that are cut off, so FXAA sees across the seams). Text
     /// (read-out, warnings, legend, labels, time stamp) is painted by Qt after the 3D scene,
     /// at a size that grows with the image (an export reads like an 800 x 600 view,
