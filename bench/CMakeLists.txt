@@ -30,3 +30,11 @@ target_link_libraries(bench_session PRIVATE ctr::core benchmark::benchmark)
 target_include_directories(bench_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(bench_session PRIVATE CTRSENSE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 ctrsense_target_defaults(bench_session)
+
+# Issue 12: video export at 1280x720, 30 fps with nearly free producers: the engine's frames per
+# second (compose, convert, encode, check), the encoders alone, MJPG/AVI and H.264/MP4.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc videoio)
+add_executable(bench_video bench_video.cpp)
+target_link_libraries(bench_video PRIVATE ctr::ui_export opencv_core opencv_imgproc opencv_videoio
+                      benchmark::benchmark)
+ctrsense_target_defaults(bench_video)

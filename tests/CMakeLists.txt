@@ -87,6 +87,10 @@ cmake_language(DEFER CALL ctrsense_sanitizer_set)
 ctrsense_add_test(NAME tst_chart_painter SOURCES ui/tst_chart_painter.cpp LIBS ctr::ui_chart LABELS ui)
 # Issue 12: export file names and atomic writes (ui/export/export_file.h).
 ctrsense_add_test(NAME tst_export_file SOURCES ui/tst_export_file.cpp LIBS ctr::ui_export LABELS ui)
+# Issue 12's video export: written, read back with OpenCV's VideoCapture, every frame decoded.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core videoio)
+ctrsense_add_test(NAME tst_video_export SOURCES ui/tst_video_export.cpp
+                  LIBS ctr::ui_export opencv_core opencv_videoio LABELS ui)
 
 # Issue 4 areas, one CMakeLists each.
 add_subdirectory(ui)

@@ -33,6 +33,12 @@ add_library(ctr::ui_export ALIAS ctr_ui_export)
 target_include_directories(ctr_ui_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_export PUBLIC ctr::core ctr::ui_common Qt6::Gui)
 ctrsense_target_defaults(ctr_ui_export)
+# Video export (issue 12): OpenCV's VideoWriter (MJPG/AVI, H.264/MP4 through FFmpeg), linked by
+# module name, never highgui (built against Qt 5) nor ${OpenCV_LIBS}; cmake/FindOpenCV.cmake
+# finds the three modules where Debian's per-module -dev packages have no CMake config.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc videoio)
+target_sources(ctr_ui_export PRIVATE export/video_export.h export/video_export.cpp)
+target_link_libraries(ctr_ui_export PRIVATE opencv_core opencv_imgproc opencv_videoio)
 
 add_subdirectory(view3d)
 add_subdirectory(widgets)
