@@ -20,6 +20,9 @@ CTRSENSE_PACKAGES=(
   # and libFuzzer runtime is only a recommendation (of libclang-common-14-dev), and apt-get runs
   # with --no-install-recommends below: it must be named.
   clang-14 libclang-rt-14-dev
+  # ui/export video (issue 12): OpenCV's VideoWriter/VideoCapture (FFmpeg: MJPG, H.264) and the
+  # BGR conversion. The per-module packages only: libopencv-dev would pull highgui (Qt 5) and viz.
+  libopencv-core-dev libopencv-imgproc-dev libopencv-videoio-dev
 )
 
 missing=()
