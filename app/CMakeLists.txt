@@ -10,10 +10,12 @@ ctrsense_target_defaults(ctrsense_cli_parse)
 add_executable(ctrsense-cli cli/main.cpp cli/cli.cpp cli/cli_model.cpp cli/cli_devices.cpp cli/cli_session.cpp cli/cli_markers.cpp
                cli/cli_reestimate.cpp
                cli/cli_study.cpp
+               cli/cli_video.cpp  # issue 12: video (skeleton, not dispatched yet)
                ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 set_target_properties(ctrsense-cli PROPERTIES AUTORCC ON)
 target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart ctr::devices ctr::pipeline
                       Qt6::Gui)
+target_link_libraries(ctrsense-cli PRIVATE ctr::ui_export)  # issue 12: video (cli_video.cpp)
 target_compile_definitions(ctrsense-cli PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 ctrsense_target_defaults(ctrsense-cli)
 

@@ -524,6 +524,9 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "register") return runRegister({args.begin() + 1, args.end()}, out, err);
     if (command == "reestimate") return runReestimate({args.begin() + 1, args.end()}, out, err);
     if (command == "export-backbone") return runExportBackbone({args.begin() + 1, args.end()}, out, err);
+    // Issue 12, video: cli_video.cpp's frame producers are placeholders (its makeProducers names
+    // the scene renderer and the plot painter to call); enable once they are wired in.
+    // if (command == "video") return runVideo({args.begin() + 1, args.end()}, out, err);
     if (command == "study") return runStudy({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");

@@ -207,6 +207,10 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
 /// session re-estimated on every core, as an estimate set or as every sample's backbone.
 int runReestimate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int runExportBackbone(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli video ..." (cli_video.cpp, issue 12): a session's replay as a video. Not yet
+/// in dispatch(): its frame producers are placeholders until the scene renderer and the plot
+/// painter are merged.
+int runVideo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".
 /// Throws UsageError naming `what` (cli_session.cpp).
 double parseSessionTime(std::string_view text, const std::string& what);
