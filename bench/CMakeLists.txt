@@ -36,3 +36,10 @@ ctrsense_target_defaults(bench_session)
 add_executable(bench_plot_export bench_plot_export.cpp)
 target_link_libraries(bench_plot_export PRIVATE ctr::ui_export benchmark::benchmark)
 ctrsense_target_defaults(bench_plot_export)
+# Issue 12: video export at 1280x720, 30 fps with nearly free producers: the engine's frames per
+# second (compose, convert, encode, check), the encoders alone, MJPG/AVI and H.264/MP4.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc videoio)
+add_executable(bench_video bench_video.cpp)
+target_link_libraries(bench_video PRIVATE ctr::ui_export opencv_core opencv_imgproc opencv_videoio
+                      benchmark::benchmark)
+ctrsense_target_defaults(bench_video)

@@ -25,6 +25,9 @@ CTRSENSE_PACKAGES=(
   # Issue 12, install: cpack -G DEB finds the package's dependencies with dpkg-shlibdeps
   # (dpkg-dev) in the ELF files that file(1) picks out; tst_install validates the desktop entry.
   dpkg-dev file desktop-file-utils
+  # ui/export video (issue 12): OpenCV's VideoWriter/VideoCapture (FFmpeg: MJPG, H.264) and the
+  # BGR conversion. The per-module packages only: libopencv-dev would pull highgui (Qt 5) and viz.
+  libopencv-core-dev libopencv-imgproc-dev libopencv-videoio-dev
 )
 
 missing=()

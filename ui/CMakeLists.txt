@@ -40,6 +40,12 @@ ctrsense_target_defaults(ctr_ui_export)
 find_package(Qt6 6.4 REQUIRED COMPONENTS Svg)
 target_sources(ctr_ui_export PRIVATE export/plot_export.h export/plot_export.cpp)
 target_link_libraries(ctr_ui_export PUBLIC Qt6::Svg)
+# Video export (issue 12): OpenCV's VideoWriter (MJPG/AVI, H.264/MP4 through FFmpeg), linked by
+# module name, never highgui (built against Qt 5) nor ${OpenCV_LIBS}; cmake/FindOpenCV.cmake
+# finds the three modules where Debian's per-module -dev packages have no CMake config.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc videoio)
+target_sources(ctr_ui_export PRIVATE export/video_export.h export/video_export.cpp)
+target_link_libraries(ctr_ui_export PRIVATE opencv_core opencv_imgproc opencv_videoio)
 
 add_subdirectory(view3d)
 add_subdirectory(widgets)

@@ -210,6 +210,10 @@ int runExportBackbone(const std::vector<std::string>& args, std::ostream& out, s
 /// "ctrsense-cli plot ..." (cli_plot.cpp, issue 12): a session's wrench plots over a range as
 /// PNG or SVG, painted as the live plots are (ui/export/plot_export.h).
 int runPlot(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// "ctrsense-cli video ..." (cli_video.cpp, issue 12): a session's replay as a video. Not yet
+/// in dispatch(): its frame producers are placeholders until the scene renderer and the plot
+/// painter are merged.
+int runVideo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".
 /// Throws UsageError naming `what` (cli_session.cpp).
 double parseSessionTime(std::string_view text, const std::string& what);
