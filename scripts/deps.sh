@@ -20,6 +20,8 @@ CTRSENSE_PACKAGES=(
   # and libFuzzer runtime is only a recommendation (of libclang-common-14-dev), and apt-get runs
   # with --no-install-recommends below: it must be named.
   clang-14 libclang-rt-14-dev
+  # issue 12, PDF report: tst_report reads the PDF back (pdfinfo: page count; pdftotext: text)
+  poppler-utils
 )
 
 missing=()

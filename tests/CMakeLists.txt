@@ -87,6 +87,8 @@ cmake_language(DEFER CALL ctrsense_sanitizer_set)
 ctrsense_add_test(NAME tst_chart_painter SOURCES ui/tst_chart_painter.cpp LIBS ctr::ui_chart LABELS ui)
 # Issue 12: export file names and atomic writes (ui/export/export_file.h).
 ctrsense_add_test(NAME tst_export_file SOURCES ui/tst_export_file.cpp LIBS ctr::ui_export LABELS ui)
+# Issue 12, PDF report (ui/export/report.h): read back with poppler-utils (pdfinfo, pdftotext).
+ctrsense_add_test(NAME tst_report SOURCES ui/tst_report.cpp LIBS ctr::ui_export LABELS ui)
 
 # Issue 4 areas, one CMakeLists each.
 add_subdirectory(ui)

@@ -33,6 +33,9 @@ add_library(ctr::ui_export ALIAS ctr_ui_export)
 target_include_directories(ctr_ui_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ctr_ui_export PUBLIC ctr::core ctr::ui_common Qt6::Gui)
 ctrsense_target_defaults(ctr_ui_export)
+# Issue 12, PDF report (export/report.*): QPdfWriter is in Qt Gui; the charts for its plots.
+target_sources(ctr_ui_export PRIVATE export/report.h export/report.cpp)
+target_link_libraries(ctr_ui_export PUBLIC ctr::ui_chart)
 
 add_subdirectory(view3d)
 add_subdirectory(widgets)
