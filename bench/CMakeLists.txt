@@ -30,3 +30,11 @@ target_link_libraries(bench_session PRIVATE ctr::core benchmark::benchmark)
 target_include_directories(bench_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(bench_session PRIVATE CTRSENSE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 ctrsense_target_defaults(bench_session)
+
+# Issue 12: the PDF report of a generated 10-minute, 8 kHz session with 15 markers at 100 Hz
+# (target < 10 s; cheap injected painters). The session is generated once into bench-data/.
+add_executable(bench_report bench_report.cpp)
+target_link_libraries(bench_report PRIVATE ctr::ui_export benchmark::benchmark)
+target_include_directories(bench_report PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(bench_report PRIVATE CTRSENSE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+ctrsense_target_defaults(bench_report)

@@ -9,6 +9,7 @@
 #include <QPageSize>
 #include <QPainter>
 #include <QPdfWriter>
+#include <time.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -29,6 +30,12 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+/// The calling thread's CPU time, s (on a loaded machine the wall time says little).
+double threadCpu() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 QString qs(const std::string& s) { return QString::fromStdString(s); }
 QString num(double v, int decimals) { return std::isfinite(v) ? QString::number(v, 'f', decimals) : QString("\u2013"); }
@@ -80,10 +87,11 @@ public:
     }
     void space(double points) { m_y += pt(points); }
 
-    void heading(const QString& text) {
+    /// A section heading, kept on one page with the first `keep` device pixels that follow.
+    void heading(const QString& text, double keep = 0) {
         const QFont f = font(13, true);
         const double h = QFontMetricsF(f, &m_writer).height();
-        need(h * 4);  // a heading never ends a page
+        need(h * 2 + pt(10) + std::max(keep, h * 2));  // a heading never ends a page
         space(6);
         m_p.setFont(f);
         m_p.setPen(Qt::black);
@@ -156,26 +164,43 @@ public:
         const QFontMetricsF fm(fb, &m_writer);
         const double h = fm.height() * 1.35;
         const double pad = pt(2);
+        // Numbers right-aligned (as the GUI's table), words left; a column is numeric when its
+        // first row's cell is, and its header is aligned as its cells.
+        const auto numeric = [](const QString& cell) {
+            bool isNumber = false;
+            cell.toDouble(&isNumber);
+            return isNumber || cell == "\u2013";
+        };
+        QList<bool> rightAligned;
+        for (qsizetype c = 0; c < header.size(); ++c)
+            rightAligned.push_back(!rows.isEmpty() && c < rows.front().size() && numeric(rows.front()[c]));
+        // The header wraps (its words are what is read); cells are one line, elided.
+        double headerH = h;
+        for (qsizetype c = 0; c < header.size() && c < fractions.size(); ++c)
+            headerH = std::max(headerH, fm.boundingRect(QRectF(0, 0, width() * fractions[c] - 2 * pad, 1e6), Qt::TextWordWrap, header[c]).height() + (h - fm.height()));
         const auto drawRow = [&](const QStringList& cells, bool isHeader) {
             double x = m_body.left();
+            const double rh = isHeader ? headerH : h;
             m_p.setFont(isHeader ? fb : f);
             m_p.setPen(Qt::black);
-            if (isHeader) m_p.fillRect(QRectF(m_body.left(), m_y, width(), h), QColor(230, 230, 230));
+            if (isHeader) m_p.fillRect(QRectF(m_body.left(), m_y, width(), rh), QColor(230, 230, 230));
             for (qsizetype c = 0; c < cells.size() && c < fractions.size(); ++c) {
                 const double w = width() * fractions[c];
-                const QRectF cell(x + pad, m_y, w - 2 * pad, h);
-                // Numbers right-aligned (as the GUI's table), words left.
-                bool isNumber = false;
-                cells[c].toDouble(&isNumber);
-                const Qt::Alignment a = (!isHeader && (isNumber || cells[c] == "\u2013")) ? Qt::AlignRight : Qt::AlignLeft;
-                m_p.drawText(cell, a | Qt::AlignVCenter, QFontMetricsF(m_p.font(), &m_writer).elidedText(cells[c], Qt::ElideRight, cell.width()));
+                const QRectF cell(x + pad, m_y, w - 2 * pad, rh);
+                const Qt::Alignment a = (c < rightAligned.size() && rightAligned[c] && (isHeader || numeric(cells[c])))
+                                            ? Qt::AlignRight : Qt::AlignLeft;
+                if (isHeader)
+                    m_p.drawText(cell, a | Qt::AlignVCenter | Qt::TextWordWrap, cells[c]);
+                else
+                    m_p.drawText(cell, a | Qt::AlignVCenter,
+                                 QFontMetricsF(m_p.font(), &m_writer).elidedText(cells[c], Qt::ElideRight, cell.width()));
                 x += w;
             }
-            m_y += h;
+            m_y += rh;
             m_p.setPen(QPen(QColor(200, 200, 200), pt(0.3)));
             m_p.drawLine(QPointF(m_body.left(), m_y), QPointF(m_body.right(), m_y));
         };
-        need(h * 2);
+        need(headerH + h * static_cast<double>(std::min<qsizetype>(3, rows.size())));
         drawRow(header, true);
         for (const QStringList& r : rows) {
             if (m_y + h > m_body.bottom()) {
@@ -374,8 +399,9 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
         progress.set(0.9 * (0.5 * h + 0.5 * e));
     };
     const auto hashStart = Clock::now();
-    std::atomic<double> hashSeconds{0};
+    std::atomic<double> hashSeconds{0}, hashCpu{0};
     auto hashJob = std::async(std::launch::async, [&]() {
+        const double cpu0 = threadCpu();
         Hashes out;
         for (const char* name : kHashed) {
             const QString path = dir + "/" + name;
@@ -394,10 +420,12 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
             out.bytes += QFileInfo(path).size();
         }
         hashSeconds = since(hashStart);
+        hashCpu = threadCpu() - cpu0;
         return out;
     });
 
     const auto evalStart = Clock::now();
+    const double evalCpu0 = threadCpu();
     std::optional<session::SessionEvaluation> evaluation;
     QString noEvaluation;
     bool cancelled = false;
@@ -424,8 +452,10 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
     }
     framesDone = framesTotal.load();
     summary.evaluationSeconds = since(evalStart);
+    summary.evaluationCpuSeconds = threadCpu() - evalCpu0;
     const Hashes hashes = hashJob.get();
     summary.hashSeconds = hashSeconds;
+    summary.hashCpuSeconds = hashCpu;
     report();
     if (cancelled || progress.cancelled()) return fail("cancelled");
     if (!hashes.error.isEmpty()) return fail(hashes.error);
@@ -442,6 +472,7 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
 
     // ---- the document ---------------------------------------------------------------------
     const auto paintStart = Clock::now();
+    const double paintCpu0 = threadCpu();
     const QString sessionName = QFileInfo(dir).fileName();
     const QString made = QDateTime::currentDateTimeUtc().toString("yyyy-MM-dd HH:mm 'UTC'");
     const bool ok = writeFileAtomically(request.outPath, [&](QIODevice& device, QString* why) -> bool {
@@ -483,9 +514,9 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
                              num(t.youngsModulus * 1e-9, 3), num(t.shearModulus() * 1e-9, 3), num(t.poissonRatio, 3),
                              num(t.density, 0)});
         }
-        doc.table({"tube", "OD (mm)", "ID (mm)", "straight (mm)", "curved (mm)", "length (mm)", "curv. (1/m)", "E (GPa)",
+        doc.table({"tube", "OD (mm)", "ID (mm)", "straight (mm)", "curved (mm)", "length (mm)", "curvature (1/m)", "E (GPa)",
                    "G (GPa)", "\u03bd", "\u03c1 (kg/m\u00b3)"},
-                  tubes, {0.14, 0.07, 0.07, 0.1, 0.09, 0.09, 0.09, 0.08, 0.08, 0.07, 0.12}, 8);
+                  tubes, {0.16, 0.075, 0.075, 0.09, 0.09, 0.09, 0.1, 0.075, 0.075, 0.06, 0.11}, 8);
         doc.pairs({{"base position", vecMm(robot.X_WB.p)},
                    {"base rotation R_WB", matrixText(robot.X_WB.R)},
                    {"gravity (W)", QString("(%1, %2, %3) m/s\u00b2").arg(num(robot.gravity_W.x(), 3), num(robot.gravity_W.y(), 3), num(robot.gravity_W.z(), 3))}});
@@ -556,11 +587,11 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
         }
 
         // 3D views: each time from both cameras, side by side.
-        doc.heading("3D views");
         const double gap = doc.pt(6);
         const double vw = (doc.width() - gap) / 2;
         const double vh = vw * request.viewPixels.height() / std::max(1, request.viewPixels.width());
         const double caption = doc.pt(14);
+        doc.heading("3D views", vh + caption);
         for (double t : views) {
             if (progress.cancelled()) {
                 *why = "cancelled";
@@ -588,7 +619,7 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
         }
 
         // Wrench plots.
-        doc.heading(QString("Wrench from %1 s to %2 s").arg(secText(fromT), secText(toT)));
+        doc.heading(QString("Wrench from %1 s to %2 s").arg(secText(fromT), secText(toT)), request.wrenchPlots ? doc.width() * 0.8 : 0);
         if (request.wrenchPlots) {
             doc.block(doc.width() * 0.8, [&](const QRectF& r) { request.wrenchPlots(p, r, fromT, toT); });
         } else {
@@ -648,6 +679,7 @@ bool writeSessionReport(const ReportRequest& request, const session::RunControl&
     summary.evaluated = evaluation.has_value();
     if (evaluation) summary.markers = evaluation->summary;
     summary.paintSeconds = since(paintStart);
+    summary.paintCpuSeconds = threadCpu() - paintCpu0;
     summary.seconds = since(t0);
     progress.set(1.0);
     if (summaryOut) *summaryOut = summary;

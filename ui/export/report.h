@@ -72,7 +72,10 @@ struct ReportSummary {
     double fromT = 0, toT = 0;  ///< the range used
     bool evaluated = false;     ///< the marker table is there
     MarkerErrorSummary markers;  ///< its figures when evaluated
+    /// Wall times of the parts (hashing runs on a second thread beside the evaluation) and of
+    /// the whole, and each part's CPU time on its thread.
     double hashSeconds = 0, evaluationSeconds = 0, paintSeconds = 0, seconds = 0;
+    double hashCpuSeconds = 0, evaluationCpuSeconds = 0, paintCpuSeconds = 0;
 };
 
 /// Writes the report. `control.progress(done, total)` counts per mille of the work (hashing
