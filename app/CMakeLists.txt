@@ -16,6 +16,9 @@ target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart ctr:
                       Qt6::Gui)
 target_compile_definitions(ctrsense-cli PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 ctrsense_target_defaults(ctrsense-cli)
+# Issue 12: the PDF report command (cli_report.cpp; not dispatched until its painters are real).
+target_sources(ctrsense-cli PRIVATE cli/cli_report.cpp)
+target_link_libraries(ctrsense-cli PRIVATE ctr::ui_export)
 
 # The estimator pipeline (worker thread, latest-value slot) and the GUI.
 add_subdirectory(pipeline)

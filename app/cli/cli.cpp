@@ -525,6 +525,8 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "reestimate") return runReestimate({args.begin() + 1, args.end()}, out, err);
     if (command == "export-backbone") return runExportBackbone({args.begin() + 1, args.end()}, out, err);
     if (command == "study") return runStudy({args.begin() + 1, args.end()}, out, err);
+    // Issue 12: enable when cli_report.cpp's placeholder painters are replaced (its TODO).
+    // if (command == "report") return runReport({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");

@@ -207,6 +207,9 @@ int runRegister(const std::vector<std::string>& args, std::ostream& out, std::os
 /// session re-estimated on every core, as an estimate set or as every sample's backbone.
 int runReestimate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int runExportBackbone(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// Issue 12: "ctrsense-cli report ..." (cli_report.cpp): the session's PDF report. Not in
+/// dispatch yet: its 3D and wrench painters are placeholders until the real ones are merged.
+int runReport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".
 /// Throws UsageError naming `what` (cli_session.cpp).
 double parseSessionTime(std::string_view text, const std::string& what);
