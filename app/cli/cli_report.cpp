@@ -39,8 +39,6 @@ std::string reportUsage() {
            "interrupted write leaves no file. Prints the pages written and the time taken.\n";
 }
 
-Options toMap(const std::vector<std::pair<std::string, std::string>>& v) { return {v.begin(), v.end()}; }
-
 // Placeholders (see the TODO above): a grey image naming the view, a framed box.
 QImage fakeScene(double t, ui::ReportCamera camera, QSize size) {
     QImage img(size, QImage::Format_RGB32);
@@ -58,15 +56,16 @@ void fakeWrenchPlots(QPainter& p, const QRectF& area, double t0, double t1) {
 }  // namespace
 
 int runReport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-    const Options o = toMap(parseOptions(args,
-                                         {{"--help", false},
-                                          {"-h", false},
-                                          {"--session", true},
-                                          {"--from", true},
-                                          {"--to", true},
-                                          {"--views", true},
-                                          {"--out", true}},
-                                         "report"));
+    const auto parsed = parseOptions(args,
+                                     {{"--help", false},
+                                      {"-h", false},
+                                      {"--session", true},
+                                      {"--from", true},
+                                      {"--to", true},
+                                      {"--views", true},
+                                      {"--out", true}},
+                                     "report");
+    const Options o(parsed.begin(), parsed.end());
     if (o.count("--help") || o.count("-h")) {
         out << reportUsage();
         return kExitOk;
