@@ -28,6 +28,8 @@ CTRSENSE_PACKAGES=(
   # ui/export video (issue 12): OpenCV's VideoWriter/VideoCapture (FFmpeg: MJPG, H.264) and the
   # BGR conversion. The per-module packages only: libopencv-dev would pull highgui (Qt 5) and viz.
   libopencv-core-dev libopencv-imgproc-dev libopencv-videoio-dev
+  # issue 12, PDF report: tst_report reads the PDF back (pdfinfo: page count; pdftotext: text)
+  poppler-utils
 )
 
 missing=()

@@ -91,6 +91,8 @@ ctrsense_add_test(NAME tst_export_file SOURCES ui/tst_export_file.cpp LIBS ctr::
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core videoio)
 ctrsense_add_test(NAME tst_video_export SOURCES ui/tst_video_export.cpp
                   LIBS ctr::ui_export opencv_core opencv_videoio LABELS ui)
+# Issue 12, PDF report (ui/export/report.h): read back with poppler-utils (pdfinfo, pdftotext).
+ctrsense_add_test(NAME tst_report SOURCES ui/tst_report.cpp LIBS ctr::ui_export LABELS ui)
 
 # Issue 4 areas, one CMakeLists each.
 add_subdirectory(ui)

@@ -46,6 +46,9 @@ target_link_libraries(ctr_ui_export PUBLIC Qt6::Svg)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc videoio)
 target_sources(ctr_ui_export PRIVATE export/video_export.h export/video_export.cpp)
 target_link_libraries(ctr_ui_export PRIVATE opencv_core opencv_imgproc opencv_videoio)
+# Issue 12, PDF report (export/report.*): QPdfWriter is in Qt Gui; the charts for its plots.
+target_sources(ctr_ui_export PRIVATE export/report.h export/report.cpp)
+target_link_libraries(ctr_ui_export PUBLIC ctr::ui_chart)
 
 add_subdirectory(view3d)
 add_subdirectory(widgets)

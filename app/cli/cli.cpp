@@ -531,6 +531,8 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     // issue 12: exports
     if (command == "screenshot") return runScreenshot({args.begin() + 1, args.end()}, out, err);
     if (command == "plot") return runPlot({args.begin() + 1, args.end()}, out, err);  // issue 12
+    // Issue 12: enable when cli_report.cpp's placeholder painters are replaced (its TODO).
+    // if (command == "report") return runReport({args.begin() + 1, args.end()}, out, err);
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");

@@ -214,6 +214,9 @@ int runPlot(const std::vector<std::string>& args, std::ostream& out, std::ostrea
 /// in dispatch(): its frame producers are placeholders until the scene renderer and the plot
 /// painter are merged.
 int runVideo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// Issue 12: "ctrsense-cli report ..." (cli_report.cpp): the session's PDF report. Not in
+/// dispatch yet: its 3D and wrench painters are placeholders until the real ones are merged.
+int runReport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 /// Seconds from a session's start for --from/--to/--offset: a finite number, "S" or "Ss".
 /// Throws UsageError naming `what` (cli_session.cpp).
 double parseSessionTime(std::string_view text, const std::string& what);
