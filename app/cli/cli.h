@@ -70,6 +70,13 @@ Wrench parseWrench(std::string_view text);
 /// Parses a whole integer in [min, max]. Throws UsageError naming `what` otherwise.
 int parseInt(std::string_view text, int min, int max, const std::string& what);
 
+/// An image size "WxH" in pixels (e.g. 1920x1080) within [minW, maxW] x [minH, maxH]: the one
+/// --size parser of screenshot, plot and video. Throws UsageError naming `what`.
+struct ImageSize {
+    int width = 0, height = 0;
+};
+ImageSize parseImageSize(std::string_view text, int minW, int minH, int maxW, int maxH, const std::string& what);
+
 /// "--filter order,cutoff_hz" of the stream command.
 struct FilterSpec {
     int order = 0;
@@ -247,6 +254,10 @@ std::string jsonString(const std::string& s);
 /// A Qt GUI application for painting text into images without a display (the PNG reports):
 /// the offscreen platform unless the caller chose one (cli_model.cpp).
 QGuiApplication& guiForPainting();
+/// A Qt GUI application that can reach OpenGL (cli_export.cpp): the platform the caller chose,
+/// else xcb with a display, else offscreen, where SceneRenderer says "no OpenGL". For the
+/// commands that draw the 3D scene (screenshot, video, report).
+QGuiApplication& guiForOpenGL();
 
 /// The usage texts.
 std::string mainUsage();

@@ -63,15 +63,6 @@ std::string screenshotUsage() {
            "Exit codes: 0 written, 1 runtime error (files, data, no OpenGL), 2 usage error.\n";
 }
 
-/// "WxH" within the export limits.
-QSize parseSize(std::string_view text) {
-    const std::size_t x = text.find_first_of("xX");
-    if (x == std::string_view::npos) throw UsageError("--size: expected WxH (e.g. 1920x1080)");
-    const int w = parseInt(text.substr(0, x), 1, ui::kMaxExportWidth, "--size width");
-    const int h = parseInt(text.substr(x + 1), 1, ui::kMaxExportHeight, "--size height");
-    return {w, h};
-}
-
 ui::CameraPreset parseCamera(const std::string& text) {
     if (text == "iso") return ui::CameraPreset::Iso;
     if (text == "front") return ui::CameraPreset::Front;
@@ -79,6 +70,15 @@ ui::CameraPreset parseCamera(const std::string& text) {
     if (text == "top") return ui::CameraPreset::Top;
     throw UsageError("--camera: expected iso, front, side or top, got '" + text + "'");
 }
+
+std::string jsonNumber(double v) {
+    if (!std::isfinite(v)) return "null";
+    std::string s;
+    appendNumber(s, v);
+    return s;
+}
+
+}  // namespace
 
 /// A Qt GUI application that can reach OpenGL: the platform the caller chose, else xcb when
 /// there is a display, else offscreen (no OpenGL: the command then says so instead of Qt
@@ -92,14 +92,6 @@ QGuiApplication& guiForOpenGL() {
     return guiForPainting();
 }
 
-std::string jsonNumber(double v) {
-    if (!std::isfinite(v)) return "null";
-    std::string s;
-    appendNumber(s, v);
-    return s;
-}
-
-}  // namespace
 
 int runScreenshot(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     (void)err;
@@ -140,7 +132,10 @@ int runScreenshot(const std::vector<std::string>& args, std::ostream& out, std::
     if (!outPath.endsWith(QLatin1String(".png"), Qt::CaseInsensitive))
         throw UsageError("screenshot: --out must name a .png file");
     ui::ExportOptions options;
-    if (o.count("--size")) options.size = parseSize(o.at("--size"));
+    if (o.count("--size")) {
+        const ImageSize z = parseImageSize(o.at("--size"), 1, 1, ui::kMaxExportWidth, ui::kMaxExportHeight, "--size");
+        options.size = QSize(z.width, z.height);
+    }
     options.camera = o.count("--camera") ? parseCamera(o.at("--camera")) : ui::CameraPreset::Iso;
     options.transparent = o.count("--transparent") > 0;
     options.scaleBar = o.count("--scale-bar") > 0;

@@ -223,6 +223,15 @@ int parseInt(std::string_view text, int min, int max, const std::string& what) {
     return value;
 }
 
+ImageSize parseImageSize(std::string_view text, int minW, int minH, int maxW, int maxH, const std::string& what) {
+    const std::string_view cell = trim(text);
+    const std::size_t x = cell.find('x');
+    if (x == std::string_view::npos)
+        throw UsageError(what + ": expected WxH in pixels (e.g. 1920x1080), got " + quoted(cell));
+    return {parseInt(cell.substr(0, x), minW, maxW, what + " width"),
+            parseInt(cell.substr(x + 1), minH, maxH, what + " height")};
+}
+
 FilterSpec parseFilter(std::string_view text) {
     const std::vector<std::string_view> items = splitList(text);
     if (items.size() != 2) {

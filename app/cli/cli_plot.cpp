@@ -49,14 +49,6 @@ std::string plotUsage() {
            "Exit codes: 0 written, 1 a session or file problem, 2 usage.\n";
 }
 
-QSize parseSize(const std::string& text) {
-    const std::size_t x = text.find('x');
-    if (x == std::string::npos) throw UsageError("--size: expected WxH in pixels, got " + quoteExcerpt(text));
-    const int w = parseInt(std::string_view(text).substr(0, x), kMinWidth, kMaxSide, "--size width");
-    const int h = parseInt(std::string_view(text).substr(x + 1), kMinHeight, kMaxSide, "--size height");
-    return {w, h};
-}
-
 std::vector<ui::WrenchPlotKind> parsePlots(const std::string& text) {
     std::vector<ui::WrenchPlotKind> plots;
     for (std::string_view item : splitList(text)) {
@@ -103,7 +95,10 @@ int runPlot(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     if (o.count("--to")) request.toT = parseSessionTime(o.at("--to"), "--to");
     if (request.fromT >= request.toT) throw UsageError("plot: --from must be before --to");
     if (o.count("--plots")) request.plots = parsePlots(o.at("--plots"));
-    if (o.count("--size")) request.size = parseSize(o.at("--size"));
+    if (o.count("--size")) {
+        const ImageSize z = parseImageSize(o.at("--size"), kMinWidth, kMinHeight, kMaxSide, kMaxSide, "--size");
+        request.size = QSize(z.width, z.height);
+    }
 
     const auto start = std::chrono::steady_clock::now();
     session::Session s(o.at("--session"));

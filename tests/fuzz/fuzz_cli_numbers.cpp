@@ -3,7 +3,7 @@
 //   0 parseQuantity (byte 1 picks the Quantity)   4 parseInt (bytes 1-2 pick min and max)
 //   1 splitList                                   5 parseFilter
 //   2 parseConfiguration (byte 1: tube count)     6 parseScheme
-//   3 parseWrench
+//   3 parseWrench                                 7 parseImageSize (1..3840 x 1..2160)
 // Properties: the only exception is ctr::cli::UsageError, its message one short printable
 // line; parseQuantity's result is finite, and with a unit suffix it is the plain number times
 // the unit's factor; parseInt's result is in [min, max]; splitList keeps every comma and trims
@@ -69,7 +69,7 @@ void checkQuantity(std::string_view text, cli::Quantity q) {
 }
 
 void run(std::uint8_t selector, std::uint8_t param, std::uint8_t param2, std::string_view text) {
-    switch (selector % 7) {
+    switch (selector % 8) {
         case 0:
             checkQuantity(text, kQuantities[param % kQuantities.size()]);
             break;
@@ -123,6 +123,12 @@ void run(std::uint8_t selector, std::uint8_t param, std::uint8_t param2, std::st
         case 6: {
             const ctr::Scheme s = cli::parseScheme(text);
             FUZZ_CHECK(text == ctr::toString(s), "scheme %d", static_cast<int>(s));
+            break;
+        }
+        case 7: {
+            const cli::ImageSize z = cli::parseImageSize(text, 1, 1, 3840, 2160, "--size");
+            FUZZ_CHECK(z.width >= 1 && z.width <= 3840 && z.height >= 1 && z.height <= 2160, "%dx%d", z.width,
+                       z.height);
             break;
         }
     }
