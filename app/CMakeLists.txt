@@ -12,19 +12,20 @@ add_executable(ctrsense-cli cli/main.cpp cli/cli.cpp cli/cli_model.cpp cli/cli_d
                cli/cli_study.cpp
                # issue 12: the 3D view export (screenshot)
                cli/cli_export.cpp
-               cli/cli_video.cpp  # issue 12: video (skeleton, not dispatched yet)
+               cli/cli_video.cpp  # issue 12: video
                ${PROJECT_SOURCE_DIR}/resources/ctrsense.qrc)
 set_target_properties(ctrsense-cli PROPERTIES AUTORCC ON)
 target_link_libraries(ctrsense-cli PRIVATE ctrsense_cli_parse ctr::ui_chart ctr::devices ctr::pipeline
                       Qt6::Gui)
-# issue 12: the GUI's 3D scene offscreen and the atomic image writes (screenshot) and the video export (cli_video.cpp)
-target_link_libraries(ctrsense-cli PRIVATE ctr::ui_view3d ctr::ui_export)
+# Issue 12: the 3D scene offscreen, the atomic writes, and the session's pictures for the video
+# and the report (ctr_ui_session_export).
+target_link_libraries(ctrsense-cli PRIVATE ctr::ui_view3d ctr::ui_export ctr::ui_session_export)
 target_compile_definitions(ctrsense-cli PRIVATE CTRSENSE_VERSION="${PROJECT_VERSION}")
 # Issue 12: `plot` (cli_plot.cpp) paints through ctr_ui_export (PNG, SVG).
 target_sources(ctrsense-cli PRIVATE cli/cli_plot.cpp)
 target_link_libraries(ctrsense-cli PRIVATE ctr::ui_export)
 ctrsense_target_defaults(ctrsense-cli)
-# Issue 12: the PDF report command (cli_report.cpp; not dispatched until its painters are real).
+# Issue 12: the PDF report command (cli_report.cpp).
 target_sources(ctrsense-cli PRIVATE cli/cli_report.cpp)
 target_link_libraries(ctrsense-cli PRIVATE ctr::ui_export)
 

@@ -134,8 +134,11 @@ add_dependencies(tst_cli_markers ctrsense-cli)
 
 # Issue 12, "3D view": ctrsense-cli screenshot under Xvfb on a session the test records, and the
 # estimate at a session time (ui/export/session_estimate.h) against full-length runs.
+# And (issue 12, "Headless") ctrsense-cli video and report on the same session: the video read
+# back with OpenCV (frame count, size, the scene beside the plots), the report's views.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core videoio)
 ctrsense_add_render_test(NAME tst_cli_screenshot SOURCES app/tst_cli_screenshot.cpp
-                         LIBS ctr::ui_view3d ctr::ui_export ctr::core Qt6::Gui LABELS app)
+                         LIBS ctr::ui_view3d ctr::ui_export ctr::core Qt6::Gui opencv_core opencv_videoio LABELS app)
 target_compile_definitions(tst_cli_screenshot PRIVATE CTRSENSE_CLI="$<TARGET_FILE:ctrsense-cli>")
 add_dependencies(tst_cli_screenshot ctrsense-cli)
 

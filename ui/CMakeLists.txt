@@ -51,6 +51,12 @@ target_sources(ctr_ui_export PRIVATE export/report.h export/report.cpp)
 target_link_libraries(ctr_ui_export PUBLIC ctr::ui_chart)
 
 add_subdirectory(view3d)
+# The session's pictures for the video and the report (export/session_pictures.h): the export
+# library over the 3D scene (ctr_ui_view3d), kept apart so that ctr_ui_export needs no VTK.
+add_library(ctr_ui_session_export STATIC export/session_pictures.h export/session_pictures.cpp)
+add_library(ctr::ui_session_export ALIAS ctr_ui_session_export)
+target_link_libraries(ctr_ui_session_export PUBLIC ctr::ui_export ctr::ui_view3d)
+ctrsense_target_defaults(ctr_ui_session_export)
 add_subdirectory(widgets)
 # The 3D view's text lines come from common/status_text.h (the status bar uses it too).
 target_link_libraries(ctr_ui_view3d PRIVATE ctr::ui_common)

@@ -524,15 +524,12 @@ int dispatch(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (command == "register") return runRegister({args.begin() + 1, args.end()}, out, err);
     if (command == "reestimate") return runReestimate({args.begin() + 1, args.end()}, out, err);
     if (command == "export-backbone") return runExportBackbone({args.begin() + 1, args.end()}, out, err);
-    // Issue 12, video: cli_video.cpp's frame producers are placeholders (its makeProducers names
-    // the scene renderer and the plot painter to call); enable once they are wired in.
-    // if (command == "video") return runVideo({args.begin() + 1, args.end()}, out, err);
     if (command == "study") return runStudy({args.begin() + 1, args.end()}, out, err);
     // issue 12: exports
     if (command == "screenshot") return runScreenshot({args.begin() + 1, args.end()}, out, err);
     if (command == "plot") return runPlot({args.begin() + 1, args.end()}, out, err);  // issue 12
-    // Issue 12: enable when cli_report.cpp's placeholder painters are replaced (its TODO).
-    // if (command == "report") return runReport({args.begin() + 1, args.end()}, out, err);
+    if (command == "video") return runVideo({args.begin() + 1, args.end()}, out, err);  // issue 12
+    if (command == "report") return runReport({args.begin() + 1, args.end()}, out, err);  // issue 12
     if (!command.empty() && command.front() == '-')
         throw UsageError("unknown option " + quoted(command) + " (see 'ctrsense-cli --help')");
     throw UsageError("unknown command " + quoted(command) + " (see 'ctrsense-cli --help')");
@@ -632,6 +629,8 @@ std::string mainUsage() {
            "  study table5    the paper's Table 5 on the simulated rig, beside the printed one\n"
            "  screenshot      the 3D view of an estimate as a PNG (needs OpenGL: xvfb-run)\n"
            "  plot            a session's wrench plots over a range as PNG or SVG\n"
+           "  video           a session's replay as a video: 3D view and plots (needs OpenGL)\n"
+           "  report          a session's PDF report: robot, settings, views, plots, errors\n"
            "  devices         the device plugins found: kind, API version, hardware present\n"
            "  stream          run a rig's devices for a while: rate, loss, last sample\n"
            "  drive           move a drive (home, move, jog) and wait until it is there\n"

@@ -1,19 +1,16 @@
-// "ctrsense-cli report" (issue 12): the PDF report of a session (ui/export/report.h).
-//
-// TODO(issue 12, lead): the two painters below are placeholders. Replace fakeScene with the
-// offscreen SceneRenderer (helper S: the 3D scene at a session time from a camera preset) and
-// fakeWrenchPlots with the wrench plot painter of ui/export/plot_export.* (helper P), then
-// enable the "report" line in dispatch (cli.cpp), which stays commented while they are fake.
+// "ctrsense-cli report" (issue 12): the PDF report of a session (ui/export/report.h), its 3D
+// views and wrench plots drawn by ui/export/session_pictures.h.
 #include <QFile>
-#include <QImage>
-#include <QPainter>
 #include <cmath>
 #include <limits>
 #include <map>
 
 #include "cli.h"
 #include "ctr/text.h"
+#include "ctr/session.h"
 #include "export/report.h"
+#include "export/session_pictures.h"
+#include "view3d/scene_renderer.h"
 
 #ifndef CTRSENSE_VERSION
 #define CTRSENSE_VERSION "0.1.0"
@@ -37,20 +34,6 @@ std::string reportUsage() {
            "error-vs-time plot, and the events in the range. Times are seconds from the session's\n"
            "start (default: the whole session). --out is overwritten if it exists; a failed or\n"
            "interrupted write leaves no file. Prints the pages written and the time taken.\n";
-}
-
-// Placeholders (see the TODO above): a grey image naming the view, a framed box.
-QImage fakeScene(double t, ui::ReportCamera camera, QSize size) {
-    QImage img(size, QImage::Format_RGB32);
-    img.fill(QColor(235, 235, 235));
-    QPainter p(&img);
-    p.drawText(img.rect(), Qt::AlignCenter,
-               QString("3D view placeholder: t = %1 s, %2").arg(t, 0, 'f', 3).arg(ui::reportCameraName(camera)));
-    return img;
-}
-void fakeWrenchPlots(QPainter& p, const QRectF& area, double t0, double t1) {
-    p.drawRect(area);
-    p.drawText(area, Qt::AlignCenter, QString("wrench plots placeholder: %1 s to %2 s").arg(t0, 0, 'f', 3).arg(t1, 0, 'f', 3));
 }
 
 }  // namespace
@@ -86,10 +69,17 @@ int runReport(const std::vector<std::string>& args, std::ostream& out, std::ostr
         if (r.views.empty()) throw UsageError("report: --views needs at least one time");
     }
     r.ctrsenseVersion = CTRSENSE_VERSION;
-    r.scene = fakeScene;
-    r.wrenchPlots = fakeWrenchPlots;
 
-    guiForPainting();  // QPdfWriter lays text out with the platform's fonts
+    guiForOpenGL();  // QPdfWriter lays text out with the platform's fonts; the views need OpenGL
+    session::Session s(o.at("--session"));  // throws naming the folder: no such session
+    if (!s.indexesComplete()) s.buildIndexes({}, false);
+    ui::SessionPictures pictures(s);
+    r.wrenchPlots = pictures.reportPlots();
+    if (ui::SceneRenderer::openGLAvailable())
+        r.scene = pictures.reportScene();
+    else  // the report still holds everything else; its views section says why they are missing
+        err << "ctrsense-cli: report: no OpenGL (" << ui::SceneRenderer::openGLProblem().toStdString()
+            << "): written without the 3D views; run under xvfb-run on a machine without a display\n";
     QString error;
     ui::ReportSummary summary;
     if (!ui::writeSessionReport(r, {}, &error, &summary)) throw std::runtime_error(error.toStdString());

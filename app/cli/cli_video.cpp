@@ -1,11 +1,7 @@
 // ctrsense-cli video (issue 12, "Headless"): a replay or a range of it as a video, through the
-// engine of ui/export/video_export.h. SKELETON: the argument parsing, the checks and the output
-// are final; the two frame producers are placeholders until the offscreen scene renderer and
-// the plot painter are merged (see makeProducers), so dispatch() does not offer the command yet.
-#include <QColor>
+// engine of ui/export/video_export.h; the frames are the session's 3D view and wrench plots
+// (ui/export/session_pictures.h).
 #include <QFileInfo>
-#include <QImage>
-#include <QPainter>
 #include <QString>
 
 #include <charconv>
@@ -18,7 +14,9 @@
 #include "cli.h"
 #include "ctr/session.h"
 #include "ctr/session_stream.h"
+#include "export/session_pictures.h"
 #include "export/video_export.h"
+#include "view3d/scene_renderer.h"
 
 namespace ctr::cli {
 
@@ -41,43 +39,6 @@ std::string videoUsage() {
            "\n"
            "Prints one JSON line: {\"frames\", \"codec\", \"note\", \"seconds\", \"frames_per_s\"}.\n"
            "Exit codes: 0 written, 1 a file, session or encoder problem, 2 usage.\n";
-}
-
-/// "WxH" in pixels, e.g. "1280x720". Throws UsageError naming `what`. The request's own check
-/// (checkVideoRequest) decides the limits.
-QSize parseImageSize(const std::string& text, const std::string& what) {
-    const auto x = text.find('x');
-    int w = 0, h = 0;
-    const char* end = text.data() + text.size();
-    const bool ok = x != std::string::npos &&
-                    std::from_chars(text.data(), text.data() + x, w).ptr == text.data() + x &&
-                    std::from_chars(text.data() + x + 1, end, h).ptr == end && x > 0 && x + 1 < text.size();
-    if (!ok) throw UsageError(what + ": expected WIDTHxHEIGHT in pixels, e.g. 1280x720, got \"" + text + "\"");
-    return {w, h};
-}
-
-/// A placeholder picture: the part's name and the time on a flat colour.
-QImage placeholder(const QString& what, QColor colour, double t, QSize size) {
-    QImage img(size, QImage::Format_RGB32);
-    img.fill(colour);
-    QPainter p(&img);
-    p.setPen(Qt::white);
-    p.drawText(img.rect(), Qt::AlignCenter, QStringLiteral("%1 (placeholder)\nt = %2 s").arg(what).arg(t, 0, 'f', 3));
-    return img;
-}
-
-/// TODO(issue 12, lead, after merging helpers S and P): replace both placeholders.
-///  - scene: the offscreen renderer of ui/view3d/ (helper S's headless SceneRenderer), set up
-///    from the session (its robot and the estimate at t, from estimates.csv where recorded, else
-///    re-estimated as `screenshot --session` does), returning SceneRenderer's QImage at t.
-///  - plots: ui/export/plot_export.* (helper P's wrench plot painter) over the session's wrench
-///    (raw and filtered, forces and moments), with a cursor at t, painted into `size`.
-/// Then add the dispatch line in cli.cpp (commented there) and the usage line in mainUsage().
-ui::VideoProducers makeProducers(session::Session& s) {
-    const QString name = QFileInfo(QString::fromStdString(s.dir())).fileName();  // the session's folder
-    return {[](double t, QSize size) { return placeholder(QStringLiteral("3D view"), QColor(40, 60, 90), t, size); },
-            [](double t, QSize size) { return placeholder(QStringLiteral("wrench plots"), QColor(60, 60, 60), t, size); },
-            name};
 }
 
 }  // namespace
@@ -112,7 +73,10 @@ int runVideo(const std::vector<std::string>& args, std::ostream& out, std::ostre
         request.speed = v;
     }
     if (o.count("--fps")) request.fps = parseInt(o.at("--fps"), 1, 120, "--fps");
-    if (o.count("--size")) request.size = parseImageSize(o.at("--size"), "--size");
+    if (o.count("--size")) {  // the limits and the even sizes: checkVideoRequest below
+        const ImageSize z = parseImageSize(o.at("--size"), 1, 1, 1 << 14, 1 << 14, "--size");
+        request.size = QSize(z.width, z.height);
+    }
     const double from = o.count("--from") ? parseSessionTime(o.at("--from"), "--from") : std::nan("");
     const double to = o.count("--to") ? parseSessionTime(o.at("--to"), "--to") : std::nan("");
 
@@ -129,8 +93,14 @@ int runVideo(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (const QString bad = ui::checkVideoRequest(request); !bad.isEmpty())
         throw UsageError("video: " + bad.toStdString());
 
-    guiForPainting();  // the time strip and the placeholders paint text
-    const ui::VideoProducers producers = makeProducers(s);
+    guiForOpenGL();
+    if (!ui::SceneRenderer::openGLAvailable())
+        throw std::runtime_error("video: no OpenGL: " + ui::SceneRenderer::openGLProblem().toStdString() +
+                                 " (run under xvfb-run on a machine without a display)");
+    // The session's 3D view at each frame's time and the last 5 s of its plots, on fixed axes.
+    ui::SessionPictures pictures(s);
+    pictures.setPlotRanges(request.fromT, request.toT);
+    const ui::VideoProducers producers = pictures.videoProducers();
     QString error;
     const auto summary = ui::writeVideo(request, producers, {}, &error);
     if (!summary) throw std::runtime_error(error.toStdString());

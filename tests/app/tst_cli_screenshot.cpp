@@ -9,8 +9,11 @@
 #include <QJsonDocument>
 #include <QJsonObject>
 #include <QProcess>
+#include <QStandardPaths>
 #include <QTemporaryDir>
 #include <QTest>
+#include <opencv2/videoio.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -122,6 +125,8 @@ private slots:
     void failedWriteLeavesNoFile();
     void usageErrors();
     void noOpenGLSaysSo();
+    void videoShowsTheSceneAndThePlots();
+    void reportHoldsTheViews();
     void noQt5Linked();
 
 private:
@@ -339,6 +344,95 @@ void TestCliScreenshot::noOpenGLSaysSo() {
     QCOMPARE(r.err.count('\n'), 1);
     QVERIFY2(r.err.contains("no OpenGL"), r.err.constData());
     QVERIFY(!QFile::exists(out));
+}
+
+namespace {
+/// A little-endian 32-bit word of an AVI header at `at`.
+quint32 word(const QByteArray& b, int at) {
+    return quint32(quint8(b[at])) | quint32(quint8(b[at + 1])) << 8 | quint32(quint8(b[at + 2])) << 16 |
+           quint32(quint8(b[at + 3])) << 24;
+}
+}  // namespace
+
+void TestCliScreenshot::videoShowsTheSceneAndThePlots() {
+    // Issue 12, "Headless": video of [2, 4] s at 2x and 10 fps: round(2 / 2 * 10) = 10 frames,
+    // the 3D view (left half, the tubes' colours) beside the wrench plots (right half, white).
+    const QString out = m_tmp.filePath("clip.avi");
+    const Run r = runCli({"video", "--session", QString::fromStdString(m_session), "--from", "2", "--to", "4",
+                          "--speed", "2", "--fps", "10", "--size", "640x360", "--out", out});
+    QVERIFY2(r.normal && r.exitCode == 0, r.err.constData());
+    const QJsonObject j = QJsonDocument::fromJson(r.out.trimmed()).object();
+    QCOMPARE(j.value("frames").toInt(), 10);
+    QCOMPARE(j.value("codec").toString(), QStringLiteral("MJPG"));
+    QVERIFY(!QFile::exists(m_tmp.filePath("clip.tmp.avi")));
+    // The AVI's main header (RIFF "AVI ", LIST "hdrl", "avih"): 100,000 us per frame, 10
+    // frames, 640 x 360.
+    QFile f(out);
+    QVERIFY(f.open(QIODevice::ReadOnly));
+    const QByteArray head = f.read(128);
+    QCOMPARE(head.mid(0, 4), QByteArray("RIFF"));
+    QCOMPARE(head.mid(8, 4), QByteArray("AVI "));
+    QCOMPARE(head.mid(24, 4), QByteArray("avih"));
+    QCOMPARE(word(head, 32), quint32{100000});
+    QCOMPARE(word(head, 48), quint32{10});
+    QCOMPARE(word(head, 64), quint32{640});
+    QCOMPARE(word(head, 68), quint32{360});
+    // Frame 5 (t = 3 s) decoded: tube pixels on the left, a white plot background on the right.
+    cv::VideoCapture cap(out.toStdString(), cv::CAP_FFMPEG);
+    QVERIFY(cap.isOpened());
+    cv::Mat frame;
+    for (int k = 0; k <= 5; ++k) QVERIFY(cap.read(frame));
+    QCOMPARE(frame.cols, 640);
+    QCOMPARE(frame.rows, 360);
+    int tubesLeft = 0, tubesRight = 0, whiteRight = 0;
+    for (int y = 0; y < frame.rows; ++y)
+        for (int x = 0; x < frame.cols; ++x) {
+            const cv::Vec3b px = frame.at<cv::Vec3b>(y, x);  // BGR
+            const QRgb rgb = qRgb(px[2], px[1], px[0]);
+            const bool tube = matchesColor(rgb, ui::BackboneView::tubeColor(0)) ||
+                              matchesColor(rgb, ui::BackboneView::tubeColor(1));
+            if (x < 320) tubesLeft += tube;
+            else {
+                tubesRight += tube;
+                whiteRight += px[0] > 240 && px[1] > 240 && px[2] > 240;
+            }
+        }
+    qInfo("video frame 5: %d tube pixels left, %d right; %d white right", tubesLeft, tubesRight, whiteRight);
+    QVERIFY2(tubesLeft > 200, qPrintable(QString::number(tubesLeft)));
+    QVERIFY2(whiteRight > 320 * 360 / 2, qPrintable(QString::number(whiteRight)));
+    // Outside the session: refused before anything is written.
+    const Run bad = runCli({"video", "--session", QString::fromStdString(m_session), "--from", "2", "--to", "40",
+                            "--out", m_tmp.filePath("bad.avi")});
+    QCOMPARE(bad.exitCode, 2);
+    QVERIFY(!QFile::exists(m_tmp.filePath("bad.avi")));
+}
+
+void TestCliScreenshot::reportHoldsTheViews() {
+    // Issue 12, "Headless": the report of the session with its two 3D views (iso and front at
+    // the middle, 1200 x 900 each) and the wrench plots; pdfimages lists the two views.
+    if (QStandardPaths::findExecutable("pdfimages").isEmpty() || QStandardPaths::findExecutable("pdftotext").isEmpty())
+        QSKIP("pdfimages/pdftotext missing: install poppler-utils (scripts/deps.sh)");
+    const QString out = m_tmp.filePath("r.pdf");
+    const Run r = runCli({"report", "--session", QString::fromStdString(m_session), "--out", out});
+    QVERIFY2(r.normal && r.exitCode == 0, r.err.constData());
+    QVERIFY2(r.err.contains("pages"), r.err.constData());
+    QProcess images;
+    images.start(QStringLiteral("pdfimages"), {QStringLiteral("-list"), out});
+    QVERIFY(images.waitForFinished(30000));
+    const QList<QByteArray> lines = images.readAllStandardOutput().split('\n');
+    int views = 0;
+    for (const QByteArray& l : lines) {
+        const QList<QByteArray> cells = l.simplified().split(' ');
+        if (cells.size() > 4 && cells[3] == "1200" && cells[4] == "900") ++views;
+    }
+    QCOMPARE(views, 2);
+    // Without OpenGL: the report is still written, said so, without the views.
+    const QString plain = m_tmp.filePath("plain.pdf");
+    const Run nogl = runCli({"report", "--session", QString::fromStdString(m_session), "--out", plain},
+                            QStringLiteral("offscreen"));
+    QVERIFY2(nogl.exitCode == 0, nogl.err.constData());
+    QVERIFY2(nogl.err.contains("no OpenGL"), nogl.err.constData());
+    QVERIFY(QFile::exists(plain));
 }
 
 void TestCliScreenshot::noQt5Linked() {
