@@ -93,6 +93,9 @@ ctrsense_add_test(NAME tst_netft_device_alloc SOURCES tst_netft_device_alloc.cpp
 ctrsense_add_test(NAME tst_netft_soak SOURCES tst_netft_soak.cpp
                   LIBS ctr::device_netft ctr::fake_netft ctr::pipeline LABELS slow
                   ENV ${_ctr_test_env})
+# Alone, as the JR3 soak: it counts estimates skipped for lack of CPU (0 allowed), which a
+# CPU-heavy neighbour on the other core (tst_install_deb's dpkg-shlibdeps, a build) can cause.
+set_tests_properties(tst_netft_soak PROPERTIES RUN_SERIAL TRUE)
 
 # The GRBL drive plugin (issue 10) against the GRBL 1.1h emulator on a pseudo-terminal
 # (devices/fakes/grbl/), its plugin loaded from ${PROJECT_BINARY_DIR}/plugins, and the actual

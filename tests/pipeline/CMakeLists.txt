@@ -59,6 +59,8 @@ target_include_directories(tst_session_recorder PRIVATE ${CMAKE_CURRENT_SOURCE_D
 ctrsense_add_test(NAME tst_record_soak SOURCES tst_record_soak.cpp LIBS ctr::pipeline
                   ctr::device_simulator LABELS slow ENV ${_ctr_test_env})
 target_include_directories(tst_record_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Alone (as the device soaks): it allows no estimate skipped for lack of CPU.
+set_tests_properties(tst_record_soak PROPERTIES RUN_SERIAL TRUE)
 
 # Issue 11, part 2: the sweep engine (sweep_runner.h) on the simulated sensor and the fake drive.
 ctrsense_add_test(NAME tst_sweep_runner SOURCES tst_sweep_runner.cpp LIBS ctr::pipeline
