@@ -94,9 +94,11 @@ void TestExportFile::failuresLeaveNoFile() {
 
 void TestExportFile::fullDiskLeavesTheOldFile() {
     // A file-size limit stands in for a full disk (root ignores permissions, not this):
-    // the write of a 300 KB PNG fails at 64 KiB; the old file is untouched, no temp remains.
+    // the write of a 320 KB BMP fails at 64 KiB; the old file is untouched, no temp remains.
+    // (BMP, not PNG: Qt's PNG writer leaks its row buffer when libpng fails mid-write, which
+    // LeakSanitizer reports; the atomic write is the same whatever the format.)
     QTemporaryDir tmp;
-    const QString path = tmp.filePath("old.png");
+    const QString path = tmp.filePath("old.bmp");
     QString error;
     QVERIFY(saveImageAtomically(noise(8, 8), path, &error));
     const QByteArray before = [&] {
@@ -118,7 +120,7 @@ void TestExportFile::fullDiskLeavesTheOldFile() {
     QFile f(path);
     QVERIFY(f.open(QIODevice::ReadOnly));
     QCOMPARE(f.readAll(), before);
-    QCOMPARE(entries(tmp), QStringList{"old.png"});
+    QCOMPARE(entries(tmp), QStringList{"old.bmp"});
 }
 
 void TestExportFile::pendingFileRenamesOrRemoves() {
